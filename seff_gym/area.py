@@ -120,9 +120,8 @@ def _pack(sat: Satellite) -> tuple[np.ndarray, np.ndarray, float, int, int]:
         [header, pverts, pstart, body_index, np.array(gedges, np.int64).reshape(-1), gstart]
     ).astype(np.int64)
     fgeo = np.concatenate([np.array(uverts).reshape(-1), normals.reshape(-1)])
-    n_ev = 2 * emax + 2
-    n_fwork = 4 * len(uverts) + 4 * rmax + n_ev + 8
-    n_iwork = 2 * emax + 2 * rmax + 1 + 5 * n_ev + len(sizes) + len(uverts)
+    lay = _layout(len(uverts), len(sizes), emax, rmax)
+    n_fwork, n_iwork = lay[4], lay[-1]
     return fgeo, igeo, tol, n_fwork, n_iwork
 
 
@@ -138,7 +137,68 @@ def packed(sat: Satellite) -> tuple[np.ndarray, np.ndarray, float, np.ndarray, n
 
 # --------------------------------------------------------------------------- kernels
 @njit(cache=True, inline="always")
+def _layout(nu, npl, emax, rmax):
+    """Offsets of the scratch arrays in fwork (float) and iwork (int), and their sizes.
+
+    fwork: proj (4 per vertex: x, y and their rates), rxy (2 per region slot), box (4 per
+           region), ev_t (event parameters), out (8, last).
+    iwork: rv (vertex id per region slot), rstart (region offsets), rpoly (polygon id per
+           region, -1 for a body's silhouette), ev (4 per event: sign, kind, c, d), order,
+           front (per polygon), nxt (per vertex), side (per region slot).
+    """
+    n_ev = 2 * emax + 2
+    f_proj = 0
+    f_rxy = f_proj + 4 * nu
+    f_box = f_rxy + 2 * emax
+    f_evt = f_box + 4 * rmax
+    n_f = f_evt + n_ev + 8
+    i_rv = 0
+    i_rstart = i_rv + emax
+    i_rpoly = i_rstart + rmax + 1
+    i_ev = i_rpoly + rmax
+    i_order = i_ev + 4 * n_ev
+    i_front = i_order + n_ev
+    i_nxt = i_front + npl
+    i_side = i_nxt + nu
+    n_i = i_side + emax
+    return f_proj, f_rxy, f_box, f_evt, n_f, i_rv, i_rstart, i_rpoly, i_ev, i_order, \
+        i_front, i_nxt, i_side, n_i
+
+
+@njit(cache=True, inline="always")
+def _views(fgeo, igeo, fwork, iwork):
+    """Named views of the packed geometry and of the scratch buffers."""
+    nu, npl, nb, neg, npv, emax, rmax = (
+        igeo[0], igeo[1], igeo[2], igeo[3], igeo[4], igeo[5], igeo[6]
+    )
+    (f_proj, f_rxy, f_box, f_evt, n_f, i_rv, i_rstart, i_rpoly, i_ev, i_order, i_front, i_nxt,
+     i_side, n_i) = _layout(nu, npl, emax, rmax)
+    o_ps = _HDR + npv
+    o_bd = o_ps + npl + 1
+    o_ge = o_bd + npl
+    o_gs = o_ge + 4 * neg
+    geo = (
+        fgeo[: 3 * nu],  # uv: vertices (flat x, y, z)
+        fgeo[3 * nu : 3 * nu + 3 * npl],  # nrm: unit normals (flat)
+        igeo[_HDR:o_ps],  # pv: vertex ids of the polygons
+        igeo[o_ps:o_bd],  # ps: polygon offsets into pv
+        igeo[o_bd:o_ge],  # bd: body of each polygon (-1: plate)
+        igeo[o_ge:o_gs],  # ge: body edges (a, b, face left, face right), flat
+        igeo[o_gs : o_gs + nb + 1],  # gs: body offsets into ge
+    )
+    scratch = (
+        fwork[f_proj:f_rxy], fwork[f_rxy:f_box], fwork[f_box:f_evt], fwork[f_evt : n_f - 8],
+        fwork[n_f - 8 : n_f],
+        iwork[i_rv:i_rstart], iwork[i_rstart:i_rpoly], iwork[i_rpoly:i_ev],
+        iwork[i_ev:i_order], iwork[i_order:i_front], iwork[i_front:i_nxt],
+        iwork[i_nxt:i_side], iwork[i_side:n_i],
+    )
+    return geo, scratch
+
+
+@njit(cache=True, inline="always")
 def _sgn_tol(x: float, tol: float) -> int:
+    """Sign of x with a dead band of +-tol."""
     if x > tol:
         return 1
     if x < -tol:
@@ -151,44 +211,24 @@ def _cross3(a0, a1, a2, b0, b1, b2):
     return a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0
 
 
-@njit(cache=True, error_model="numpy")
-def _core(ux, uy, uz, wx, wy, wz, need, fgeo, igeo, tol, fwork, iwork):
+@njit(cache=True, inline="always")
+def _add_slot(g, n, rv, rxy, proj):
+    rv[n] = g
+    rxy[2 * n] = proj[4 * g]
+    rxy[2 * n + 1] = proj[4 * g + 1]
+    return n + 1
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _core(ux, uy, uz, wx, wy, wz, need, tol, geo, scratch):
     """S, G, G' and the mode id for one unit direction u and body rate w.
 
-    Writes [S, Gx, Gy, Gz, G'x, G'y, G'z, mode] into ``fwork[-8:]``; ``need`` is the
-    highest of _NEED_AREA, _NEED_G, _NEED_GDOT wanted.
+    Writes [S, Gx, Gy, Gz, G'x, G'y, G'z, mode] into ``out`` (the last 8 of fwork);
+    ``need`` is the highest of _NEED_AREA, _NEED_G, _NEED_GDOT wanted.
     """
-    nu, npl, nb, neg, npv, emax, rmax = (
-        igeo[0], igeo[1], igeo[2], igeo[3], igeo[4], igeo[5], igeo[6]
-    )
-    o_pv = _HDR
-    o_ps = o_pv + npv
-    o_bd = o_ps + npl + 1
-    o_ge = o_bd + npl
-    o_gs = o_ge + 4 * neg
-    uverts = fgeo[: 3 * nu]
-    normals = fgeo[3 * nu : 3 * nu + 3 * npl]
-    n_ev = 2 * emax + 2
-    # scratch
-    px = fwork[0:nu]
-    py = fwork[nu : 2 * nu]
-    pxd = fwork[2 * nu : 3 * nu]
-    pyd = fwork[3 * nu : 4 * nu]
-    abox = fwork[4 * nu : 4 * nu + 4 * rmax]
-    ev_t = fwork[4 * nu + 4 * rmax : 4 * nu + 4 * rmax + n_ev]
-    out = fwork[fwork.shape[0] - 8 :]
-    rea = iwork[0:emax]
-    reb = iwork[emax : 2 * emax]
-    rstart = iwork[2 * emax : 2 * emax + rmax + 1]
-    rpoly = iwork[2 * emax + rmax + 1 : 2 * emax + 2 * rmax + 1]
-    o = 2 * emax + 2 * rmax + 1
-    ev_s = iwork[o : o + n_ev]
-    ev_k = iwork[o + n_ev : o + 2 * n_ev]
-    ev_c = iwork[o + 2 * n_ev : o + 3 * n_ev]
-    ev_d = iwork[o + 3 * n_ev : o + 4 * n_ev]
-    order = iwork[o + 4 * n_ev : o + 5 * n_ev]
-    front = iwork[o + 5 * n_ev : o + 5 * n_ev + npl]
-    side = iwork[o + 5 * n_ev + npl : o + 5 * n_ev + npl + nu]
+    uv, nrm, pv, ps, bd, ge, gs = geo
+    proj, rxy, box, ev_t, out, rv, rstart, rpoly, ev, order, front, nxt, side = scratch
+    nu, npl, nb = uv.shape[0] // 3, bd.shape[0], gs.shape[0] - 1
 
     # orthonormal basis (e1, e2, u), right-handed
     ax, ay, az = abs(ux), abs(uy), abs(uz)
@@ -202,63 +242,64 @@ def _core(ux, uy, uz, wx, wy, wz, need, fgeo, igeo, tol, fwork, iwork):
     e1x, e1y, e1z = e1x / n1, e1y / n1, e1z / n1
     e2x, e2y, e2z = _cross3(ux, uy, uz, e1x, e1y, e1z)
 
-    # 1. project the vertices (and their 2-D velocities proj(w x p) for G')
+    # 1. project the vertices (and, for G', their velocities proj(w x p))
     for g in range(nu):
-        vx, vy, vz = uverts[3 * g], uverts[3 * g + 1], uverts[3 * g + 2]
-        px[g] = e1x * vx + e1y * vy + e1z * vz
-        py[g] = e2x * vx + e2y * vy + e2z * vz
+        vx, vy, vz = uv[3 * g], uv[3 * g + 1], uv[3 * g + 2]
+        proj[4 * g] = e1x * vx + e1y * vy + e1z * vz
+        proj[4 * g + 1] = e2x * vx + e2y * vy + e2z * vz
         if need >= _NEED_GDOT:
             cx, cy, cz = _cross3(wx, wy, wz, vx, vy, vz)
-            pxd[g] = e1x * cx + e1y * cy + e1z * cz
-            pyd[g] = e2x * cx + e2y * cy + e2z * cz
+            proj[4 * g + 2] = e1x * cx + e1y * cy + e1z * cz
+            proj[4 * g + 3] = e2x * cx + e2y * cy + e2z * cz
+        nxt[g] = -1
 
-    # 2. regions as sets of counter-clockwise directed edges: each plate that is not
-    #    edge-on, and the silhouette of each convex body (edges between a face turned
-    #    towards u and one that is not)
+    # 2. regions: counter-clockwise vertex loops -- each plate that is not edge-on, and
+    #    the silhouette of each convex body (its edges between a face turned towards u
+    #    and one that is not, chained into a loop)
     mode = 0
     for p in range(npl):
-        d = normals[3 * p] * ux + normals[3 * p + 1] * uy + normals[3 * p + 2] * uz
+        d = nrm[3 * p] * ux + nrm[3 * p + 1] * uy + nrm[3 * p + 2] * uz
         front[p] = 1 if d > EDGE_ON else (-1 if d < -EDGE_ON else 0)
-        if igeo[o_bd + p] >= 0 and front[p] == 1:
+        if bd[p] >= 0 and front[p] == 1:
             mode |= np.int64(1) << (p % _MODE_BITS)
     nr = 0
-    ne = 0
+    ns = 0
     rstart[0] = 0
     for p in range(npl):
-        if igeo[o_bd + p] >= 0 or front[p] == 0:
+        if bd[p] >= 0 or front[p] == 0:
             continue
-        k0, k1 = igeo[o_ps + p], igeo[o_ps + p + 1]
-        for m in range(k0, k1):
-            a = igeo[o_pv + m]
-            b = igeo[o_pv + (m + 1 if m + 1 < k1 else k0)]
-            if front[p] < 0:
-                a, b = b, a
-            rea[ne], reb[ne] = a, b
-            ne += 1
+        k0, k1 = ps[p], ps[p + 1]
+        for m in range(k1 - k0):
+            ns = _add_slot(pv[k0 + m] if front[p] > 0 else pv[k1 - 1 - m], ns, rv, rxy, proj)
         rpoly[nr] = p
         nr += 1
-        rstart[nr] = ne
+        rstart[nr] = ns
     for k in range(nb):
-        for m in range(igeo[o_gs + k], igeo[o_gs + k + 1]):
-            a, b = igeo[o_ge + 4 * m], igeo[o_ge + 4 * m + 1]
-            fl, fr = front[igeo[o_ge + 4 * m + 2]] == 1, front[igeo[o_ge + 4 * m + 3]] == 1
+        for m in range(gs[k], gs[k + 1]):
+            a, b = ge[4 * m], ge[4 * m + 1]
+            fl, fr = front[ge[4 * m + 2]] == 1, front[ge[4 * m + 3]] == 1
             if fl and not fr:
-                rea[ne], reb[ne] = a, b
-                ne += 1
+                nxt[a] = b
             elif fr and not fl:
-                rea[ne], reb[ne] = b, a
-                ne += 1
-        if ne > rstart[nr]:
-            rpoly[nr] = -1
-            nr += 1
-            rstart[nr] = ne
+                nxt[b] = a
+        for m in range(gs[k], gs[k + 1]):
+            for start in (ge[4 * m], ge[4 * m + 1]):
+                g = start
+                while nxt[g] >= 0:  # follow the loop, consuming it
+                    ns = _add_slot(g, ns, rv, rxy, proj)
+                    g_next = nxt[g]
+                    nxt[g] = -1
+                    g = g_next
+                if ns > rstart[nr]:
+                    rpoly[nr] = -1
+                    nr += 1
+                    rstart[nr] = ns
     for r in range(nr):
         xmin, xmax, ymin, ymax = np.inf, -np.inf, np.inf, -np.inf
         for m in range(rstart[r], rstart[r + 1]):
-            g = rea[m]
-            xmin, xmax = min(xmin, px[g]), max(xmax, px[g])
-            ymin, ymax = min(ymin, py[g]), max(ymax, py[g])
-        abox[4 * r], abox[4 * r + 1], abox[4 * r + 2], abox[4 * r + 3] = xmin, xmax, ymin, ymax
+            xmin, xmax = min(xmin, rxy[2 * m]), max(xmax, rxy[2 * m])
+            ymin, ymax = min(ymin, rxy[2 * m + 1]), max(ymax, rxy[2 * m + 1])
+        box[4 * r], box[4 * r + 1], box[4 * r + 2], box[4 * r + 3] = xmin, xmax, ymin, ymax
 
     area = 0.0
     gx = gy = gz = 0.0
@@ -266,9 +307,11 @@ def _core(ux, uy, uz, wx, wy, wz, need, fgeo, igeo, tol, fwork, iwork):
     # 3. boundary pieces of the union, edge by edge
     for i in range(nr):
         contributes = False
-        for k in range(rstart[i], rstart[i + 1]):
-            a, b = rea[k], reb[k]
-            Ax, Ay, Bx, By = px[a], py[a], px[b], py[b]
+        s_lo, s_hi = rstart[i], rstart[i + 1]
+        for sa in range(s_lo, s_hi):
+            sb = sa + 1 if sa + 1 < s_hi else s_lo
+            a, b = rv[sa], rv[sb]
+            Ax, Ay, Bx, By = rxy[2 * sa], rxy[2 * sa + 1], rxy[2 * sb], rxy[2 * sb + 1]
             dx, dy = Bx - Ax, By - Ay
             dd = dx * dx + dy * dy
             if dd <= tol * tol:
@@ -277,59 +320,57 @@ def _core(ux, uy, uz, wx, wy, wz, need, fgeo, igeo, tol, fwork, iwork):
             tolc = tol * L
             ex0, ex1 = min(Ax, Bx) - tol, max(Ax, Bx) + tol
             ey0, ey1 = min(Ay, By) - tol, max(Ay, By) + tol
-            # side of every vertex relative to the line A->B (+1 left, -1 right, 0 on it)
-            for g in range(nu):
-                side[g] = _sgn_tol(dx * (py[g] - Ay) - dy * (px[g] - Ax), tolc)
-            ev_t[0], ev_s[0], ev_k[0] = 0.0, 0, 0
-            ev_t[1], ev_s[1], ev_k[1] = 1.0, 0, 0
+            ev_t[0], ev[0], ev[1] = 0.0, 0, 0
+            ev_t[1], ev[4], ev[5] = 1.0, 0, 0
             n_e = 2
             for j in range(nr):
-                if j == i:
-                    continue
-                if (
-                    abox[4 * j] > ex1
-                    or abox[4 * j + 1] < ex0
-                    or abox[4 * j + 2] > ey1
-                    or abox[4 * j + 3] < ey0
+                if j == i or (
+                    box[4 * j] > ex1 or box[4 * j + 1] < ex0
+                    or box[4 * j + 2] > ey1 or box[4 * j + 3] < ey0
                 ):
                     continue
-                for m in range(rstart[j], rstart[j + 1]):
-                    c, e = rea[m], reb[m]
-                    sc, sd = side[c], side[e]
+                t_lo, t_hi = rstart[j], rstart[j + 1]
+                # side of region j's vertices relative to the line A->B (+1 left)
+                for m in range(t_lo, t_hi):
+                    side[m] = _sgn_tol(dx * (rxy[2 * m + 1] - Ay) - dy * (rxy[2 * m] - Ax), tolc)
+                for sc_ in range(t_lo, t_hi):
+                    sd_ = sc_ + 1 if sc_ + 1 < t_hi else t_lo
+                    sc, sd = side[sc_], side[sd_]
+                    if sc == sd and sc != 0:
+                        continue
+                    Cx, Cy, Dx, Dy = rxy[2 * sc_], rxy[2 * sc_ + 1], rxy[2 * sd_], rxy[2 * sd_ + 1]
                     if sc != sd:
-                        if min(sc, sd) < 0:
-                            Cx, Cy, Dx, Dy = px[c], py[c], px[e], py[e]
+                        if min(sc, sd) < 0:  # C->D crosses the line: winding changes
                             fx, fy = Dx - Cx, Dy - Cy
-                            sa = fx * (Ay - Cy) - fy * (Ax - Cx)
-                            sb = fx * (By - Cy) - fy * (Bx - Cx)
-                            ev_t[n_e] = sa / (sa - sb)
-                            ev_s[n_e] = 1 if sc > sd else -1
-                            ev_k[n_e], ev_c[n_e], ev_d[n_e] = 1, c, e
+                            na = fx * (Ay - Cy) - fy * (Ax - Cx)
+                            nb_ = fx * (By - Cy) - fy * (Bx - Cx)
+                            ev_t[n_e] = na / (na - nb_)
+                            ev[4 * n_e] = 1 if sc > sd else -1
+                            ev[4 * n_e + 1] = 1
+                            ev[4 * n_e + 2], ev[4 * n_e + 3] = rv[sc_], rv[sd_]
                             n_e += 1
-                    elif sc == 0 and j < i and dx * (px[e] - px[c]) + dy * (py[e] - py[c]) > 0.0:
-                        Cx, Cy, Dx, Dy = px[c], py[c], px[e], py[e]
+                    elif j < i and dx * (Dx - Cx) + dy * (Dy - Cy) > 0.0:
+                        # collinear, same direction: keep the lower-numbered region's edge
                         ev_t[n_e] = (dx * (Cx - Ax) + dy * (Cy - Ay)) / dd
-                        ev_s[n_e], ev_k[n_e], ev_c[n_e] = 1, 2, c
+                        ev[4 * n_e], ev[4 * n_e + 1], ev[4 * n_e + 2] = 1, 2, rv[sc_]
                         n_e += 1
                         ev_t[n_e] = (dx * (Dx - Ax) + dy * (Dy - Ay)) / dd
-                        ev_s[n_e], ev_k[n_e], ev_c[n_e] = -1, 2, e
+                        ev[4 * n_e], ev[4 * n_e + 1], ev[4 * n_e + 2] = -1, 2, rv[sd_]
                         n_e += 1
-            if n_e == 2:  # nothing else near this edge: all of it is boundary
-                order[0], order[1] = 0, 1
-            else:  # sort events by (t, sign): insertion sort, lists are short
-                for m in range(n_e):
-                    order[m] = m
-                for m in range(1, n_e):
-                    oo = order[m]
-                    q = m - 1
-                    while q >= 0 and (
-                        ev_t[order[q]] > ev_t[oo]
-                        or (ev_t[order[q]] == ev_t[oo] and ev_s[order[q]] > ev_s[oo])
-                    ):
-                        order[q + 1] = order[q]
-                        q -= 1
-                    order[q + 1] = oo
-            cnt = ev_s[order[0]]
+            # sort the events by (t, sign): insertion sort, the lists are short
+            for m in range(n_e):
+                order[m] = m
+            for m in range(1, n_e):
+                o = order[m]
+                q = m - 1
+                while q >= 0 and (
+                    ev_t[order[q]] > ev_t[o]
+                    or (ev_t[order[q]] == ev_t[o] and ev[4 * order[q]] > ev[4 * o])
+                ):
+                    order[q + 1] = order[q]
+                    q -= 1
+                order[q + 1] = o
+            cnt = ev[4 * order[0]]
             for m in range(1, n_e):
                 o0, o1 = order[m - 1], order[m]
                 s0 = min(max(ev_t[o0], 0.0), 1.0)
@@ -346,20 +387,20 @@ def _core(ux, uy, uz, wx, wy, wz, need, fgeo, igeo, tol, fwork, iwork):
                         mx = dy * e1x - dx * e2x
                         my = dy * e1y - dx * e2y
                         mz = dy * e1z - dx * e2z
-                        Pax, Pay, Paz = uverts[3 * a], uverts[3 * a + 1], uverts[3 * a + 2]
-                        Pbx, Pby, Pbz = uverts[3 * b], uverts[3 * b + 1], uverts[3 * b + 2]
+                        Pax, Pay, Paz = uv[3 * a], uv[3 * a + 1], uv[3 * a + 2]
+                        Pbx, Pby, Pbz = uv[3 * b], uv[3 * b + 1], uv[3 * b + 2]
                         c1x, c1y, c1z = _cross3(Pax, Pay, Paz, mx, my, mz)
                         c2x, c2y, c2z = _cross3(Pbx, Pby, Pbz, mx, my, mz)
                         gx += alpha * c1x + beta * c2x
                         gy += alpha * c1y + beta * c2y
                         gz += alpha * c1z + beta * c2z
                         if need >= _NEED_GDOT:
-                            sd0 = _event_rate(o0, ev_t, ev_k, ev_c, ev_d, a, b, px, py, pxd, pyd)
-                            sd1 = _event_rate(o1, ev_t, ev_k, ev_c, ev_d, a, b, px, py, pxd, pyd)
+                            sd0 = _event_rate(ev_t[o0], ev, o0, a, b, proj)
+                            sd1 = _event_rate(ev_t[o1], ev, o1, a, b, proj)
                             alpha_d = (sd1 - sd0) - (s1 * sd1 - s0 * sd0)
                             beta_d = s1 * sd1 - s0 * sd0
-                            ddx = pxd[b] - pxd[a]
-                            ddy = pyd[b] - pyd[a]
+                            ddx = proj[4 * b + 2] - proj[4 * a + 2]
+                            ddy = proj[4 * b + 3] - proj[4 * a + 3]
                             # rate of the lifted covector, plus m x w from the second-order
                             # motion of the vertices
                             mwx, mwy, mwz = _cross3(mx, my, mz, wx, wy, wz)
@@ -371,7 +412,7 @@ def _core(ux, uy, uz, wx, wy, wz, need, fgeo, igeo, tol, fwork, iwork):
                             hx += alpha_d * c1x + beta_d * c2x + alpha * d1x + beta * d2x
                             hy += alpha_d * c1y + beta_d * c2y + alpha * d1y + beta * d2y
                             hz += alpha_d * c1z + beta_d * c2z + alpha * d1z + beta * d2z
-                cnt += ev_s[o1]
+                cnt += ev[4 * o1]
         if contributes and rpoly[i] >= 0:
             mode |= np.int64(1) << (rpoly[i] % _MODE_BITS)
     out[0] = area
@@ -381,22 +422,21 @@ def _core(ux, uy, uz, wx, wy, wz, need, fgeo, igeo, tol, fwork, iwork):
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def _event_rate(o, ev_t, ev_k, ev_c, ev_d, a, b, px, py, pxd, pyd):
-    """Rate of change of the cut parameter of event ``o`` on edge a->b."""
-    t = ev_t[o]
-    k = ev_k[o]
-    if k == 0 or t < 0.0 or t > 1.0:
+def _event_rate(t, ev, o, a, b, proj):
+    """Rate of change of the cut parameter t of event ``o`` on edge a->b (vertex ids)."""
+    kind = ev[4 * o + 1]
+    if kind == 0 or t < 0.0 or t > 1.0:
         return 0.0  # edge end point, or clamped
-    Ax, Ay, Bx, By = px[a], py[a], px[b], py[b]
-    Adx, Ady, Bdx, Bdy = pxd[a], pyd[a], pxd[b], pyd[b]
+    Ax, Ay, Adx, Ady = proj[4 * a], proj[4 * a + 1], proj[4 * a + 2], proj[4 * a + 3]
+    Bx, By, Bdx, Bdy = proj[4 * b], proj[4 * b + 1], proj[4 * b + 2], proj[4 * b + 3]
     dx, dy = Bx - Ax, By - Ay
     ddx, ddy = Bdx - Adx, Bdy - Ady
-    c = ev_c[o]
-    Cx, Cy, Cdx, Cdy = px[c], py[c], pxd[c], pyd[c]
-    if k == 1:  # crossing with edge C->D: t = cross(C-A, D-C) / cross(B-A, D-C)
-        e = ev_d[o]
-        fx, fy = px[e] - Cx, py[e] - Cy
-        fdx, fdy = pxd[e] - Cdx, pyd[e] - Cdy
+    c = ev[4 * o + 2]
+    Cx, Cy, Cdx, Cdy = proj[4 * c], proj[4 * c + 1], proj[4 * c + 2], proj[4 * c + 3]
+    if kind == 1:  # crossing with edge C->D: t = cross(C-A, D-C) / cross(B-A, D-C)
+        e = ev[4 * o + 3]
+        fx, fy = proj[4 * e] - Cx, proj[4 * e + 1] - Cy
+        fdx, fdy = proj[4 * e + 2] - Cdx, proj[4 * e + 3] - Cdy
         den = dx * fy - dy * fx
         if den == 0.0:
             return 0.0
@@ -409,14 +449,46 @@ def _event_rate(o, ev_t, ev_k, ev_c, ev_d, a, b, px, py, pxd, pyd):
     return (num_d - 2.0 * t * (dx * ddx + dy * ddy)) / dd
 
 
-@njit(cache=True)
-def _eval_one(v, w, need, fgeo, igeo, tol, fwork, iwork):
-    """Normalise v and evaluate into fwork[-8:]; False for a zero or non-finite direction."""
-    n = np.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
+@njit(cache=True, inline="always")
+def _eval_xyz(vx, vy, vz, wx, wy, wz, need, tol, geo, scratch):
+    """Normalise v and evaluate into the scratch's ``out``; False for a bad direction."""
+    n = np.sqrt(vx * vx + vy * vy + vz * vz)
     if not (n > 0.0 and n < np.inf):
         return False
-    _core(v[0] / n, v[1] / n, v[2] / n, w[0], w[1], w[2], need, fgeo, igeo, tol, fwork, iwork)
+    _core(vx / n, vy / n, vz / n, wx, wy, wz, need, tol, geo, scratch)
     return True
+
+
+@njit(cache=True)
+def _eval_one(v, w, need, fgeo, igeo, tol, fwork, iwork):
+    """Evaluate direction v (3,) with body rate w (3,) into fwork[-8:]; False if v is bad.
+
+    The entry point for other compiled kernels (one call per environment step).
+    """
+    geo, scratch = _views(fgeo, igeo, fwork, iwork)
+    return _eval_xyz(v[0], v[1], v[2], w[0], w[1], w[2], need, tol, geo, scratch)
+
+
+@njit(cache=True)
+def _chunk(V, W, lo, hi, need, fgeo, igeo, tol, fwork, iwork, out):
+    """Evaluate rows lo..hi-1 of V (and W); index of the first bad row or -1."""
+    geo, scratch = _views(fgeo, igeo, fwork, iwork)
+    res = scratch[4]
+    has_w = W.shape[0] > 0
+    wx = wy = wz = 0.0
+    bad = -1
+    for r in range(lo, hi):
+        if has_w:
+            wx, wy, wz = W[r, 0], W[r, 1], W[r, 2]
+        if _eval_xyz(V[r, 0], V[r, 1], V[r, 2], wx, wy, wz, need, tol, geo, scratch):
+            for k in range(8):
+                out[r, k] = res[k]
+        else:
+            for k in range(8):
+                out[r, k] = np.nan
+            if bad < 0:
+                bad = r
+    return bad
 
 
 @njit(cache=True, parallel=True)
@@ -428,17 +500,8 @@ def _batch(V, W, need, fgeo, igeo, tol, n_fwork, n_iwork, out):
     for ch in prange(n_chunks):
         fwork = np.zeros(n_fwork)
         iwork = np.zeros(n_iwork, np.int64)
-        res = fwork[n_fwork - 8 :]
-        w_row = np.zeros(3)
-        for r in range((ch * n) // n_chunks, ((ch + 1) * n) // n_chunks):
-            if W.shape[0] > 0:
-                w_row = W[r]
-            if _eval_one(V[r], w_row, need, fgeo, igeo, tol, fwork, iwork):
-                out[r, :] = res
-            else:
-                out[r, :] = np.nan
-                if bad[ch] < 0:
-                    bad[ch] = r
+        lo, hi = (ch * n) // n_chunks, ((ch + 1) * n) // n_chunks
+        bad[ch] = _chunk(V, W, lo, hi, need, fgeo, igeo, tol, fwork, iwork, out)
     for ch in range(n_chunks):
         if bad[ch] >= 0:
             return bad[ch]

@@ -1,0 +1,182 @@
+"""Benchmarks that print figures (``seff-gym bench``): never timed tests.
+
+Every figure is compared with a reference measured in the same run, and the ratio is
+printed.  Timings are the best of several repeats (the machines are shared and noisy).
+
+* S_eff, one direction per call, against a straightforward shapely ``union_all`` of
+  the projected polygons (target ratio >= 200).
+* S_eff batched over 100,000 directions (target >= 2 million evaluations per second).
+* S, G and G' together for one state (target < 10 us), against the paper's
+  finite-difference route (33 evaluations of S_eff per state).
+* Environment step throughput: ``SeffTracking-v0`` against Gymnasium's ``Pendulum-v1``
+  (target ratio >= 1), and the native vector environment from 1 to 1,024 environments
+  (target >= 500,000 env-steps per second at 1,024).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+
+__all__ = ["area_figures", "env_figures", "main", "run"]
+
+
+def _best_time(fn: Callable[[], Any], number: int, repeat: int = 5) -> float:
+    """Best mean seconds per call of ``fn`` over ``repeat`` runs of ``number`` calls."""
+    fn()  # warm up (JIT compilation, caches)
+    best = np.inf
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        for _ in range(number):
+            fn()
+        best = min(best, (time.perf_counter() - t0) / number)
+    return best
+
+
+def _shapely_reference(sat) -> Callable[[np.ndarray], float]:
+    """S_eff by a plain shapely union of all projected polygons (the reference)."""
+    from shapely import union_all
+    from shapely.geometry import Polygon
+
+    polys = [np.asarray(p) for p in sat.polygons]
+
+    def area(u: np.ndarray) -> float:
+        u = u / np.linalg.norm(u)
+        a = np.array([1.0, 0, 0]) if abs(u[0]) < 0.9 else np.array([0, 1.0, 0])
+        e1 = np.cross(u, a)
+        e1 /= np.linalg.norm(e1)
+        e2 = np.cross(u, e1)
+        return union_all([Polygon(np.stack([p @ e1, p @ e2], axis=1)) for p in polys]).area
+
+    return area
+
+
+def area_figures(quick: bool = False) -> list[dict[str, Any]]:
+    """Figures of the S_eff engine on the paper's CubeSat."""
+    from . import paper_cubesat
+    from .attitude import rotation_matrix
+    from .finite_difference import fd_area_derivatives
+
+    sat = paper_cubesat()
+    q = np.array([0.96, 0.14, 0.20, 0.14])
+    q /= np.linalg.norm(q)
+    v_i = np.array([1.0, 0.0, 0.0])
+    v = rotation_matrix(q).T @ v_i
+    w = np.array([0.01, 0.02, -0.03])
+    n_single = 2_000 if quick else 20_000
+    rows: list[dict[str, Any]] = []
+
+    try:
+        ref = _shapely_reference(sat)
+        assert abs(ref(v) - sat.effective_area(v)) < 1e-9
+        t_ref = _best_time(lambda: ref(v), 200 if quick else 2_000)
+    except ImportError:
+        t_ref = float("nan")
+    t_one = _best_time(lambda: sat.effective_area(v), n_single)
+    rows.append(_row("S_eff, one direction per call", t_one * 1e6, "us/call",
+                     "shapely union_all", t_ref * 1e6, t_ref / t_one, ">= 200x"))
+
+    n_batch = 100_000
+    dirs = np.random.default_rng(0).normal(size=(n_batch, 3))
+    t_batch = _best_time(lambda: sat.effective_area(dirs), 1, 3 if quick else 7)
+    rate = n_batch / t_batch
+    rows.append(_row("S_eff, batch of 100,000 directions", rate / 1e6, "M evals/s",
+                     "one-direction calls", 1e-6 / t_one, rate * t_one, ">= 2 M/s"))
+
+    t_der = _best_time(lambda: sat.area_derivatives(v, w), n_single)
+    t_fd = _best_time(lambda: fd_area_derivatives(sat, q, w, v_i), 50 if quick else 500)
+    rows.append(_row("S, G, G' for one state (exact)", t_der * 1e6, "us/call",
+                     "paper's FD route", t_fd * 1e6, t_fd / t_der, "< 10 us"))
+    return rows
+
+
+def env_figures(quick: bool = False) -> list[dict[str, Any]]:
+    """Step throughput of the environments, against Pendulum-v1 in the same process."""
+    import gymnasium as gym
+
+    from . import envs  # noqa: F401  (registers the ids)
+
+    n_steps = 3_000 if quick else 30_000
+
+    def steps_per_second(env_id: str) -> float:
+        env = gym.make(env_id)
+        env.reset(seed=0)
+        action = np.zeros(env.action_space.shape, env.action_space.dtype)
+
+        def run_steps() -> None:
+            for _ in range(n_steps):
+                _, _, term, trunc, _ = env.step(action)
+                if term or trunc:
+                    env.reset()
+
+        t = _best_time(run_steps, 1, 3)
+        env.close()
+        return n_steps / t
+
+    pend = steps_per_second("Pendulum-v1")
+    rows = []
+    for env_id in ("seff_gym/SeffTracking-v0", "seff_gym/SeffSunTracking-v0"):
+        sps = steps_per_second(env_id)
+        rows.append(_row(f"{env_id.split('/')[1]} single-env step", sps / 1e3, "k steps/s",
+                         "Pendulum-v1", pend / 1e3, sps / pend, ">= 1.0x"))
+
+    from .envs.config import EnvConfig
+    from .envs.vector import SeffVectorEnv
+
+    base = None
+    for n in (1, 16, 256, 1024):
+        venv = SeffVectorEnv(n, EnvConfig())
+        venv.reset(seed=0)
+        actions = np.zeros((n, 3), np.float32)
+        reps = max(2, (200_000 if not quick else 20_000) // n // 10)
+        t = _best_time(lambda venv=venv, actions=actions: venv.step(actions), reps, 3)
+        venv.close()
+        rate = n / t
+        base = base or rate
+        rows.append(_row(f"SeffVectorEnv, {n} envs", rate / 1e3, "k env-steps/s",
+                         "1 env", base / 1e3, rate / base, ">= 500 k at 1,024"))
+    return rows
+
+
+def _row(name, value, unit, ref_name, ref_value, ratio, target) -> dict[str, Any]:
+    return {"figure": name, "value": float(value), "unit": unit, "reference": ref_name,
+            "reference_value": float(ref_value), "ratio": float(ratio), "target": target}
+
+
+def _print(rows: list[dict[str, Any]]) -> None:
+    print(f"{'figure':42s} {'value':>10s} {'unit':14s} {'reference':22s} "
+          f"{'ref value':>10s} {'ratio':>9s}  target")
+    for r in rows:
+        print(f"{r['figure']:42s} {r['value']:10.3f} {r['unit']:14s} {r['reference']:22s} "
+              f"{r['reference_value']:10.3f} {r['ratio']:9.2f}  {r['target']}")
+
+
+def run(parts: tuple[str, ...] = ("area", "env"), quick: bool = False) -> list[dict[str, Any]]:
+    """Measure and print the figures of the requested parts."""
+    rows: list[dict[str, Any]] = []
+    if "area" in parts:
+        rows += area_figures(quick)
+    if "env" in parts:
+        rows += env_figures(quick)
+    _print(rows)
+    return rows
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="seff-gym bench", description=__doc__.splitlines()[0])
+    parser.add_argument("--only", choices=("area", "env"), help="run one part only")
+    parser.add_argument("--quick", action="store_true", help="fewer repeats (noisier)")
+    parser.add_argument("--json", metavar="FILE", help="also write the figures as JSON")
+    args = parser.parse_args(argv)
+    parts = (args.only,) if args.only else ("area", "env")
+    rows = run(parts, args.quick)
+    if args.json:
+        from .io import atomic_write_text
+
+        atomic_write_text(args.json, json.dumps(rows, indent=2))
+    return 0

@@ -1,0 +1,1 @@
+"""Training and evaluation of learned agents on seff-gym (Stable-Baselines3)."""

@@ -1,0 +1,93 @@
+"""The ``seff-gym`` command: one entry point, one sub-command per job.
+
+    seff-gym evaluate     score baselines and shipped agents (the project's main job)
+    seff-gym reproduce    re-run the paper's Section 5 and write its figures
+    seff-gym train        train PPO or SAC with Stable-Baselines3
+    seff-gym bench        print the speed figures against their references
+    seff-gym demo         S_eff facts of the paper's CubeSat
+
+Sub-commands import their layer lazily, so ``reproduce``, ``bench`` and ``demo`` work
+without the training extra (torch, Stable-Baselines3).
+"""
+
+from __future__ import annotations
+
+import sys
+from collections.abc import Callable
+
+__all__ = ["main"]
+
+
+def _demo(argv: list[str]) -> int:
+    import argparse
+
+    import numpy as np
+
+    from seff_gym import paper_cubesat
+    from seff_gym.attitude import rotation_matrix
+
+    parser = argparse.ArgumentParser(prog="seff-gym demo")
+    parser.add_argument("--no-bench", action="store_true", help="skip the benchmark figures")
+    args = parser.parse_args(argv)
+    sat = paper_cubesat()
+    q0 = np.array([0.96, 0.14, 0.20, 0.14])
+    q0 /= np.linalg.norm(q0)
+    v0 = rotation_matrix(q0).T @ np.array([1.0, 0.0, 0.0])
+    s_all = sat.effective_area(np.random.default_rng(0).normal(size=(200_000, 3)))
+    print("The paper's CubeSat (SPEC.md): hull 10 x 10 x 15 cm, two 15 x 15 cm panels")
+    print(f"  inertia about the CoM [kg m^2]: diag{tuple(np.round(np.diag(sat.inertia), 5))}")
+    print(f"  S_eff along +z (end face)       : {sat.effective_area([0, 0, 1]) * 1e4:8.2f} cm^2")
+    print(f"  S_eff along +x (panels face-on) : {sat.effective_area([1, 0, 0]) * 1e4:8.2f} cm^2")
+    print(f"  S_eff at [0.986, 0.014, 0.166]  : "
+          f"{sat.effective_area([0.986, 0.014, 0.166]) * 1e4:8.2f} cm^2 (maximum)")
+    print(f"  S_eff at the paper's q0         : {sat.effective_area(v0) * 1e4:8.2f} cm^2")
+    print(f"  G at q0 [m^2/rad]               : {np.array2string(sat.area_jacobian(v0), precision=5)}")
+    print(f"  over 200,000 random directions  : min {s_all.min() * 1e4:.2f}, "
+          f"max {s_all.max() * 1e4:.2f}, mean {s_all.mean() * 1e4:.2f} cm^2")
+    if not args.no_bench:
+        from seff_gym.bench import run
+
+        print()
+        run(("area",))
+    return 0
+
+
+def _lazy(module: str) -> Callable[[list[str]], int]:
+    def run(argv: list[str]) -> int:
+        import importlib
+
+        return importlib.import_module(module).main(argv)
+
+    return run
+
+
+COMMANDS: dict[str, tuple[Callable[[list[str]], int], str]] = {
+    "evaluate": (_lazy("training.evaluate"), "score baselines and shipped agents (main job)"),
+    "reproduce": (_lazy("baselines.reproduce"), "re-run the paper's Section 5"),
+    "train": (_lazy("training.train"), "train PPO or SAC (Stable-Baselines3)"),
+    "bench": (_lazy("seff_gym.bench"), "print speed figures against their references"),
+    "demo": (_demo, "S_eff facts of the paper's CubeSat"),
+}
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if not argv or argv[0] in ("-h", "--help"):
+        print("usage: seff-gym {" + ",".join(COMMANDS) + "} [options]\n")
+        for name, (_, text) in COMMANDS.items():
+            print(f"  {name:10s} {text}")
+        return 0 if argv else 2
+    name, rest = argv[0], argv[1:]
+    if name not in COMMANDS:
+        print(f"seff-gym: unknown command {name!r}; choose from {', '.join(COMMANDS)}",
+              file=sys.stderr)
+        return 2
+    try:
+        return int(COMMANDS[name][0](rest) or 0)
+    except ValueError as exc:  # bad input: a clear message, not a traceback
+        print(f"seff-gym {name}: error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
