@@ -4,3 +4,8 @@ from .geometry import Box, Plate, Satellite, paper_cubesat
 
 __all__ = ["Box", "Plate", "Satellite", "paper_cubesat"]
 __version__ = "0.1.0"
+
+# importing the package registers seff_gym/SeffTracking-v0 and seff_gym/SeffSunTracking-v0
+from .envs import register_envs as _register_envs  # noqa: E402
+
+_register_envs()

@@ -1,0 +1,537 @@
+"""Configuration of the S_eff environments: plain, frozen, validated data.
+
+:class:`EnvConfig` holds everything that defines an environment (satellite, directions,
+actuator limit, integration, episode, reference, initial state, observation and reward);
+:class:`RewardConfig` holds the reward weights. Both validate in ``__post_init__`` and raise
+``ValueError`` naming the offending field. Defaults follow the paper (SPEC.md, "The paper's
+simulations"): ``h = 0.01`` s RK4, 40 s episodes, ``v^i = [1, 0, 0]``,
+``k^i = [0, 1, 1]/sqrt 2``, ``q0 = [0.96, 0.14, 0.20, 0.14]`` normalised, ``w0 = 0``.
+
+The observation layout is fixed (the backstepping baselines decode it); its index map and
+scale constants live here so that other modules can import them:
+
+======  ==========================  ==========================================
+index   content                     scale
+======  ==========================  ==========================================
+0:4     q = [eta, eps] (eta >= 0)   1
+4:7     w (body rate)               :data:`W_SCALE` = 0.1 rad/s
+7       e_e = S_d - S_eff           :data:`AREA_SCALE` = 1e-2 m^2 (100 cm^2)
+8       e_s (Sun error, 0..2)       1 (also present in the tracking env)
+9       S_d                         :data:`AREA_SCALE`
+10      S_d'                        :data:`AREA_RATE_SCALE` = 1e-2 m^2/s
+11      S_d''                       :data:`AREA_ACC_SCALE` = 5e-3 m^2/s^2
+======  ==========================  ==========================================
+
+Indices 9-11 are present only with ``include_reference=True`` (the default).
+:func:`decode_observation` undoes the scaling.
+
+:func:`achievable_area_range` gives a satellite's ``[S_min, S_max]`` (dense sampling of
+directions plus local refinement, cached on the satellite); for the paper's CubeSat it is
+[100, 608.33] cm^2 (SPEC.md).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, fields
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ..geometry import Satellite, paper_cubesat
+from ..references import Reference, SmoothStepReference, SumOfSinusoidsReference
+
+__all__ = [
+    "DEFAULT_TORQUE_LIMIT",
+    "W_SCALE",
+    "AREA_SCALE",
+    "AREA_RATE_SCALE",
+    "AREA_ACC_SCALE",
+    "REFERENCE_DERIVATIVE_BOUND",
+    "OBS_INDEX",
+    "OBS_SCALES",
+    "PAPER_Q0",
+    "REFERENCE_MODES",
+    "INITIAL_STATE_MODES",
+    "RewardConfig",
+    "EnvConfig",
+    "achievable_area_range",
+    "decode_observation",
+]
+
+DEFAULT_TORQUE_LIMIT: float = 5e-3
+"""Per-axis torque limit [N m]. Reaction wheels sold for 3U CubeSats deliver roughly
+1-10 mN m; 5 mN m is a representative 3U-class figure. With the paper's inertia it allows
+angular accelerations of 0.2-0.56 rad/s^2, ample for its 20 s reference (the paper's own
+laws, case 1 and 2, ask for well under 1 mN m once the initial transient is over)."""
+
+W_SCALE: float = 0.1
+"""Body-rate scale of the observation [rad/s]: ``obs[4:7] = w / W_SCALE``."""
+
+AREA_SCALE: float = 1e-2
+"""Area scale of the observation [m^2] (100 cm^2): ``obs[7] = e_e / AREA_SCALE``,
+``obs[9] = S_d / AREA_SCALE``."""
+
+AREA_RATE_SCALE: float = 1e-2
+"""Scale of ``S_d'`` in the observation [m^2/s] (the paper's case 1 peaks at 7.9e-3)."""
+
+AREA_ACC_SCALE: float = 5e-3
+"""Scale of ``S_d''`` in the observation [m^2/s^2] (the paper's case 1 peaks at 2.5e-3)."""
+
+REFERENCE_DERIVATIVE_BOUND: float = 10.0
+"""Box bound of the scaled ``S_d'`` and ``S_d''`` features (values beyond are clipped)."""
+
+OBS_INDEX: dict[str, slice | int] = {
+    "q": slice(0, 4),
+    "w": slice(4, 7),
+    "e_e": 7,
+    "e_s": 8,
+    "S_d": 9,
+    "S_d_dot": 10,
+    "S_d_ddot": 11,
+}
+"""Where each feature sits in the observation vector."""
+
+OBS_SCALES: dict[str, float] = {
+    "q": 1.0,
+    "w": W_SCALE,
+    "e_e": AREA_SCALE,
+    "e_s": 1.0,
+    "S_d": AREA_SCALE,
+    "S_d_dot": AREA_RATE_SCALE,
+    "S_d_ddot": AREA_ACC_SCALE,
+}
+"""SI value = observation feature * scale."""
+
+PAPER_Q0: tuple[float, float, float, float] = tuple(
+    (np.array([0.96, 0.14, 0.20, 0.14]) / np.linalg.norm([0.96, 0.14, 0.20, 0.14])).tolist()
+)
+"""The paper's initial attitude, normalised (SPEC.md, Section 5 of the paper)."""
+
+REFERENCE_MODES: tuple[str, ...] = ("paper", "random", "mixed", "steps")
+"""Accepted string values of ``reference`` (see :class:`EnvConfig`)."""
+
+INITIAL_STATE_MODES: tuple[str, ...] = ("paper", "random")
+"""Accepted string values of ``initial_state`` (see :class:`EnvConfig`)."""
+
+
+def _finite(name: str, value: Any) -> float:
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a real number, got {value!r}") from None
+    if not math.isfinite(v):
+        raise ValueError(f"{name} must be finite, got {value!r}")
+    return v
+
+
+def _positive(name: str, value: Any) -> float:
+    v = _finite(name, value)
+    if v <= 0:
+        raise ValueError(f"{name} must be > 0, got {value!r}")
+    return v
+
+
+def _unit3(name: str, value: Any) -> tuple[float, float, float]:
+    try:
+        arr = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a 3-vector, got {value!r}") from None
+    if arr.shape != (3,) or not np.all(np.isfinite(arr)) or np.linalg.norm(arr) == 0:
+        raise ValueError(f"{name} must be a non-zero finite 3-vector, got {value!r}")
+    return tuple((arr / np.linalg.norm(arr)).tolist())
+
+
+@dataclass(frozen=True)
+class RewardConfig:
+    """Weights of the per-step reward.
+
+    ``r = track_weight / (1 + (e_e / sigma_e)^2) + sun_weight (1 - e_s / 2)
+    - effort_weight |a|^2 / 3``
+
+    with ``a`` the clipped action in [-1, 1]^3 (so ``|a|^2 / 3`` is in [0, 1]). The first two
+    terms are each in [0, 1] and their weights sum to 1, so the reward lies in
+    ``[-effort_weight, 1]`` whatever the reference: returns are comparable across references
+    and the per-step maximum is 1. The reward is positive except for the effort term, so
+    ending an episode early (tumbling, ``info['tumbled']``) forfeits reward.
+
+    The tracking term is a Cauchy (Lorentzian) kernel: 1 at ``e_e = 0``, 1/2 at
+    ``|e_e| = sigma_e``, with heavy tails that keep a gradient towards the reference from
+    anywhere in the satellite's range (0.06 at 4 sigma_e, 0.015 at 8 sigma_e).
+
+    Parameters
+    ----------
+    track_weight : float
+        Weight of the tracking term (>= 0).
+    sun_weight : float
+        Weight of the Sun-pointing term (>= 0; must be 0 unless ``sun_pointing``).
+    effort_weight : float
+        Weight of the effort penalty (>= 0), default 0.01.
+    sigma_e : float
+        Tracking-error width [m^2], default 25e-4 (25 cm^2, 5 % of the paper's range).
+    """
+
+    track_weight: float = 1.0
+    sun_weight: float = 0.0
+    effort_weight: float = 0.01
+    sigma_e: float = 25e-4
+
+    def __post_init__(self) -> None:
+        for name in ("track_weight", "sun_weight", "effort_weight"):
+            v = _finite(name, getattr(self, name))
+            if v < 0:
+                raise ValueError(f"{name} must be >= 0, got {v!r}")
+            object.__setattr__(self, name, v)
+        object.__setattr__(self, "sigma_e", _positive("sigma_e", self.sigma_e))
+        total = self.track_weight + self.sun_weight
+        if abs(total - 1.0) > 1e-9:
+            raise ValueError(
+                f"track_weight + sun_weight must be 1 (the reward is bounded in [0, 1]), "
+                f"got {self.track_weight} + {self.sun_weight} = {total}"
+            )
+
+    @classmethod
+    def tracking(cls) -> RewardConfig:
+        """Default of ``SeffTracking-v0``: tracking only."""
+        return cls(track_weight=1.0, sun_weight=0.0)
+
+    @classmethod
+    def sun_tracking(cls) -> RewardConfig:
+        """Default of ``SeffSunTracking-v0``: 0.7 tracking, 0.3 Sun pointing."""
+        return cls(track_weight=0.7, sun_weight=0.3)
+
+
+def _check_initial_state(name: str, value: Any) -> Any:
+    """Validate an ``initial_state`` value; explicit states become ((4,), (3,)) tuples."""
+    if isinstance(value, str):
+        if value not in INITIAL_STATE_MODES:
+            raise ValueError(f"{name} must be one of {INITIAL_STATE_MODES}, got {value!r}")
+        return value
+    if isinstance(value, dict):
+        unknown = set(value) - {"q", "w"}
+        if unknown or "q" not in value:
+            raise ValueError(f"{name} as a dict needs key 'q' (and optional 'w'), got {value!r}")
+        q, w = value["q"], value.get("w", (0.0, 0.0, 0.0))
+    elif isinstance(value, (tuple, list)) and len(value) == 2:
+        q, w = value
+    else:
+        raise ValueError(
+            f"{name} must be one of {INITIAL_STATE_MODES}, a (q, w) pair or a dict "
+            f"{{'q': ..., 'w': ...}}, got {value!r}"
+        )
+    try:
+        qa = np.asarray(q, dtype=np.float64)
+        wa = np.asarray(w, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name}: q and w must be numeric, got {value!r}") from None
+    if qa.shape != (4,) or not np.all(np.isfinite(qa)) or np.linalg.norm(qa) < 1e-12:
+        raise ValueError(f"{name}: q must be a finite non-zero 4-vector, got {q!r}")
+    if wa.shape != (3,) or not np.all(np.isfinite(wa)):
+        raise ValueError(f"{name}: w must be a finite 3-vector [rad/s], got {w!r}")
+    return (tuple((qa / np.linalg.norm(qa)).tolist()), tuple(wa.tolist()))
+
+
+def _check_reference(name: str, value: Any) -> Any:
+    if isinstance(value, str):
+        if value not in REFERENCE_MODES:
+            raise ValueError(f"{name} must be one of {REFERENCE_MODES}, got {value!r}")
+        return value
+    if isinstance(value, (SumOfSinusoidsReference, SmoothStepReference)):
+        return value
+    if isinstance(value, Reference):
+        raise ValueError(
+            f"{name}: only sinusoid-based references and SmoothStepReference run inside the "
+            f"compiled step, got {type(value).__name__}"
+        )
+    raise ValueError(f"{name} must be one of {REFERENCE_MODES} or a Reference, got {value!r}")
+
+
+@dataclass(frozen=True)
+class EnvConfig:
+    """Everything that defines a :class:`~seff_gym.envs.seff_env.SeffEnv`.
+
+    Parameters
+    ----------
+    sun_pointing : bool
+        False: ``SeffTracking-v0`` (track S_d). True: ``SeffSunTracking-v0`` (track S_d and
+        point the panels at the Sun); changes the paper reference (case 2) and the reward.
+    satellite : None, str, Path or Satellite
+        None: the paper's CubeSat (:func:`~seff_gym.geometry.paper_cubesat`); a path to a
+        YAML/JSON satellite file (:meth:`Satellite.from_file`); or a Satellite. It needs an
+        inertia.
+    panel_normal : 3-vector or None
+        Solar-panel normal in body axes; None uses the satellite's (paper CubeSat: +x_b,
+        the face pointing away from the hull, SPEC.md).
+    velocity_inertial, sun_inertial : 3-vector
+        Flow direction ``v^i`` and Sun direction ``k^i`` (normalised), constant.
+    torque_limit : float
+        Per-axis torque [N m] that the action [-1, 1]^3 is scaled to
+        (:data:`DEFAULT_TORQUE_LIMIT` = 5 mN m).
+    dt : float
+        RK4 step [s] (the paper's h = 0.01 s).
+    control_substeps : int
+        RK4 steps per action (zero-order hold): the control period is
+        ``dt * control_substeps`` (default 10, i.e. 0.1 s for RL; 1 = the paper's 100 Hz).
+    episode_seconds : float
+        Episode length [s] (truncation), the paper's 40 s.
+    reference : str or Reference
+        ``'paper'``: the paper's sinusoid, case 1 ([100, 600] cm^2) for tracking and case 2
+        ([200, 600] cm^2) with ``sun_pointing``; ``'random'``: a
+        :class:`~seff_gym.references.RandomSmoothReference` drawn from the episode's seed;
+        ``'mixed'``: 'paper' with probability ``paper_reference_probability``, else
+        'random'; ``'steps'``: random smoothed steps; or a sinusoid-based reference or
+        :class:`~seff_gym.references.SmoothStepReference` (checked against the range).
+    paper_reference_probability : float
+        Probability of the paper reference under ``'mixed'``.
+    reference_margin : float
+        Fraction of ``S_max - S_min`` kept free at both ends by random references.
+    reference_components, reference_min_frequency, reference_max_frequency
+        Number of sinusoids and their frequency band [Hz] of ``'random'`` references.
+    reference_steps, reference_rise_time
+        Number of transitions and their duration [s] of ``'steps'`` references.
+    initial_state : str, (q, w) or dict
+        ``'paper'``: q0 = [0.96, 0.14, 0.20, 0.14] normalised, w0 = 0; ``'random'``: a
+        uniformly random attitude and rates uniform in ``[-initial_rate, initial_rate]``
+        per axis; or an explicit ``(q, w)`` / ``{'q': q, 'w': w}``.
+    initial_rate : float
+        Bound of the random initial rates [rad/s].
+    include_reference : bool
+        Append ``S_d``, ``S_d'``, ``S_d''`` (scaled) to the observation (default True; the
+        trained agents use it: without it the policy cannot anticipate the reference and the
+        problem is not Markov).
+    max_rate : float
+        Tumble bound on ``|w|`` [rad/s]; exceeding it terminates the episode with
+        ``info['tumbled'] = True``.
+    reward : RewardConfig, dict or None
+        Reward weights; None: :meth:`RewardConfig.tracking` or
+        :meth:`RewardConfig.sun_tracking` according to ``sun_pointing``.
+    """
+
+    sun_pointing: bool = False
+    satellite: Satellite | str | Path | None = None
+    panel_normal: tuple[float, float, float] | None = None
+    velocity_inertial: tuple[float, float, float] = (1.0, 0.0, 0.0)
+    sun_inertial: tuple[float, float, float] = (0.0, 1.0 / math.sqrt(2.0), 1.0 / math.sqrt(2.0))
+    torque_limit: float = DEFAULT_TORQUE_LIMIT
+    dt: float = 0.01
+    control_substeps: int = 10
+    episode_seconds: float = 40.0
+    reference: Any = "paper"
+    paper_reference_probability: float = 0.5
+    reference_margin: float = 0.05
+    reference_components: int = 3
+    reference_min_frequency: float = 0.01
+    reference_max_frequency: float = 0.1
+    reference_steps: int = 3
+    reference_rise_time: float = 4.0
+    initial_state: Any = "paper"
+    initial_rate: float = 0.02
+    include_reference: bool = True
+    max_rate: float = 1.0
+    reward: RewardConfig | None = None
+    _satellite_cache: list = field(default_factory=list, init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        set_ = object.__setattr__
+        for name in ("sun_pointing", "include_reference"):
+            if not isinstance(getattr(self, name), (bool, np.bool_)):
+                raise ValueError(f"{name} must be a bool, got {getattr(self, name)!r}")
+            set_(self, name, bool(getattr(self, name)))
+        sat = self.satellite
+        if sat is not None and not isinstance(sat, (Satellite, str, Path)):
+            raise ValueError(f"satellite must be None, a path or a Satellite, got {sat!r}")
+        if self.panel_normal is not None:
+            set_(self, "panel_normal", _unit3("panel_normal", self.panel_normal))
+        set_(self, "velocity_inertial", _unit3("velocity_inertial", self.velocity_inertial))
+        set_(self, "sun_inertial", _unit3("sun_inertial", self.sun_inertial))
+        for name in (
+            "torque_limit",
+            "dt",
+            "episode_seconds",
+            "reference_max_frequency",
+            "reference_rise_time",
+            "max_rate",
+        ):
+            set_(self, name, _positive(name, getattr(self, name)))
+        for name in ("control_substeps", "reference_components", "reference_steps"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or int(v) != v or v < 1:
+                raise ValueError(f"{name} must be a positive integer, got {v!r}")
+            set_(self, name, int(v))
+        p = _finite("paper_reference_probability", self.paper_reference_probability)
+        if not 0.0 <= p <= 1.0:
+            raise ValueError(f"paper_reference_probability must be in [0, 1], got {p!r}")
+        set_(self, "paper_reference_probability", p)
+        m = _finite("reference_margin", self.reference_margin)
+        if not 0.0 <= m < 0.5:
+            raise ValueError(f"reference_margin must be in [0, 0.5), got {m!r}")
+        set_(self, "reference_margin", m)
+        fmin = _finite("reference_min_frequency", self.reference_min_frequency)
+        if not 0.0 <= fmin <= self.reference_max_frequency:
+            raise ValueError(
+                f"reference_min_frequency must be in [0, reference_max_frequency], got {fmin!r}"
+            )
+        set_(self, "reference_min_frequency", fmin)
+        ir = _finite("initial_rate", self.initial_rate)
+        if ir < 0:
+            raise ValueError(f"initial_rate must be >= 0, got {ir!r}")
+        set_(self, "initial_rate", ir)
+        if ir >= self.max_rate / math.sqrt(3.0):
+            raise ValueError(
+                f"initial_rate must be below max_rate/sqrt(3) = {self.max_rate / math.sqrt(3):.4g}"
+                f" rad/s so that random starts do not tumble, got {ir!r}"
+            )
+        set_(self, "reference", _check_reference("reference", self.reference))
+        set_(self, "initial_state", _check_initial_state("initial_state", self.initial_state))
+        if (
+            not isinstance(self.initial_state, str)
+            and np.linalg.norm(self.initial_state[1]) > self.max_rate
+        ):
+            raise ValueError("initial_state: |w| must not exceed max_rate")
+        segment = self.episode_seconds / (self.reference_steps + 1)
+        if segment <= self.reference_rise_time:
+            raise ValueError(
+                f"reference_rise_time must be shorter than episode_seconds / (reference_steps "
+                f"+ 1) = {segment:.4g} s, got {self.reference_rise_time!r}"
+            )
+        if self.control_period > self.episode_seconds:
+            raise ValueError("episode_seconds must be at least one control period")
+        rew = self.reward
+        if isinstance(rew, dict):
+            try:
+                rew = RewardConfig(**rew)
+            except TypeError as exc:
+                raise ValueError(f"reward: {exc}") from None
+        if rew is not None and not isinstance(rew, RewardConfig):
+            raise ValueError(f"reward must be None, a dict or a RewardConfig, got {rew!r}")
+        if rew is not None and not self.sun_pointing and rew.sun_weight > 0:
+            raise ValueError("reward.sun_weight must be 0 when sun_pointing is False")
+        set_(self, "reward", rew)
+
+    # ------------------------------------------------------------------ derived values
+    @property
+    def control_period(self) -> float:
+        """Time between actions [s]: ``dt * control_substeps``."""
+        return self.dt * self.control_substeps
+
+    @property
+    def max_episode_steps(self) -> int:
+        """Actions per episode: ``ceil(episode_seconds / control_period)``."""
+        return int(math.ceil(self.episode_seconds / self.control_period - 1e-9))
+
+    @property
+    def obs_dim(self) -> int:
+        """Length of the observation: 12 with reference features, else 9."""
+        return 12 if self.include_reference else 9
+
+    @property
+    def reward_config(self) -> RewardConfig:
+        """``reward``, or the default of the variant selected by ``sun_pointing``."""
+        if self.reward is not None:
+            return self.reward
+        return RewardConfig.sun_tracking() if self.sun_pointing else RewardConfig.tracking()
+
+    @property
+    def paper_case(self) -> int:
+        """The paper's reference case of this variant: 2 with Sun pointing, else 1."""
+        return 2 if self.sun_pointing else 1
+
+    def build_satellite(self) -> Satellite:
+        """The satellite, loaded once per config (file) and checked to have an inertia."""
+        if not self._satellite_cache:
+            sat = self.satellite
+            if sat is None:
+                sat = paper_cubesat()
+            elif not isinstance(sat, Satellite):
+                try:
+                    sat = Satellite.from_file(sat)
+                except (OSError, KeyError, TypeError) as exc:
+                    raise ValueError(f"satellite: cannot load {self.satellite!r}: {exc}") from exc
+            sat.require_inertia()
+            self._satellite_cache.append(sat)
+        return self._satellite_cache[0]
+
+    def panel_normal_body(self) -> tuple[float, float, float]:
+        """``panel_normal`` or, when None, the satellite's."""
+        if self.panel_normal is not None:
+            return self.panel_normal
+        return tuple(self.build_satellite().panel_normal.tolist())
+
+    @classmethod
+    def field_names(cls) -> tuple[str, ...]:
+        """Names accepted as keyword overrides (``gym.make(id, torque_limit=...)``)."""
+        return tuple(f.name for f in fields(cls) if f.init)
+
+
+# --------------------------------------------------------------------------- area range
+def _fibonacci_hemisphere(n: int) -> NDArray[np.float64]:
+    k = np.arange(n) + 0.5
+    z = k / n  # z in (0, 1): S(u) = S(-u), a hemisphere suffices
+    r = np.sqrt(1.0 - z * z)
+    phi = k * math.pi * (3.0 - math.sqrt(5.0))
+    return np.column_stack([r * np.cos(phi), r * np.sin(phi), z])
+
+
+def _refine(sat: Satellite, u: NDArray[np.float64], sign: float) -> tuple[float, np.ndarray]:
+    """Pattern search on the sphere for an extremum of ``sign * S`` starting at ``u``."""
+    best = sign * sat.effective_area(u)
+    step = 0.02
+    angles = np.linspace(0.0, 2.0 * math.pi, 8, endpoint=False)
+    while step > 1e-9:
+        a = np.cross(u, [1.0, 0.0, 0.0] if abs(u[0]) < 0.9 else [0.0, 1.0, 0.0])
+        a /= np.linalg.norm(a)
+        b = np.cross(u, a)
+        cand = u + step * (np.cos(angles)[:, None] * a + np.sin(angles)[:, None] * b)
+        cand /= np.linalg.norm(cand, axis=1, keepdims=True)
+        vals = sign * sat.effective_area(cand)
+        i = int(np.argmax(vals))
+        if vals[i] > best:
+            best, u = float(vals[i]), cand[i]
+        else:
+            step *= 0.5
+    return sign * best, u
+
+
+def achievable_area_range(sat: Satellite, n_directions: int = 20000) -> tuple[float, float]:
+    """``(S_min, S_max)`` [m^2] of a satellite over all flow directions.
+
+    Evaluates S_eff on ``n_directions`` Fibonacci-lattice directions of a hemisphere
+    (S(u) = S(-u)) plus the body axes and every polygon normal, then refines the best
+    candidates by a shrinking pattern search on the sphere. The result is cached on the
+    satellite. Paper CubeSat: (1.000e-2, 6.0833e-2) m^2, i.e. 100 and 608.33 cm^2.
+    """
+    cache = sat.__dict__.get("_seff_range")
+    if cache is not None:
+        return cache
+    dirs = [_fibonacci_hemisphere(n_directions), np.eye(3)]
+    normals = []
+    for poly in sat.polygons:
+        n = np.cross(poly[1] - poly[0], poly[2] - poly[0])
+        if np.linalg.norm(n) > 0:
+            normals.append(n / np.linalg.norm(n))
+    if normals:
+        dirs.append(np.array(normals))
+    u = np.concatenate(dirs)
+    s = sat.effective_area(u)
+    result = []
+    for sign in (-1.0, 1.0):
+        order = np.argsort(sign * s)[::-1][:6]
+        vals = [_refine(sat, u[i].copy(), sign)[0] for i in order]
+        result.append(min(vals) if sign < 0 else max(vals))
+    out = (float(result[0]), float(result[1]))
+    object.__setattr__(sat, "_seff_range", out)
+    return out
+
+
+def decode_observation(obs: ArrayLike) -> dict[str, Any]:
+    """Undo the observation scaling: q, w [rad/s], e_e [m^2], e_s, and S_d [m^2],
+    S_d' [m^2/s], S_d'' [m^2/s^2] when present. Works on (obs_dim,) or (N, obs_dim)."""
+    o = np.asarray(obs, dtype=np.float64)
+    out: dict[str, Any] = {}
+    for key, idx in OBS_INDEX.items():
+        if isinstance(idx, int) and idx >= o.shape[-1]:
+            continue
+        out[key] = o[..., idx] * OBS_SCALES[key]
+    return out

@@ -1,0 +1,272 @@
+"""The S_eff tracking environments (``seff_gym/SeffTracking-v0``, ``SeffSunTracking-v0``).
+
+One parametrised :class:`SeffEnv` serves both ids; :class:`~seff_gym.envs.config.EnvConfig`
+selects the variant. The physics of a step runs in one compiled kernel
+(:mod:`seff_gym.envs.kernel`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Callable
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+from numpy.typing import NDArray
+
+from ..area import packed
+from ..geometry import Satellite
+from ..references import Reference
+from . import kernel as K
+from .config import EnvConfig, achievable_area_range
+from .episode import check_reset_options, draw_reference, sample_initial_state
+
+__all__ = ["SeffEnv", "make_config"]
+
+
+def make_config(config: EnvConfig | None, overrides: dict[str, Any]) -> EnvConfig:
+    """``config`` (default ``EnvConfig()``) with keyword ``overrides`` of its fields."""
+    config = EnvConfig() if config is None else config
+    if not isinstance(config, EnvConfig):
+        raise ValueError(f"config must be an EnvConfig or None, got {config!r}")
+    if overrides:
+        unknown = set(overrides) - set(EnvConfig.field_names())
+        if unknown:
+            raise ValueError(
+                f"unknown EnvConfig field(s) {sorted(unknown)}; see EnvConfig.field_names()"
+            )
+        config = dataclasses.replace(config, **overrides)
+    return config
+
+
+class SeffEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
+    """Steer a CubeSat's attitude so that its drag area ``S_eff`` tracks a reference.
+
+    The satellite (default: the paper's 3U-like CubeSat with two panels, SPEC.md) flies
+    through a flow of constant inertial direction ``v^i``; its attitude follows
+    ``I w' - S(I w) w = tau``, ``q' = T(q) w`` (RK4, ``dt`` = 0.01 s, ``control_substeps``
+    steps per action with the torque held). The agent commands body torques. In
+    ``SeffSunTracking-v0`` it must also turn the solar panels (normal ``n^b``) towards the
+    Sun ``k^i`` within the freedom left by the area (rotation about the flow).
+
+    **Observation** ``Box(float32, (12,))`` (``(9,)`` with ``include_reference=False``),
+    finite bounds, layout fixed (``seff_gym.envs.config.OBS_INDEX``/``OBS_SCALES``):
+
+    =====  ================================  ===========================================
+    index  feature                           scaling
+    =====  ================================  ===========================================
+    0:4    q = [eta, eps1, eps2, eps3]       unit quaternion, sign chosen so eta >= 0
+    4:7    w, body rate in {b}               / W_SCALE (0.1 rad/s)
+    7      e_e = S_d - S_eff                 / AREA_SCALE (1e-2 m^2 = 100 cm^2)
+    8      e_s = 1 - k_perp . n_perp         none, in [0, 2] (also in the tracking env)
+    9      S_d                               / AREA_SCALE
+    10     S_d'                              / AREA_RATE_SCALE (1e-2 m^2/s)
+    11     S_d''                             / AREA_ACC_SCALE (5e-3 m^2/s^2)
+    =====  ================================  ===========================================
+
+    Features are clipped into the Box (``w`` beyond ``max_rate`` only happens on the
+    terminal step).
+
+    **Action** ``Box(float32, [-1, 1]^3)``: body torque ``tau = a * torque_limit`` (default
+    5 mN m per axis). Out-of-range components are clipped (``info['saturated']`` counts
+    them); NaN or inf raises ``ValueError``.
+
+    **Reward** (:class:`~seff_gym.envs.config.RewardConfig`):
+    ``track_weight / (1 + (e_e / sigma_e)^2) + sun_weight (1 - e_s / 2)
+    - effort_weight |a|^2 / 3``, with ``sigma_e`` = 25 cm^2, weights 1/0 (tracking) or
+    0.7/0.3 (Sun), effort 0.01. At most 1 per step.
+
+    **Episode**: starts from the paper's state (or a random one), ends by truncation after
+    ``episode_seconds`` (40 s = 400 steps at the default 0.1 s control period), or by
+    termination when ``|w| > max_rate`` (``info['tumbled'] = True``).
+
+    **info**: ``S_eff``, ``S_d``, ``e_e`` [m^2]; ``e_s``; ``sun_projection`` (``n^b . k^b``);
+    ``torque`` (applied, after clipping, (3,) N m); ``mode`` (face-visibility mode id,
+    :func:`seff_gym.area.visibility_mode`); ``saturated`` (clipped components, 0-3);
+    ``tumbled``; ``t`` [s].
+
+    **Reset options**: ``{'initial_state': 'paper' | 'random' | (q, w),
+    'reference': 'paper' | 'random' | 'mixed' | 'steps' | Reference}`` override the config
+    for that episode; other keys or values raise ``ValueError``.
+
+    Parameters
+    ----------
+    config : EnvConfig, optional
+        Configuration (default ``EnvConfig()``: tracking, paper case 1).
+    render_mode : {None, 'rgb_array', 'human'}
+        Rendering (:mod:`seff_gym.rendering`).
+    **overrides
+        Fields of :class:`EnvConfig` to replace, e.g. ``gym.make(id, torque_limit=1e-3)``.
+    """
+
+    metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 10}
+
+    def __init__(
+        self, config: EnvConfig | None = None, render_mode: str | None = None, **overrides: Any
+    ) -> None:
+        self.config = make_config(config, overrides)
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(
+                f"render_mode must be None or one of {self.metadata['render_modes']}, "
+                f"got {render_mode!r}"
+            )
+        self.render_mode = render_mode
+        cfg = self.config
+        self.metadata = {**self.metadata, "render_fps": max(1, round(1.0 / cfg.control_period))}
+        self.satellite: Satellite = cfg.build_satellite()
+        self.area_range: tuple[float, float] = achievable_area_range(self.satellite)
+        fgeo, igeo, tol, fwork, iwork = packed(self.satellite)
+        self._fgeo, self._igeo = fgeo, igeo
+        self._fwork = np.zeros(fwork.shape[0])
+        self._iwork = np.zeros(iwork.shape[0], np.int64)
+        self._par = K.pack_parameters(cfg, self.satellite.require_inertia(), tol, *self.area_range)
+        low, high = K.observation_bounds(cfg, *self.area_range)
+        self.observation_space = spaces.Box(
+            low.astype(np.float32), high.astype(np.float32), dtype=np.float32
+        )
+        self.action_space = spaces.Box(-1.0, 1.0, shape=(3,), dtype=np.float32)
+
+        self._state = np.zeros(K.STATE_SIZE)
+        self._obs = np.zeros(cfg.obs_dim, np.float32)
+        self._out = np.zeros(K.OUT_SIZE)
+        self._buf = np.zeros(18)
+        self._hist = np.zeros((3, cfg.max_episode_steps + 1))
+        self._renderer: Any = None
+        self._warned_time_limit = False
+        # a valid state before the first reset: the paper's start, no randomness drawn
+        q0, w0 = sample_initial_state(None, cfg, "paper")  # type: ignore[arg-type]
+        self._begin(q0, w0, *draw_reference(None, cfg, self.area_range, "paper"))
+
+    # ------------------------------------------------------------------ properties
+    @property
+    def reference(self) -> Reference:
+        """The current episode's reference ``S_d(t)``."""
+        if self._reference is None:
+            self._reference = self._build_reference()
+        return self._reference
+
+    @property
+    def state(self) -> tuple[NDArray[np.float64], NDArray[np.float64], float]:
+        """Copies of the true state ``(q, w, t)`` (q as integrated, not sign-canonicalised)."""
+        s = self._state
+        return s[K.S_Q : K.S_Q + 4].copy(), s[K.S_W : K.S_W + 3].copy(), float(s[K.S_T])
+
+    # ------------------------------------------------------------------ gymnasium API
+    def _begin(
+        self,
+        q0: NDArray[np.float64],
+        w0: NDArray[np.float64],
+        packed_ref: NDArray[np.float64],
+        build_ref: Callable[[], Reference],
+    ) -> None:
+        self._ref = packed_ref
+        self._build_reference = build_ref
+        self._reference: Reference | None = None
+        s = self._state
+        s[K.S_Q : K.S_Q + 4] = q0
+        s[K.S_W : K.S_W + 3] = w0
+        s[K.S_T] = 0.0
+        s[K.S_K] = 0.0
+        self._out[:] = 0.0
+        K.observe_kernel(s, self._par, self._ref, self._fgeo, self._igeo, self._fwork,
+                         self._iwork, self._buf, self._obs, self._out)  # fmt: skip
+        self._hist[:, 0] = self._out[K.O_T], self._out[K.O_SEFF], self._out[K.O_SD]
+
+    def _info(self) -> dict[str, Any]:
+        return self._info_reward_truncated()[0]
+
+    def _info_reward_truncated(self) -> tuple[dict[str, Any], float, bool]:
+        o = self._out.tolist()
+        info = {
+            "S_eff": o[K.O_SEFF],
+            "S_d": o[K.O_SD],
+            "e_e": o[K.O_EE],
+            "e_s": o[K.O_ES],
+            "sun_projection": o[K.O_SUNPROJ],
+            "torque": self._out[K.O_TAU : K.O_TAU + 3].copy(),
+            "mode": int(o[K.O_MODE]),
+            "saturated": int(o[K.O_SAT]),
+            "tumbled": o[K.O_TUMBLED] > 0.0,
+            "t": o[K.O_T],
+        }
+        return info, o[K.O_REWARD], o[K.O_TRUNC] > 0.0
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[NDArray[np.float32], dict[str, Any]]:
+        """Start an episode; ``options`` may override ``initial_state`` and ``reference``."""
+        super().reset(seed=seed)
+        opts = check_reset_options(options)
+        if not self._warned_time_limit:
+            self._warned_time_limit = True
+            limit = None if self.spec is None else self.spec.max_episode_steps
+            if limit is not None and limit != self.config.max_episode_steps:
+                gym.logger.warn(
+                    f"TimeLimit max_episode_steps={limit} differs from the env's own "
+                    f"{self.config.max_episode_steps} steps (episode_seconds / control "
+                    "period); pass max_episode_steps to gym.make to match."
+                )
+        ref = draw_reference(self.np_random, self.config, self.area_range, opts.get("reference"))
+        q0, w0 = sample_initial_state(self.np_random, self.config, opts.get("initial_state"))
+        self._begin(q0, w0, *ref)
+        if self.render_mode == "human":
+            self.render()
+        return self._obs.copy(), self._info()
+
+    def step(
+        self, action: NDArray[np.float32]
+    ) -> tuple[NDArray[np.float32], float, bool, bool, dict[str, Any]]:
+        """Apply ``torque_limit * clip(action)`` for one control period."""
+        a = np.asarray(action, dtype=np.float64)
+        if a.shape != (3,):
+            if a.size != 3:
+                raise ValueError(f"action must have shape (3,), got {a.shape}")
+            a = a.reshape(3)
+        if not K.step_kernel(self._state, a, self._par, self._ref, self._fgeo, self._igeo,
+                             self._fwork, self._iwork, self._buf, self._obs, self._out,
+                             self._hist):  # fmt: skip
+            raise ValueError(f"action must be finite, got {action!r}")
+        info, reward, truncated = self._info_reward_truncated()
+        if self.render_mode == "human":
+            self.render()
+        return self._obs.copy(), reward, info["tumbled"], truncated, info
+
+    def render(self) -> NDArray[np.uint8] | None:
+        """An RGB frame (``'rgb_array'``) or a window update (``'human'``)."""
+        if self.render_mode is None:
+            gym.logger.warn(
+                "render() called without a render_mode; use gym.make(id, render_mode='rgb_array')"
+            )
+            return None
+        from ..rendering import Renderer  # lazy: matplotlib only when rendering
+
+        if self._renderer is None:
+            self._renderer = Renderer()
+        k = min(int(self._state[K.S_K]), self._hist.shape[1] - 1)
+        h = self._hist[:, : k + 1]
+        frame = self._renderer.render(
+            self.satellite,
+            self._state[K.S_Q : K.S_Q + 4].copy(),
+            np.asarray(self.config.velocity_inertial),
+            np.asarray(self.config.sun_inertial),
+            h[0].copy(),
+            h[1].copy(),
+            h[2].copy(),
+        )
+        if self.render_mode == "human":
+            self._renderer.show(frame)
+            return None
+        return frame
+
+    def close(self) -> None:
+        """Release the renderer (if any)."""
+        if self._renderer is not None and hasattr(self._renderer, "close"):
+            self._renderer.close()
+        self._renderer = None
+
+    def __getstate__(self) -> dict[str, Any]:
+        state = self.__dict__.copy()
+        state["_renderer"] = None  # windows and figures do not pickle
+        return state
