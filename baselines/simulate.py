@@ -135,7 +135,7 @@ def simulate_closed_loop(
             q, w = rk4_step(q, w, app, inertia, inertia_inv, h)
     v_body = np.array([body_vector(qk, vi) for qk in out_q])
     k_body = np.array([body_vector(qk, ki) for qk in out_q])
-    e_s = np.array([sun_error(vb, kb, nb) for vb, kb in zip(v_body, k_body)])
+    e_s = np.array([sun_error(vb, kb, nb) for vb, kb in zip(v_body, k_body, strict=True)])
     proj = np.array([sun_projection(nb, kb) for kb in k_body])
     mode = np.array([satellite.visibility_mode(vb) for vb in v_body], dtype=np.int64)
     return ClosedLoopTrajectory(

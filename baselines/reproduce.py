@@ -1,0 +1,362 @@
+"""Re-run the paper's Section 5 and write its Figures 2-4 and a metrics table.
+
+Set-up (paper Table 1, SPEC.md "The paper's simulations"): the paper's CubeSat,
+``q0 = [0.96, 0.14, 0.20, 0.14]`` normalised, ``w0 = 0``, ``v^i = [1, 0, 0]``,
+``k^i = [0, 1, 1]/sqrt 2``, panel normal +x_b, RK4 with ``h = 0.01`` s, torque recomputed
+every step, 40 s, ``S_d(t) = mid + amp cos(2 pi t / 20)``.
+
+* Case 1: tracking law (:class:`~baselines.backstepping.BacksteppingTracking`),
+  ``S_d`` in [100, 600] cm^2, ``k_e = 1e-6``, ``K_z = 0.05 I3``.
+* Case 2: tracking + Sun law (:class:`~baselines.backstepping.BacksteppingSunTracking`,
+  the paper's ``H``), ``S_d`` in [200, 600] cm^2, ``k_e = 1e-6``, ``k_s = 0.1``,
+  ``K_z = 0.03 I3``.
+
+Each case runs with both derivative routes (``exact``, ``finite_difference``) and both
+with the paper's unlimited torque and with the environment's default limit (5 mN m per
+axis, clipped); case 2 also runs the exact-Jacobian Sun variant (``sunJ-exact``).
+Outputs in ``--out`` (written atomically: temporary file in the same directory, then
+``os.replace``):
+
+* ``fig2.png``: ``S_eff`` over the extrinsic Euler angles ``theta`` (about y) and ``psi``
+  (about z), i.e. ``S_eff(R(q)^T v^i)`` with ``q = quat_from_euler_zyx(0, theta, psi)``,
+  with the case-2 trajectory (headline run) on it, coloured by time (blue ``t = 0`` to
+  red ``t = 40`` s).
+* ``fig3.png`` / ``fig4.png``: case 1 / case 2, ``S_eff`` against ``S_d``, torques and
+  rates (and, case 2, the Sun projection ``n^b . k^b``); left column the paper's unlimited
+  torque, right column the 5 mN m limit.
+* ``metrics.json``: ``metrics["case1"]`` and ``metrics["case2"]`` hold the headline run's
+  metrics (exact derivatives, unlimited torque) at top level, plus ``"variants"``:
+  ``{name: {...metrics, "derivatives", "torque_limit_Nm", ...}}`` for every run, names
+  ``"<route>-<unlimited|limited>"`` (and ``"sunJ-exact-..."``). Metric keys are those of
+  :func:`seff_gym.metrics.trajectory_metrics` plus a few extras (see
+  :func:`run_metrics`). ``saturation_fraction`` is always relative to the 5 mN m limit:
+  for unlimited runs it is the fraction of samples where the paper's law asks for more.
+
+All variants of both cases take about 10-20 s on one core.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import tempfile
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+
+from seff_gym.attitude import direction_from_euler_yz, euler_yz_from_direction
+from seff_gym.geometry import Satellite, paper_cubesat
+from seff_gym.metrics import trajectory_metrics
+from seff_gym.references import paper_reference
+
+from .backstepping import DEFAULT_TORQUE_LIMIT, BacksteppingSunTracking, BacksteppingTracking
+from .simulate import ClosedLoopTrajectory, simulate_closed_loop
+
+__all__ = ["PAPER_Q0", "Variant", "variants", "run_metrics", "run", "main"]
+
+PAPER_Q0 = np.array([0.96, 0.14, 0.20, 0.14]) / np.linalg.norm([0.96, 0.14, 0.20, 0.14])
+V_INERTIAL = (1.0, 0.0, 0.0)
+K_INERTIAL = (0.0, 2**-0.5, 2**-0.5)
+CM2 = 1e4
+#: The environment's tumble bound on |w| [rad/s] (seff_gym.envs.config.EnvConfig.max_rate).
+ENV_MAX_RATE = 1.0
+#: Headline run of each case.
+HEADLINE = "exact-unlimited"
+
+
+@dataclass(frozen=True)
+class Variant:
+    """One closed-loop run of a case."""
+
+    name: str
+    derivatives: str
+    torque_limit: float | None
+    sun_jacobian: str = "paper"
+
+
+def variants(case: int, routes: tuple[str, ...] = ("exact", "finite_difference")) -> list[Variant]:
+    """Runs of ``case``: every route, unlimited and limited (+ exact-J Sun law in case 2)."""
+    out = []
+    for route in routes:
+        for tag, lim in (("unlimited", None), ("limited", DEFAULT_TORQUE_LIMIT)):
+            out.append(Variant(f"{route}-{tag}", route, lim))
+    if case == 2 and "exact" in routes:
+        for tag, lim in (("unlimited", None), ("limited", DEFAULT_TORQUE_LIMIT)):
+            out.append(Variant(f"sunJ-exact-{tag}", "exact", lim, "exact"))
+    return out
+
+
+def _controller(case: int, v: Variant, sat: Satellite) -> Any:
+    if case == 1:
+        return BacksteppingTracking(
+            satellite=sat, velocity_inertial=V_INERTIAL, derivatives=v.derivatives
+        )
+    return BacksteppingSunTracking(
+        satellite=sat, velocity_inertial=V_INERTIAL, sun_inertial=K_INERTIAL,
+        derivatives=v.derivatives, sun_jacobian=v.sun_jacobian,
+    )  # fmt: skip
+
+
+def run_metrics(tr: ClosedLoopTrajectory, case: int) -> dict[str, float]:
+    """Metrics of one run.
+
+    :func:`seff_gym.metrics.trajectory_metrics` on the applied torque (``rms_e_s`` and
+    ``mean_sun_projection`` for both cases, informative in case 2), with
+    ``torque_limit`` = 5 mN m, plus:
+
+    * ``max_abs_torque_cmd_Nm``: largest commanded torque component;
+    * ``max_abs_torque_after_5s_Nm``: the same after the initial transient (t >= 5 s);
+    * ``max_abs_rate_rad_s`` and ``tumbles`` (``|w|`` ever above the env's 1 rad/s);
+    * ``rms_e_e_cm2_sd_below_200`` / ``..._above_200``: RMS area error where
+      ``S_d < 200`` cm^2 and where ``S_d >= 200`` cm^2 (the paper's case-1 claim);
+    * ``final_abs_e_e_cm2``.
+    """
+    m = trajectory_metrics(
+        tr.t, tr.e_e, tr.tau, e_s=tr.e_s, sun_projection=tr.sun_projection, mode=tr.mode,
+        torque_limit=DEFAULT_TORQUE_LIMIT,
+    )  # fmt: skip
+    if tr.torque_limit is None:
+        m["saturation_fraction"] = float(
+            np.mean(np.any(np.abs(tr.tau_cmd) >= DEFAULT_TORQUE_LIMIT, axis=1))
+        )
+    ee = tr.e_e * CM2
+    low = tr.s_d * CM2 < 200.0
+    rate = np.linalg.norm(tr.w, axis=1)
+    late = tr.t >= 5.0
+    m.update(
+        max_abs_torque_cmd_Nm=float(np.max(np.abs(tr.tau_cmd))),
+        max_abs_torque_after_5s_Nm=float(np.max(np.abs(tr.tau_cmd[late]))) if late.any() else None,
+        max_abs_rate_rad_s=float(np.max(np.abs(tr.w))),
+        tumbles=bool(np.any(rate > ENV_MAX_RATE)),
+        rms_e_e_cm2_sd_below_200=float(np.sqrt(np.mean(ee[low] ** 2))) if low.any() else None,
+        rms_e_e_cm2_sd_above_200=float(np.sqrt(np.mean(ee[~low] ** 2))),
+        final_abs_e_e_cm2=float(abs(ee[-1])),
+    )
+    return m
+
+
+def run(
+    cases: tuple[int, ...] = (1, 2),
+    routes: tuple[str, ...] = ("exact", "finite_difference"),
+    t_final: float = 40.0,
+    h: float = 0.01,
+    log: Callable[[str], None] | None = None,
+) -> tuple[dict[str, Any], dict[int, dict[str, ClosedLoopTrajectory]]]:
+    """Simulate all variants; return ``(metrics, {case: {variant: trajectory}})``."""
+    sat = paper_cubesat()
+    metrics: dict[str, Any] = {}
+    trajs: dict[int, dict[str, ClosedLoopTrajectory]] = {}
+    for case in cases:
+        ref = paper_reference(case)
+        trajs[case] = {}
+        entry: dict[str, Any] = {}
+        for v in variants(case, routes):
+            t0 = time.perf_counter()
+            ctl = _controller(case, v, sat)
+            tr = simulate_closed_loop(
+                ctl.law, sat, ref, PAPER_Q0, (0.0, 0.0, 0.0), t_final=t_final, h=h,
+                torque_limit=v.torque_limit, v_inertial=V_INERTIAL, k_inertial=K_INERTIAL,
+            )  # fmt: skip
+            m = run_metrics(tr, case)
+            m.update(
+                derivatives=v.derivatives, torque_limit_Nm=v.torque_limit,
+                sun_jacobian=v.sun_jacobian if case == 2 else None,
+                wall_s=round(time.perf_counter() - t0, 3),
+            )  # fmt: skip
+            entry[v.name] = m
+            trajs[case][v.name] = tr
+            if log is not None:
+                log(f"case {case} {v.name:28s} rms e_e {m['rms_e_e_cm2']:8.2f} cm^2  max|tau| "
+                    f"{m['max_abs_torque_cmd_Nm']:.3g} N m  ({m['wall_s']:.1f} s)")  # fmt: skip
+        head = HEADLINE if HEADLINE in entry else next(iter(entry))
+        law = "tracking (Proposition)" if case == 1 else "tracking + Sun (Theorem, paper H)"
+        metrics[f"case{case}"] = {
+            **{k: val for k, val in entry[head].items()},
+            "headline_variant": head,
+            "law": law,
+            "s_d_range_cm2": [100.0, 600.0] if case == 1 else [200.0, 600.0],
+            "variants": entry,
+        }
+    metrics["setup"] = {
+        "q0": PAPER_Q0.tolist(), "w0": [0.0, 0.0, 0.0], "h_s": h, "t_final_s": t_final,
+        "v_inertial": list(V_INERTIAL), "k_inertial": list(K_INERTIAL),
+        "panel_normal_body": sat.panel_normal.tolist(),
+        "inertia_kgm2": np.diag(sat.require_inertia()).tolist(),
+        "gains": {"case1": {"k_e": 1e-6, "K_z": 0.05}, "case2": {"k_e": 1e-6, "k_s": 0.1,
+                                                                   "K_z": 0.03}},
+        "torque_limit_Nm": DEFAULT_TORQUE_LIMIT,
+        "integrator": "RK4, zero-order-hold torque recomputed every step",
+    }  # fmt: skip
+    return metrics, trajs
+
+
+# --------------------------------------------------------------------------- output
+def _atomic_write(path: Path, write: Callable[[Any], None], binary: bool) -> None:
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb" if binary else "w") as fh:
+            write(fh)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def _save_figure(fig: Figure, path: Path, dpi: int = 110) -> None:
+    FigureCanvasAgg(fig)
+    _atomic_write(path, lambda fh: fig.savefig(fh, format="png", dpi=dpi), binary=True)
+
+
+def _jsonable(x: Any) -> Any:
+    if isinstance(x, dict):
+        return {k: _jsonable(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_jsonable(v) for v in x]
+    if isinstance(x, (np.floating, float)):
+        return float(x) if np.isfinite(x) else None
+    if isinstance(x, (np.integer, np.bool_)):
+        return x.item()
+    return x
+
+
+def figure2(sat: Satellite, tr: ClosedLoopTrajectory | None, n_theta: int = 361) -> Figure:
+    """``S_eff(theta, psi)`` in cm^2 with the trajectory ``tr`` on it, coloured by time."""
+    n_psi = n_theta // 2 + 1
+    th = np.linspace(-np.pi, np.pi, n_theta)
+    ps = np.linspace(-np.pi / 2, np.pi / 2, n_psi)
+    tt, pp = np.meshgrid(th, ps)
+    s = np.asarray(sat.effective_area(direction_from_euler_yz(tt, pp).reshape(-1, 3)))
+    s = s.reshape(tt.shape) * CM2
+    fig = Figure(figsize=(8.0, 4.6))
+    ax = fig.add_subplot(1, 1, 1)
+    mesh = ax.pcolormesh(np.degrees(th), np.degrees(ps), s, cmap="gray", shading="auto")
+    ax.contour(np.degrees(th), np.degrees(ps), s, levels=np.arange(100, 650, 50),
+               colors="k", linewidths=0.4, alpha=0.5)  # fmt: skip
+    fig.colorbar(mesh, ax=ax, label=r"$S_\mathrm{eff}$ [cm$^2$]")
+    if tr is not None:
+        theta, psi = euler_yz_from_direction(tr.v_body)
+        sc = ax.scatter(np.degrees(theta), np.degrees(psi), c=tr.t, cmap="jet", s=3,
+                        vmin=tr.t[0], vmax=tr.t[-1])  # fmt: skip
+        fig.colorbar(sc, ax=ax, label="t [s]")
+    ax.set_xlabel(r"$\theta$ (about y) [deg]")
+    ax.set_ylabel(r"$\psi$ (about z) [deg]")
+    ax.set_title(r"$S_\mathrm{eff}(\theta,\psi)$ with the case-2 trajectory")
+    ax.set_xlim(-180, 180)
+    ax.set_ylim(-90, 90)
+    fig.tight_layout()
+    return fig
+
+
+def figure_case(case: int, runs: dict[str, ClosedLoopTrajectory]) -> Figure:
+    """Figure 3 (case 1) or 4 (case 2): S_eff vs S_d, torques, rates (+ Sun projection)."""
+    rows = 3 if case == 1 else 4
+    fig = Figure(figsize=(12.0, 2.6 * rows))
+    cols = [("unlimited", "paper's unlimited torque"),
+            ("limited", f"torque limit {DEFAULT_TORQUE_LIMIT * 1e3:g} mN m")]  # fmt: skip
+    for c, (tag, title) in enumerate(cols):
+        main_tr = runs.get(f"exact-{tag}")
+        if main_tr is None:
+            continue
+        ax = fig.add_subplot(rows, 2, 1 + c)
+        ax.plot(main_tr.t, main_tr.s_d * CM2, "k--", lw=1.2, label=r"$S_d$")
+        ax.plot(main_tr.t, main_tr.s_eff * CM2, "C0", lw=1.5, label=r"$S_\mathrm{eff}$ (exact G)")
+        fd = runs.get(f"finite_difference-{tag}")
+        if fd is not None:
+            ax.plot(fd.t, fd.s_eff * CM2, "C1", lw=0.9, alpha=0.8, label=r"$S_\mathrm{eff}$ (FD G)")
+        sj = runs.get(f"sunJ-exact-{tag}")
+        if sj is not None:
+            ax.plot(sj.t, sj.s_eff * CM2, "C2", lw=0.9, alpha=0.8,
+                    label=r"$S_\mathrm{eff}$ (exact J)")  # fmt: skip
+        ax.axhline(200, color="0.6", lw=0.6, ls=":")
+        ax.set_ylabel(r"area [cm$^2$]")
+        ax.set_title(f"Case {case}, {title}")
+        ax.legend(fontsize=7, loc="lower right", ncol=2)
+        ax = fig.add_subplot(rows, 2, 3 + c)
+        for i, lab in enumerate("xyz"):
+            ax.plot(main_tr.t, main_tr.tau[:, i], f"C{i}", lw=0.8, label=rf"$\tau_{lab}$")
+        if tag == "unlimited":
+            ax.set_yscale("symlog", linthresh=1e-3)
+            ax.axhline(DEFAULT_TORQUE_LIMIT, color="0.5", lw=0.6, ls=":")
+            ax.axhline(-DEFAULT_TORQUE_LIMIT, color="0.5", lw=0.6, ls=":")
+        ax.set_ylabel(r"$\tau$ [N m]")
+        ax.legend(fontsize=7, loc="upper right", ncol=3)
+        ax = fig.add_subplot(rows, 2, 5 + c)
+        for i, lab in enumerate("xyz"):
+            ax.plot(main_tr.t, main_tr.w[:, i], f"C{i}", lw=0.8, label=rf"$\omega_{lab}$")
+        ax.set_ylabel(r"$\omega$ [rad/s]")
+        ax.legend(fontsize=7, loc="upper right", ncol=3)
+        if case == 2:
+            ax = fig.add_subplot(rows, 2, 7 + c)
+            ax.plot(main_tr.t, main_tr.sun_projection, "C3", lw=1.2, label=r"$n^b\cdot k^b$ (H)")
+            if sj is not None:
+                ax.plot(sj.t, sj.sun_projection, "C2", lw=0.9, alpha=0.8,
+                        label=r"$n^b\cdot k^b$ (exact J)")  # fmt: skip
+            ax.set_ylim(-1.05, 1.05)
+            ax.set_ylabel("Sun projection")
+            ax.legend(fontsize=7, loc="lower right")
+        ax.set_xlabel("t [s]")
+    fig.tight_layout()
+    return fig
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="seff-gym reproduce",
+        description="Re-run the paper's Section 5 (both cases, exact and finite-difference "
+        "derivatives, unlimited and 5 mN m torque) and write fig2-4.png and metrics.json.",
+    )
+    p.add_argument("--out", type=Path, default=Path("out/reproduce"), help="output directory")
+    p.add_argument("--t-final", type=float, default=40.0, help="horizon [s] (paper: 40)")
+    p.add_argument("--dt", type=float, default=0.01, help="RK4 step [s] (paper: 0.01)")
+    p.add_argument("--case", type=int, choices=(1, 2), action="append", dest="cases",
+                   help="run only this case (repeatable; default both)")  # fmt: skip
+    p.add_argument("--routes", nargs="+", choices=("exact", "finite_difference"),
+                   default=["exact", "finite_difference"],
+                   help="derivative routes to run")  # fmt: skip
+    p.add_argument("--no-figures", action="store_true", help="write metrics.json only")
+    p.add_argument("--fig2-resolution", type=int, default=361,
+                   help="theta samples of the Figure-2 map (psi gets half)")  # fmt: skip
+    p.add_argument("--threads", type=int, default=1,
+                   help="numba threads (1: tiny batched calls are fastest)")  # fmt: skip
+    p.add_argument("--quiet", action="store_true", help="no progress output")
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Command-line entry point (``seff-gym reproduce``); returns the exit status."""
+    args = _parser().parse_args(argv)
+    if args.threads >= 1:
+        import numba
+
+        numba.set_num_threads(min(args.threads, numba.config.NUMBA_NUM_THREADS))
+    cases = tuple(sorted(set(args.cases or [1, 2])))
+    out: Path = args.out
+    out.mkdir(parents=True, exist_ok=True)
+    log = None if args.quiet else print
+    t0 = time.perf_counter()
+    metrics, trajs = run(cases, tuple(args.routes), args.t_final, args.dt, log)
+    if not args.no_figures:
+        sat = paper_cubesat()
+        tr2 = trajs.get(2, {}).get(HEADLINE)
+        _save_figure(figure2(sat, tr2, args.fig2_resolution), out / "fig2.png")
+        for case, name in ((1, "fig3.png"), (2, "fig4.png")):
+            if case in trajs:
+                _save_figure(figure_case(case, trajs[case]), out / name)
+    metrics["setup"]["total_wall_s"] = round(time.perf_counter() - t0, 2)
+    text = json.dumps(_jsonable(metrics), indent=2)
+    _atomic_write(out / "metrics.json", lambda fh: fh.write(text + "\n"), binary=False)
+    if log is not None:
+        log(f"wrote {out}/ in {metrics['setup']['total_wall_s']:.1f} s")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
