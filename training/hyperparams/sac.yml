@@ -1,0 +1,30 @@
+# SAC hyperparameters for seff-gym, RL Baselines3 Zoo format: top-level keys are env ids.
+# Used by `seff-gym train --algo sac` and equally by
+#   rl_zoo3 train --algo sac --env seff_gym/SeffTracking-v0 --gym-packages seff_gym \
+#     --conf-file training/hyperparams/sac.yml
+# Random references (reference='mixed') and random initial attitudes for training, as for
+# PPO. One environment, one gradient step per env step (zoo defaults for continuous
+# control); a [256, 256] net is the zoo's usual choice, [64, 64] keeps SAC affordable on
+# a 2-core machine. gamma = 0.99 at the 0.1 s control period is a 10 s horizon.
+
+seff_gym/SeffTracking-v0: &sac_defaults
+  n_timesteps: !!float 3e5
+  policy: 'MlpPolicy'
+  n_envs: 1
+  normalize: "dict(norm_obs=True, norm_reward=False)"
+  env_kwargs:
+    reference: mixed
+    initial_state: random
+  learning_rate: !!float 3e-4
+  buffer_size: 300000
+  batch_size: 256
+  learning_starts: 5000
+  train_freq: 1
+  gradient_steps: 1
+  tau: 0.01
+  gamma: 0.99
+  ent_coef: 'auto'
+  policy_kwargs: "dict(net_arch=[64, 64])"
+
+seff_gym/SeffSunTracking-v0:
+  <<: *sac_defaults

@@ -1,0 +1,169 @@
+"""Every policy the benchmark scores, behind the one SB3 ``predict`` interface.
+
+``predict(obs, state=None, episode_start=None, deterministic=True) -> (action, state)``
+with ``obs`` the env's raw observation, shape ``(obs_dim,)`` or ``(n, obs_dim)``, and
+``action`` the env's normalised action in [-1, 1]^3 of the same leading shape:
+
+* :class:`ZeroPolicy`: no torque (the satellite drifts; the scale's lower end);
+* :class:`RandomPolicy`: uniform actions from a seeded generator (deterministic);
+* :class:`AgentPolicy`: a trained SB3 model with its saved ``VecNormalize`` statistics,
+  applied to the raw observation before the network, deterministic actions;
+* :func:`make_backstepping`: the paper's controllers from :mod:`baselines.backstepping`
+  (model-based: they decode the true state from the raw observation).
+"""
+
+from __future__ import annotations
+
+import inspect
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .artifacts import load_algo, load_vecnormalize_stats
+
+__all__ = [
+    "BASELINE_POLICIES",
+    "ZeroPolicy",
+    "RandomPolicy",
+    "AgentPolicy",
+    "make_backstepping",
+]
+
+BASELINE_POLICIES: dict[str, str] = {
+    "backstepping-tracking": "BacksteppingTracking",
+    "backstepping-sun": "BacksteppingSunTracking",
+}
+"""Policy names of the baselines and their classes in :mod:`baselines.backstepping`."""
+
+
+def _batch(obs: Any) -> tuple[NDArray[np.float32], bool]:
+    o = np.asarray(obs, dtype=np.float32)
+    if o.ndim == 1:
+        return o[None, :], True
+    if o.ndim != 2:
+        raise ValueError(f"obs must have shape (obs_dim,) or (n, obs_dim), got {o.shape}")
+    return o, False
+
+
+class ZeroPolicy:
+    """Zero torque, always."""
+
+    def predict(
+        self,
+        obs: Any,
+        state: Any = None,
+        episode_start: Any = None,
+        deterministic: bool = True,
+    ) -> tuple[NDArray[np.float32], Any]:
+        o, single = _batch(obs)
+        a = np.zeros((o.shape[0], 3), dtype=np.float32)
+        return (a[0] if single else a), state
+
+
+class RandomPolicy:
+    """Uniform random actions in [-1, 1]^3 from ``numpy.random.default_rng(seed)``."""
+
+    def __init__(self, seed: int = 0) -> None:
+        self.seed = int(seed)
+        self.rng = np.random.default_rng(self.seed)
+
+    def reset(self) -> None:
+        """Restart the generator (same actions again)."""
+        self.rng = np.random.default_rng(self.seed)
+
+    def predict(
+        self,
+        obs: Any,
+        state: Any = None,
+        episode_start: Any = None,
+        deterministic: bool = True,
+    ) -> tuple[NDArray[np.float32], Any]:
+        o, single = _batch(obs)
+        a = self.rng.uniform(-1.0, 1.0, size=(o.shape[0], 3)).astype(np.float32)
+        return (a[0] if single else a), state
+
+
+class AgentPolicy:
+    """A trained SB3 agent with its observation normalisation.
+
+    Parameters
+    ----------
+    algo : str
+        ``'ppo'`` or ``'sac'``.
+    model_path : path
+        The model zip.
+    vecnormalize_path : path, optional
+        Its ``VecNormalize`` pickle (``None``: the agent was trained on raw observations).
+    device : str
+        Torch device.
+
+    Raises
+    ------
+    ValueError
+        Missing or corrupt model file or statistics.
+    """
+
+    def __init__(
+        self,
+        algo: str,
+        model_path: str | Path,
+        vecnormalize_path: str | Path | None = None,
+        device: str = "cpu",
+    ) -> None:
+        self.algo = algo
+        self.model = load_algo(algo, model_path, device=device)
+        self.vec_normalize = (
+            None if vecnormalize_path is None else load_vecnormalize_stats(vecnormalize_path)
+        )
+        self.observation_space = self.model.observation_space
+
+    def normalize(self, obs: Any) -> NDArray[np.float32]:
+        """The observation as the network saw it in training."""
+        o = np.asarray(obs, dtype=np.float32)
+        if self.vec_normalize is None:
+            return o
+        return np.asarray(self.vec_normalize.normalize_obs(o), dtype=np.float32)
+
+    def predict(
+        self,
+        obs: Any,
+        state: Any = None,
+        episode_start: Any = None,
+        deterministic: bool = True,
+    ) -> tuple[NDArray[np.float32], Any]:
+        action, state = self.model.predict(
+            self.normalize(obs), state=state, episode_start=episode_start,
+            deterministic=deterministic,
+        )
+        return np.asarray(action, dtype=np.float32), state
+
+
+def make_backstepping(name: str, env: Any) -> Any:
+    """Build a baseline controller for ``env`` (a ``SeffEnv``, unwrapped or not).
+
+    Tries the constructors of :mod:`baselines.backstepping` in order:
+    ``Cls.from_env(env)``, ``Cls(env)``, ``Cls(config=env.config)``.
+
+    Raises
+    ------
+    ValueError
+        Unknown baseline name.
+    ImportError
+        When :mod:`baselines.backstepping` is not available.
+    """
+    if name not in BASELINE_POLICIES:
+        raise ValueError(f"unknown baseline {name!r}; choose from {', '.join(BASELINE_POLICIES)}")
+    import baselines.backstepping as bs
+
+    cls = getattr(bs, BASELINE_POLICIES[name])
+    base = getattr(env, "unwrapped", env)
+    if hasattr(cls, "from_env"):
+        return cls.from_env(base)
+    params = list(inspect.signature(cls).parameters)
+    if params and params[0] in ("env", "environment"):
+        return cls(base)
+    if "config" in params:
+        return cls(config=base.config)
+    return cls(base)
