@@ -510,6 +510,8 @@ def _batch(V, W, need, fgeo, igeo, tol, n_fwork, n_iwork, out):
 
 # --------------------------------------------------------------------------- public API
 _ZERO3 = np.zeros(3)
+#: Batches smaller than this run on the calling thread.
+_PARALLEL_MIN = 1024
 
 
 def _check_rate(w, shape) -> np.ndarray:
@@ -537,7 +539,10 @@ def _evaluate(sat: Satellite, v_body, w, need: int) -> np.ndarray:
     out = np.empty((v.shape[0], 8))
     if v.shape[0] == 0:
         return out
-    bad = _batch(v, wb, need, fgeo, igeo, tol, fwork.shape[0], iwork.shape[0], out)
+    if v.shape[0] < _PARALLEL_MIN:  # waking the thread pool costs more than it saves
+        bad = _chunk(v, wb, 0, v.shape[0], need, fgeo, igeo, tol, fwork, iwork, out)
+    else:
+        bad = _batch(v, wb, need, fgeo, igeo, tol, fwork.shape[0], iwork.shape[0], out)
     if bad >= 0:
         raise ValueError(f"v_body[{bad}] must be finite and non-zero, got {v[bad]}")
     return out
