@@ -84,9 +84,10 @@ class FixedEpisodeEvalCallback(EvalCallback):
 
     def _init_callback(self) -> None:
         self.log_dir.mkdir(parents=True, exist_ok=True)
-        last = self.evaluations_timesteps[-1] if self.evaluations_timesteps else -1
-        # Next multiple of eval_freq strictly after the last evaluation (resume-safe).
-        self._next_eval = (max(last, self.model.num_timesteps - 1) // self.eval_freq + 1) * (
+        last = self.evaluations_timesteps[-1] if self.evaluations_timesteps else 0
+        # First multiple of eval_freq after both the last evaluation and the current step
+        # count (fresh run: eval_freq; resumed run: the next one due).
+        self._next_eval = (max(last, self.model.num_timesteps) // self.eval_freq + 1) * (
             self.eval_freq
         )
 

@@ -113,10 +113,11 @@ _DISTRIBUTION_KEYS = frozenset(
         "reference_max_frequency",
         "reference_steps",
         "reference_rise_time",
+        "episode_seconds",
     }
 )
-"""Env kwargs that only change which episodes are drawn; an agent trained with other
-values is still scored on the common episode set."""
+"""Env kwargs that only change which episodes are drawn (or how long they last); an agent
+trained with other values is still scored on the common episode set."""
 
 
 @dataclass(frozen=True)
@@ -345,7 +346,13 @@ def evaluate(config: EvalConfig) -> dict[str, Any]:
     specs = episode_specs(config.episodes, config.seed, config.reference)
     env_kwargs: dict[str, Any] = {}
     if config.episode_seconds is not None:
+        from seff_gym.envs import EnvConfig
+
+        default = EnvConfig()
         env_kwargs["episode_seconds"] = float(config.episode_seconds)
+        fit = 0.4 * float(config.episode_seconds) / (default.reference_steps + 1)
+        if fit < default.reference_rise_time:  # smoothed steps must fit the short episode
+            env_kwargs["reference_rise_time"] = fit
     agents = [a for a in discover_agents(config.agents_dir, tuple(config.envs))
               if a.algo in config.policies]
     agents += [a for a in config.extra_agents if a.algo in config.policies]

@@ -50,6 +50,7 @@ from .artifacts import (
     companion_paths,
     latest_checkpoint,
     load_algo,
+    load_vecnormalize_stats,
     run_dir,
     save_model_atomic,
     save_vecnormalize_atomic,
@@ -344,8 +345,11 @@ def train(config: TrainConfig) -> Path:
         if section.normalize is not None:
             if not vn_path.is_file():
                 raise ValueError(f"resume: normalisation statistics {vn_path} not found")
-            venv = VecNormalize.load(str(vn_path), venv)
-            venv.training = True
+            stats = load_vecnormalize_stats(vn_path)  # ValueError when unreadable
+            stats.set_venv(venv)
+            stats.training = True
+            stats.norm_reward = bool(section.normalize.get("norm_reward", True))
+            venv = stats
         model = load_algo(config.algo, resume_from, env=venv, device=config.device)
         model.set_random_seed(seed + model.num_timesteps)
         if hasattr(model, "load_replay_buffer") and rb_path.is_file():
@@ -375,7 +379,12 @@ def train(config: TrainConfig) -> Path:
     callbacks = []
     eval_cb = None
     if config.eval_freq > 0:
-        history = _load_history(out / "evaluations.npz") if resume_from is not None else None
+        history = None
+        if resume_from is not None:  # keep the curve up to the checkpoint, drop what follows
+            history = _load_history(out / "evaluations.npz")
+            if history is not None:
+                keep = history["timesteps"] <= model.num_timesteps
+                history = {k: v[keep] for k, v in history.items()}
         eval_cb = FixedEpisodeEvalCallback(
             eval_env,
             out,

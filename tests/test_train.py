@@ -1,0 +1,191 @@
+"""Smoke tests of ``seff-gym train``: both algorithms on both ids, save/load, resume, errors."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+pytest.importorskip("stable_baselines3")
+
+from training.artifacts import (  # noqa: E402
+    companion_paths,
+    discover_agents,
+    latest_checkpoint,
+    load_algo,
+    run_dir,
+)
+from training.policies import AgentPolicy  # noqa: E402
+from training.train import TrainConfig, main, train  # noqa: E402
+from training.zoo_config import LinearSchedule, load_section, safe_eval  # noqa: E402
+
+ENV_IDS = ("seff_gym/SeffTracking-v0", "seff_gym/SeffSunTracking-v0")
+ROOT = Path(__file__).resolve().parents[1]
+
+# Short episodes (3 s = 30 actions) keep the evaluation callback cheap (the step reference's
+# rise time must fit in an episode quarter).
+SHORT = {"episode_seconds": 3.0, "reference_rise_time": 0.5}
+SMOKE_HP = {
+    "ppo": {"n_steps": 64, "batch_size": 64, "n_epochs": 2},
+    "sac": {"learning_starts": 50, "buffer_size": 2000, "batch_size": 32},
+}
+
+
+def _config(tmp_path: Path, algo: str, env_id: str = ENV_IDS[0], **kw) -> TrainConfig:
+    base = dict(
+        algo=algo,
+        env_id=env_id,
+        seed=3,
+        total_timesteps=256 if algo == "ppo" else 160,
+        out_dir=tmp_path,
+        n_envs=2 if algo == "ppo" else 1,
+        eval_freq=128 if algo == "ppo" else 80,
+        eval_episodes=1,
+        checkpoint_freq=128 if algo == "ppo" else 80,
+        progress_bar=False,
+        env_kwargs=dict(SHORT),
+        hyperparams=dict(SMOKE_HP[algo]),
+    )
+    base.update(kw)
+    return TrainConfig(**base)
+
+
+@pytest.mark.parametrize("algo", ["ppo", "sac"])
+@pytest.mark.parametrize("env_id", ENV_IDS)
+def test_smoke_training_writes_artifacts(tmp_path: Path, algo: str, env_id: str) -> None:
+    out = train(_config(tmp_path, algo, env_id))
+    assert out == run_dir(tmp_path, env_id, algo, 3)
+    for name in ("model.zip", "vecnormalize.pkl", "evaluations.npz", "config.json",
+                 "best_model.zip", "best_model_vecnormalize.pkl"):
+        assert (out / name).is_file(), name
+    assert list((out / "monitor").glob("*.monitor.csv"))
+    assert list((out / "tb").iterdir())
+    ckpt = latest_checkpoint(out)
+    assert ckpt is not None and companion_paths(ckpt)[0].is_file()
+    rec = json.loads((out / "config.json").read_text())
+    assert rec["status"] == "finished"
+    assert rec["num_timesteps"] >= rec["resolved"]["n_timesteps"]
+    assert rec["resolved"]["env_kwargs"]["reference"] == "mixed"
+    assert rec["resolved"]["env_kwargs"]["episode_seconds"] == 3.0
+    assert rec["train_config"]["seed"] == 3
+    with np.load(out / "evaluations.npz") as d:
+        assert d["results"].shape == (len(d["timesteps"]), 1)
+        assert d["timesteps"][-1] == rec["num_timesteps"]
+        assert np.all(np.diff(d["timesteps"]) > 0)
+    assert not list(out.rglob("*.tmp"))  # atomic writes leave no temporaries
+    agents = discover_agents(tmp_path, ENV_IDS)
+    assert [(a.env_id, a.algo, a.seed) for a in agents] == [(env_id, algo, 3)]
+
+
+def test_save_load_round_trip_with_normalisation(tmp_path: Path) -> None:
+    import gymnasium as gym
+    from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
+
+    out = train(_config(tmp_path, "ppo", checkpoint_freq=256))
+    policy = AgentPolicy("ppo", out / "model.zip", out / "vecnormalize.pkl")
+    vn = policy.vec_normalize
+    assert not vn.training and not vn.norm_reward
+    assert np.any(np.abs(vn.obs_rms.mean) > 1e-3)  # statistics were learned, not defaults
+
+    # Independent reload through SB3's own API gives the same actions.
+    venv = VecNormalize.load(str(out / "vecnormalize.pkl"),
+                             DummyVecEnv([lambda: gym.make(ENV_IDS[0], **SHORT)]))
+    venv.training = False
+    model = load_algo("ppo", out / "model.zip")
+    env = gym.make(ENV_IDS[0], **SHORT)
+    opts = {"initial_state": "random", "reference": "random"}
+    obs = np.stack([env.reset(seed=s, options=opts)[0] for s in range(5)])
+    assert len(np.unique(obs[:, 0])) == 5
+    a_ref, _ = model.predict(venv.normalize_obs(obs), deterministic=True)
+    a, _ = policy.predict(obs)
+    np.testing.assert_array_equal(a, a_ref)
+    # The statistics matter: raw observations would give other actions.
+    a_raw, _ = model.predict(obs, deterministic=True)
+    assert not np.allclose(a_raw, a)
+    # Reloading twice is reproducible (no hidden state in the policy wrapper).
+    again = AgentPolicy("ppo", out / "model.zip", out / "vecnormalize.pkl")
+    np.testing.assert_array_equal(again.predict(obs)[0], a)
+
+
+def test_resume_continues_the_step_count(tmp_path: Path) -> None:
+    first = train(_config(tmp_path, "ppo", total_timesteps=256, checkpoint_freq=128))
+    ckpt = first / "checkpoints" / "ppo_128_steps.zip"
+    assert ckpt.is_file()
+    out = train(_config(tmp_path, "ppo", total_timesteps=512, resume=ckpt))
+    rec = json.loads((out / "config.json").read_text())
+    assert rec["resumed_from"] == str(ckpt)
+    assert rec["num_timesteps"] == 512
+    assert load_algo("ppo", out / "model.zip").num_timesteps == 512
+    with np.load(out / "evaluations.npz") as d:
+        ts = list(d["timesteps"])
+    assert ts[0] == 128 and ts[-1] == 512 and ts == sorted(set(ts))
+    # A run folder resumes from its newest checkpoint; nothing left to do -> same count.
+    again = train(_config(tmp_path, "ppo", total_timesteps=512, resume=out))
+    assert json.loads((again / "config.json").read_text())["num_timesteps"] == 512
+
+
+def test_sac_resume_with_replay_buffer(tmp_path: Path) -> None:
+    out = train(_config(tmp_path, "sac", total_timesteps=120, checkpoint_freq=60,
+                        save_replay_buffer=True, eval_freq=0))
+    ckpt = latest_checkpoint(out)
+    _, rb = companion_paths(ckpt)
+    assert rb.is_file()
+    assert len(list((out / "checkpoints").glob("*_replay_buffer.pkl"))) == 1
+    out2 = train(_config(tmp_path, "sac", total_timesteps=180, resume=ckpt, eval_freq=0))
+    model = load_algo("sac", out2 / "model.zip")
+    assert model.num_timesteps == 180
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["--algo", "dqn"], "unknown algo"),
+        (["--algo", "ppo", "--env", "seff_gym/Nope-v0"], "unknown env id"),
+        (["--algo", "ppo", "--env", "CartPole-v1"], "no section"),
+        (["--algo", "ppo", "--seed", "-1"], "seed"),
+        (["--algo", "ppo", "--conf-file", "missing.yml"], "not found"),
+        (["--algo", "ppo", "--resume", "missing.zip"], "checkpoint not found"),
+    ],
+)
+def test_bad_input_raises_value_error(tmp_path: Path, argv: list[str], message: str) -> None:
+    with pytest.raises(ValueError, match=message):
+        main([*argv, "--out-dir", str(tmp_path), "--no-progress-bar"])
+
+
+def test_cli_exit_code_2_on_bad_input(tmp_path: Path, capsys) -> None:
+    from training.cli import main as cli_main
+
+    assert cli_main(["train", "--algo", "dqn", "--out-dir", str(tmp_path)]) == 2
+    assert "unknown algo" in capsys.readouterr().err
+
+
+def test_corrupt_checkpoint_is_a_clear_error(tmp_path: Path) -> None:
+    bad = tmp_path / "ppo_10_steps.zip"
+    bad.write_bytes(b"not a zip")
+    (tmp_path / "ppo_10_steps_vecnormalize.pkl").write_bytes(b"junk")
+    with pytest.raises(ValueError, match="cannot"):
+        train(_config(tmp_path, "ppo", resume=bad))
+    with pytest.raises(ValueError, match="cannot load PPO model"):
+        load_algo("ppo", bad)
+
+
+def test_zoo_files_parse_for_both_algos_and_ids() -> None:
+    for algo in ("ppo", "sac"):
+        for env_id in ENV_IDS:
+            s = load_section(ROOT / "training" / "hyperparams" / f"{algo}.yml", env_id)
+            assert s.normalize is not None and s.normalize["norm_reward"] is False
+            assert s.env_kwargs == {"reference": "mixed", "initial_state": "random"}
+            assert isinstance(s.algo_kwargs["policy_kwargs"], dict)
+
+
+def test_safe_eval_accepts_zoo_literals_and_rejects_code() -> None:
+    import torch.nn as nn
+
+    v = safe_eval("dict(net_arch=dict(pi=[64, 64], vf=[64]), activation_fn=nn.Tanh, x=-1e-3)")
+    assert v == {"net_arch": {"pi": [64, 64], "vf": [64]}, "activation_fn": nn.Tanh, "x": -1e-3}
+    for bad in ("__import__('os').system('true')", "open('x')", "nn.Module", "dict(**x)"):
+        with pytest.raises(ValueError):
+            safe_eval(bad)
+    assert LinearSchedule(3e-4)(0.5) == pytest.approx(1.5e-4)
