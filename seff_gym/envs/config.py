@@ -37,9 +37,11 @@ from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
+import numba as nb
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ..area import _eval_one, packed
 from ..geometry import Satellite, paper_cubesat
 from ..references import Reference, SmoothStepReference, SumOfSinusoidsReference
 
@@ -148,14 +150,16 @@ def _unit3(name: str, value: Any) -> tuple[float, float, float]:
 class RewardConfig:
     """Weights of the per-step reward.
 
-    ``r = track_weight / (1 + (e_e / sigma_e)^2) + sun_weight (1 - e_s / 2)
-    - effort_weight |a|^2 / 3``
+    ``r = (1 - effort_weight) [track_weight / (1 + (e_e / sigma_e)^2)
+    + sun_weight (1 - e_s / 2)] + effort_weight (1 - |a|^2 / 3)``
 
-    with ``a`` the clipped action in [-1, 1]^3 (so ``|a|^2 / 3`` is in [0, 1]). The first two
-    terms are each in [0, 1] and their weights sum to 1, so the reward lies in
-    ``[-effort_weight, 1]`` whatever the reference: returns are comparable across references
-    and the per-step maximum is 1. The reward is positive except for the effort term, so
-    ending an episode early (tumbling, ``info['tumbled']``) forfeits reward.
+    with ``a`` the clipped action in [-1, 1]^3 (so ``|a|^2 / 3`` is in [0, 1]). Every term
+    is in [0, 1], ``track_weight + sun_weight = 1`` and ``effort_weight < 1``, so
+    ``0 <= r <= 1`` whatever the reference or satellite: returns are comparable across
+    references (at most the number of steps, 400 by default), and since the reward is never
+    negative, ending an episode early by tumbling (``info['tumbled']``) can only lose
+    reward. The effort term is a small share (default 1 %) of the reward kept for not
+    using torque; it discourages needless saturation and chattering.
 
     The tracking term is a Cauchy (Lorentzian) kernel: 1 at ``e_e = 0``, 1/2 at
     ``|e_e| = sigma_e``, with heavy tails that keep a gradient towards the reference from
@@ -168,7 +172,7 @@ class RewardConfig:
     sun_weight : float
         Weight of the Sun-pointing term (>= 0; must be 0 unless ``sun_pointing``).
     effort_weight : float
-        Weight of the effort penalty (>= 0), default 0.01.
+        Share of the reward for low effort, in [0, 1), default 0.01.
     sigma_e : float
         Tracking-error width [m^2], default 25e-4 (25 cm^2, 5 % of the paper's range).
     """
@@ -184,6 +188,8 @@ class RewardConfig:
             if v < 0:
                 raise ValueError(f"{name} must be >= 0, got {v!r}")
             object.__setattr__(self, name, v)
+        if self.effort_weight >= 1.0:
+            raise ValueError(f"effort_weight must be < 1, got {self.effort_weight!r}")
         object.__setattr__(self, "sigma_e", _positive("sigma_e", self.sigma_e))
         total = self.track_weight + self.sun_weight
         if abs(total - 1.0) > 1e-9:
@@ -391,7 +397,7 @@ class EnvConfig:
         ):
             raise ValueError("initial_state: |w| must not exceed max_rate")
         segment = self.episode_seconds / (self.reference_steps + 1)
-        if segment <= self.reference_rise_time:
+        if self.reference == "steps" and segment <= self.reference_rise_time:
             raise ValueError(
                 f"reference_rise_time must be shorter than episode_seconds / (reference_steps "
                 f"+ 1) = {segment:.4g} s, got {self.reference_rise_time!r}"
@@ -474,9 +480,30 @@ def _fibonacci_hemisphere(n: int) -> NDArray[np.float64]:
     return np.column_stack([r * np.cos(phi), r * np.sin(phi), z])
 
 
+@nb.njit(cache=True)
+def _areas_serial(dirs, fgeo, igeo, tol, fwork, iwork, out):  # pragma: no cover (compiled)
+    """S_eff of each row of ``dirs`` on the calling thread.
+
+    Serial on purpose: the single environment must not start numba's (OpenMP) thread pool,
+    which makes fork()-based ``AsyncVectorEnv`` workers abort.
+    """
+    w = np.zeros(3)
+    for i in range(dirs.shape[0]):
+        _eval_one(dirs[i], w, 0, fgeo, igeo, tol, fwork, iwork)
+        out[i] = fwork[fwork.shape[0] - 8]
+
+
+def _areas(sat: Satellite, dirs: NDArray[np.float64]) -> NDArray[np.float64]:
+    fgeo, igeo, tol, fwork, iwork = packed(sat)
+    out = np.empty(dirs.shape[0])
+    _areas_serial(np.ascontiguousarray(dirs, dtype=np.float64), fgeo, igeo, tol,
+                  np.zeros(fwork.shape[0]), np.zeros(iwork.shape[0], np.int64), out)  # fmt: skip
+    return out
+
+
 def _refine(sat: Satellite, u: NDArray[np.float64], sign: float) -> tuple[float, np.ndarray]:
     """Pattern search on the sphere for an extremum of ``sign * S`` starting at ``u``."""
-    best = sign * sat.effective_area(u)
+    best = sign * float(_areas(sat, u[None, :])[0])
     step = 0.02
     angles = np.linspace(0.0, 2.0 * math.pi, 8, endpoint=False)
     while step > 1e-9:
@@ -485,7 +512,7 @@ def _refine(sat: Satellite, u: NDArray[np.float64], sign: float) -> tuple[float,
         b = np.cross(u, a)
         cand = u + step * (np.cos(angles)[:, None] * a + np.sin(angles)[:, None] * b)
         cand /= np.linalg.norm(cand, axis=1, keepdims=True)
-        vals = sign * sat.effective_area(cand)
+        vals = sign * _areas(sat, cand)
         i = int(np.argmax(vals))
         if vals[i] > best:
             best, u = float(vals[i]), cand[i]
@@ -514,7 +541,7 @@ def achievable_area_range(sat: Satellite, n_directions: int = 20000) -> tuple[fl
     if normals:
         dirs.append(np.array(normals))
     u = np.concatenate(dirs)
-    s = sat.effective_area(u)
+    s = _areas(sat, u)
     result = []
     for sign in (-1.0, 1.0):
         order = np.argsort(sign * s)[::-1][:6]

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from functools import partial
 from typing import Any
 
 import numpy as np
@@ -60,6 +61,10 @@ def check_reset_options(options: dict[str, Any] | None) -> dict[str, Any]:
     return out
 
 
+def _same(ref: Reference) -> Reference:
+    return ref
+
+
 def _band(config: EnvConfig, s_range: tuple[float, float]) -> tuple[float, float]:
     """The band ``[S_min + margin, S_max - margin]`` random references live in."""
     s_min, s_max = s_range
@@ -71,7 +76,8 @@ def _random_smooth(
     rng: np.random.Generator, config: EnvConfig, s_range: tuple[float, float]
 ) -> tuple[NDArray[np.float64], Callable[[], Reference]]:
     """The draws of ``RandomSmoothReference.sample`` (same calls, same arithmetic), packed
-    directly; the dataclass is built only on demand (it costs ~50 us, the draws ~5 us)."""
+    directly; the dataclass is built only on demand (it costs ~50 us, the draws ~5 us).
+    The builders are ``functools.partial`` objects so that environments pickle."""
     lo, hi = _band(config, s_range)
     k = config.reference_components
     freq = rng.uniform(config.reference_min_frequency, config.reference_max_frequency, size=k)
@@ -84,11 +90,13 @@ def _random_smooth(
     offset = 0.5 * (lo + hi) + rng.uniform(-slack, slack)
     packed = np.concatenate([[R_SINUSOIDS, k, offset], amp, 2.0 * math.pi * freq, phases])
 
-    def build() -> Reference:
-        return RandomSmoothReference(
-            float(offset), tuple(amp.tolist()), tuple(freq.tolist()), tuple(phases.tolist())
-        )
-
+    build = partial(
+        RandomSmoothReference,
+        float(offset),
+        tuple(amp.tolist()),
+        tuple(freq.tolist()),
+        tuple(phases.tolist()),
+    )
     return packed, build
 
 
@@ -101,14 +109,16 @@ def _random_steps(
     m = config.reference_steps
     rise = config.reference_rise_time
     seg = config.episode_seconds / (m + 1)
+    if seg <= rise:
+        raise ValueError(
+            f"reference_rise_time must be shorter than episode_seconds / (reference_steps + 1)"
+            f" = {seg:.4g} s for 'steps' references, got {rise!r}"
+        )
     times = np.arange(1, m + 1) * seg + rng.uniform(0.0, seg - rise, size=m)
     levels = rng.uniform(lo, hi, size=m + 1)
     packed = np.concatenate([[R_STEPS, m, rise], levels, times])
 
-    def build() -> Reference:
-        return SmoothStepReference(tuple(levels.tolist()), tuple(times.tolist()), rise)
-
-    return packed, build
+    return packed, partial(SmoothStepReference, tuple(levels.tolist()), tuple(times.tolist()), rise)
 
 
 def draw_reference(
@@ -139,13 +149,13 @@ def draw_reference(
         case = config.paper_case
         if case not in _PAPER:
             ref = paper_reference(case)
-            _PAPER[case] = (pack_reference(ref), lambda: ref)
+            _PAPER[case] = (pack_reference(ref), partial(_same, ref))
         return _PAPER[case]
     ref = spec
     s_min, s_max = s_range
     tol = 1e-9 * (s_max - s_min)
     ref.check_within(s_min - tol, s_max + tol)
-    return pack_reference(ref), lambda: ref
+    return pack_reference(ref), partial(_same, ref)
 
 
 def sample_reference(

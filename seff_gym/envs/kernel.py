@@ -305,9 +305,8 @@ def _step_one(state, action, par, ref, fgeo, igeo, fwork, iwork, buf, obs, out):
     state[S_T] = state[S_K] * n_sub * dt
     observe_kernel(state, par, ref, fgeo, igeo, fwork, iwork, buf, obs, out)
     x = out[O_EE] / par[P_SIGMA]
-    out[O_REWARD] = (
-        par[P_WT] / (1.0 + x * x) + par[P_WS] * (1.0 - 0.5 * out[O_ES]) - par[P_WE] * eff / 3.0
-    )
+    task = par[P_WT] / (1.0 + x * x) + par[P_WS] * (1.0 - 0.5 * out[O_ES])
+    out[O_REWARD] = (1.0 - par[P_WE]) * task + par[P_WE] * (1.0 - eff / 3.0)
     out[O_SAT] = n_sat
 
 

@@ -73,10 +73,10 @@ class SeffEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     5 mN m per axis). Out-of-range components are clipped (``info['saturated']`` counts
     them); NaN or inf raises ``ValueError``.
 
-    **Reward** (:class:`~seff_gym.envs.config.RewardConfig`):
-    ``track_weight / (1 + (e_e / sigma_e)^2) + sun_weight (1 - e_s / 2)
-    - effort_weight |a|^2 / 3``, with ``sigma_e`` = 25 cm^2, weights 1/0 (tracking) or
-    0.7/0.3 (Sun), effort 0.01. At most 1 per step.
+    **Reward** in [0, 1] (:class:`~seff_gym.envs.config.RewardConfig`):
+    ``(1 - w_e) [w_t / (1 + (e_e / sigma_e)^2) + w_s (1 - e_s / 2)] + w_e (1 - |a|^2 / 3)``,
+    ``sigma_e`` = 25 cm^2, ``(w_t, w_s)`` = (1, 0) tracking or (0.7, 0.3) Sun, effort share
+    ``w_e`` = 0.01.
 
     **Episode**: starts from the paper's state (or a random one), ends by truncation after
     ``episode_seconds`` (40 s = 400 steps at the default 0.1 s control period), or by
@@ -254,6 +254,8 @@ class SeffEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
             h[0].copy(),
             h[1].copy(),
             h[2].copy(),
+            panel_normal=np.asarray(self.config.panel_normal_body()),
+            title=f"{'SeffSunTracking' if self.config.sun_pointing else 'SeffTracking'}-v0",
         )
         if self.render_mode == "human":
             self._renderer.show(frame)
