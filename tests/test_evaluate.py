@@ -159,3 +159,26 @@ def test_stratified_bootstrap_known_answers() -> None:
     mean, lo, hi = bootstrap_mean_ci_over_seeds([[0.0, 1.0], [2.0, 3.0]], n_boot=200)
     np.testing.assert_allclose(mean, [1.0, 2.0])
     assert np.all(lo <= mean) and np.all(mean <= hi)
+
+
+def test_committed_results_reproduce_on_the_paper_case() -> None:
+    """Re-running the paper's case gives the committed per-episode figures (when shipped)."""
+    from training.evaluate import DEFAULT_AGENTS_DIR
+
+    results = Path(__file__).resolve().parents[1] / "results"
+    if not (results / "episodes.json").is_file():
+        pytest.skip("no committed results/ yet")
+    meta = json.loads((results / "summary.json").read_text())["meta"]
+    res = evaluate(EvalConfig(
+        out=None, agents_dir=DEFAULT_AGENTS_DIR, episodes=meta["random_episodes"],
+        seed=meta["seed"], reference=meta["random_reference"], episode_indices=(0,),
+        policies=tuple(p for p in POLICY_NAMES if p != "random"), plots=False, quiet=True,
+        n_boot=10,
+    ))
+    committed = {(e["env"], e["policy"], e["seed"], e["episode"]): e
+                 for e in json.loads((results / "episodes.json").read_text())}
+    assert res["episodes"]
+    for e in res["episodes"]:
+        ref = committed[(e["env"], e["policy"], e["seed"], e["episode"])]
+        for key in ("return", "rms_e_e_cm2", "torque_tv_per_s", "tumble_rate"):
+            assert e[key] == pytest.approx(ref[key], rel=1e-6, abs=1e-12), (e["policy"], key)

@@ -164,6 +164,7 @@ class EvalConfig:
     reference: str = "random"
     episode_seconds: float | None = None
     n_boot: int = 2000
+    episode_indices: tuple[int, ...] | None = None
     plots: bool = True
     quiet: bool = False
     extra_agents: list[ShippedAgent] = field(default_factory=list)
@@ -315,6 +316,14 @@ def _agent_problem(agent: ShippedAgent, env: Any) -> str | None:
     return None
 
 
+def _sb3_missing() -> str | None:
+    try:
+        import stable_baselines3  # noqa: F401
+    except ImportError:
+        return "stable-baselines3 is not installed (pip install 'seff-gym[train]')"
+    return None
+
+
 def _same(a: Any, b: Any) -> bool:
     try:
         return bool(np.allclose(np.asarray(a, dtype=float), np.asarray(b, dtype=float)))
@@ -344,6 +353,11 @@ def evaluate(config: EvalConfig) -> dict[str, Any]:
         if name not in POLICY_NAMES:
             raise ValueError(f"unknown policy {name!r}; choose from {', '.join(POLICY_NAMES)}")
     specs = episode_specs(config.episodes, config.seed, config.reference)
+    if config.episode_indices is not None:  # a subset (reproduction checks)
+        bad = sorted(set(config.episode_indices) - {s.index for s in specs})
+        if bad:
+            raise ValueError(f"episode indices {bad} not in 0..{len(specs) - 1}")
+        specs = [s for s in specs if s.index in set(config.episode_indices)]
     env_kwargs: dict[str, Any] = {}
     if config.episode_seconds is not None:
         from seff_gym.envs import EnvConfig
@@ -380,7 +394,7 @@ def evaluate(config: EvalConfig) -> dict[str, Any]:
             elif name == "random":
                 entries.append((name, None, RandomPolicy(config.seed)))
         for agent in (a for a in agents if a.env_id == env_id):
-            problem = _agent_problem(agent, envs[0])
+            problem = _agent_problem(agent, envs[0]) or _sb3_missing()
             if problem is None:
                 pol = AgentPolicy(agent.algo, agent.model_path, agent.vecnormalize_path)
                 if pol.observation_space.shape != envs[0].observation_space.shape:
@@ -412,6 +426,8 @@ def evaluate(config: EvalConfig) -> dict[str, Any]:
     elapsed = time.perf_counter() - t0
     summary = summarize(rows, episodes_out, n_boot=config.n_boot, seed=config.seed)
     summary["meta"] = {
+        "seed": config.seed,
+        "random_episodes": config.episodes,
         "episode_seeds": [s.seed for s in specs],
         "episodes": len(specs),
         "random_reference": config.reference,
@@ -597,9 +613,12 @@ def main(argv: list[str] | None = None) -> int:
         quiet=args.quiet,
         extra_agents=extra,
     )
-    import torch
+    try:
+        import torch
 
-    torch.set_num_threads(1)
+        torch.set_num_threads(1)
+    except ImportError:  # baselines, zero and random need no torch
+        pass
     result = evaluate(cfg)
     if not cfg.quiet:
         print(result["markdown"])
