@@ -72,7 +72,7 @@ def test_directions_are_normalised_and_frozen():
         ({"initial_state": "upright"}, "initial_state"),
         ({"initial_state": ([0, 0, 0, 0], [0, 0, 0])}, "initial_state"),
         ({"initial_state": ([1, 0, 0, 0], [0, np.nan, 0])}, "initial_state"),
-        ({"initial_rate": 0.9}, "initial_rate"),
+        ({"initial_rate": 1.5}, "initial_rate"),
         ({"initial_rate": -0.1}, "initial_rate"),
         ({"velocity_inertial": (0, 0, 0)}, "velocity_inertial"),
         ({"sun_inertial": (1, 0)}, "sun_inertial"),

@@ -47,6 +47,7 @@ from ..references import Reference, SmoothStepReference, SumOfSinusoidsReference
 
 __all__ = [
     "DEFAULT_TORQUE_LIMIT",
+    "DEFAULT_MAX_RATE",
     "W_SCALE",
     "AREA_SCALE",
     "AREA_RATE_SCALE",
@@ -68,6 +69,12 @@ DEFAULT_TORQUE_LIMIT: float = 5e-3
 1-10 mN m; 5 mN m is a representative 3U-class figure. With the paper's inertia it allows
 angular accelerations of 0.2-0.56 rad/s^2, ample for its 20 s reference (the paper's own
 laws, case 1 and 2, ask for well under 1 mN m once the initial transient is over)."""
+
+DEFAULT_MAX_RATE: float = 2.0
+"""Tumble bound on ``|w|`` [rad/s] (about 115 deg/s). The paper's Sun-pointing law itself
+peaks at about 1.2 rad/s near t = 20 s, where the reference reaches the S_eff maximum and
+``G`` vanishes (SPEC.md), and recovers; the bound leaves it room while still ending
+episodes that spin up without control (5 mN m takes 3.6 s or more to reach it)."""
 
 W_SCALE: float = 0.1
 """Body-rate scale of the observation [rad/s]: ``obs[4:7] = w / W_SCALE``."""
@@ -308,8 +315,8 @@ class EnvConfig:
         trained agents use it: without it the policy cannot anticipate the reference and the
         problem is not Markov).
     max_rate : float
-        Tumble bound on ``|w|`` [rad/s]; exceeding it terminates the episode with
-        ``info['tumbled'] = True``.
+        Tumble bound on ``|w|`` [rad/s] (:data:`DEFAULT_MAX_RATE` = 2 rad/s); exceeding it
+        terminates the episode with ``info['tumbled'] = True``.
     reward : RewardConfig, dict or None
         Reward weights; None: :meth:`RewardConfig.tracking` or
         :meth:`RewardConfig.sun_tracking` according to ``sun_pointing``.
@@ -335,7 +342,7 @@ class EnvConfig:
     initial_state: Any = "paper"
     initial_rate: float = 0.02
     include_reference: bool = True
-    max_rate: float = 1.0
+    max_rate: float = DEFAULT_MAX_RATE
     reward: RewardConfig | None = None
     _satellite_cache: list = field(default_factory=list, init=False, repr=False, compare=False)
 
