@@ -19,7 +19,8 @@ Everything lands in ``<out_dir>/<env-short>/<algo>/seed<N>/`` (:mod:`training.ar
 ``model.zip``, ``vecnormalize.pkl``, ``evaluations.npz``, ``config.json``, ``monitor/``,
 ``checkpoints/``, ``tb/``. ``--resume CKPT`` (a checkpoint zip, or a run folder: its newest
 checkpoint) reloads the model, its statistics and replay buffer and continues the step
-count (``reset_num_timesteps=False``) up to the total. Ctrl-C writes a checkpoint first.
+count (``reset_num_timesteps=False``) up to the total. Ctrl-C or SIGTERM writes a
+checkpoint first.
 
 CLI::
 
@@ -34,6 +35,7 @@ import argparse
 import dataclasses
 import json
 import platform
+import signal
 import subprocess
 import sys
 import time
@@ -485,6 +487,20 @@ def _kv(text: str) -> tuple[str, Any]:
     return key.strip(), parsed
 
 
+def _sigterm_interrupts() -> Any:
+    """Make SIGTERM (``kill PID``) behave like Ctrl-C, so that a background run that is
+    stopped writes a checkpoint first. Returns the previous handler (None off the main
+    thread, where handlers cannot be set)."""
+
+    def handler(signum: int, frame: Any) -> None:
+        raise KeyboardInterrupt
+
+    try:
+        return signal.signal(signal.SIGTERM, handler)
+    except ValueError:
+        return None
+
+
 def build_parser() -> argparse.ArgumentParser:
     """Argument parser of ``seff-gym train``."""
     d = TrainConfig()
@@ -527,10 +543,14 @@ def main(argv: list[str] | None = None) -> int:
     kwargs["env_kwargs"] = dict(kwargs["env_kwargs"])
     kwargs["hyperparams"] = dict(kwargs["hyperparams"])
     config = TrainConfig(**kwargs)
+    previous = _sigterm_interrupts()
     try:
         out = train(config)
     except KeyboardInterrupt:
         return 130
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
     print(f"trained {config.algo.upper()} on {config.env_id} (seed {config.seed}): {out}")
     return 0
 
