@@ -11,11 +11,13 @@ import pytest
 pytest.importorskip("stable_baselines3")
 
 from training.artifacts import (  # noqa: E402
+    SHIPPED_FILES,
     companion_paths,
     discover_agents,
     latest_checkpoint,
     load_algo,
     run_dir,
+    ship_run,
 )
 from training.policies import AgentPolicy  # noqa: E402
 from training.train import TrainConfig, main, train  # noqa: E402
@@ -77,6 +79,11 @@ def test_smoke_training_writes_artifacts(tmp_path: Path, algo: str, env_id: str)
     assert not list(out.rglob("*.tmp"))  # atomic writes leave no temporaries
     agents = discover_agents(tmp_path, ENV_IDS)
     assert [(a.env_id, a.algo, a.seed) for a in agents] == [(env_id, algo, 3)]
+    shipped = ship_run(out, tmp_path / "agents")
+    assert sorted(p.name for p in shipped.iterdir()) == sorted(SHIPPED_FILES)
+    assert [a.model_path for a in discover_agents(tmp_path / "agents", ENV_IDS)] == [
+        shipped / "model.zip"
+    ]
 
 
 def test_save_load_round_trip_with_normalisation(tmp_path: Path) -> None:

@@ -43,6 +43,8 @@ __all__ = [
     "ShippedAgent",
     "discover_agents",
     "latest_checkpoint",
+    "SHIPPED_FILES",
+    "ship_run",
 ]
 
 ALGOS: tuple[str, ...] = ("ppo", "sac")
@@ -206,3 +208,31 @@ def latest_checkpoint(folder: str | Path) -> Path | None:
                 if m:
                     cands.append((int(m.group("steps")), p))
     return max(cands)[1] if cands else None
+
+
+SHIPPED_FILES: tuple[str, ...] = ("model.zip", "vecnormalize.pkl", "evaluations.npz", "config.json")
+"""What of a run goes into the repository (no checkpoints, TensorBoard or monitor logs)."""
+
+
+def ship_run(run: str | Path, agents_root: str | Path) -> Path:
+    """Copy a finished run's :data:`SHIPPED_FILES` to ``<agents_root>/<env>/<algo>/seed<N>/``.
+
+    The destination mirrors the run's last three folder names. Files are copied
+    atomically; a missing ``vecnormalize.pkl`` (no normalisation) is allowed.
+
+    Raises
+    ------
+    ValueError
+        If the run has no ``model.zip`` or its folder is not ``<env>/<algo>/seed<N>``.
+    """
+    run = Path(run)
+    if not (run / "model.zip").is_file():
+        raise ValueError(f"no model.zip in {run} (is the run finished?)")
+    if not (_SEED_DIR.match(run.name) and run.parent.name in ALGOS):
+        raise ValueError(f"{run} is not a run folder <env-short>/<algo>/seed<N>")
+    dest = Path(agents_root) / run.parent.parent.name / run.parent.name / run.name
+    for name in SHIPPED_FILES:
+        src = run / name
+        if src.is_file():
+            atomic_write_bytes(dest / name, src.read_bytes())
+    return dest

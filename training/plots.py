@@ -81,7 +81,9 @@ def learning_curves(
             ys = np.array([np.interp(grid, x, y) for x, y in curves])
             mean, lo, hi = bootstrap_mean_ci_over_seeds(ys, seed=0)
             color = _COLORS[algo]
-            ax.plot(grid, mean, color=color, label=f"{algo.upper()} ({len(curves)} seeds)")
+            n = len(curves)
+            ax.plot(grid, mean, color=color,
+                    label=f"{algo.upper()} ({n} seed{'s' if n > 1 else ''})")
             ax.fill_between(grid, lo, hi, color=color, alpha=0.25, linewidth=0)
         for r in rows:
             if r["env"] == env_id and r["policy"] == _BASELINE_OF.get(env_id):

@@ -56,6 +56,7 @@ from .artifacts import (
     run_dir,
     save_model_atomic,
     save_vecnormalize_atomic,
+    ship_run,
 )
 from .zoo_config import ZooSection, load_section, parse_value
 
@@ -150,6 +151,9 @@ class TrainConfig:
     hyperparams : dict
         Overrides of algorithm hyperparameters (zoo value syntax, e.g.
         ``{'learning_rate': 'lin_3e-4'}``).
+    ship_to : Path or None
+        When the run finishes, copy model, statistics, curve and config into this agents
+        folder (e.g. ``training/agents``; :func:`training.artifacts.ship_run`).
     verbose : int
         SB3 verbosity.
     """
@@ -173,6 +177,7 @@ class TrainConfig:
     tensorboard: bool = True
     env_kwargs: dict[str, Any] = field(default_factory=dict)
     hyperparams: dict[str, Any] = field(default_factory=dict)
+    ship_to: Path | None = None
     verbose: int = 0
 
     def validate(self) -> None:
@@ -471,6 +476,8 @@ def train(config: TrainConfig) -> Path:
     eval_env.close()
     if status == "interrupted":
         raise KeyboardInterrupt
+    if config.ship_to is not None:
+        ship_run(out, config.ship_to)
     return out
 
 
@@ -532,6 +539,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="EnvConfig overrides, e.g. torque_limit=0.005")
     p.add_argument("--hyperparams", "-params", nargs="*", type=_kv, default=[],
                    metavar="KEY=VALUE", help="hyperparameter overrides, e.g. learning_rate=1e-4")
+    p.add_argument("--ship-to", type=Path, default=None, metavar="AGENTS_DIR",
+                   help="copy the finished agent there (e.g. training/agents)")
     p.add_argument("--verbose", type=int, default=d.verbose)
     return p
 
