@@ -174,7 +174,8 @@ def run(
             trajs[case][v.name] = tr
             if log is not None:
                 log(f"case {case} {v.name:28s} rms e_e {m['rms_e_e_cm2']:8.2f} cm^2  max|tau| "
-                    f"{m['max_abs_torque_cmd_Nm']:.3g} N m  ({m['wall_s']:.1f} s)")  # fmt: skip
+                    f"{m['max_abs_torque_Nm']:.3g} N m applied, "
+                    f"{m['max_abs_torque_cmd_Nm']:.3g} commanded ({m['wall_s']:.1f} s)")
         head = HEADLINE if HEADLINE in entry else next(iter(entry))
         law = "tracking (Proposition)" if case == 1 else "tracking + Sun (Theorem, paper H)"
         metrics[f"case{case}"] = {
