@@ -32,6 +32,7 @@ directions plus local refinement, cached on the satellite); for the paper's Cube
 
 from __future__ import annotations
 
+import hashlib
 import math
 from dataclasses import dataclass, field, fields
 from pathlib import Path
@@ -537,8 +538,29 @@ def achievable_area_range(sat: Satellite, n_directions: int = 20000) -> tuple[fl
     satellite. Paper CubeSat: (1.000e-2, 6.0833e-2) m^2, i.e. 100 and 608.33 cm^2.
     """
     cache = sat.__dict__.get("_seff_range")
-    if cache is not None:
-        return cache
+    if cache is None:
+        key = _geometry_key(sat)
+        cache = _RANGE_CACHE.get((key, n_directions))
+        if cache is None:
+            cache = _RANGE_CACHE[(key, n_directions)] = _search_area_range(sat, n_directions)
+        object.__setattr__(sat, "_seff_range", cache)
+    return cache
+
+
+#: (geometry fingerprint, n_directions) -> (S_min, S_max): shared by all satellites of the
+#: same shape in this process (every environment builds its own Satellite object).
+_RANGE_CACHE: dict[tuple[str, int], tuple[float, float]] = {}
+
+
+def _geometry_key(sat: Satellite) -> str:
+    h = hashlib.sha1(np.asarray(sat.body, np.int64).tobytes())
+    for poly in sat.polygons:
+        h.update(np.ascontiguousarray(poly, np.float64).tobytes())
+    return h.hexdigest()
+
+
+def _search_area_range(sat: Satellite, n_directions: int) -> tuple[float, float]:
+    """The search behind :func:`achievable_area_range` (no caching)."""
     dirs = [_fibonacci_hemisphere(n_directions), np.eye(3)]
     normals = []
     for poly in sat.polygons:
@@ -554,9 +576,7 @@ def achievable_area_range(sat: Satellite, n_directions: int = 20000) -> tuple[fl
         order = np.argsort(sign * s)[::-1][:6]
         vals = [_refine(sat, u[i].copy(), sign)[0] for i in order]
         result.append(min(vals) if sign < 0 else max(vals))
-    out = (float(result[0]), float(result[1]))
-    object.__setattr__(sat, "_seff_range", out)
-    return out
+    return float(result[0]), float(result[1])
 
 
 def decode_observation(obs: ArrayLike) -> dict[str, Any]:
