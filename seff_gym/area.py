@@ -219,206 +219,227 @@ def _add_slot(g, n, rv, rxy, proj):
     return n + 1
 
 
-@njit(cache=True, inline="always", error_model="numpy")
-def _core(ux, uy, uz, wx, wy, wz, need, tol, geo, scratch):
-    """S, G, G' and the mode id for one unit direction u and body rate w.
+@njit(cache=True, error_model="numpy")
+def _core(vf, wf, lo, hi, need, tol, geo, scratch, outf):
+    """S, G, G' and the mode id for the directions lo..hi-1 of vf (flat, 3 per row).
 
-    Writes [S, Gx, Gy, Gz, G'x, G'y, G'z, mode] into ``out`` (the last 8 of fwork);
-    ``need`` is the highest of _NEED_AREA, _NEED_G, _NEED_GDOT wanted.
+    Row r of the output, ``outf[8 r : 8 r + 8]``, receives [S, Gx, Gy, Gz, G'x, G'y, G'z,
+    mode] for direction ``vf[3 r : 3 r + 3]`` (any non-zero length) and body rate
+    ``wf[3 r : 3 r + 3]`` (``wf`` empty: w = 0); ``need`` is the highest of _NEED_AREA,
+    _NEED_G, _NEED_GDOT wanted. A zero or non-finite direction gives NaN in its row.
+    Returns the first bad row, or -1. (The loop over rows lives here so that the views in
+    ``geo`` and ``scratch`` are unpacked once, not once per direction.)
     """
     uv, nrm, pv, ps, bd, ge, gs = geo
-    proj, rxy, box, ev_t, out, rv, rstart, rpoly, ev, order, front, nxt, side = scratch
+    proj, rxy, box, ev_t, _, rv, rstart, rpoly, ev, order, front, nxt, side = scratch
     nu, npl, nb = uv.shape[0] // 3, bd.shape[0], gs.shape[0] - 1
-
-    # orthonormal basis (e1, e2, u), right-handed
-    ax, ay, az = abs(ux), abs(uy), abs(uz)
-    if ax <= ay and ax <= az:
-        e1x, e1y, e1z = 0.0, uz, -uy
-    elif ay <= az:
-        e1x, e1y, e1z = -uz, 0.0, ux
-    else:
-        e1x, e1y, e1z = uy, -ux, 0.0
-    n1 = np.sqrt(e1x * e1x + e1y * e1y + e1z * e1z)
-    e1x, e1y, e1z = e1x / n1, e1y / n1, e1z / n1
-    e2x, e2y, e2z = _cross3(ux, uy, uz, e1x, e1y, e1z)
-
-    # 1. project the vertices (and, for G', their velocities proj(w x p))
-    for g in range(nu):
-        vx, vy, vz = uv[3 * g], uv[3 * g + 1], uv[3 * g + 2]
-        proj[4 * g] = e1x * vx + e1y * vy + e1z * vz
-        proj[4 * g + 1] = e2x * vx + e2y * vy + e2z * vz
-        if need >= _NEED_GDOT:
-            cx, cy, cz = _cross3(wx, wy, wz, vx, vy, vz)
-            proj[4 * g + 2] = e1x * cx + e1y * cy + e1z * cz
-            proj[4 * g + 3] = e2x * cx + e2y * cy + e2z * cz
-        nxt[g] = -1
-
-    # 2. regions: counter-clockwise vertex loops -- each plate that is not edge-on, and
-    #    the silhouette of each convex body (its edges between a face turned towards u
-    #    and one that is not, chained into a loop)
-    mode = 0
-    for p in range(npl):
-        d = nrm[3 * p] * ux + nrm[3 * p + 1] * uy + nrm[3 * p + 2] * uz
-        front[p] = 1 if d > EDGE_ON else (-1 if d < -EDGE_ON else 0)
-        if bd[p] >= 0 and front[p] == 1:
-            mode |= np.int64(1) << (p % _MODE_BITS)
-    nr = 0
-    ns = 0
-    rstart[0] = 0
-    for p in range(npl):
-        if bd[p] >= 0 or front[p] == 0:
+    has_w = wf.shape[0] > 0
+    wx = wy = wz = 0.0
+    first_bad = -1
+    for row in range(lo, hi):
+        vx, vy, vz = vf[3 * row], vf[3 * row + 1], vf[3 * row + 2]
+        vn = np.sqrt(vx * vx + vy * vy + vz * vz)
+        if not (vn > 0.0 and vn < np.inf):
+            for k in range(8):
+                outf[8 * row + k] = np.nan
+            if first_bad < 0:
+                first_bad = row
             continue
-        k0, k1 = ps[p], ps[p + 1]
-        for m in range(k1 - k0):
-            ns = _add_slot(pv[k0 + m] if front[p] > 0 else pv[k1 - 1 - m], ns, rv, rxy, proj)
-        rpoly[nr] = p
-        nr += 1
-        rstart[nr] = ns
-    for k in range(nb):
-        for m in range(gs[k], gs[k + 1]):
-            a, b = ge[4 * m], ge[4 * m + 1]
-            fl, fr = front[ge[4 * m + 2]] == 1, front[ge[4 * m + 3]] == 1
-            if fl and not fr:
-                nxt[a] = b
-            elif fr and not fl:
-                nxt[b] = a
-        for m in range(gs[k], gs[k + 1]):
-            for start in (ge[4 * m], ge[4 * m + 1]):
-                g = start
-                while nxt[g] >= 0:  # follow the loop, consuming it
-                    ns = _add_slot(g, ns, rv, rxy, proj)
-                    g_next = nxt[g]
-                    nxt[g] = -1
-                    g = g_next
-                if ns > rstart[nr]:
-                    rpoly[nr] = -1
-                    nr += 1
-                    rstart[nr] = ns
-    for r in range(nr):
-        xmin, xmax, ymin, ymax = np.inf, -np.inf, np.inf, -np.inf
-        for m in range(rstart[r], rstart[r + 1]):
-            xmin, xmax = min(xmin, rxy[2 * m]), max(xmax, rxy[2 * m])
-            ymin, ymax = min(ymin, rxy[2 * m + 1]), max(ymax, rxy[2 * m + 1])
-        box[4 * r], box[4 * r + 1], box[4 * r + 2], box[4 * r + 3] = xmin, xmax, ymin, ymax
+        ux, uy, uz = vx / vn, vy / vn, vz / vn
+        if has_w:
+            wx, wy, wz = wf[3 * row], wf[3 * row + 1], wf[3 * row + 2]
 
-    area = 0.0
-    gx = gy = gz = 0.0
-    hx = hy = hz = 0.0
-    # 3. boundary pieces of the union, edge by edge
-    for i in range(nr):
-        contributes = False
-        s_lo, s_hi = rstart[i], rstart[i + 1]
-        for sa in range(s_lo, s_hi):
-            sb = sa + 1 if sa + 1 < s_hi else s_lo
-            a, b = rv[sa], rv[sb]
-            Ax, Ay, Bx, By = rxy[2 * sa], rxy[2 * sa + 1], rxy[2 * sb], rxy[2 * sb + 1]
-            dx, dy = Bx - Ax, By - Ay
-            dd = dx * dx + dy * dy
-            if dd <= tol * tol:
+        # orthonormal basis (e1, e2, u), right-handed
+        ax, ay, az = abs(ux), abs(uy), abs(uz)
+        if ax <= ay and ax <= az:
+            e1x, e1y, e1z = 0.0, uz, -uy
+        elif ay <= az:
+            e1x, e1y, e1z = -uz, 0.0, ux
+        else:
+            e1x, e1y, e1z = uy, -ux, 0.0
+        n1 = np.sqrt(e1x * e1x + e1y * e1y + e1z * e1z)
+        e1x, e1y, e1z = e1x / n1, e1y / n1, e1z / n1
+        e2x, e2y, e2z = _cross3(ux, uy, uz, e1x, e1y, e1z)
+
+        # 1. project the vertices (and, for G', their velocities proj(w x p))
+        for g in range(nu):
+            vx, vy, vz = uv[3 * g], uv[3 * g + 1], uv[3 * g + 2]
+            proj[4 * g] = e1x * vx + e1y * vy + e1z * vz
+            proj[4 * g + 1] = e2x * vx + e2y * vy + e2z * vz
+            if need >= _NEED_GDOT:
+                cx, cy, cz = _cross3(wx, wy, wz, vx, vy, vz)
+                proj[4 * g + 2] = e1x * cx + e1y * cy + e1z * cz
+                proj[4 * g + 3] = e2x * cx + e2y * cy + e2z * cz
+            nxt[g] = -1
+
+        # 2. regions: counter-clockwise vertex loops -- each plate that is not edge-on, and
+        #    the silhouette of each convex body (its edges between a face turned towards u
+        #    and one that is not, chained into a loop)
+        mode = 0
+        for p in range(npl):
+            d = nrm[3 * p] * ux + nrm[3 * p + 1] * uy + nrm[3 * p + 2] * uz
+            front[p] = 1 if d > EDGE_ON else (-1 if d < -EDGE_ON else 0)
+            if bd[p] >= 0 and front[p] == 1:
+                mode |= np.int64(1) << (p % _MODE_BITS)
+        nr = 0
+        ns = 0
+        rstart[0] = 0
+        for p in range(npl):
+            if bd[p] >= 0 or front[p] == 0:
                 continue
-            L = np.sqrt(dd)
-            tolc = tol * L
-            ex0, ex1 = min(Ax, Bx) - tol, max(Ax, Bx) + tol
-            ey0, ey1 = min(Ay, By) - tol, max(Ay, By) + tol
-            ev_t[0], ev[0], ev[1] = 0.0, 0, 0
-            ev_t[1], ev[4], ev[5] = 1.0, 0, 0
-            n_e = 2
-            for j in range(nr):
-                if j == i or (
-                    box[4 * j] > ex1 or box[4 * j + 1] < ex0
-                    or box[4 * j + 2] > ey1 or box[4 * j + 3] < ey0
-                ):
+            k0, k1 = ps[p], ps[p + 1]
+            for m in range(k1 - k0):
+                ns = _add_slot(pv[k0 + m] if front[p] > 0 else pv[k1 - 1 - m], ns, rv, rxy, proj)
+            rpoly[nr] = p
+            nr += 1
+            rstart[nr] = ns
+        for k in range(nb):
+            for m in range(gs[k], gs[k + 1]):
+                a, b = ge[4 * m], ge[4 * m + 1]
+                fl, fr = front[ge[4 * m + 2]] == 1, front[ge[4 * m + 3]] == 1
+                if fl and not fr:
+                    nxt[a] = b
+                elif fr and not fl:
+                    nxt[b] = a
+            for m in range(gs[k], gs[k + 1]):
+                for start in (ge[4 * m], ge[4 * m + 1]):
+                    g = start
+                    while nxt[g] >= 0:  # follow the loop, consuming it
+                        ns = _add_slot(g, ns, rv, rxy, proj)
+                        g_next = nxt[g]
+                        nxt[g] = -1
+                        g = g_next
+                    if ns > rstart[nr]:
+                        rpoly[nr] = -1
+                        nr += 1
+                        rstart[nr] = ns
+        for r in range(nr):
+            xmin, xmax, ymin, ymax = np.inf, -np.inf, np.inf, -np.inf
+            for m in range(rstart[r], rstart[r + 1]):
+                xmin, xmax = min(xmin, rxy[2 * m]), max(xmax, rxy[2 * m])
+                ymin, ymax = min(ymin, rxy[2 * m + 1]), max(ymax, rxy[2 * m + 1])
+            box[4 * r], box[4 * r + 1], box[4 * r + 2], box[4 * r + 3] = xmin, xmax, ymin, ymax
+
+        area = 0.0
+        gx = gy = gz = 0.0
+        hx = hy = hz = 0.0
+        # 3. boundary pieces of the union, edge by edge
+        for i in range(nr):
+            contributes = False
+            s_lo, s_hi = rstart[i], rstart[i + 1]
+            for sa in range(s_lo, s_hi):
+                sb = sa + 1 if sa + 1 < s_hi else s_lo
+                a, b = rv[sa], rv[sb]
+                Ax, Ay, Bx, By = rxy[2 * sa], rxy[2 * sa + 1], rxy[2 * sb], rxy[2 * sb + 1]
+                dx, dy = Bx - Ax, By - Ay
+                dd = dx * dx + dy * dy
+                if dd <= tol * tol:
                     continue
-                t_lo, t_hi = rstart[j], rstart[j + 1]
-                # side of region j's vertices relative to the line A->B (+1 left)
-                for m in range(t_lo, t_hi):
-                    side[m] = _sgn_tol(dx * (rxy[2 * m + 1] - Ay) - dy * (rxy[2 * m] - Ax), tolc)
-                for sc_ in range(t_lo, t_hi):
-                    sd_ = sc_ + 1 if sc_ + 1 < t_hi else t_lo
-                    sc, sd = side[sc_], side[sd_]
-                    if sc == sd and sc != 0:
+                L = np.sqrt(dd)
+                tolc = tol * L
+                ex0, ex1 = min(Ax, Bx) - tol, max(Ax, Bx) + tol
+                ey0, ey1 = min(Ay, By) - tol, max(Ay, By) + tol
+                ev_t[0], ev[0], ev[1] = 0.0, 0, 0
+                ev_t[1], ev[4], ev[5] = 1.0, 0, 0
+                n_e = 2
+                for j in range(nr):
+                    if j == i or (
+                        box[4 * j] > ex1 or box[4 * j + 1] < ex0
+                        or box[4 * j + 2] > ey1 or box[4 * j + 3] < ey0
+                    ):
                         continue
-                    Cx, Cy, Dx, Dy = rxy[2 * sc_], rxy[2 * sc_ + 1], rxy[2 * sd_], rxy[2 * sd_ + 1]
-                    if sc != sd:
-                        if min(sc, sd) < 0:  # C->D crosses the line: winding changes
-                            fx, fy = Dx - Cx, Dy - Cy
-                            na = fx * (Ay - Cy) - fy * (Ax - Cx)
-                            nb_ = fx * (By - Cy) - fy * (Bx - Cx)
-                            ev_t[n_e] = na / (na - nb_)
-                            ev[4 * n_e] = 1 if sc > sd else -1
-                            ev[4 * n_e + 1] = 1
-                            ev[4 * n_e + 2], ev[4 * n_e + 3] = rv[sc_], rv[sd_]
+                    t_lo, t_hi = rstart[j], rstart[j + 1]
+                    # side of region j's vertices relative to the line A->B (+1 left)
+                    for m in range(t_lo, t_hi):
+                        cr = dx * (rxy[2 * m + 1] - Ay) - dy * (rxy[2 * m] - Ax)
+                        side[m] = _sgn_tol(cr, tolc)
+                    for sc_ in range(t_lo, t_hi):
+                        sd_ = sc_ + 1 if sc_ + 1 < t_hi else t_lo
+                        sc, sd = side[sc_], side[sd_]
+                        if sc == sd and sc != 0:
+                            continue
+                        Cx, Cy = rxy[2 * sc_], rxy[2 * sc_ + 1]
+                        Dx, Dy = rxy[2 * sd_], rxy[2 * sd_ + 1]
+                        if sc != sd:
+                            if min(sc, sd) < 0:  # C->D crosses the line: winding changes
+                                fx, fy = Dx - Cx, Dy - Cy
+                                na = fx * (Ay - Cy) - fy * (Ax - Cx)
+                                nb_ = fx * (By - Cy) - fy * (Bx - Cx)
+                                ev_t[n_e] = na / (na - nb_)
+                                ev[4 * n_e] = 1 if sc > sd else -1
+                                ev[4 * n_e + 1] = 1
+                                ev[4 * n_e + 2], ev[4 * n_e + 3] = rv[sc_], rv[sd_]
+                                n_e += 1
+                        elif j < i and dx * (Dx - Cx) + dy * (Dy - Cy) > 0.0:
+                            # collinear, same direction: keep the lower-numbered region's edge
+                            ev_t[n_e] = (dx * (Cx - Ax) + dy * (Cy - Ay)) / dd
+                            ev[4 * n_e], ev[4 * n_e + 1], ev[4 * n_e + 2] = 1, 2, rv[sc_]
                             n_e += 1
-                    elif j < i and dx * (Dx - Cx) + dy * (Dy - Cy) > 0.0:
-                        # collinear, same direction: keep the lower-numbered region's edge
-                        ev_t[n_e] = (dx * (Cx - Ax) + dy * (Cy - Ay)) / dd
-                        ev[4 * n_e], ev[4 * n_e + 1], ev[4 * n_e + 2] = 1, 2, rv[sc_]
-                        n_e += 1
-                        ev_t[n_e] = (dx * (Dx - Ax) + dy * (Dy - Ay)) / dd
-                        ev[4 * n_e], ev[4 * n_e + 1], ev[4 * n_e + 2] = -1, 2, rv[sd_]
-                        n_e += 1
-            # sort the events by (t, sign): insertion sort, the lists are short
-            for m in range(n_e):
-                order[m] = m
-            for m in range(1, n_e):
-                o = order[m]
-                q = m - 1
-                while q >= 0 and (
-                    ev_t[order[q]] > ev_t[o]
-                    or (ev_t[order[q]] == ev_t[o] and ev[4 * order[q]] > ev[4 * o])
-                ):
-                    order[q + 1] = order[q]
-                    q -= 1
-                order[q + 1] = o
-            cnt = ev[4 * order[0]]
-            for m in range(1, n_e):
-                o0, o1 = order[m - 1], order[m]
-                s0 = min(max(ev_t[o0], 0.0), 1.0)
-                s1 = min(max(ev_t[o1], 0.0), 1.0)
-                if cnt == 0 and s1 > s0:
-                    # 4. Green's theorem on the piece [s0, s1] of edge A->B
-                    area += 0.5 * (Ax * By - Ay * Bx) * (s1 - s0)
-                    if (s1 - s0) * L > tol:
-                        contributes = True
-                    if need >= _NEED_G:
-                        alpha = (s1 - s0) - 0.5 * (s1 * s1 - s0 * s0)
-                        beta = 0.5 * (s1 * s1 - s0 * s0)
-                        # covector (dy, -dx) lifted to 3-D: m = dy e1 - dx e2
-                        mx = dy * e1x - dx * e2x
-                        my = dy * e1y - dx * e2y
-                        mz = dy * e1z - dx * e2z
-                        Pax, Pay, Paz = uv[3 * a], uv[3 * a + 1], uv[3 * a + 2]
-                        Pbx, Pby, Pbz = uv[3 * b], uv[3 * b + 1], uv[3 * b + 2]
-                        c1x, c1y, c1z = _cross3(Pax, Pay, Paz, mx, my, mz)
-                        c2x, c2y, c2z = _cross3(Pbx, Pby, Pbz, mx, my, mz)
-                        gx += alpha * c1x + beta * c2x
-                        gy += alpha * c1y + beta * c2y
-                        gz += alpha * c1z + beta * c2z
-                        if need >= _NEED_GDOT:
-                            sd0 = _event_rate(ev_t[o0], ev, o0, a, b, proj)
-                            sd1 = _event_rate(ev_t[o1], ev, o1, a, b, proj)
-                            alpha_d = (sd1 - sd0) - (s1 * sd1 - s0 * sd0)
-                            beta_d = s1 * sd1 - s0 * sd0
-                            ddx = proj[4 * b + 2] - proj[4 * a + 2]
-                            ddy = proj[4 * b + 3] - proj[4 * a + 3]
-                            # rate of the lifted covector, plus m x w from the second-order
-                            # motion of the vertices
-                            mwx, mwy, mwz = _cross3(mx, my, mz, wx, wy, wz)
-                            ma0 = ddy * e1x - ddx * e2x + mwx
-                            ma1 = ddy * e1y - ddx * e2y + mwy
-                            ma2 = ddy * e1z - ddx * e2z + mwz
-                            d1x, d1y, d1z = _cross3(Pax, Pay, Paz, ma0, ma1, ma2)
-                            d2x, d2y, d2z = _cross3(Pbx, Pby, Pbz, ma0, ma1, ma2)
-                            hx += alpha_d * c1x + beta_d * c2x + alpha * d1x + beta * d2x
-                            hy += alpha_d * c1y + beta_d * c2y + alpha * d1y + beta * d2y
-                            hz += alpha_d * c1z + beta_d * c2z + alpha * d1z + beta * d2z
-                cnt += ev[4 * o1]
-        if contributes and rpoly[i] >= 0:
-            mode |= np.int64(1) << (rpoly[i] % _MODE_BITS)
-    out[0] = area
-    out[1], out[2], out[3] = gx, gy, gz
-    out[4], out[5], out[6] = hx, hy, hz
-    out[7] = mode
+                            ev_t[n_e] = (dx * (Dx - Ax) + dy * (Dy - Ay)) / dd
+                            ev[4 * n_e], ev[4 * n_e + 1], ev[4 * n_e + 2] = -1, 2, rv[sd_]
+                            n_e += 1
+                # sort the events by (t, sign): insertion sort, the lists are short
+                for m in range(n_e):
+                    order[m] = m
+                for m in range(1, n_e):
+                    o = order[m]
+                    q = m - 1
+                    while q >= 0 and (
+                        ev_t[order[q]] > ev_t[o]
+                        or (ev_t[order[q]] == ev_t[o] and ev[4 * order[q]] > ev[4 * o])
+                    ):
+                        order[q + 1] = order[q]
+                        q -= 1
+                    order[q + 1] = o
+                cnt = ev[4 * order[0]]
+                for m in range(1, n_e):
+                    o0, o1 = order[m - 1], order[m]
+                    s0 = min(max(ev_t[o0], 0.0), 1.0)
+                    s1 = min(max(ev_t[o1], 0.0), 1.0)
+                    if cnt == 0 and s1 > s0:
+                        # 4. Green's theorem on the piece [s0, s1] of edge A->B
+                        area += 0.5 * (Ax * By - Ay * Bx) * (s1 - s0)
+                        if (s1 - s0) * L > tol:
+                            contributes = True
+                        if need >= _NEED_G:
+                            alpha = (s1 - s0) - 0.5 * (s1 * s1 - s0 * s0)
+                            beta = 0.5 * (s1 * s1 - s0 * s0)
+                            # covector (dy, -dx) lifted to 3-D: m = dy e1 - dx e2
+                            mx = dy * e1x - dx * e2x
+                            my = dy * e1y - dx * e2y
+                            mz = dy * e1z - dx * e2z
+                            Pax, Pay, Paz = uv[3 * a], uv[3 * a + 1], uv[3 * a + 2]
+                            Pbx, Pby, Pbz = uv[3 * b], uv[3 * b + 1], uv[3 * b + 2]
+                            c1x, c1y, c1z = _cross3(Pax, Pay, Paz, mx, my, mz)
+                            c2x, c2y, c2z = _cross3(Pbx, Pby, Pbz, mx, my, mz)
+                            gx += alpha * c1x + beta * c2x
+                            gy += alpha * c1y + beta * c2y
+                            gz += alpha * c1z + beta * c2z
+                            if need >= _NEED_GDOT:
+                                sd0 = _event_rate(ev_t[o0], ev, o0, a, b, proj)
+                                sd1 = _event_rate(ev_t[o1], ev, o1, a, b, proj)
+                                alpha_d = (sd1 - sd0) - (s1 * sd1 - s0 * sd0)
+                                beta_d = s1 * sd1 - s0 * sd0
+                                ddx = proj[4 * b + 2] - proj[4 * a + 2]
+                                ddy = proj[4 * b + 3] - proj[4 * a + 3]
+                                # rate of the lifted covector, plus m x w from the second-order
+                                # motion of the vertices
+                                mwx, mwy, mwz = _cross3(mx, my, mz, wx, wy, wz)
+                                ma0 = ddy * e1x - ddx * e2x + mwx
+                                ma1 = ddy * e1y - ddx * e2y + mwy
+                                ma2 = ddy * e1z - ddx * e2z + mwz
+                                d1x, d1y, d1z = _cross3(Pax, Pay, Paz, ma0, ma1, ma2)
+                                d2x, d2y, d2z = _cross3(Pbx, Pby, Pbz, ma0, ma1, ma2)
+                                hx += alpha_d * c1x + beta_d * c2x + alpha * d1x + beta * d2x
+                                hy += alpha_d * c1y + beta_d * c2y + alpha * d1y + beta * d2y
+                                hz += alpha_d * c1z + beta_d * c2z + alpha * d1z + beta * d2z
+                    cnt += ev[4 * o1]
+            if contributes and rpoly[i] >= 0:
+                mode |= np.int64(1) << (rpoly[i] % _MODE_BITS)
+        o = 8 * row
+        outf[o], outf[o + 1], outf[o + 2], outf[o + 3] = area, gx, gy, gz
+        outf[o + 4], outf[o + 5], outf[o + 6], outf[o + 7] = hx, hy, hz, mode
+    return first_bad
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -449,16 +470,6 @@ def _event_rate(t, ev, o, a, b, proj):
     return (num_d - 2.0 * t * (dx * ddx + dy * ddy)) / dd
 
 
-@njit(cache=True, inline="always")
-def _eval_xyz(vx, vy, vz, wx, wy, wz, need, tol, geo, scratch):
-    """Normalise v and evaluate into the scratch's ``out``; False for a bad direction."""
-    n = np.sqrt(vx * vx + vy * vy + vz * vz)
-    if not (n > 0.0 and n < np.inf):
-        return False
-    _core(vx / n, vy / n, vz / n, wx, wy, wz, need, tol, geo, scratch)
-    return True
-
-
 @njit(cache=True)
 def _eval_one(v, w, need, fgeo, igeo, tol, fwork, iwork):
     """Evaluate direction v (3,) with body rate w (3,) into fwork[-8:]; False if v is bad.
@@ -466,42 +477,27 @@ def _eval_one(v, w, need, fgeo, igeo, tol, fwork, iwork):
     The entry point for other compiled kernels (one call per environment step).
     """
     geo, scratch = _views(fgeo, igeo, fwork, iwork)
-    return _eval_xyz(v[0], v[1], v[2], w[0], w[1], w[2], need, tol, geo, scratch)
+    return _core(v, w, 0, 1, need, tol, geo, scratch, scratch[4]) < 0
 
 
 @njit(cache=True)
-def _chunk(V, W, lo, hi, need, fgeo, igeo, tol, fwork, iwork, out):
-    """Evaluate rows lo..hi-1 of V (and W); index of the first bad row or -1."""
+def _chunk(vf, wf, lo, hi, need, fgeo, igeo, tol, fwork, iwork, outf):
+    """Rows lo..hi-1 of the flat directions vf into outf; first bad row or -1."""
     geo, scratch = _views(fgeo, igeo, fwork, iwork)
-    res = scratch[4]
-    has_w = W.shape[0] > 0
-    wx = wy = wz = 0.0
-    bad = -1
-    for r in range(lo, hi):
-        if has_w:
-            wx, wy, wz = W[r, 0], W[r, 1], W[r, 2]
-        if _eval_xyz(V[r, 0], V[r, 1], V[r, 2], wx, wy, wz, need, tol, geo, scratch):
-            for k in range(8):
-                out[r, k] = res[k]
-        else:
-            for k in range(8):
-                out[r, k] = np.nan
-            if bad < 0:
-                bad = r
-    return bad
+    return _core(vf, wf, lo, hi, need, tol, geo, scratch, outf)
 
 
 @njit(cache=True, parallel=True)
-def _batch(V, W, need, fgeo, igeo, tol, n_fwork, n_iwork, out):
-    """Evaluate the rows of V (and W) in parallel chunks; index of the first bad row or -1."""
-    n = V.shape[0]
+def _batch(vf, wf, need, fgeo, igeo, tol, n_fwork, n_iwork, outf):
+    """All rows of the flat directions vf, in parallel chunks; first bad row or -1."""
+    n = vf.shape[0] // 3
     n_chunks = min(n, 64)
     bad = np.full(n_chunks, -1, np.int64)
     for ch in prange(n_chunks):
         fwork = np.zeros(n_fwork)
         iwork = np.zeros(n_iwork, np.int64)
         lo, hi = (ch * n) // n_chunks, ((ch + 1) * n) // n_chunks
-        bad[ch] = _chunk(V, W, lo, hi, need, fgeo, igeo, tol, fwork, iwork, out)
+        bad[ch] = _chunk(vf, wf, lo, hi, need, fgeo, igeo, tol, fwork, iwork, outf)
     for ch in range(n_chunks):
         if bad[ch] >= 0:
             return bad[ch]
@@ -534,15 +530,16 @@ def _evaluate(sat: Satellite, v_body, w, need: int) -> np.ndarray:
         return fwork[-8:]
     if v.ndim != 2 or v.shape[1] != 3:
         raise ValueError(f"v_body must have shape (3,) or (N, 3), got {v.shape}")
-    wb = np.zeros((0, 3)) if w is None else _check_rate(w, v.shape)
-    v = np.ascontiguousarray(v)
+    wf = np.zeros(0) if w is None else _check_rate(w, v.shape).reshape(-1)
+    vf = np.ascontiguousarray(v).reshape(-1)
     out = np.empty((v.shape[0], 8))
     if v.shape[0] == 0:
         return out
+    outf = out.reshape(-1)
     if v.shape[0] < _PARALLEL_MIN:  # waking the thread pool costs more than it saves
-        bad = _chunk(v, wb, 0, v.shape[0], need, fgeo, igeo, tol, fwork, iwork, out)
+        bad = _chunk(vf, wf, 0, v.shape[0], need, fgeo, igeo, tol, fwork, iwork, outf)
     else:
-        bad = _batch(v, wb, need, fgeo, igeo, tol, fwork.shape[0], iwork.shape[0], out)
+        bad = _batch(vf, wf, need, fgeo, igeo, tol, fwork.shape[0], iwork.shape[0], outf)
     if bad >= 0:
         raise ValueError(f"v_body[{bad}] must be finite and non-zero, got {v[bad]}")
     return out
