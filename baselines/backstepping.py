@@ -30,7 +30,7 @@ Note the environment's default control period is ``dt * control_substeps`` = 0.1
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, TypeVar
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -59,6 +59,9 @@ DEFAULT_TORQUE_LIMIT: float = 5e-3
 _OBS_Q = slice(0, 4)
 _OBS_W = slice(4, 7)
 _OBS_REF = slice(9, 12)
+
+
+_B = TypeVar("_B", bound="_Backstepping")
 
 
 def _obs_layout() -> tuple[float, NDArray[np.float64]]:
@@ -173,6 +176,28 @@ class _Backstepping:
         """``predict(observation)[0]``."""
         return self.predict(observation)[0]
 
+    # ------------------------------------------------------------------ construction
+    @classmethod
+    def _config_kwargs(cls, config: Any) -> dict[str, Any]:
+        """Constructor arguments taken from an EnvConfig (model, directions, torque scale)."""
+        return {
+            "satellite": config.build_satellite(),
+            "velocity_inertial": tuple(config.velocity_inertial),
+            "torque_limit": float(config.torque_limit),
+        }
+
+    @classmethod
+    def from_config(cls: type[_B], config: Any, **kwargs: Any) -> _B:
+        """Build from an :class:`~seff_gym.envs.config.EnvConfig`; ``kwargs`` override."""
+        base = cls._config_kwargs(config)
+        base.update(kwargs)
+        return cls(**base)
+
+    @classmethod
+    def from_env(cls: type[_B], env: Any, **kwargs: Any) -> _B:
+        """Build from a (wrapped or vectorised) seff-gym environment."""
+        return cls.from_config(_config_of(env), **kwargs)
+
 
 @dataclass
 class BacksteppingTracking(_Backstepping):
@@ -210,22 +235,6 @@ class BacksteppingTracking(_Backstepping):
             q, w, s_d, s_d_dot, s_d_ddot, self.satellite, self.velocity_inertial, self.gains,
             derivatives=self.derivatives, pinv_eps=self.pinv_eps, fd_step=self.fd_step,
         )
-
-    @classmethod
-    def from_config(cls, config: Any, **kwargs: Any) -> BacksteppingTracking:
-        """Build from an :class:`~seff_gym.envs.config.EnvConfig`; ``kwargs`` override."""
-        base = {
-            "satellite": config.build_satellite(),
-            "velocity_inertial": tuple(config.velocity_inertial),
-            "torque_limit": float(config.torque_limit),
-        }
-        base.update(kwargs)
-        return cls(**base)
-
-    @classmethod
-    def from_env(cls, env: Any, **kwargs: Any) -> BacksteppingTracking:
-        """Build from a (wrapped or vectorised) seff-gym environment."""
-        return cls.from_config(_config_of(env), **kwargs)
 
 
 @dataclass
@@ -285,19 +294,10 @@ class BacksteppingSunTracking(_Backstepping):
         )
 
     @classmethod
-    def from_config(cls, config: Any, **kwargs: Any) -> BacksteppingSunTracking:
-        """Build from an :class:`~seff_gym.envs.config.EnvConfig`; ``kwargs`` override."""
-        base = {
-            "satellite": config.build_satellite(),
-            "velocity_inertial": tuple(config.velocity_inertial),
+    def _config_kwargs(cls, config: Any) -> dict[str, Any]:
+        """The base arguments plus the Sun direction and the panel normal."""
+        return {
+            **super()._config_kwargs(config),
             "sun_inertial": tuple(config.sun_inertial),
             "panel_normal": tuple(config.panel_normal_body()),
-            "torque_limit": float(config.torque_limit),
         }
-        base.update(kwargs)
-        return cls(**base)
-
-    @classmethod
-    def from_env(cls, env: Any, **kwargs: Any) -> BacksteppingSunTracking:
-        """Build from a (wrapped or vectorised) seff-gym environment."""
-        return cls.from_config(_config_of(env), **kwargs)

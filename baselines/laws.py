@@ -99,7 +99,7 @@ route (:func:`seff_gym.finite_difference.fd_area_derivatives`, gradient and Hess
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Literal
+from typing import ClassVar, Literal, NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -128,6 +128,7 @@ __all__ = [
     "tracking_torque",
     "sun_tracking_terms",
     "sun_tracking_torque",
+    "unit_directions",
 ]
 
 Derivatives = Literal["exact", "finite_difference"]
@@ -166,8 +167,29 @@ def _positive(x: float, name: str, strict: bool = True) -> float:
     return x
 
 
+class _LawGains:
+    """Validation and ``K_z`` shared by the gain dataclasses (fields ``k_e``, ``k_z``, ...).
+
+    ``_nonnegative`` names the scalar gains checked ``>= 0``, in order; ``k_z`` is then
+    checked symmetric positive definite.
+    """
+
+    _nonnegative: ClassVar[tuple[str, ...]] = ("k_e",)
+    k_z: float | tuple[float, ...]
+
+    def __post_init__(self) -> None:
+        for name in self._nonnegative:
+            _positive(getattr(self, name), name, strict=False)
+        _gain_matrix(self.k_z, "k_z")
+
+    @property
+    def k_z_matrix(self) -> NDArray[np.float64]:
+        """``K_z`` as a (3, 3) array."""
+        return _gain_matrix(self.k_z, "k_z")
+
+
 @dataclass(frozen=True)
-class TrackingGains:
+class TrackingGains(_LawGains):
     """Gains of the tracking law; defaults are the paper's case 1 (Section 5).
 
     Attributes
@@ -181,18 +203,9 @@ class TrackingGains:
     k_e: float = 1e-6
     k_z: float | tuple[float, ...] = 0.05
 
-    def __post_init__(self) -> None:
-        _positive(self.k_e, "k_e", strict=False)
-        _gain_matrix(self.k_z, "k_z")
-
-    @property
-    def k_z_matrix(self) -> NDArray[np.float64]:
-        """``K_z`` as a (3, 3) array."""
-        return _gain_matrix(self.k_z, "k_z")
-
 
 @dataclass(frozen=True)
-class SunTrackingGains:
+class SunTrackingGains(_LawGains):
     """Gains of the tracking + Sun law; defaults are the paper's case 2 (Section 5).
 
     Attributes
@@ -205,19 +218,11 @@ class SunTrackingGains:
         ``K_z`` [N m s] (paper: 0.03 I3).
     """
 
+    _nonnegative: ClassVar[tuple[str, ...]] = ("k_e", "k_s")
+
     k_e: float = 1e-6
     k_s: float = 0.1
     k_z: float | tuple[float, ...] = 0.03
-
-    def __post_init__(self) -> None:
-        _positive(self.k_e, "k_e", strict=False)
-        _positive(self.k_s, "k_s", strict=False)
-        _gain_matrix(self.k_z, "k_z")
-
-    @property
-    def k_z_matrix(self) -> NDArray[np.float64]:
-        """``K_z`` as a (3, 3) array."""
-        return _gain_matrix(self.k_z, "k_z")
 
 
 @dataclass(frozen=True)
@@ -326,6 +331,94 @@ def _check_state(q: ArrayLike, w: ArrayLike) -> tuple[NDArray[np.float64], NDArr
     return qq / n, ww
 
 
+def _unit(x: ArrayLike) -> NDArray[np.float64]:
+    """``x / |x|`` as float64."""
+    arr = np.asarray(x, dtype=np.float64)
+    return arr / np.linalg.norm(arr)
+
+
+def unit_directions(
+    satellite: Satellite,
+    v_inertial: ArrayLike,
+    k_inertial: ArrayLike,
+    n_body: ArrayLike | None = None,
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """Flow ``v^i``, Sun ``k^i`` (in {i}) and panel normal ``n^b`` (in {b}) as unit vectors.
+
+    ``n_body=None`` takes ``satellite.panel_normal``.
+    """
+    nb = satellite.panel_normal if n_body is None else np.asarray(n_body, dtype=np.float64)
+    return _unit(v_inertial), _unit(k_inertial), nb / np.linalg.norm(nb)
+
+
+class _AreaPart(NamedTuple):
+    """The ``S_eff`` part common to both laws (module docstring, SI units).
+
+    ``e_e = S_d - S_eff``, ``e_e' = S_d' - G w``, ``a = S_d' + k_e e_e``,
+    ``a' = S_d'' + k_e e_e'`` and the damped ``G^+``, ``(G^+)'``.
+    """
+
+    s: float
+    g: NDArray[np.float64]
+    g_dot: NDArray[np.float64]
+    e_e: float
+    e_e_dot: float
+    a: float
+    a_dot: float
+    gp: NDArray[np.float64]
+    gp_dot: NDArray[np.float64]
+
+
+def _area_part(
+    satellite: Satellite,
+    q: NDArray[np.float64],
+    w: NDArray[np.float64],
+    v_inertial: NDArray[np.float64],
+    s_d: float,
+    s_d_dot: float,
+    s_d_ddot: float,
+    k_e: float,
+    derivatives: Derivatives,
+    pinv_eps: float,
+    fd_step: float,
+) -> _AreaPart:
+    """Area error, its rate, ``a``, ``a'`` and ``G^+``, ``(G^+)'`` at state ``(q, w)``."""
+    s, g, gd = area_terms(satellite, q, w, v_inertial, derivatives, fd_step)
+    e_e = s_d - s
+    e_e_dot = s_d_dot - float(g @ w)
+    a = s_d_dot + k_e * e_e
+    a_dot = s_d_ddot + k_e * e_e_dot
+    gp, gpd, _ = damped_pinv(g, gd, _positive(pinv_eps, "pinv_eps"))
+    return _AreaPart(s, g, gd, e_e, e_e_dot, a, a_dot, gp, gpd)
+
+
+def _law_terms(
+    inertia: NDArray[np.float64],
+    w: NDArray[np.float64],
+    xi: NDArray[np.float64],
+    xi_dot: NDArray[np.float64],
+    k_z: NDArray[np.float64],
+    feedback: NDArray[np.float64],
+    area: _AreaPart,
+    e_s: float,
+    e_s_dot: float,
+    sun_jac: NDArray[np.float64],
+    v1: float,
+) -> LawTerms:
+    """``z1 = w - xi``, ``tau = I xi' - S(I w) w - K_z z1 + feedback``, ``V2 = V1 + 1/2 z1^T I z1``.
+
+    ``feedback`` is the law's Lyapunov cross-term (``G^T e_e`` for tracking).
+    """
+    z1 = w - xi
+    iw = inertia @ w
+    tau = inertia @ xi_dot - np.cross(iw, w) - k_z @ z1 + feedback
+    return LawTerms(
+        tau=tau, xi=xi, xi_dot=xi_dot, z1=z1, s_eff=area.s, e_e=area.e_e,
+        e_e_dot=area.e_e_dot, g=area.g, g_dot=area.g_dot, e_s=e_s, e_s_dot=e_s_dot,
+        sun_jac=sun_jac, v1=v1, v2=v1 + 0.5 * float(z1 @ inertia @ z1),
+    )
+
+
 def tracking_terms(
     q: ArrayLike,
     w: ArrayLike,
@@ -369,25 +462,16 @@ def tracking_terms(
     """
     gains = TrackingGains() if gains is None else gains
     qq, ww = _check_state(q, w)
-    vi = np.asarray(v_inertial, dtype=np.float64)
-    vi = vi / np.linalg.norm(vi)
+    vi = _unit(v_inertial)
     inertia = satellite.require_inertia()
-    s, g, gd = area_terms(satellite, qq, ww, vi, derivatives, fd_step)
-    e_e = s_d - s
-    e_e_dot = s_d_dot - float(g @ ww)
-    a = s_d_dot + gains.k_e * e_e
-    a_dot = s_d_ddot + gains.k_e * e_e_dot
-    gp, gpd, _ = damped_pinv(g, gd, _positive(pinv_eps, "pinv_eps"))
-    xi = gp * a
-    xi_dot = gp * a_dot + gpd * a
-    z1 = ww - xi
-    iw = inertia @ ww
-    tau = inertia @ xi_dot - np.cross(iw, ww) - gains.k_z_matrix @ z1 + g * e_e
-    v1 = 0.5 * e_e * e_e
-    return LawTerms(
-        tau=tau, xi=xi, xi_dot=xi_dot, z1=z1, s_eff=s, e_e=e_e, e_e_dot=e_e_dot, g=g,
-        g_dot=gd, e_s=0.0, e_s_dot=0.0, sun_jac=np.zeros(3), v1=v1,
-        v2=v1 + 0.5 * float(z1 @ inertia @ z1),
+    ar = _area_part(
+        satellite, qq, ww, vi, s_d, s_d_dot, s_d_ddot, gains.k_e, derivatives, pinv_eps, fd_step
+    )
+    xi = ar.gp * ar.a
+    xi_dot = ar.gp * ar.a_dot + ar.gp_dot * ar.a
+    return _law_terms(
+        inertia, ww, xi, xi_dot, gains.k_z_matrix, ar.g * ar.e_e, ar,
+        e_s=0.0, e_s_dot=0.0, sun_jac=np.zeros(3), v1=0.5 * ar.e_e * ar.e_e,
     )
 
 
@@ -450,24 +534,17 @@ def sun_tracking_terms(
     """
     gains = SunTrackingGains() if gains is None else gains
     qq, ww = _check_state(q, w)
-    vi = np.asarray(v_inertial, dtype=np.float64)
-    vi = vi / np.linalg.norm(vi)
-    ki = np.asarray(k_inertial, dtype=np.float64)
-    ki = ki / np.linalg.norm(ki)
-    nb = satellite.panel_normal if n_body is None else np.asarray(n_body, dtype=np.float64)
-    nb = nb / np.linalg.norm(nb)
+    vi, ki, nb = unit_directions(satellite, v_inertial, k_inertial, n_body)
     inertia = satellite.require_inertia()
-    s, g, gd = area_terms(satellite, qq, ww, vi, derivatives, fd_step)
+    k_e, k_s = gains.k_e, gains.k_s
+    ar = _area_part(
+        satellite, qq, ww, vi, s_d, s_d_dot, s_d_ddot, k_e, derivatives, pinv_eps, fd_step
+    )
+    g, gd, e_e, a, a_dot, gp, gpd = ar.g, ar.g_dot, ar.e_e, ar.a, ar.a_dot, ar.gp, ar.gp_dot
     v_b = body_vector(qq, vi)
     k_b = body_vector(qq, ki)
     e_s, jac = sun_error_full_jacobian(v_b, k_b, nb)
     e_s_dot = float(jac @ ww)
-    k_e, k_s = gains.k_e, gains.k_s
-    e_e = s_d - s
-    e_e_dot = s_d_dot - float(g @ ww)
-    a = s_d_dot + k_e * e_e
-    a_dot = s_d_ddot + k_e * e_e_dot
-    gp, gpd, _ = damped_pinv(g, gd, _positive(pinv_eps, "pinv_eps"))
     if sun_jacobian == "paper":
         _, sj = sun_error_and_jacobian(v_b, k_b, nb)
         sj_dot = sun_jacobian_rate(v_b, k_b, nb, ww)
@@ -494,17 +571,11 @@ def sun_tracking_terms(
         xi_dot = gpd * a + gp * a_dot - beta_dot * u - beta * u_dot
     else:
         raise ValueError(f"sun_jacobian must be 'paper' or 'exact', got {sun_jacobian!r}")
-    z1 = ww - xi
-    iw = inertia @ ww
-    tau = (
-        inertia @ xi_dot - np.cross(iw, ww) - gains.k_z_matrix @ z1
-        + float(cross_term) * ((k_e * e_e) * g - (k_s * e_s) * sj)
-    )
-    v1 = 0.5 * k_s * e_s * e_s + 0.5 * k_e * e_e * e_e
-    return LawTerms(
-        tau=tau, xi=xi, xi_dot=xi_dot, z1=z1, s_eff=s, e_e=e_e, e_e_dot=e_e_dot, g=g,
-        g_dot=gd, e_s=float(e_s), e_s_dot=e_s_dot, sun_jac=np.asarray(sj, dtype=np.float64),
-        v1=v1, v2=v1 + 0.5 * float(z1 @ inertia @ z1),
+    return _law_terms(
+        inertia, ww, xi, xi_dot, gains.k_z_matrix,
+        float(cross_term) * ((k_e * e_e) * g - (k_s * e_s) * sj), ar,
+        e_s=float(e_s), e_s_dot=e_s_dot, sun_jac=np.asarray(sj, dtype=np.float64),
+        v1=0.5 * k_s * e_s * e_s + 0.5 * k_e * e_e * e_e,
     )
 
 

@@ -22,7 +22,7 @@ from seff_gym.geometry import Satellite
 from seff_gym.references import Reference
 from seff_gym.sun import sun_error, sun_projection
 
-from .laws import LawTerms
+from .laws import LawTerms, unit_directions
 
 __all__ = ["ClosedLoopTrajectory", "simulate_closed_loop"]
 
@@ -107,12 +107,7 @@ def simulate_closed_loop(
         raise ValueError(f"t_final/h must be >= 1, got {t_final}/{h}")
     inertia = satellite.require_inertia()
     inertia_inv = np.linalg.inv(inertia)
-    vi = np.asarray(v_inertial, dtype=np.float64)
-    vi = vi / np.linalg.norm(vi)
-    ki = np.asarray(k_inertial, dtype=np.float64)
-    ki = ki / np.linalg.norm(ki)
-    nb = satellite.panel_normal if n_body is None else np.asarray(n_body, dtype=np.float64)
-    nb = nb / np.linalg.norm(nb)
+    vi, ki, nb = unit_directions(satellite, v_inertial, k_inertial, n_body)
     t = np.arange(n + 1) * h
     s_d, s_d_dot, s_d_ddot = (np.asarray(x, dtype=np.float64) for x in reference.evaluate(t))
     q = np.asarray(q0, dtype=np.float64)

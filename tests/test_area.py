@@ -244,12 +244,18 @@ def _smooth_samples(sat, rng, n, h):
     return out
 
 
+def _satellite_and_smooth_samples(sat_name, seed, h, n=200):
+    """The named satellite ("cubesat" or a random "assembly") and ``n`` smooth samples."""
+    rng = np.random.default_rng(seed)
+    sat = paper_cubesat() if sat_name == "cubesat" else Satellite.from_parts(_random_assembly(rng))
+    return sat, _smooth_samples(sat, rng, n, h)
+
+
 @pytest.mark.parametrize("sat_name", ["cubesat", "assembly"])
 def test_jacobian_matches_central_differences(sat_name):
-    rng = np.random.default_rng(10)
-    sat = paper_cubesat() if sat_name == "cubesat" else Satellite.from_parts(_random_assembly(rng))
     h = 1e-6
-    for v, w, vp, vm in _smooth_samples(sat, rng, 200, h):
+    sat, samples = _satellite_and_smooth_samples(sat_name, 10, h)
+    for v, w, vp, vm in samples:
         # body rate w: v^b' = v^b x w, i.e. v(t) = exp(-S(w) t) v
         fd = (sat.effective_area(vp) - sat.effective_area(vm)) / (2 * h)
         assert sat.area_jacobian(v) @ w == pytest.approx(fd, abs=1e-9)
@@ -257,10 +263,9 @@ def test_jacobian_matches_central_differences(sat_name):
 
 @pytest.mark.parametrize("sat_name", ["cubesat", "assembly"])
 def test_jacobian_rate_matches_differences_of_g(sat_name):
-    rng = np.random.default_rng(11)
-    sat = paper_cubesat() if sat_name == "cubesat" else Satellite.from_parts(_random_assembly(rng))
     h = 1e-6
-    for v, w, vp, vm in _smooth_samples(sat, rng, 200, h):
+    sat, samples = _satellite_and_smooth_samples(sat_name, 11, h)
+    for v, w, vp, vm in samples:
         fd = (sat.area_jacobian(vp) - sat.area_jacobian(vm)) / (2 * h)
         np.testing.assert_allclose(sat.area_jacobian_rate(v, w), fd, rtol=0, atol=1e-8)
 

@@ -47,8 +47,12 @@ def _batch(obs: Any) -> tuple[NDArray[np.float32], bool]:
     return o, False
 
 
-class ZeroPolicy:
-    """Zero torque, always."""
+class _ObservationFreePolicy:
+    """A policy whose actions do not depend on the observation (only on how many)."""
+
+    def _actions(self, n: int) -> NDArray[np.float32]:
+        """``(n, 3)`` normalised actions."""
+        raise NotImplementedError
 
     def predict(
         self,
@@ -58,11 +62,18 @@ class ZeroPolicy:
         deterministic: bool = True,
     ) -> tuple[NDArray[np.float32], Any]:
         o, single = _batch(obs)
-        a = np.zeros((o.shape[0], 3), dtype=np.float32)
+        a = self._actions(o.shape[0])
         return (a[0] if single else a), state
 
 
-class RandomPolicy:
+class ZeroPolicy(_ObservationFreePolicy):
+    """Zero torque, always."""
+
+    def _actions(self, n: int) -> NDArray[np.float32]:
+        return np.zeros((n, 3), dtype=np.float32)
+
+
+class RandomPolicy(_ObservationFreePolicy):
     """Uniform random actions in [-1, 1]^3 from ``numpy.random.default_rng(seed)``."""
 
     def __init__(self, seed: int = 0) -> None:
@@ -73,16 +84,8 @@ class RandomPolicy:
         """Restart the generator (same actions again)."""
         self.rng = np.random.default_rng(self.seed)
 
-    def predict(
-        self,
-        obs: Any,
-        state: Any = None,
-        episode_start: Any = None,
-        deterministic: bool = True,
-    ) -> tuple[NDArray[np.float32], Any]:
-        o, single = _batch(obs)
-        a = self.rng.uniform(-1.0, 1.0, size=(o.shape[0], 3)).astype(np.float32)
-        return (a[0] if single else a), state
+    def _actions(self, n: int) -> NDArray[np.float32]:
+        return self.rng.uniform(-1.0, 1.0, size=(n, 3)).astype(np.float32)
 
 
 class AgentPolicy:
