@@ -35,13 +35,15 @@ def _demo(argv: list[str]) -> int:
     v0 = rotation_matrix(q0).T @ np.array([1.0, 0.0, 0.0])
     s_all = sat.effective_area(np.random.default_rng(0).normal(size=(200_000, 3)))
     print("The paper's CubeSat (SPEC.md): hull 10 x 10 x 15 cm, two 15 x 15 cm panels")
-    print(f"  inertia about the CoM [kg m^2]: diag{tuple(np.round(np.diag(sat.inertia), 5))}")
+    inertia = tuple(np.round(np.diag(sat.inertia), 5).tolist())
+    print(f"  inertia about the CoM [kg m^2]: diag{inertia}")
     print(f"  S_eff along +z (end face)       : {sat.effective_area([0, 0, 1]) * 1e4:8.2f} cm^2")
     print(f"  S_eff along +x (panels face-on) : {sat.effective_area([1, 0, 0]) * 1e4:8.2f} cm^2")
     print(f"  S_eff at [0.986, 0.014, 0.166]  : "
           f"{sat.effective_area([0.986, 0.014, 0.166]) * 1e4:8.2f} cm^2 (maximum)")
     print(f"  S_eff at the paper's q0         : {sat.effective_area(v0) * 1e4:8.2f} cm^2")
-    print(f"  G at q0 [m^2/rad]               : {np.array2string(sat.area_jacobian(v0), precision=5)}")
+    g0 = np.array2string(sat.area_jacobian(v0), precision=5)
+    print(f"  G at q0 [m^2/rad]               : {g0}")
     print(f"  over 200,000 random directions  : min {s_all.min() * 1e4:.2f}, "
           f"max {s_all.max() * 1e4:.2f}, mean {s_all.mean() * 1e4:.2f} cm^2")
     if not args.no_bench:
