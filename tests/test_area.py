@@ -315,3 +315,32 @@ def test_bad_shapes_and_rates_raise():
     with pytest.raises(ValueError, match="w"):
         sat.area_jacobian_rate(np.ones((4, 3)), np.ones((3, 3)))
     assert sat.effective_area(np.zeros((0, 3))).shape == (0,)
+
+
+@pytest.mark.parametrize(
+    "case", ["duplicate", "reversed_duplicate", "coplanar_overlap", "t_junction", "tiled",
+             "touching_boxes"],
+)
+def test_degenerate_coincidences_match_the_oracle(case):
+    """Coincident, collinear and touching edges: the cases a tolerance must get right."""
+    sq = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]], float) * 0.1
+    if case == "touching_boxes":
+        parts = [Box((0.1, 0.1, 0.1)), Box((0.1, 0.1, 0.1), center=(0.1, 0, 0)),
+                 Box((0.1, 0.1, 0.1), center=(0.05, 0.1, 0))]
+        sat = Satellite.from_parts(parts)
+        polys = [p for part in parts for p in part.polygons()]
+    else:
+        polys = {
+            "duplicate": [sq, sq.copy()],
+            "reversed_duplicate": [sq, sq[::-1].copy()],
+            "coplanar_overlap": [sq, sq + [0.05, 0.03, 0]],
+            "t_junction": [sq, np.array([[0.1, 0.02, 0], [0.2, 0.02, 0], [0.2, 0.08, 0],
+                                         [0.1, 0.08, 0]])],
+            "tiled": [sq, sq + [0, 0.1, 0], sq + [0.1, 0, 0]],
+        }[case]
+        sat = Satellite.from_polygons(polys)
+    rng = np.random.default_rng(12)
+    dirs = [np.array([0, 0, 1.0]), _unit(np.array([0.3, 0.2, 1.0]))]
+    dirs += list(_unit(rng.normal(size=(30, 3))))
+    for u in dirs:
+        assert sat.effective_area(u) == pytest.approx(_shapely_area(polys, u), abs=1e-12)
