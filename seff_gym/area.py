@@ -550,6 +550,11 @@ def effective_area(sat: Satellite, v_body) -> float | np.ndarray:
 
     Only the direction of ``v_body`` matters; zero, NaN or inf raises ValueError.
     """
+    if type(v_body) is np.ndarray and v_body.shape == (3,) and v_body.dtype == np.float64:
+        # the common single-direction call, with no conversion to do
+        fgeo, igeo, tol, fwork, iwork = packed(sat)
+        if _eval_one(v_body, _ZERO3, _NEED_AREA, fgeo, igeo, tol, fwork, iwork):
+            return float(fwork[-8])
     out = _evaluate(sat, v_body, None, _NEED_AREA)
     return float(out[0]) if out.ndim == 1 else out[:, 0].copy()
 
