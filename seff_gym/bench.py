@@ -71,19 +71,21 @@ def area_figures(quick: bool = False) -> list[dict[str, Any]]:
     n_single = 2_000 if quick else 20_000
     rows: list[dict[str, Any]] = []
 
+    # The engine's figures first, the shapely reference last: after a few thousand GEOS
+    # unions, the threaded batch in the same process ran 40 % slower (seen here: 2.7 ->
+    # 1.6 M evals/s), an interference that has nothing to do with either method.
+    n_batch = 100_000
+    dirs = np.random.default_rng(0).normal(size=(n_batch, 3))
+    t_batch = _best_time(lambda: sat.effective_area(dirs), 1, 3 if quick else 7)
+    t_one = _best_time(lambda: sat.effective_area(v), n_single)
     try:
         ref = _shapely_reference(sat)
         assert abs(ref(v) - sat.effective_area(v)) < 1e-9
         t_ref = _best_time(lambda: ref(v), 200 if quick else 2_000)
     except ImportError:
         t_ref = float("nan")
-    t_one = _best_time(lambda: sat.effective_area(v), n_single)
     rows.append(_row("S_eff, one direction per call", t_one * 1e6, "us/call",
                      "shapely union_all", t_ref * 1e6, t_ref / t_one, ">= 200x"))
-
-    n_batch = 100_000
-    dirs = np.random.default_rng(0).normal(size=(n_batch, 3))
-    t_batch = _best_time(lambda: sat.effective_area(dirs), 1, 3 if quick else 7)
     rate = n_batch / t_batch
     rows.append(_row("S_eff, batch of 100,000 directions", rate / 1e6, "M evals/s",
                      "one-direction calls", 1e-6 / t_one, rate * t_one, ">= 2 M/s"))
@@ -157,13 +159,30 @@ def _print(rows: list[dict[str, Any]]) -> None:
 
 
 def run(parts: tuple[str, ...] = ("area", "env"), quick: bool = False) -> list[dict[str, Any]]:
-    """Measure and print the figures of the requested parts."""
+    """Measure and print the figures of the requested parts.
+
+    With several parts, each runs in a fresh Python process: what one part leaves
+    behind (OpenMP worker threads spinning after the vector environment, a heap after
+    thousands of GEOS unions) slowed the next part's timings by up to 40 % here.
+    """
     rows: list[dict[str, Any]] = []
-    if "area" in parts:
-        rows += area_figures(quick)
-    if "env" in parts:
-        rows += env_figures(quick)
-    _print(rows)
+    if len(parts) > 1:
+        import subprocess
+        import sys
+        import tempfile
+
+        for part in parts:
+            with tempfile.TemporaryDirectory() as tmp:
+                out = f"{tmp}/rows.json"
+                cmd = [sys.executable, "-m", "seff_gym.bench", "--only", part, "--json", out,
+                       "--silent"] + (["--quick"] if quick else [])
+                subprocess.run(cmd, check=True)
+                with open(out) as fh:
+                    rows += json.load(fh)
+    elif parts == ("area",):
+        rows = area_figures(quick)
+    elif parts == ("env",):
+        rows = env_figures(quick)
     return rows
 
 
@@ -172,11 +191,18 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--only", choices=("area", "env"), help="run one part only")
     parser.add_argument("--quick", action="store_true", help="fewer repeats (noisier)")
     parser.add_argument("--json", metavar="FILE", help="also write the figures as JSON")
+    parser.add_argument("--silent", action="store_true", help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     parts = (args.only,) if args.only else ("area", "env")
     rows = run(parts, args.quick)
+    if not args.silent:
+        _print(rows)
     if args.json:
         from .io import atomic_write_text
 
         atomic_write_text(args.json, json.dumps(rows, indent=2))
     return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

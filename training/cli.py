@@ -47,10 +47,10 @@ def _demo(argv: list[str]) -> int:
     print(f"  over 200,000 random directions  : min {s_all.min() * 1e4:.2f}, "
           f"max {s_all.max() * 1e4:.2f}, mean {s_all.mean() * 1e4:.2f} cm^2")
     if not args.no_bench:
-        from seff_gym.bench import run
+        from seff_gym.bench import main as bench
 
         print()
-        run(("area",))
+        bench(["--only", "area"])
     return 0
 
 
