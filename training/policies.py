@@ -136,11 +136,16 @@ class AgentPolicy:
         episode_start: Any = None,
         deterministic: bool = True,
     ) -> tuple[NDArray[np.float32], Any]:
-        action, state = self.model.predict(
-            self.normalize(obs), state=state, episode_start=episode_start,
-            deterministic=deterministic,
-        )
-        return np.asarray(action, dtype=np.float32), state
+        o = self.normalize(obs)
+        if o.ndim == 1:
+            action, state = self.model.predict(
+                o, state=state, episode_start=episode_start, deterministic=deterministic
+            )
+            return np.asarray(action, dtype=np.float32), state
+        # Row by row: a batched matmul rounds differently for different batch sizes, and
+        # the evaluation must give the same figures whichever episodes run together.
+        rows = [self.model.predict(x, deterministic=deterministic)[0] for x in o]
+        return np.asarray(rows, dtype=np.float32).reshape(len(o), -1), state
 
 
 def make_backstepping(name: str, env: Any) -> Any:
