@@ -105,7 +105,8 @@ def test_save_load_round_trip_with_normalisation(tmp_path: Path) -> None:
     opts = {"initial_state": "random", "reference": "random"}
     obs = np.stack([env.reset(seed=s, options=opts)[0] for s in range(5)])
     assert len(np.unique(obs[:, 0])) == 5
-    a_ref, _ = model.predict(venv.normalize_obs(obs), deterministic=True)
+    # row by row, as AgentPolicy predicts (a batched matmul rounds differently)
+    a_ref = np.stack([model.predict(venv.normalize_obs(o), deterministic=True)[0] for o in obs])
     a, _ = policy.predict(obs)
     np.testing.assert_array_equal(a, a_ref)
     # The statistics matter: raw observations would give other actions.
