@@ -4,11 +4,14 @@ S_eff(v^b) is the area of the union of the projections of all polygons onto the 
 normal to v^b (SPEC "S_eff and its derivatives"; the paper's Section 3).  It is
 computed exactly, with no rasterising or sampling:
 
-1. Project every polygon onto a plane normal to ``u = v^b/|v^b|``, orient it
-   counter-clockwise, drop polygons seen edge-on (|n . u| < ``EDGE_ON``) and, for
-   faces of closed bodies, those facing away from the flow (back-face culling).
-2. Boundary of the union: each projected edge is cut where it enters or leaves the
-   other polygons (a winding count along the edge with a half-open side rule, as in
+1. Project the vertices onto a plane normal to ``u = v^b/|v^b|`` and form regions,
+   counter-clockwise vertex loops: each plate not seen edge-on (|n . u| < ``EDGE_ON``),
+   oriented by the sign of n . u, and for each closed convex body (a ``Box``) its
+   silhouette, the loop of its edges between a face turned towards u and one that is
+   not (a convex body's front faces tile its silhouette, so its inner edges would only
+   cancel).
+2. Boundary of the union: each region edge is cut where it enters or leaves the
+   other regions (a winding count along the edge with a half-open side rule, as in
    KACTL's ``PolygonUnion``); an edge piece that lies inside no other polygon is on
    the boundary.  Collinear overlapping edges running the same way are kept once,
    running opposite ways they cancel (a panel flush with a hull face).  Side tests use a
