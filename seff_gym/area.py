@@ -129,13 +129,29 @@ def _pack(sat: Satellite) -> tuple[np.ndarray, np.ndarray, float, int, int]:
 
 
 def packed(sat: Satellite) -> tuple[np.ndarray, np.ndarray, float, np.ndarray, np.ndarray]:
-    """(fgeo, igeo, tol, fwork, iwork) for the kernels, cached on the satellite."""
+    """(fgeo, igeo, tol, fwork, iwork) for the kernels, cached on the satellite.
+
+    fwork and iwork are this satellite's scratch for calls from Python; compiled callers
+    running in parallel allocate their own of the same sizes.
+    """
     cache = sat.__dict__.get("_area_pack")
     if cache is None:
-        fgeo, igeo, tol, n_f, n_i = _pack(sat)
-        cache = (fgeo, igeo, tol, np.zeros(n_f), np.zeros(n_i, np.int64))
-        object.__setattr__(sat, "_area_pack", cache)
+        _cache(sat)
+        cache = sat.__dict__["_area_pack"]
     return cache
+
+
+def _cache(sat: Satellite) -> None:
+    fgeo, igeo, tol, n_f, n_i = _pack(sat)
+    # geometry and scratch share one float and one int buffer, so that the single-direction
+    # entry point takes few arguments (numba's dispatch costs about 0.1 us per array)
+    f_all = np.concatenate([fgeo, np.zeros(n_f)])
+    i_all = np.concatenate([igeo, np.zeros(n_i, np.int64)])
+    nfg, nig = fgeo.shape[0], igeo.shape[0]
+    object.__setattr__(
+        sat, "_area_pack", (f_all[:nfg], i_all[:nig], tol, f_all[nfg:], i_all[nig:])
+    )
+    object.__setattr__(sat, "_area_single", (f_all, i_all, nfg, nig, tol))
 
 
 # --------------------------------------------------------------------------- kernels
@@ -222,7 +238,7 @@ def _add_slot(g, n, rv, rxy, proj):
     return n + 1
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, inline="always", error_model="numpy")
 def _core(vf, wf, lo, hi, need, tol, geo, scratch, outf):
     """S, G, G' and the mode id for the directions lo..hi-1 of vf (flat, 3 per row).
 
@@ -484,6 +500,19 @@ def _eval_one(v, w, need, fgeo, igeo, tol, fwork, iwork):
 
 
 @njit(cache=True)
+def _area_single(v, f_all, i_all, nfg, nig, tol):
+    """S_eff [m^2] for one direction v (3,), or NaN if v is zero or not finite.
+
+    ``f_all``, ``i_all``: the satellite's [geometry | scratch] buffers (:func:`_cache`).
+    """
+    geo, scratch = _views(f_all[:nfg], i_all[:nig], f_all[nfg:], i_all[nig:])
+    out = scratch[4]
+    if _core(v, v[:0], 0, 1, _NEED_AREA, tol, geo, scratch, out) >= 0:
+        return np.nan
+    return out[0]
+
+
+@njit(cache=True)
 def _chunk(vf, wf, lo, hi, need, fgeo, igeo, tol, fwork, iwork, outf):
     """Rows lo..hi-1 of the flat directions vf into outf; first bad row or -1."""
     geo, scratch = _views(fgeo, igeo, fwork, iwork)
@@ -509,6 +538,7 @@ def _batch(vf, wf, need, fgeo, igeo, tol, n_fwork, n_iwork, outf):
 
 # --------------------------------------------------------------------------- public API
 _ZERO3 = np.zeros(3)
+_F64 = np.dtype(np.float64)
 #: Batches smaller than this run on the calling thread.
 _PARALLEL_MIN = 1024
 
@@ -553,11 +583,15 @@ def effective_area(sat: Satellite, v_body) -> float | np.ndarray:
 
     Only the direction of ``v_body`` matters; zero, NaN or inf raises ValueError.
     """
-    if type(v_body) is np.ndarray and v_body.shape == (3,) and v_body.dtype == np.float64:
+    if type(v_body) is np.ndarray and v_body.dtype == _F64 and v_body.shape == (3,):
         # the common single-direction call, with no conversion to do
-        fgeo, igeo, tol, fwork, iwork = packed(sat)
-        if _eval_one(v_body, _ZERO3, _NEED_AREA, fgeo, igeo, tol, fwork, iwork):
-            return float(fwork[-8])
+        args = sat.__dict__.get("_area_single")
+        if args is None:
+            _cache(sat)
+            args = sat.__dict__["_area_single"]
+        area = _area_single(v_body, *args)
+        if area == area:  # not NaN
+            return area
     out = _evaluate(sat, v_body, None, _NEED_AREA)
     return float(out[0]) if out.ndim == 1 else out[:, 0].copy()
 
