@@ -356,6 +356,7 @@ def _core(vf, wf, lo, hi, need, tol, geo, scratch, outf):
                     continue
                 L = np.sqrt(dd)
                 tolc = tol * L
+                c_ab = dx * Ay - dy * Ax  # the line A->B: dx y - dy x = c_ab
                 ex0, ex1 = min(Ax, Bx) - tol, max(Ax, Bx) + tol
                 ey0, ey1 = min(Ay, By) - tol, max(Ay, By) + tol
                 ev_t[0], ev[0], ev[1] = 0.0, 0, 0
@@ -370,7 +371,7 @@ def _core(vf, wf, lo, hi, need, tol, geo, scratch, outf):
                     t_lo, t_hi = rstart[j], rstart[j + 1]
                     # side of region j's vertices relative to the line A->B (+1 left)
                     for m in range(t_lo, t_hi):
-                        cr = dx * (rxy[2 * m + 1] - Ay) - dy * (rxy[2 * m] - Ax)
+                        cr = dx * rxy[2 * m + 1] - dy * rxy[2 * m] - c_ab
                         side[m] = _sgn_tol(cr, tolc)
                     for sc_ in range(t_lo, t_hi):
                         sd_ = sc_ + 1 if sc_ + 1 < t_hi else t_lo
@@ -400,7 +401,7 @@ def _core(vf, wf, lo, hi, need, tol, geo, scratch, outf):
                 # sort the events by (t, sign): insertion sort, the lists are short
                 for m in range(n_e):
                     order[m] = m
-                for m in range(1, n_e):
+                for m in range(2, n_e):  # the first two (t = 0 and t = 1) are in order
                     o = order[m]
                     q = m - 1
                     while q >= 0 and (
