@@ -159,7 +159,7 @@ def _print(rows: list[dict[str, Any]]) -> None:
 
 
 def run(parts: tuple[str, ...] = ("area", "env"), quick: bool = False) -> list[dict[str, Any]]:
-    """Measure and print the figures of the requested parts.
+    """Measure the figures of the requested parts (``main`` prints them).
 
     With several parts, each runs in a fresh Python process: what one part leaves
     behind (OpenMP worker threads spinning after the vector environment, a heap after
