@@ -1,0 +1,379 @@
+"""Model predictive path integral control (MPPI) on the nominal S_eff plant, no RL library.
+
+At every control period the controller
+
+1. decodes ``q, w, S_d, S_d', S_d''`` from the raw observation
+   (:func:`seff_gym.envs.config.decode_observation`; nothing else of the plant's state);
+2. predicts the reference over the horizon by a Taylor extrapolation,
+   ``S_d(t + tau) ~ S_d + S_d' tau + S_d'' tau^2 / 2 (+ j tau^3 / 6)``, with the jerk ``j``
+   estimated from two consecutive observations of ``S_d''`` (``reference_order=3``; the
+   observation carries no third derivative), clipped to the satellite's ``[S_min, S_max]``;
+3. draws ``K`` normalised torque sequences ``u_k = clip(m + eps_k, -1, 1)`` of ``H`` control
+   periods around the current plan ``m`` (sample 0 is the plan itself), the noise
+   ``eps`` time-correlated by a first-order autoregression per axis,
+   ``eps_h = phi eps_{h-1} + sqrt(1 - phi^2) sigma n_h`` (stationary standard deviation
+   ``sigma``, correlation time ``-dt / ln phi``);
+4. rolls every sequence through the NOMINAL model, the environment's own compiled step
+   (:func:`seff_gym.envs.kernel._step_one` with the parameters packed from the env's
+   :class:`~seff_gym.envs.config.EnvConfig`: its satellite, inertia, directions and torque
+   scale; on a randomised plant it does not see the drawn parameters), and scores it with
+   the environment's error terms (``e_e = S_d - S_eff`` after each step, and ``e_s``)
+   plus a torque-rate term:
+
+   ``J = sum_h [ (e_e,h / area_scale)^2 + sun_weight e_s,h ] + rate_weight sum_h |u_h - u_{h-1}|^2
+   + tumble_cost [any |w| > max_rate]``
+
+   (``u_{-1}`` is the action applied last);
+5. updates the plan by the path-integral average ``m = sum_k w_k u_k / sum_k w_k``,
+   ``w_k = exp(-(J_k - min J) / lambda)``, ``lambda = temperature * (median J - min J)``
+   (the temperature is relative to the batch's cost spread, so one value suits every cost
+   scale); applies ``m_0`` and shifts the plan by one period (warm start, the last action
+   repeated).
+
+Every sample lies in ``[-1, 1]^3`` and the plan is a convex combination of samples, so the
+torque limit holds by construction. Each row of a batch keeps its own plan and generator;
+``episode_start`` (or a new batch size) resets a row's plan to zero torque and re-seeds its
+generator from ``seed`` and the episode's first observation, so an episode gets the same
+noise whichever episodes run beside it.
+"""
+
+from __future__ import annotations
+
+import math
+import zlib
+from dataclasses import dataclass, fields
+from typing import Any
+
+import numba as nb
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from seff_gym.area import packed
+from seff_gym.envs import kernel as K
+from seff_gym.envs.config import EnvConfig, achievable_area_range, decode_observation
+
+__all__ = ["MPPIConfig", "MPPI", "mppi_weights", "predict_reference"]
+
+
+def _check(name: str, value: Any, *, low: float, high: float = math.inf, integer: bool = False,
+           strict_low: bool = False) -> Any:  # fmt: skip
+    if isinstance(value, bool):
+        raise ValueError(f"{name} must be a number, got {value!r}")
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a number, got {value!r}") from None
+    if not math.isfinite(v) or v < low or (strict_low and v == low) or v > high:
+        bound = f"{'>' if strict_low else '>='} {low}" + ("" if high == math.inf else f", <= {high}")
+        raise ValueError(f"{name} must be {bound}, got {value!r}")
+    if integer:
+        if int(v) != v:
+            raise ValueError(f"{name} must be an integer, got {value!r}")
+        return int(v)
+    return v
+
+
+@dataclass(frozen=True)
+class MPPIConfig:
+    """Settings of :class:`MPPI` (validated; ``ValueError`` names the field).
+
+    Attributes
+    ----------
+    samples : int
+        Number ``K`` of sampled sequences per control step (sample 0 is the plan).
+    horizon : int
+        Horizon ``H`` in control periods.
+    noise_std : float
+        Stationary standard deviation ``sigma`` of the sampling noise, in normalised
+        torque units (1 = the torque limit).
+    noise_correlation : float
+        AR(1) coefficient ``phi`` in [0, 1): 0 white, near 1 smooth sequences.
+    temperature : float
+        ``lambda / (median J - min J)``; small: follow the best sample.
+    area_scale : float
+        Area error that costs 1 per step [m^2].
+    sun_weight : float
+        Weight of ``e_s`` per step (0 ignores the Sun; used by the Sun env).
+    rate_weight : float
+        Weight of ``|u_h - u_{h-1}|^2`` (normalised torque) per step.
+    tumble_cost : float
+        Added once to a sequence whose nominal rollout exceeds ``max_rate``.
+    model_substeps : int or None
+        RK4 steps per control period of the nominal model (None: the env's own
+        ``control_substeps``, i.e. the env's exact step). Fewer is faster, slightly less
+        accurate.
+    reference_order : int
+        2 or 3: order of the Taylor prediction of ``S_d`` (3 estimates the jerk from the
+        last two observations).
+    seed : int
+        Seed of the sampling noise.
+    """
+
+    samples: int = 96
+    horizon: int = 15
+    noise_std: float = 0.35
+    noise_correlation: float = 0.8
+    temperature: float = 0.1
+    area_scale: float = 25e-4
+    sun_weight: float = 0.0
+    rate_weight: float = 0.02
+    tumble_cost: float = 1e6
+    model_substeps: int | None = 2
+    reference_order: int = 3
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        _check("samples", self.samples, low=1, integer=True)
+        _check("horizon", self.horizon, low=1, integer=True)
+        _check("noise_std", self.noise_std, low=0.0)
+        _check("noise_correlation", self.noise_correlation, low=0.0, high=0.999)
+        _check("temperature", self.temperature, low=0.0, strict_low=True)
+        _check("area_scale", self.area_scale, low=0.0, strict_low=True)
+        for name in ("sun_weight", "rate_weight", "tumble_cost"):
+            _check(name, getattr(self, name), low=0.0)
+        if self.model_substeps is not None:
+            _check("model_substeps", self.model_substeps, low=1, integer=True)
+        if self.reference_order not in (2, 3):
+            raise ValueError(f"reference_order must be 2 or 3, got {self.reference_order!r}")
+        _check("seed", self.seed, low=0, integer=True)
+
+
+def mppi_weights(costs: ArrayLike, temperature: float) -> NDArray[np.float64]:
+    """Normalised path-integral weights ``exp(-(J - min J) / lambda)``.
+
+    ``lambda = temperature * (median J - min J)`` (or ``temperature`` itself when all
+    costs are equal), so the weights do not depend on the cost's units. Non-finite costs
+    get weight 0; at least the best sample keeps weight 1 before normalisation.
+    """
+    j = np.asarray(costs, dtype=np.float64)
+    ok = np.isfinite(j)
+    if not ok.any():
+        raise ValueError("every sample cost is non-finite")
+    jmin = float(j[ok].min())
+    spread = float(np.median(j[ok])) - jmin
+    lam = float(temperature) * (spread if spread > 0.0 else 1.0)
+    w = np.zeros_like(j)
+    w[ok] = np.exp(-(j[ok] - jmin) / lam)
+    return w / w.sum()
+
+
+def predict_reference(
+    s_d: float, s_d_dot: float, s_d_ddot: float, jerk: float, times: ArrayLike,
+    s_min: float, s_max: float,
+) -> NDArray[np.float64]:  # fmt: skip
+    """Taylor prediction ``S_d + S_d' t + S_d'' t^2 / 2 + jerk t^3 / 6``, clipped to the range."""
+    t = np.asarray(times, dtype=np.float64)
+    pred = s_d + t * (s_d_dot + t * (0.5 * s_d_ddot + t * jerk / 6.0))
+    return np.clip(pred, s_min, s_max)
+
+
+@nb.njit(cache=True, fastmath=False, error_model="numpy")
+def _rollout_costs(x0, seqs, s_ref, u_prev, par, ref, fgeo, igeo, n_fwork, n_iwork,
+                   inv_area2, sun_weight, rate_weight, tumble_cost, costs):  # fmt: skip
+    """Cost of each sequence ``seqs[k]`` (H, 3) from state ``x0`` on the compiled step."""
+    fwork = np.zeros(n_fwork)
+    iwork = np.zeros(n_iwork, np.int64)
+    buf = np.zeros(18)
+    obs = np.zeros(12)
+    out = np.zeros(K.OUT_SIZE)
+    state = np.zeros(x0.shape[0])
+    n_k, n_h = seqs.shape[0], seqs.shape[1]
+    for k in range(n_k):
+        state[:] = x0
+        c = 0.0
+        p0, p1, p2 = u_prev[0], u_prev[1], u_prev[2]
+        for h in range(n_h):
+            a = seqs[k, h]
+            K._step_one(state, a, par, ref, fgeo, igeo, fwork, iwork, buf, obs, out)
+            e = s_ref[h] - out[K.O_SEFF]
+            d0, d1, d2 = a[0] - p0, a[1] - p1, a[2] - p2
+            c += e * e * inv_area2 + sun_weight * out[K.O_ES]
+            c += rate_weight * (d0 * d0 + d1 * d1 + d2 * d2)
+            p0, p1, p2 = a[0], a[1], a[2]
+            if out[K.O_TUMBLED] > 0.0:
+                c += tumble_cost
+                break
+        costs[k] = c
+
+
+class MPPI:
+    """Sampling MPC on the nominal model, SB3-style :meth:`predict` (module docstring).
+
+    Parameters
+    ----------
+    config : EnvConfig
+        The environment's configuration: the nominal model (satellite, inertia, flow and
+        Sun directions, panel normal, torque limit, control period, tumble bound).
+    mppi : MPPIConfig, optional
+        Controller settings (default ``MPPIConfig()``; ``sun_weight`` of the default is
+        set to 0.5 for a Sun-pointing config when ``mppi`` is None).
+    """
+
+    def __init__(self, config: EnvConfig, mppi: MPPIConfig | None = None) -> None:
+        if not isinstance(config, EnvConfig):
+            raise ValueError(f"config must be an EnvConfig, got {config!r}")
+        if mppi is None:
+            mppi = MPPIConfig(sun_weight=0.5 if config.sun_pointing else 0.0)
+        if not isinstance(mppi, MPPIConfig):
+            raise ValueError(f"mppi must be an MPPIConfig, got {mppi!r}")
+        if not config.include_reference:
+            raise ValueError("MPPI needs the reference features (include_reference=True)")
+        self.env_config = config
+        self.config = mppi
+        sat = config.build_satellite()
+        self.area_range = achievable_area_range(sat)
+        fgeo, igeo, tol, fwork, iwork = packed(sat)
+        self._fgeo, self._igeo = fgeo, igeo
+        self._n_fwork, self._n_iwork = fwork.shape[0], iwork.shape[0]
+        n_sub = config.control_substeps if mppi.model_substeps is None else mppi.model_substeps
+        period = config.control_period
+        self._par = K.pack_parameters(config, sat.require_inertia(), tol, *self.area_range)
+        self._par[K.P_NSUB] = n_sub
+        self._par[K.P_DT] = period / n_sub if mppi.model_substeps is not None else config.dt
+        self._par[K.P_MAXSTEPS] = np.inf  # the nominal rollout never truncates
+        self._ref = np.array([K.R_SINUSOIDS, 0.0, 0.0])  # unused: S_d is predicted here
+        self.period = period
+        self._times = period * np.arange(1, mppi.horizon + 1)
+        self._plans: NDArray[np.float64] | None = None
+        self._last: NDArray[np.float64] | None = None
+        self._prev_sdd: NDArray[np.float64] | None = None
+        self._rngs: list[np.random.Generator] = []
+
+    # ------------------------------------------------------------------ construction
+    @classmethod
+    def from_config(cls, config: EnvConfig, **kwargs: Any) -> MPPI:
+        """From an EnvConfig; ``kwargs`` are :class:`MPPIConfig` fields."""
+        names = {f.name for f in fields(MPPIConfig)}
+        unknown = set(kwargs) - names
+        if unknown:
+            raise TypeError(f"unknown MPPIConfig field(s) {sorted(unknown)}")
+        if "sun_weight" not in kwargs:
+            kwargs["sun_weight"] = 0.5 if config.sun_pointing else 0.0
+        return cls(config, MPPIConfig(**kwargs))
+
+    @classmethod
+    def from_env(cls, env: Any, **kwargs: Any) -> MPPI:
+        """From a (wrapped or vectorised) seff-gym environment."""
+        from .backstepping import _config_of
+
+        return cls.from_config(_config_of(env), **kwargs)
+
+    # ------------------------------------------------------------------ state
+    def reset(self) -> None:
+        """Forget every plan (the next :meth:`predict` starts fresh episodes)."""
+        self._plans = None
+
+    def _start_rows(self, rows: NDArray[np.int64], obs: NDArray[np.float64]) -> None:
+        for i in rows:
+            self._plans[i] = 0.0
+            self._last[i] = 0.0
+            self._prev_sdd[i] = np.nan
+            key = zlib.crc32(np.ascontiguousarray(obs[i], np.float32).tobytes())
+            self._rngs[i] = np.random.default_rng([self.config.seed, key])
+
+    # ------------------------------------------------------------------ one step
+    def sample(self, rng: np.random.Generator, plan: NDArray[np.float64]) -> NDArray[np.float64]:
+        """``K`` clipped sequences around ``plan`` (H, 3); row 0 is the plan itself."""
+        c = self.config
+        n_k, n_h = c.samples, c.horizon
+        phi = c.noise_correlation
+        white = rng.standard_normal((n_k, n_h, 3)) * c.noise_std
+        eps = np.empty_like(white)
+        eps[:, 0] = white[:, 0]
+        g = math.sqrt(1.0 - phi * phi)
+        for h in range(1, n_h):
+            eps[:, h] = phi * eps[:, h - 1] + g * white[:, h]
+        eps[0] = 0.0
+        return np.clip(plan[None] + eps, -1.0, 1.0)
+
+    def costs(
+        self, q: NDArray[np.float64], w: NDArray[np.float64], s_ref: NDArray[np.float64],
+        u_prev: NDArray[np.float64], seqs: NDArray[np.float64],
+    ) -> NDArray[np.float64]:  # fmt: skip
+        """Cost of every sequence (K, H, 3) from state ``(q, w)`` against ``s_ref`` (H,)."""
+        c = self.config
+        x0 = np.zeros(K.STATE_SIZE)
+        x0[K.S_Q : K.S_Q + 4] = q
+        x0[K.S_W : K.S_W + 3] = w
+        out = np.empty(seqs.shape[0])
+        _rollout_costs(x0, np.ascontiguousarray(seqs, np.float64), s_ref, u_prev, self._par,
+                       self._ref, self._fgeo, self._igeo, self._n_fwork, self._n_iwork,
+                       1.0 / c.area_scale**2, c.sun_weight, c.rate_weight, c.tumble_cost,
+                       out)  # fmt: skip
+        return out
+
+    def plan_step(
+        self, rng: np.random.Generator, plan: NDArray[np.float64], q: NDArray[np.float64],
+        w: NDArray[np.float64], s_ref: NDArray[np.float64], u_prev: NDArray[np.float64],
+        samples: NDArray[np.float64] | None = None,
+    ) -> NDArray[np.float64]:  # fmt: skip
+        """One MPPI update of ``plan`` (H, 3); ``samples`` (K, H, 3) replaces the draw."""
+        seqs = self.sample(rng, plan) if samples is None else np.asarray(samples, np.float64)
+        if seqs.ndim != 3 or seqs.shape[1:] != plan.shape:
+            raise ValueError(f"samples must have shape (K, {plan.shape[0]}, 3), got {seqs.shape}")
+        wts = mppi_weights(self.costs(q, w, s_ref, u_prev, seqs), self.config.temperature)
+        return np.clip(np.tensordot(wts, seqs, axes=1), -1.0, 1.0)
+
+    def predict(
+        self,
+        observation: ArrayLike,
+        state: Any = None,
+        episode_start: Any = None,
+        deterministic: bool = True,
+    ) -> tuple[NDArray[np.float32], Any]:
+        """SB3 interface: normalised actions (3,) or (n, 3) for raw observations.
+
+        ``episode_start`` (bool or (n,) bools) resets those rows' plans; ``state`` is
+        returned unchanged (the plans live in the controller). ``deterministic`` is
+        ignored: the sampling is seeded.
+
+        Raises
+        ------
+        ValueError
+            Observations of the wrong length or with NaN/inf.
+        """
+        o = np.asarray(observation, dtype=np.float64)
+        single = o.ndim == 1
+        batch = o.reshape(1, -1) if single else o
+        dim = self.env_config.obs_dim
+        if batch.ndim != 2 or batch.shape[1] != dim:
+            raise ValueError(f"observation must have shape ({dim},) or (n, {dim}), got {o.shape}")
+        if not np.all(np.isfinite(batch)):
+            raise ValueError("observation contains NaN or inf")
+        n = batch.shape[0]
+        c = self.config
+        if self._plans is None or self._plans.shape[0] != n:
+            self._plans = np.zeros((n, c.horizon, 3))
+            self._last = np.zeros((n, 3))
+            self._prev_sdd = np.full(n, np.nan)
+            self._rngs = [np.random.default_rng(c.seed) for _ in range(n)]
+            start = np.ones(n, bool)
+        elif episode_start is None:
+            start = np.zeros(n, bool)
+        else:
+            start = np.broadcast_to(np.asarray(episode_start, bool).reshape(-1), (n,))
+        self._start_rows(np.flatnonzero(start), batch)
+        d = decode_observation(batch)
+        s_min, s_max = self.area_range
+        actions = np.empty((n, 3))
+        for i in range(n):
+            q = d["q"][i] / np.linalg.norm(d["q"][i])
+            sdd = float(d["S_d_ddot"][i])
+            jerk = 0.0
+            if c.reference_order == 3 and np.isfinite(self._prev_sdd[i]):
+                jerk = (sdd - self._prev_sdd[i]) / self.period
+            self._prev_sdd[i] = sdd
+            s_ref = predict_reference(float(d["S_d"][i]), float(d["S_d_dot"][i]), sdd, jerk,
+                                      self._times, s_min, s_max)  # fmt: skip
+            plan = self.plan_step(self._rngs[i], self._plans[i], q, d["w"][i], s_ref,
+                                  self._last[i])  # fmt: skip
+            actions[i] = plan[0]
+            self._last[i] = plan[0]
+            self._plans[i, :-1] = plan[1:]
+            self._plans[i, -1] = plan[-1]
+        act = actions.astype(np.float32)
+        return (act[0] if single else act), state
+
+    def __call__(self, observation: ArrayLike) -> NDArray[np.float32]:
+        """``predict(observation)[0]``."""
+        return self.predict(observation)[0]
