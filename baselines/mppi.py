@@ -21,9 +21,13 @@ At every control period the controller
    plus a torque-rate term:
 
    ``J = sum_h [ (e_e,h / area_scale)^2 + sun_weight e_s,h ] + rate_weight sum_h |u_h - u_{h-1}|^2
-   + tumble_cost [any |w| > max_rate]``
+   + tumble_cost [any |w| > max_rate] + basin_weight J_basin``
 
-   (``u_{-1}`` is the action applied last);
+   (``u_{-1}`` is the action applied last). The terminal term
+   ``J_basin = ((floor - S_min)^2 + (S_max - ceiling)^2) / area_scale^2`` at the final
+   flow direction (:mod:`baselines.basins`) keeps the whole area range reachable by a
+   monotone rotation: without it the short horizon lets the paper CubeSat settle in the
+   153 cm^2 side-face basin while the reference dips to 100 cm^2;
 5. updates the plan by the path-integral average ``m = sum_k w_k u_k / sum_k w_k``,
    ``w_k = exp(-(J_k - min J) / lambda)``, ``lambda = temperature * (median J - min J)``
    (the temperature is relative to the batch's cost spread, so one value suits every cost
@@ -51,6 +55,8 @@ from numpy.typing import ArrayLike, NDArray
 from seff_gym.area import packed
 from seff_gym.envs import kernel as K
 from seff_gym.envs.config import EnvConfig, achievable_area_range, decode_observation
+
+from .basins import basin_map, cell_index
 
 __all__ = ["MPPIConfig", "MPPI", "mppi_weights", "predict_reference"]
 
@@ -98,6 +104,10 @@ class MPPIConfig:
         Weight of ``|u_h - u_{h-1}|^2`` (normalised torque) per step.
     tumble_cost : float
         Added once to a sequence whose nominal rollout exceeds ``max_rate``.
+    basin_weight : float
+        Weight of the terminal basin term (0 switches it off).
+    basin_cells : int
+        Cube-map cells per face edge of the basin table (odd puts a cell on each axis).
     model_substeps : int or None
         RK4 steps per control period of the nominal model (None: the env's own
         ``control_substeps``, i.e. the env's exact step). Fewer is faster, slightly less
@@ -118,6 +128,8 @@ class MPPIConfig:
     sun_weight: float = 0.0
     rate_weight: float = 0.02
     tumble_cost: float = 1e6
+    basin_weight: float = 1.0
+    basin_cells: int = 25
     model_substeps: int | None = 2
     reference_order: int = 3
     seed: int = 0
@@ -129,7 +141,8 @@ class MPPIConfig:
         _check("noise_correlation", self.noise_correlation, low=0.0, high=0.999)
         _check("temperature", self.temperature, low=0.0, strict_low=True)
         _check("area_scale", self.area_scale, low=0.0, strict_low=True)
-        for name in ("sun_weight", "rate_weight", "tumble_cost"):
+        _check("basin_cells", self.basin_cells, low=2, integer=True)
+        for name in ("sun_weight", "rate_weight", "tumble_cost", "basin_weight"):
             _check(name, getattr(self, name), low=0.0)
         if self.model_substeps is not None:
             _check("model_substeps", self.model_substeps, low=1, integer=True)
@@ -169,8 +182,10 @@ def predict_reference(
 
 @nb.njit(cache=True, fastmath=False, error_model="numpy")
 def _rollout_costs(x0, seqs, s_ref, u_prev, par, ref, fgeo, igeo, n_fwork, n_iwork,
-                   inv_area2, sun_weight, rate_weight, tumble_cost, costs):  # fmt: skip
-    """Cost of each sequence ``seqs[k]`` (H, 3) from state ``x0`` on the compiled step."""
+                   inv_area2, sun_weight, rate_weight, tumble_cost, basin_weight, basin_cost,
+                   n_cells, costs):  # fmt: skip
+    """Cost of each sequence ``seqs[k]`` (H, 3) from state ``x0`` on the compiled step;
+    ``basin_cost[c]`` is the terminal cost of cube-map cell ``c``."""
     fwork = np.zeros(n_fwork)
     iwork = np.zeros(n_iwork, np.int64)
     buf = np.zeros(18)
@@ -193,6 +208,10 @@ def _rollout_costs(x0, seqs, s_ref, u_prev, par, ref, fgeo, igeo, n_fwork, n_iwo
             if out[K.O_TUMBLED] > 0.0:
                 c += tumble_cost
                 break
+        if basin_weight > 0.0:
+            v0, v1, v2 = K._body(state[0], state[1], state[2], state[3], par[K.P_V],
+                                 par[K.P_V + 1], par[K.P_V + 2])  # fmt: skip
+            c += basin_weight * basin_cost[cell_index(v0, v1, v2, n_cells)]
         costs[k] = c
 
 
@@ -233,6 +252,9 @@ class MPPI:
         self._par[K.P_MAXSTEPS] = np.inf  # the nominal rollout never truncates
         self._ref = np.array([K.R_SINUSOIDS, 0.0, 0.0])  # unused: S_d is predicted here
         self.period = period
+        s_min, s_max = self.area_range
+        bm = basin_map(sat, mppi.basin_cells)
+        self._basin_cost = ((bm.floor - s_min) ** 2 + (s_max - bm.ceiling) ** 2) / mppi.area_scale**2
         self._times = period * np.arange(1, mppi.horizon + 1)
         self._plans: NDArray[np.float64] | None = None
         self._last: NDArray[np.float64] | None = None
@@ -299,7 +321,7 @@ class MPPI:
         _rollout_costs(x0, np.ascontiguousarray(seqs, np.float64), s_ref, u_prev, self._par,
                        self._ref, self._fgeo, self._igeo, self._n_fwork, self._n_iwork,
                        1.0 / c.area_scale**2, c.sun_weight, c.rate_weight, c.tumble_cost,
-                       out)  # fmt: skip
+                       c.basin_weight, self._basin_cost, c.basin_cells, out)  # fmt: skip
         return out
 
     def plan_step(
