@@ -119,16 +119,16 @@ class MPPIConfig:
         Seed of the sampling noise.
     """
 
-    samples: int = 96
+    samples: int = 128
     horizon: int = 15
-    noise_std: float = 0.35
+    noise_std: float = 0.2
     noise_correlation: float = 0.8
     temperature: float = 0.1
     area_scale: float = 25e-4
     sun_weight: float = 0.0
-    rate_weight: float = 0.02
+    rate_weight: float = 0.05
     tumble_cost: float = 1e6
-    basin_weight: float = 1.0
+    basin_weight: float = 0.2
     basin_cells: int = 25
     model_substeps: int | None = 2
     reference_order: int = 3

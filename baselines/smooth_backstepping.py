@@ -1,0 +1,341 @@
+"""An anti-chattering backstepping law for ``S_eff`` tracking (``backstepping-smooth``).
+
+The paper's tracking law (:mod:`baselines.laws`) chatters and flings the satellite for
+three reasons: (i) its reference reaches the ends of the area range, where ``G`` vanishes
+(the ``S_eff`` maximum) or jumps (the minimum is a kink: the end face on the flow);
+(ii) ``G`` and ``G'`` switch at every face-visibility change, and ``xi = G^+ a`` and the
+``I xi'`` feed-forward switch with them; (iii) near ``G = 0`` the damped ``G^+`` still
+asks for rates up to ``|a| / (2 eps)`` (4 rad/s). This law changes the three places
+where they enter, keeping the paper's backstepping structure and its Lyapunov function.
+
+Notation as in :mod:`baselines.laws`: ``S' = G w``, ``v^b' = v^b x w``,
+``I w' = (I w) x w + tau``, ``z1 = w - xi``.
+
+1. Reference governor (keep the reference inside the range it can be tracked in)
+   ------------------------------------------------------------------------------
+   ``S_r = l(u(S_d))`` with the smooth clamps (``sp(y) = log(1 + e^y)``, width ``b``)
+   ``u(x) = S_hi - b sp((S_hi - x) / b)`` and ``l(y) = S_lo + b sp((y - S_lo) / b)``,
+   ``S_hi = ceiling(v) - margin_high``, ``S_lo = floor(v) + margin_low``, where
+   ``floor(v)`` and ``ceiling(v)`` are the areas at the bottom and top of the current
+   flow direction's basins of steepest descent and ascent (:mod:`baselines.basins`;
+   ``S_min`` and ``S_max`` in the main basins). A gradient law cannot leave a basin:
+   asking it for less than the floor of a local minimum (paper CubeSat: 153 cm^2 with a
+   side face on the flow) only pins it at that minimum's kink, where it chatters. ``S_r = S_d`` up to
+   ``b e^{-d/b}`` at a distance ``d`` inside the band, and ``S_lo < S_r < S_hi`` always.
+   ``S_r'`` and ``S_r''`` follow by the chain rule (exact). The margins keep the target
+   away from the ``S_eff`` maximum, where ``|G| -> 0`` (near a smooth maximum
+   ``|G| ~ sqrt(2 kappa margin)``), and from the minimum's kink; the error to the raw
+   reference is then at most the margin where the reference enters them.
+
+2. Boundary layer on the face switching (a mollified ``G``)
+   ---------------------------------------------------------
+   The virtual control uses ``G_delta``, the central difference of ``S_eff`` over
+   rotations by ``+-delta`` about each body axis,
+   ``G_delta,j = [S(R_j(-delta) v) - S(R_j(delta) v)] / (2 delta)``,
+   i.e. the average of the directional derivative over an arc of ``2 delta``: equal to
+   ``G`` up to ``O(delta^2)`` away from kinks, and blending the two one-sided gradients
+   linearly across a layer of width ``2 delta`` around every switching surface. Its rate
+   is exact: for ``u = R v`` (``R`` constant), ``u' = u x (R w)`` so
+   ``d/dt S(u) = G(u) . (R w)``, and
+   ``G_delta,j' = [G(u_j-) . (R_j(-delta) w) - G(u_j+) . (R_j(delta) w)] / (2 delta)``
+   (finite everywhere, at most ``|Delta G| |w| / (2 delta)`` inside a layer).
+
+3. Bounded virtual rate (the singularity treatment)
+   -------------------------------------------------
+   ``xi0 = G_delta^+ a`` with the damped inverse ``G_delta^+ = G_delta^T / (|G_delta|^2 +
+   eps^2)`` and ``a = S_r' + k_e e_r``, ``e_r = S_r - S_eff``; then
+   ``xi = c xi0``, ``c = (1 + (|xi0| / w_max)^4)^{-1/4}`` in ``(0, 1]``, so ``|xi| < w_max``
+   everywhere, also at ``G = 0``: the law never asks for more than ``w_max``.
+   ``xi' = c xi0' + c' xi0`` with ``c' = -(1 + (r / w_max)^4)^{-5/4} r^2 (xi0 . xi0') /
+   w_max^4``, ``r = |xi0|``, and ``xi0' = G_delta^+ a' + (G_delta^+)' a``.
+
+The torque keeps the paper's form, with the *true* ``G`` in the cross term:
+``tau = I xi' - S(I w) w - K_z z1 + G^T e_r``.
+
+Lyapunov argument
+-----------------
+``V = 1/2 e_r^2 + 1/2 z1^T I z1``. With ``w = xi + z1``,
+``e_r' = S_r' - G xi - G z1`` and ``G_delta xi = c rho a`` (``rho = |G_delta|^2 /
+(|G_delta|^2 + eps^2)``). Write ``Delta = G - G_delta`` and ``gamma = c rho`` in (0, 1):
+
+    V' = -gamma k_e e_r^2 + e_r [(1 - gamma) S_r' - Delta xi] - z1^T K_z z1
+
+(the torque's ``G^T e_r`` cancels ``-e_r G z1`` and ``I z1' = -K_z z1 + G^T e_r`` holds
+exactly, as in the paper's proof). Hence **V decreases wherever**
+
+    |e_r| > |(1 - gamma) S_r' - Delta xi| / (gamma k_e),
+
+so the error is uniformly ultimately bounded: outside the boundary layers (``Delta =
+O(delta^2)``) and away from saturation (``c ~ 1``) the bound is ``(1 - rho) |S_r'| /
+(rho k_e)``, a few cm^2 with the defaults where ``|G| >= 100`` cm^2/rad. What does not
+hold: (a) inside a boundary layer ``Delta xi`` is of the size of the jump of ``G`` times
+``|xi|``, so there is only boundedness, no convergence (as with any boundary-layer
+sliding-mode design); (b) near ``G = 0`` (``gamma -> 0``) there is no decrease at all:
+the governor keeps the *target* away from the maximum, but a state that sits at the
+maximum stays an (unstable) equilibrium of the virtual rate; (c) the argument assumes the
+torque is applied: the environment clips it at its limit, and then nothing is proven.
+The governed error ``e_r`` differs from ``e_e = S_d - S_eff`` by ``S_d - S_r``, which is
+at most the margin plus ``b``.
+
+The Sun-pointing variant adds the paper's Sun term ``xi_s = -k_s e_s H^T`` to ``xi0``
+before the saturation and ``-k_s e_s H^T`` to the cross term (paper Theorem), with
+``V = 1/2 e_r^2 + 1/2 k_s e_s^2 + 1/2 z1^T I z1``; as in the paper, ``e_s' = H w`` holds
+only for rotations about the flow (:mod:`baselines.laws`, "the gap"), so for it only the
+area part of the argument above is proven.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any, ClassVar
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from seff_gym.attitude import body_vector
+from seff_gym.sun import sun_error_and_jacobian, sun_jacobian_rate
+
+from .backstepping import BacksteppingTracking
+from .basins import basin_map
+from .laws import (
+    LawTerms,
+    TrackingGains,
+    _AreaPart,
+    _check_state,
+    _law_terms,
+    _positive,
+    _unit,
+    damped_pinv,
+)
+
+BASIN_CELLS: int = 25
+"""Cube-map resolution of the governor's basin table (:mod:`baselines.basins`)."""
+
+__all__ = [
+    "BASIN_CELLS",
+    "SmoothGains",
+    "SmoothTerms",
+    "BacksteppingSmooth",
+    "governed_reference",
+    "mollified_gradient",
+]
+
+
+@dataclass(frozen=True)
+class SmoothGains(TrackingGains):
+    """Gains and shaping of :class:`BacksteppingSmooth` (module docstring).
+
+    Attributes
+    ----------
+    k_e : float
+        Area-error gain [1/s].
+    k_z : float or array_like
+        ``K_z`` [N m s].
+    k_s : float
+        Sun-error gain [1/s] (Sun variant only; 0 ignores the Sun).
+    margin_low, margin_high : float
+        Governor margins above ``S_min`` and below ``S_max`` [m^2].
+    blend : float
+        Width ``b`` of the governor's smooth clamps [m^2].
+    layer : float
+        Half-width ``delta`` of the boundary layer [rad].
+    pinv_eps : float
+        Damping ``eps`` of ``G_delta^+`` [m^2/rad].
+    w_max : float
+        Bound of the virtual rate ``|xi|`` [rad/s].
+    """
+
+    _nonnegative: ClassVar[tuple[str, ...]] = ("k_e", "k_s", "margin_low", "margin_high")
+
+    k_e: float = 1.0
+    k_z: float | tuple[float, ...] = 0.05
+    k_s: float = 0.0
+    margin_low: float = 15e-4
+    margin_high: float = 20e-4
+    blend: float = 4e-4
+    layer: float = 0.15
+    pinv_eps: float = 3e-3
+    w_max: float = 0.4
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        for name in ("blend", "layer", "pinv_eps", "w_max"):
+            _positive(getattr(self, name), name)
+
+
+@dataclass(frozen=True)
+class SmoothTerms(LawTerms):
+    """:class:`~baselines.laws.LawTerms` of the smooth law (``e_e`` is ``e_r = S_r - S_eff``)
+    plus the governed reference ``s_r, s_r_dot, s_r_ddot``, ``g_smooth`` (``G_delta``),
+    the saturation factor ``c`` and ``rho``."""
+
+    s_r: float
+    s_r_dot: float
+    s_r_ddot: float
+    g_smooth: NDArray[np.float64]
+    c: float
+    rho: float
+
+
+def _softplus(y: float) -> float:
+    return max(y, 0.0) + math.log1p(math.exp(-abs(y)))
+
+
+def _sigmoid(y: float) -> float:
+    if y >= 0:
+        return 1.0 / (1.0 + math.exp(-y))
+    e = math.exp(y)
+    return e / (1.0 + e)
+
+
+def governed_reference(
+    s_d: float, s_d_dot: float, s_d_ddot: float, low: float, high: float, blend: float
+) -> tuple[float, float, float]:
+    """``(S_r, S_r', S_r'')`` of the smooth clamp of ``S_d`` into ``(low, high)``."""
+    if not high > low:
+        raise ValueError(f"governor band is empty: low={low!r} >= high={high!r}")
+    y_u = (high - s_d) / blend
+    u = high - blend * _softplus(y_u)
+    du = _sigmoid(y_u)
+    ddu = -du * (1.0 - du) / blend
+    y_l = (u - low) / blend
+    s_r = low + blend * _softplus(y_l)
+    dl = _sigmoid(y_l)
+    ddl = dl * (1.0 - dl) / blend
+    u_dot = du * s_d_dot
+    u_ddot = ddu * s_d_dot * s_d_dot + du * s_d_ddot
+    return s_r, dl * u_dot, ddl * u_dot * u_dot + dl * u_ddot
+
+
+def _rot(axis: int, angle: float) -> NDArray[np.float64]:
+    c, s = math.cos(angle), math.sin(angle)
+    i, j = (axis + 1) % 3, (axis + 2) % 3
+    r = np.eye(3)
+    r[i, i], r[i, j], r[j, i], r[j, j] = c, -s, s, c
+    return r
+
+
+def mollified_gradient(
+    satellite: Any, v_b: NDArray[np.float64], w: NDArray[np.float64], delta: float
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """``G_delta`` (3,) and its exact rate ``G_delta'`` (3,) at flow direction ``v_b``.
+
+    ``G_delta,j = [S(R_j(-delta) v) - S(R_j(delta) v)] / (2 delta)``; see the module
+    docstring for the rate.
+    """
+    g = np.empty(3)
+    gd = np.empty(3)
+    for j in range(3):
+        vals = []
+        rates = []
+        for sgn in (-1.0, 1.0):
+            r = _rot(j, sgn * delta)
+            s, gu, _ = satellite.area_derivatives(r @ v_b, r @ w)
+            vals.append(float(s))
+            rates.append(float(np.asarray(gu) @ (r @ w)))
+        g[j] = (vals[0] - vals[1]) / (2.0 * delta)
+        gd[j] = (rates[0] - rates[1]) / (2.0 * delta)
+    return g, gd
+
+
+@dataclass
+class BacksteppingSmooth(BacksteppingTracking):
+    """The anti-chattering backstepping law (``backstepping-smooth``; module docstring).
+
+    Same construction and SB3 :meth:`predict` as :class:`BacksteppingTracking`; with
+    ``gains.k_s > 0`` and a Sun direction it adds the paper's Sun-pointing term
+    (:meth:`from_config` sets ``k_s = 0.1`` for a Sun-pointing environment).
+
+    Parameters
+    ----------
+    satellite, velocity_inertial, torque_limit
+        As for :class:`BacksteppingTracking` (``derivatives``, ``pinv_eps`` and
+        ``fd_step`` are not used: the smooth law takes exact derivatives and its own
+        ``gains.pinv_eps``).
+    gains : SmoothGains
+        Gains and shaping.
+    sun_inertial, panel_normal : 3-tuple or None
+        Sun direction ``k^i`` and panel normal ``n^b`` for the Sun term.
+    """
+
+    gains: SmoothGains = field(default_factory=SmoothGains)
+    sun_inertial: tuple[float, float, float] = (0.0, 2**-0.5, 2**-0.5)
+    panel_normal: tuple[float, float, float] | None = None
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if not isinstance(self.gains, SmoothGains):
+            raise ValueError(f"gains must be SmoothGains, got {type(self.gains).__name__}")
+        pn = self.satellite.panel_normal if self.panel_normal is None else self.panel_normal
+        self._n_body = _unit(pn)
+        self._k_inertial = _unit(self.sun_inertial)
+        self._v_inertial = _unit(self.velocity_inertial)
+        self._basins = basin_map(self.satellite, BASIN_CELLS)
+
+    def terms(
+        self, q: ArrayLike, w: ArrayLike, s_d: float, s_d_dot: float, s_d_ddot: float
+    ) -> SmoothTerms:
+        """All terms of the smooth law at state ``(q, w)`` (SI)."""
+        gn = self.gains
+        qq, ww = _check_state(q, w)
+        inertia = self.satellite.require_inertia()
+        v_b = body_vector(qq, self._v_inertial)
+        floor, ceiling = self._basins.lookup(v_b)
+        band = (floor + gn.margin_low, ceiling - gn.margin_high)
+        s_r, s_r_dot, s_r_ddot = governed_reference(
+            float(s_d), float(s_d_dot), float(s_d_ddot), *band, gn.blend
+        )
+        s, g, g_dot = self.satellite.area_derivatives(v_b, ww)
+        s, g, g_dot = float(s), np.asarray(g, float), np.asarray(g_dot, float)
+        gs, gs_dot = mollified_gradient(self.satellite, v_b, ww, gn.layer)
+        e_r = s_r - s
+        e_r_dot = s_r_dot - float(g @ ww)
+        a = s_r_dot + gn.k_e * e_r
+        a_dot = s_r_ddot + gn.k_e * e_r_dot
+        gp, gp_dot, rho = damped_pinv(gs, gs_dot, gn.pinv_eps)
+        xi0 = gp * a
+        xi0_dot = gp * a_dot + gp_dot * a
+        e_s, e_s_dot, sj = 0.0, 0.0, np.zeros(3)
+        feedback = g * e_r
+        v1 = 0.5 * e_r * e_r
+        if gn.k_s > 0.0:
+            k_b = body_vector(qq, self._k_inertial)
+            e_s, sj = sun_error_and_jacobian(v_b, k_b, self._n_body)
+            sj_dot = sun_jacobian_rate(v_b, k_b, self._n_body, ww)
+            from seff_gym.sun import sun_error_full_jacobian
+
+            e_s_dot = float(sun_error_full_jacobian(v_b, k_b, self._n_body)[1] @ ww)
+            xi0 = xi0 - gn.k_s * e_s * sj
+            xi0_dot = xi0_dot - gn.k_s * (e_s_dot * sj + e_s * sj_dot)
+            feedback = feedback - (gn.k_s * e_s) * sj
+            v1 += 0.5 * gn.k_s * e_s * e_s
+        wm4 = gn.w_max**4
+        r2 = float(xi0 @ xi0)
+        base = 1.0 + r2 * r2 / wm4
+        c = base**-0.25
+        c_dot = -(base**-1.25) * r2 * float(xi0 @ xi0_dot) / wm4
+        xi = c * xi0
+        xi_dot = c * xi0_dot + c_dot * xi0
+        area = _AreaPart(s, g, g_dot, e_r, e_r_dot, a, a_dot, gp, gp_dot)
+        base_terms = _law_terms(
+            inertia, ww, xi, xi_dot, gn.k_z_matrix, feedback, area,
+            e_s=float(e_s), e_s_dot=e_s_dot, sun_jac=np.asarray(sj, float), v1=v1,
+        )  # fmt: skip
+        return SmoothTerms(
+            **{f: getattr(base_terms, f) for f in LawTerms.__dataclass_fields__},
+            s_r=s_r, s_r_dot=s_r_dot, s_r_ddot=s_r_ddot, g_smooth=gs, c=float(c),
+            rho=float(rho),
+        )  # fmt: skip
+
+    @classmethod
+    def _config_kwargs(cls, config: Any) -> dict[str, Any]:
+        """The base arguments, the Sun direction and normal, ``k_s = 0.1`` with the Sun."""
+        kw = {
+            **super()._config_kwargs(config),
+            "sun_inertial": tuple(config.sun_inertial),
+            "panel_normal": tuple(config.panel_normal_body()),
+        }
+        if config.sun_pointing:
+            kw["gains"] = SmoothGains(k_s=0.1)
+        return kw
