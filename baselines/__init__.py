@@ -1,14 +1,43 @@
-"""Model-based baselines of seff-gym: the paper's backstepping controllers (Section 4).
+"""Model-based baselines of seff-gym: the paper's backstepping controllers (Section 4),
+an anti-chattering backstepping law and sampling MPC (MPPI).
 
 ``baselines`` imports :mod:`seff_gym`; :mod:`seff_gym` never imports ``baselines``.
+:data:`POLICY_REGISTRY` maps a policy name to ``constructor(env) -> policy`` (SB3-style
+``predict``), for evaluation scripts.
 """
+
+from collections.abc import Callable
+from typing import Any
 
 from .backstepping import BacksteppingSunTracking, BacksteppingTracking
 from .laws import SunTrackingGains, TrackingGains
+from .mppi import MPPI, MPPIConfig
+from .smooth_backstepping import BacksteppingSmooth, SmoothGains
+
+
+def _paper_law(env: Any) -> Any:
+    from .backstepping import _config_of
+
+    cfg = _config_of(env)
+    return (BacksteppingSunTracking if cfg.sun_pointing else BacksteppingTracking).from_config(cfg)
+
+
+POLICY_REGISTRY: dict[str, Callable[[Any], Any]] = {
+    "backstepping-paper": _paper_law,
+    "backstepping-smooth": BacksteppingSmooth.from_env,
+    "mppi": MPPI.from_env,
+}
+"""Policy name -> ``constructor(env)``; ``backstepping-paper`` is the paper's law of the
+env's variant (tracking, or tracking + Sun)."""
 
 __all__ = [
     "BacksteppingTracking",
     "BacksteppingSunTracking",
     "TrackingGains",
     "SunTrackingGains",
+    "BacksteppingSmooth",
+    "SmoothGains",
+    "MPPI",
+    "MPPIConfig",
+    "POLICY_REGISTRY",
 ]

@@ -1,0 +1,196 @@
+"""Score the model-based baselines on both environments (``python -m baselines.score``).
+
+Runs every policy of :data:`baselines.POLICY_REGISTRY` (or a chosen subset) on
+``SeffTracking-v0`` and ``SeffSunTracking-v0`` at the environments' defaults (5 mN m
+per axis, 0.1 s control period) on the evaluation's episode set: the paper's case
+(``initial_state='paper'``, ``reference='paper'``) then ``episodes`` episodes with random
+references and random initial attitudes, reset seeds ``seed + 1 .. seed + episodes``
+(the construction of ``seff-gym evaluate``'s episode set; defaults 8 and 2024). Metrics
+are :func:`seff_gym.metrics.trajectory_metrics` plus the tumble flag and
+``mode_reversals_per_s``: mode switches that return to the mode left within 1 s (a
+chattering count; a sweep of the area range must cross some switching surfaces, a
+reversal is a crossing undone).
+
+Writes ``<out>/scores.json`` (per-episode figures, means over the set, the paper case) and
+``<out>/paper_case_<env>.png`` (``S_eff`` against ``S_d`` and the torque of every policy).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from seff_gym.io import atomic_write_text
+from seff_gym.metrics import trajectory_metrics
+
+__all__ = ["ENV_IDS", "episode_set", "run_episode", "mode_reversals_per_s", "score", "main"]
+
+ENV_IDS: tuple[str, ...] = ("seff_gym/SeffTracking-v0", "seff_gym/SeffSunTracking-v0")
+
+
+def episode_set(episodes: int = 8, seed: int = 2024) -> list[tuple[int, dict[str, Any]]]:
+    """``[(reset seed, options)]``: the paper case, then ``episodes`` random ones."""
+    out = [(int(seed), {"initial_state": "paper", "reference": "paper"})]
+    out += [(int(seed) + i, {"initial_state": "random", "reference": "random"})
+            for i in range(1, int(episodes) + 1)]  # fmt: skip
+    return out
+
+
+def mode_reversals_per_s(t: np.ndarray, mode: np.ndarray, window: float = 1.0) -> float:
+    """Switches ``a -> b`` followed by ``b -> a`` within ``window`` seconds, per second."""
+    idx = np.flatnonzero(mode[1:] != mode[:-1]) + 1
+    n = 0
+    for j in range(1, idx.size):
+        k0, k1 = idx[j - 1], idx[j]
+        if mode[k1] == mode[k0 - 1] and t[k1] - t[k0] <= window:
+            n += 1
+    return n / float(t[-1] - t[0])
+
+
+def run_episode(policy: Any, env: Any, seed: int, options: dict[str, Any]) -> dict[str, Any]:
+    """One episode; returns the trajectory arrays (SI) and the per-step compute time."""
+    obs, info = env.reset(seed=seed, options=dict(options))
+    if hasattr(policy, "reset"):
+        policy.reset()
+    keys = ("t", "e_e", "e_s", "sun_projection", "mode", "S_eff", "S_d")
+    log: dict[str, list[Any]] = {k: [info[k]] for k in keys}
+    torque: list[np.ndarray] = []
+    tumbled = False
+    start = True
+    compute = 0.0
+    while True:
+        t0 = time.perf_counter()
+        action, _ = policy.predict(obs, episode_start=start, deterministic=True)
+        compute += time.perf_counter() - t0
+        start = False
+        obs, _, term, trunc, info = env.step(action)
+        for k in keys:
+            log[k].append(info[k])
+        torque.append(np.asarray(info["torque"], dtype=np.float64))
+        tumbled = bool(info["tumbled"])
+        if term or trunc:
+            break
+    tau = np.array(torque + [torque[-1]])
+    out = {k: np.asarray(v) for k, v in log.items()}
+    out.update(torque=tau, tumbled=tumbled, compute_s_per_step=compute / len(torque))
+    return out
+
+
+def _figures(tr: dict[str, Any], limit: float) -> dict[str, float]:
+    m = trajectory_metrics(tr["t"], tr["e_e"], tr["torque"], e_s=tr["e_s"],
+                           sun_projection=tr["sun_projection"], mode=tr["mode"],
+                           torque_limit=limit)  # fmt: skip
+    m["mode_reversals_per_s"] = mode_reversals_per_s(tr["t"], tr["mode"])
+    m["tumbled"] = 1.0 if tr["tumbled"] else 0.0
+    m["compute_ms_per_step"] = 1e3 * tr["compute_s_per_step"]
+    return m
+
+
+def _clean(x: Any) -> Any:
+    if isinstance(x, dict):
+        return {k: _clean(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_clean(v) for v in x]
+    if isinstance(x, (float, np.floating)):
+        return float(x) if math.isfinite(float(x)) else None
+    return x
+
+
+def score(
+    policies: tuple[str, ...] | None = None,
+    envs: tuple[str, ...] = ENV_IDS,
+    episodes: int = 8,
+    seed: int = 2024,
+    out: Path | None = None,
+) -> dict[str, Any]:
+    """Run the policies; returns (and writes to ``out``) the figures."""
+    import gymnasium as gym
+
+    import seff_gym  # noqa: F401  (registers the ids)
+
+    from . import POLICY_REGISTRY
+
+    names = tuple(POLICY_REGISTRY) if policies is None else tuple(policies)
+    unknown = set(names) - set(POLICY_REGISTRY)
+    if unknown:
+        raise ValueError(f"unknown policies {sorted(unknown)}; choose from {list(POLICY_REGISTRY)}")
+    specs = episode_set(episodes, seed)
+    result: dict[str, Any] = {"episodes": [[s, o] for s, o in specs], "envs": {}}
+    traces: dict[str, dict[str, dict[str, Any]]] = {}
+    for env_id in envs:
+        env = gym.make(env_id).unwrapped
+        limit = float(env.config.torque_limit)
+        per_env: dict[str, Any] = {}
+        traces[env_id] = {}
+        for name in names:
+            policy = POLICY_REGISTRY[name](env)
+            figs = []
+            for s, o in specs:
+                tr = run_episode(policy, env, s, o)
+                figs.append(_figures(tr, limit))
+                if o["reference"] == "paper":
+                    traces[env_id][name] = tr
+            keys = figs[0].keys()
+            per_env[name] = {
+                "paper_case": figs[0],
+                "episode_set_mean": {k: float(np.mean([f[k] for f in figs])) for k in keys},
+                "episode_set_max_abs_e_e_cm2": float(max(f["max_abs_e_e_cm2"] for f in figs)),
+                "per_episode": figs,
+            }
+            print(f"{env_id} {name}: paper RMS e_e {figs[0]['rms_e_e_cm2']:.1f} cm2, set RMS "
+                  f"{per_env[name]['episode_set_mean']['rms_e_e_cm2']:.1f} cm2", flush=True)
+        result["envs"][env_id] = per_env
+    if out is not None:
+        out = Path(out)
+        atomic_write_text(out / "scores.json", json.dumps(_clean(result), indent=1))
+        _plot(traces, out)
+    return result
+
+
+def _plot(traces: dict[str, dict[str, dict[str, Any]]], out: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    for env_id, per in traces.items():
+        fig, axes = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
+        first = next(iter(per.values()))
+        axes[0].plot(first["t"], first["S_d"] * 1e4, "k--", lw=1.5, label="S_d")
+        for name, tr in per.items():
+            axes[0].plot(tr["t"], tr["S_eff"] * 1e4, lw=1, label=name)
+            axes[1].plot(tr["t"], np.abs(tr["torque"]).max(axis=1) * 1e3, lw=0.8, label=name)
+        axes[0].set_ylabel("S_eff [cm^2]")
+        axes[1].set_ylabel("max |tau_i| [mN m]")
+        axes[1].set_xlabel("t [s]")
+        axes[0].legend(fontsize=7, ncol=3)
+        axes[0].set_title(f"{env_id.split('/')[1]}, paper case, 5 mN m, 0.1 s")
+        fig.tight_layout()
+        path = out / f"paper_case_{env_id.split('/')[1]}.png"
+        tmp = path.with_suffix(".tmp.png")
+        fig.savefig(tmp, dpi=110)
+        plt.close(fig)
+        tmp.replace(path)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m baselines.score", description=__doc__.splitlines()[0])
+    parser.add_argument("--policies", nargs="*", default=None)
+    parser.add_argument("--envs", nargs="*", default=list(ENV_IDS))
+    parser.add_argument("--episodes", type=int, default=8)
+    parser.add_argument("--seed", type=int, default=2024)
+    parser.add_argument("--out", type=Path, default=Path("results/baselines"))
+    args = parser.parse_args(argv)
+    score(None if args.policies is None else tuple(args.policies), tuple(args.envs),
+          args.episodes, args.seed, args.out)  # fmt: skip
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
