@@ -70,7 +70,9 @@ def _check(name: str, value: Any, *, low: float, high: float = math.inf, integer
     except (TypeError, ValueError):
         raise ValueError(f"{name} must be a number, got {value!r}") from None
     if not math.isfinite(v) or v < low or (strict_low and v == low) or v > high:
-        bound = f"{'>' if strict_low else '>='} {low}" + ("" if high == math.inf else f", <= {high}")
+        bound = f"{'>' if strict_low else '>='} {low}" + (
+            "" if high == math.inf else f", <= {high}"
+        )
         raise ValueError(f"{name} must be {bound}, got {value!r}")
     if integer:
         if int(v) != v:
@@ -126,7 +128,7 @@ class MPPIConfig:
     temperature: float = 0.1
     area_scale: float = 25e-4
     sun_weight: float = 0.0
-    rate_weight: float = 0.05
+    rate_weight: float = 0.3
     tumble_cost: float = 1e6
     basin_weight: float = 0.2
     basin_cells: int = 25
@@ -225,14 +227,14 @@ class MPPI:
         Sun directions, panel normal, torque limit, control period, tumble bound).
     mppi : MPPIConfig, optional
         Controller settings (default ``MPPIConfig()``; ``sun_weight`` of the default is
-        set to 0.5 for a Sun-pointing config when ``mppi`` is None).
+        set to 2 for a Sun-pointing config when ``mppi`` is None).
     """
 
     def __init__(self, config: EnvConfig, mppi: MPPIConfig | None = None) -> None:
         if not isinstance(config, EnvConfig):
             raise ValueError(f"config must be an EnvConfig, got {config!r}")
         if mppi is None:
-            mppi = MPPIConfig(sun_weight=0.5 if config.sun_pointing else 0.0)
+            mppi = MPPIConfig(sun_weight=2.0 if config.sun_pointing else 0.0)
         if not isinstance(mppi, MPPIConfig):
             raise ValueError(f"mppi must be an MPPIConfig, got {mppi!r}")
         if not config.include_reference:
@@ -254,7 +256,9 @@ class MPPI:
         self.period = period
         s_min, s_max = self.area_range
         bm = basin_map(sat, mppi.basin_cells)
-        self._basin_cost = ((bm.floor - s_min) ** 2 + (s_max - bm.ceiling) ** 2) / mppi.area_scale**2
+        self._basin_cost = (
+            (bm.floor - s_min) ** 2 + (s_max - bm.ceiling) ** 2
+        ) / mppi.area_scale**2
         self._times = period * np.arange(1, mppi.horizon + 1)
         self._plans: NDArray[np.float64] | None = None
         self._last: NDArray[np.float64] | None = None
@@ -270,7 +274,7 @@ class MPPI:
         if unknown:
             raise TypeError(f"unknown MPPIConfig field(s) {sorted(unknown)}")
         if "sun_weight" not in kwargs:
-            kwargs["sun_weight"] = 0.5 if config.sun_pointing else 0.0
+            kwargs["sun_weight"] = 2.0 if config.sun_pointing else 0.0
         return cls(config, MPPIConfig(**kwargs))
 
     @classmethod

@@ -143,8 +143,11 @@ def score(
                 "episode_set_max_abs_e_e_cm2": float(max(f["max_abs_e_e_cm2"] for f in figs)),
                 "per_episode": figs,
             }
-            print(f"{env_id} {name}: paper RMS e_e {figs[0]['rms_e_e_cm2']:.1f} cm2, set RMS "
-                  f"{per_env[name]['episode_set_mean']['rms_e_e_cm2']:.1f} cm2", flush=True)
+            print(
+                f"{env_id} {name}: paper RMS e_e {figs[0]['rms_e_e_cm2']:.1f} cm2, set RMS "
+                f"{per_env[name]['episode_set_mean']['rms_e_e_cm2']:.1f} cm2",
+                flush=True,
+            )
         result["envs"][env_id] = per_env
     if out is not None:
         out = Path(out)
@@ -180,7 +183,9 @@ def _plot(traces: dict[str, dict[str, dict[str, Any]]], out: Path) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m baselines.score", description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(
+        prog="python -m baselines.score", description=__doc__.splitlines()[0]
+    )
     parser.add_argument("--policies", nargs="*", default=None)
     parser.add_argument("--envs", nargs="*", default=list(ENV_IDS))
     parser.add_argument("--episodes", type=int, default=8)

@@ -70,7 +70,7 @@ def test_torque_limit_and_reproducibility() -> None:
         for k in range(6):
             a, _ = ctl.predict(obs, episode_start=k == 0)
             assert a.dtype == np.float32 and np.all(np.abs(a) <= 1.0)
-            obs, *_ , info = env.step(a)
+            obs, *_, info = env.step(a)
             assert np.all(np.abs(info["torque"]) <= env.config.torque_limit)
             acts.append(a)
         runs.append(np.array(acts))
