@@ -21,7 +21,8 @@ Notation as in :mod:`baselines.laws`: ``S' = G w``, ``v^b' = v^b x w``,
    ``S_min`` and ``S_max`` in the main basins). A gradient law cannot leave a basin:
    asking it for less than the floor of a local minimum (paper CubeSat: 153 cm^2 with a
    side face on the flow) only pins it at that minimum's kink, where it chatters.
-   ``S_r = S_d`` up to ``b e^{-d/b}`` at a distance ``d`` inside the band, and ``S_lo < S_r < S_hi`` always.
+   ``S_r = S_d`` up to ``b e^{-d/b}`` at a distance ``d`` inside the band, and
+   ``S_lo < S_r < S_hi`` always.
    ``S_r'`` and ``S_r''`` follow by the chain rule (exact). The margins keep the target
    away from the ``S_eff`` maximum, where ``|G| -> 0`` (near a smooth maximum
    ``|G| ~ sqrt(2 kappa margin)``), and from the minimum's kink; the error to the raw
