@@ -9,7 +9,7 @@ references and random initial attitudes, reset seeds ``seed + 1 .. seed + episod
 are :func:`seff_gym.metrics.trajectory_metrics` plus the tumble flag and
 ``mode_reversals_per_s``: mode switches that return to the mode left within 1 s (a
 chattering count; a sweep of the area range must cross some switching surfaces, a
-reversal is a crossing undone).
+reversal is a crossing undone), and the RMS and max ``|e_e|`` from ``SETTLE_S`` = 5 s on.
 
 Writes ``<out>/scores.json`` (per-episode figures, means over the set, the paper case) and
 ``<out>/paper_case_<env>.png`` (``S_eff`` against ``S_d`` and the torque of every policy).
@@ -32,6 +32,11 @@ from seff_gym.metrics import trajectory_metrics
 __all__ = ["ENV_IDS", "episode_set", "run_episode", "mode_reversals_per_s", "score", "main"]
 
 ENV_IDS: tuple[str, ...] = ("seff_gym/SeffTracking-v0", "seff_gym/SeffSunTracking-v0")
+
+SETTLE_S: float = 5.0
+"""Start of the ``*_after_settle`` figures [s]: random episodes start up to 440 cm^2 off
+the reference (the initial error is set by the drawn attitude, the same for every
+policy), which no controller removes at once with 5 mN m."""
 
 
 def episode_set(episodes: int = 8, seed: int = 2024) -> list[tuple[int, dict[str, Any]]]:
@@ -87,6 +92,10 @@ def _figures(tr: dict[str, Any], limit: float) -> dict[str, float]:
                            sun_projection=tr["sun_projection"], mode=tr["mode"],
                            torque_limit=limit)  # fmt: skip
     m["mode_reversals_per_s"] = mode_reversals_per_s(tr["t"], tr["mode"])
+    late = tr["t"] >= SETTLE_S
+    m["rms_e_e_after_settle_cm2"] = 1e4 * float(np.sqrt(np.mean(tr["e_e"][late] ** 2)))
+    m["max_abs_e_e_after_settle_cm2"] = 1e4 * float(np.max(np.abs(tr["e_e"][late])))
+    m["abs_e_e_initial_cm2"] = 1e4 * abs(float(tr["e_e"][0]))
     m["tumbled"] = 1.0 if tr["tumbled"] else 0.0
     m["compute_ms_per_step"] = 1e3 * tr["compute_s_per_step"]
     return m

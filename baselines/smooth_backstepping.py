@@ -41,6 +41,19 @@ Notation as in :mod:`baselines.laws`: ``S' = G w``, ``v^b' = v^b x w``,
    ``G_delta,j' = [G(u_j-) . (R_j(-delta) w) - G(u_j+) . (R_j(delta) w)] / (2 delta)``
    (finite everywhere, at most ``|Delta G| |w| / (2 delta)`` inside a layer).
 
+   *Hysteresis.* A boundary layer alone lets the state slide *along* a valley crease
+   (``S ~ A |v . n|``, a face of normal ``n`` edge-on): the mollified flow settles on the
+   crease and the visibility mode flips at every wiggle. So the stencil is centred at a
+   point pulled towards every nearby crease by ``h`` (``hysteresis``):
+   ``v_c = normalize(v - h phi(|v . n|) sign(v . n) n)`` summed over the satellite's face
+   normals ``n``, ``phi = 1`` within ``h + delta`` of the crease, fading (cosine) to 0 at
+   twice that. In one dimension, ``S = A |x|``: the mollified valley then lies at
+   ``x = +-h`` on the side the state is on, and ``x = 0`` repels; the mode changes only
+   when the state is driven through the crease by the reference, not by sliding. With
+   ``R`` the rotation taking ``v`` to ``v_c`` the gradient at ``v`` is
+   ``G_h = R^T G_delta(v_c)`` and its rate ``R^T G_delta'(v_c; R w)`` (the rate of the
+   shift itself, non-zero only in the fading band, is neglected in ``xi'``).
+
 3. Bounded virtual rate (the singularity treatment)
    -------------------------------------------------
    ``xi0 = G_delta^+ a`` with the damped inverse ``G_delta^+ = G_delta^T / (|G_delta|^2 +
@@ -120,6 +133,8 @@ __all__ = [
     "BacksteppingSmooth",
     "governed_reference",
     "mollified_gradient",
+    "face_normals",
+    "crease_rotation",
 ]
 
 
@@ -141,6 +156,8 @@ class SmoothGains(TrackingGains):
         Width ``b`` of the governor's smooth clamps [m^2].
     layer : float
         Half-width ``delta`` of the boundary layer [rad].
+    hysteresis : float
+        Pull ``h`` of the stencil towards a nearby crease [rad] (0: plain boundary layer).
     pinv_eps : float
         Damping ``eps`` of ``G_delta^+`` [m^2/rad].
     w_max : float
@@ -152,10 +169,11 @@ class SmoothGains(TrackingGains):
     k_e: float = 1.0
     k_z: float | tuple[float, ...] = 0.05
     k_s: float = 0.0
-    margin_low: float = 15e-4
+    margin_low: float = 25e-4
     margin_high: float = 20e-4
     blend: float = 4e-4
-    layer: float = 0.15
+    layer: float = 0.2
+    hysteresis: float = 0.015
     pinv_eps: float = 3e-3
     w_max: float = 0.4
 
@@ -163,6 +181,7 @@ class SmoothGains(TrackingGains):
         super().__post_init__()
         for name in ("blend", "layer", "pinv_eps", "w_max"):
             _positive(getattr(self, name), name)
+        _positive(self.hysteresis, "hysteresis", strict=False)
 
 
 @dataclass(frozen=True)
@@ -240,6 +259,47 @@ def mollified_gradient(
     return g, gd
 
 
+def face_normals(satellite: Any) -> NDArray[np.float64]:
+    """Unit normals of the satellite's polygons, one per direction up to sign, (m, 3)."""
+    out: list[NDArray[np.float64]] = []
+    for poly in satellite.polygons:
+        n = np.cross(poly[1] - poly[0], poly[2] - poly[0])
+        if np.linalg.norm(n) == 0:
+            continue
+        n = n / np.linalg.norm(n)
+        if all(abs(float(n @ m)) < 1.0 - 1e-9 for m in out):
+            out.append(n)
+    return np.array(out).reshape(-1, 3)
+
+
+def crease_rotation(
+    v_b: NDArray[np.float64], normals: NDArray[np.float64], pull: float, band: float
+) -> NDArray[np.float64]:
+    """Rotation ``R`` taking ``v_b`` to the hysteresis stencil centre ``v_c`` (docstring)."""
+    if pull == 0.0:
+        return np.eye(3)
+    d = np.zeros(3)
+    for n in normals:
+        x = float(v_b @ n)
+        ax = abs(x)
+        if ax >= 2.0 * band:
+            continue
+        phi = 1.0 if ax <= band else 0.5 * (1.0 + math.cos(math.pi * (ax - band) / band))
+        d -= pull * phi * (1.0 if x >= 0.0 else -1.0) * n
+    if not d.any():
+        return np.eye(3)
+    v_c = v_b + d
+    v_c = v_c / np.linalg.norm(v_c)
+    axis = np.cross(v_b, v_c)
+    s = float(np.linalg.norm(axis))
+    c = float(v_b @ v_c)
+    if s < 1e-15:
+        return np.eye(3)
+    k = axis / s
+    kx = np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
+    return np.eye(3) + s * kx + (1.0 - c) * (kx @ kx)
+
+
 @dataclass
 class BacksteppingSmooth(BacksteppingTracking):
     """The anti-chattering backstepping law (``backstepping-smooth``; module docstring).
@@ -273,6 +333,7 @@ class BacksteppingSmooth(BacksteppingTracking):
         self._k_inertial = _unit(self.sun_inertial)
         self._v_inertial = _unit(self.velocity_inertial)
         self._basins = basin_map(self.satellite, BASIN_CELLS)
+        self._normals = face_normals(self.satellite)
 
     def terms(
         self, q: ArrayLike, w: ArrayLike, s_d: float, s_d_dot: float, s_d_ddot: float
@@ -289,7 +350,9 @@ class BacksteppingSmooth(BacksteppingTracking):
         )
         s, g, g_dot = self.satellite.area_derivatives(v_b, ww)
         s, g, g_dot = float(s), np.asarray(g, float), np.asarray(g_dot, float)
-        gs, gs_dot = mollified_gradient(self.satellite, v_b, ww, gn.layer)
+        rot = crease_rotation(v_b, self._normals, gn.hysteresis, gn.hysteresis + gn.layer)
+        gs, gs_dot = mollified_gradient(self.satellite, rot @ v_b, rot @ ww, gn.layer)
+        gs, gs_dot = rot.T @ gs, rot.T @ gs_dot
         e_r = s_r - s
         e_r_dot = s_r_dot - float(g @ ww)
         a = s_r_dot + gn.k_e * e_r

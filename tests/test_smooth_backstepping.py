@@ -144,3 +144,19 @@ def test_predict_and_config() -> None:
     with pytest.raises(ValueError, match="w_max"):
         SmoothGains(w_max=0.0)
     assert body_vector is not None
+
+
+@pytest.mark.parametrize("side", [1.0, -1.0])
+def test_hysteresis_repels_the_descent_from_a_crease(side: float) -> None:
+    """Next to the crease v_x = 0 (x faces edge-on) the plain mollified descent slides onto
+    the crease; the hysteresis-pulled one moves away from it, on the side it is on."""
+    from baselines.smooth_backstepping import crease_rotation, face_normals
+
+    normals = face_normals(SAT)
+    v = np.array([side * 0.005, -0.4, 0.9])
+    v /= np.linalg.norm(v)
+    for pull, sign in ((0.0, -1.0), (0.015, 1.0)):
+        rot = crease_rotation(v, normals, pull, pull + 0.2)
+        g = rot.T @ mollified_gradient(SAT, rot @ v, np.zeros(3), 0.2)[0]
+        v_dot = np.cross(v, -g)  # steepest descent, w = -G^T
+        assert sign * side * v_dot[0] > 0

@@ -1,0 +1,93 @@
+"""Compute per control step of the model-based baselines (``python -m baselines.bench_mppi``).
+
+Rows in the format of :mod:`seff_gym.bench` (``figure, value, unit, reference,
+reference_value, ratio, target``): the time of one ``predict`` call on one observation,
+single-threaded (the MPPI rollouts and the laws run on the calling thread), against the
+paper's tracking law measured in the same run. Target for MPPI: <= 20 ms per step, real
+time at the environments' 0.1 s control period with a factor 5 to spare.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from typing import Any
+
+import numpy as np
+
+__all__ = ["mppi_figures", "main"]
+
+
+def _time_per_call(fn, n: int, repeat: int = 3) -> float:
+    fn()  # compile / warm up
+    best = np.inf
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        for _ in range(n):
+            fn()
+        best = min(best, (time.perf_counter() - t0) / n)
+    return best
+
+
+def _row(name, value, unit, ref_name, ref_value, ratio, target) -> dict[str, Any]:
+    return {
+        "figure": name,
+        "value": float(value),
+        "unit": unit,
+        "reference": ref_name,
+        "reference_value": float(ref_value),
+        "ratio": float(ratio),
+        "target": target,
+    }
+
+
+def mppi_figures(quick: bool = False) -> list[dict[str, Any]]:
+    """Milliseconds per ``predict`` of MPPI and the smooth law on both environments."""
+    from seff_gym.envs.config import EnvConfig
+    from seff_gym.envs.seff_env import SeffEnv
+
+    from .backstepping import BacksteppingSunTracking, BacksteppingTracking
+    from .mppi import MPPI
+    from .smooth_backstepping import BacksteppingSmooth
+
+    n = 20 if quick else 100
+    rows = []
+    for sun in (False, True):
+        env = SeffEnv(EnvConfig(sun_pointing=sun))
+        obs, _ = env.reset(seed=0, options={"initial_state": "paper", "reference": "paper"})
+        name = "SeffSunTracking-v0" if sun else "SeffTracking-v0"
+        paper = (BacksteppingSunTracking if sun else BacksteppingTracking).from_config(env.config)
+        t_ref = _time_per_call(lambda p=paper, o=obs: p.predict(o), n)
+        mppi = MPPI.from_config(env.config)
+        cfg = mppi.config
+        t_mppi = _time_per_call(lambda m=mppi, o=obs: m.predict(o), max(5, n // 5))
+        rows.append(_row(f"MPPI predict, {name} (K={cfg.samples}, H={cfg.horizon})",
+                         t_mppi * 1e3, "ms/step", "paper's law predict", t_ref * 1e3,
+                         t_mppi / t_ref, "<= 20 ms"))  # fmt: skip
+        smooth = BacksteppingSmooth.from_config(env.config)
+        t_s = _time_per_call(lambda s=smooth, o=obs: s.predict(o), n)
+        rows.append(_row(f"backstepping-smooth predict, {name}", t_s * 1e3, "ms/step",
+                         "paper's law predict", t_ref * 1e3, t_s / t_ref, "<= 20 ms"))  # fmt: skip
+    return rows
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m baselines.bench_mppi",
+                                     description=__doc__.splitlines()[0])  # fmt: skip
+    parser.add_argument("--quick", action="store_true", help="fewer repeats (noisier)")
+    parser.add_argument("--json", metavar="FILE", help="also write the figures as JSON")
+    args = parser.parse_args(argv)
+    rows = mppi_figures(args.quick)
+    from seff_gym.bench import _print
+
+    _print(rows)
+    if args.json:
+        from seff_gym.io import atomic_write_text
+
+        atomic_write_text(args.json, json.dumps(rows, indent=2))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
