@@ -9,7 +9,10 @@ references and random initial attitudes, reset seeds ``seed + 1 .. seed + episod
 are :func:`seff_gym.metrics.trajectory_metrics` plus the tumble flag and
 ``mode_reversals_per_s``: mode switches that return to the mode left within 1 s (a
 chattering count; a sweep of the area range must cross some switching surfaces, a
-reversal is a crossing undone), and the RMS and max ``|e_e|`` from ``SETTLE_S`` = 5 s on.
+reversal is a crossing undone), the RMS and max ``|e_e|`` from ``SETTLE_S`` = 5 s on, and
+``rms_e_e_lower_bound_cm2``: the RMS of a lower bound of ``|e_e(t)|`` that no controller
+within the torque limit can beat (:func:`error_lower_bound`; it only sees the initial
+error, so it is 0 on episodes that start near the reference).
 
 Writes ``<out>/scores.json`` (per-episode figures, means over the set, the paper case) and
 ``<out>/paper_case_<env>.png`` (``S_eff`` against ``S_d`` and the torque of every policy).
@@ -29,7 +32,16 @@ import numpy as np
 from seff_gym.io import atomic_write_text
 from seff_gym.metrics import trajectory_metrics
 
-__all__ = ["ENV_IDS", "episode_set", "run_episode", "mode_reversals_per_s", "score", "main"]
+__all__ = [
+    "ENV_IDS",
+    "SETTLE_S",
+    "episode_set",
+    "run_episode",
+    "mode_reversals_per_s",
+    "error_lower_bound",
+    "score",
+    "main",
+]
 
 ENV_IDS: tuple[str, ...] = ("seff_gym/SeffTracking-v0", "seff_gym/SeffSunTracking-v0")
 
@@ -58,9 +70,55 @@ def mode_reversals_per_s(t: np.ndarray, mode: np.ndarray, window: float = 1.0) -
     return n / float(t[-1] - t[0])
 
 
-def run_episode(policy: Any, env: Any, seed: int, options: dict[str, Any]) -> dict[str, Any]:
-    """One episode; returns the trajectory arrays (SI) and the per-step compute time."""
+def _plant_bounds(env: Any) -> tuple[float, float, float]:
+    """``(G_max, a_max, gamma)``: the largest ``|G|`` over 20,000 flow directions (times
+    1.02 for the sampling), the largest ``|I^-1 tau|`` over the torque box and
+    ``||I^-1|| ||I||`` (``|I^-1 ((I w) x w)| <= gamma |w|^2``)."""
+    from seff_gym.envs.config import _fibonacci_hemisphere
+
+    sat = env.satellite
+    g_max = 1.02 * float(np.max(np.linalg.norm(sat.area_jacobian(_fibonacci_hemisphere(20000)),
+                                               axis=1)))  # fmt: skip
+    inertia = sat.require_inertia()
+    inv = np.linalg.inv(inertia)
+    lim = float(env.config.torque_limit)
+    corners = np.array(np.meshgrid(*[[-lim, lim]] * 3)).reshape(3, -1).T
+    a_max = float(np.max(np.linalg.norm(corners @ inv.T, axis=1)))
+    gamma = float(np.linalg.norm(inv, 2) * np.linalg.norm(inertia, 2))
+    return g_max, a_max, gamma
+
+
+def error_lower_bound(
+    t: np.ndarray, e0: float, w0: float, s_d_dot_abs_integral: np.ndarray,
+    g_max: float, a_max: float, gamma: float,
+) -> np.ndarray:  # fmt: skip
+    """A lower bound of ``|e_e(t)|`` for any admissible torque (SI).
+
+    ``|w'| <= a_max + gamma |w|^2`` gives ``|w(t)| <= u(t) = sqrt(a/gamma) tan(sqrt(a gamma) t
+    + atan(|w0| sqrt(gamma/a)))`` (comparison lemma), ``|S_eff'| <= G_max |w|``, so
+    ``|e_e(t)| >= |e_e(0)| - int_0^t |S_d'| - G_max int_0^t u``, clipped at 0.
+    """
+    a, g = a_max, gamma
+    c = math.sqrt(a * g)
+    phase = math.atan(w0 * math.sqrt(g / a))
+    arg = c * t + phase
+    # int_0^t u = -(1/gamma) ln(cos(arg) / cos(phase)), infinite beyond pi/2
+    with np.errstate(invalid="ignore", divide="ignore"):
+        integral = np.where(arg < 0.5 * math.pi,
+                            -np.log(np.cos(np.minimum(arg, 0.5 * math.pi)) / math.cos(phase)) / g,
+                            np.inf)  # fmt: skip
+    return np.maximum(0.0, abs(e0) - s_d_dot_abs_integral - g_max * integral)
+
+
+def run_episode(
+    policy: Any, env: Any, seed: int, options: dict[str, Any],
+    bounds: tuple[float, float, float] | None = None,
+) -> dict[str, Any]:  # fmt: skip
+    """One episode; returns the trajectory arrays (SI), the per-step compute time and the
+    lower bound of ``|e_e|`` (``bounds``: :func:`_plant_bounds` of ``env``, computed if None)."""
     obs, info = env.reset(seed=seed, options=dict(options))
+    w0 = float(np.linalg.norm(env.state[1]))
+    reference = env.reference
     if hasattr(policy, "reset"):
         policy.reset()
     keys = ("t", "e_e", "e_s", "sun_projection", "mode", "S_eff", "S_d")
@@ -84,6 +142,12 @@ def run_episode(policy: Any, env: Any, seed: int, options: dict[str, Any]) -> di
     tau = np.array(torque + [torque[-1]])
     out = {k: np.asarray(v) for k, v in log.items()}
     out.update(torque=tau, tumbled=tumbled, compute_s_per_step=compute / len(torque))
+    fine = np.linspace(0.0, float(out["t"][-1]), 100 * len(torque) + 1)
+    rate = np.abs(np.asarray(reference.evaluate(fine)[1], dtype=np.float64))
+    cum = np.concatenate([[0.0], np.cumsum(0.5 * (rate[1:] + rate[:-1]) * np.diff(fine))])
+    out["bound"] = error_lower_bound(out["t"], float(out["e_e"][0]), w0,
+                                     np.interp(out["t"], fine, cum),
+                                     *(bounds or _plant_bounds(env)))  # fmt: skip
     return out
 
 
@@ -96,6 +160,7 @@ def _figures(tr: dict[str, Any], limit: float) -> dict[str, float]:
     m["rms_e_e_after_settle_cm2"] = 1e4 * float(np.sqrt(np.mean(tr["e_e"][late] ** 2)))
     m["max_abs_e_e_after_settle_cm2"] = 1e4 * float(np.max(np.abs(tr["e_e"][late])))
     m["abs_e_e_initial_cm2"] = 1e4 * abs(float(tr["e_e"][0]))
+    m["rms_e_e_lower_bound_cm2"] = 1e4 * float(np.sqrt(np.mean(tr["bound"] ** 2)))
     m["tumbled"] = 1.0 if tr["tumbled"] else 0.0
     m["compute_ms_per_step"] = 1e3 * tr["compute_s_per_step"]
     return m
@@ -135,13 +200,14 @@ def score(
     for env_id in envs:
         env = gym.make(env_id).unwrapped
         limit = float(env.config.torque_limit)
+        bounds = _plant_bounds(env)
         per_env: dict[str, Any] = {}
         traces[env_id] = {}
         for name in names:
             policy = POLICY_REGISTRY[name](env)
             figs = []
             for s, o in specs:
-                tr = run_episode(policy, env, s, o)
+                tr = run_episode(policy, env, s, o, bounds)
                 figs.append(_figures(tr, limit))
                 if o["reference"] == "paper":
                     traces[env_id][name] = tr
