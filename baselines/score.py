@@ -40,6 +40,7 @@ __all__ = [
     "mode_reversals_per_s",
     "error_lower_bound",
     "score",
+    "markdown",
     "main",
 ]
 
@@ -227,8 +228,49 @@ def score(
     if out is not None:
         out = Path(out)
         atomic_write_text(out / "scores.json", json.dumps(_clean(result), indent=1))
+        atomic_write_text(out / "scores.md", markdown(result))
         _plot(traces, out)
     return result
+
+
+_TABLE = (
+    ("RMS e_e, paper case [cm^2]", "paper_case", "rms_e_e_cm2", "{:.1f}"),
+    ("RMS e_e, episode set [cm^2]", "episode_set_mean", "rms_e_e_cm2", "{:.1f}"),
+    ("  lower bound under 5 mN m [cm^2]", "episode_set_mean", "rms_e_e_lower_bound_cm2",
+     "{:.1f}"),
+    ("RMS e_e after 5 s, episode set [cm^2]", "episode_set_mean", "rms_e_e_after_settle_cm2",
+     "{:.1f}"),
+    ("max e_e, episode set (mean of episodes) [cm^2]", "episode_set_mean", "max_abs_e_e_cm2",
+     "{:.0f}"),
+    ("  initial error e_e(0), set mean [cm^2]", "episode_set_mean", "abs_e_e_initial_cm2",
+     "{:.0f}"),
+    ("max e_e after 5 s, set mean [cm^2]", "episode_set_mean", "max_abs_e_e_after_settle_cm2",
+     "{:.0f}"),
+    ("torque TV, episode set [N m/s]", "episode_set_mean", "torque_tv_per_s", "{:.2e}"),
+    ("torque TV, paper case [N m/s]", "paper_case", "torque_tv_per_s", "{:.2e}"),
+    ("mode switches, paper case [1/s]", "paper_case", "mode_switches_per_s", "{:.3f}"),
+    ("mode reversals, paper case [1/s]", "paper_case", "mode_reversals_per_s", "{:.3f}"),
+    ("mode switches, episode set [1/s]", "episode_set_mean", "mode_switches_per_s", "{:.3f}"),
+    ("RMS e_s, paper case", "paper_case", "rms_e_s", "{:.3f}"),
+    ("RMS e_s, episode set", "episode_set_mean", "rms_e_s", "{:.3f}"),
+    ("tumble rate, episode set", "episode_set_mean", "tumbled", "{:.2f}"),
+    ("compute per step (this run) [ms]", "episode_set_mean", "compute_ms_per_step", "{:.2f}"),
+)  # fmt: skip
+
+
+def markdown(result: dict[str, Any]) -> str:
+    """The figures as one Markdown table per environment."""
+    lines = []
+    for env_id, per in result["envs"].items():
+        names = list(per)
+        lines += [f"### {env_id.split('/')[1]}", "", "| figure | " + " | ".join(names) + " |",
+                  "|---|" + "---|" * len(names)]  # fmt: skip
+        for label, part, key, fmt in _TABLE:
+            vals = [per[n][part].get(key) for n in names]
+            cells = ["" if v is None else fmt.format(v) for v in vals]
+            lines.append(f"| {label} | " + " | ".join(cells) + " |")
+        lines.append("")
+    return "\n".join(lines)
 
 
 def _plot(traces: dict[str, dict[str, dict[str, Any]]], out: Path) -> None:
