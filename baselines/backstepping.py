@@ -35,8 +35,10 @@ from typing import Any, TypeVar
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from seff_gym.envs.config import DEFAULT_TORQUE_LIMIT, OBS_INDEX, OBS_SCALES
 from seff_gym.finite_difference import DEFAULT_STEP
 from seff_gym.geometry import Satellite, paper_cubesat
+from seff_gym.paper import SUN_INERTIAL, VELOCITY_INERTIAL
 
 from .laws import (
     DEFAULT_NULL_EPS,
@@ -52,26 +54,14 @@ from .laws import (
 
 __all__ = ["BacksteppingTracking", "BacksteppingSunTracking", "DEFAULT_TORQUE_LIMIT"]
 
-DEFAULT_TORQUE_LIMIT: float = 5e-3
-"""Torque that the normalised action 1 stands for [N m], the environment's default."""
-
-#: Observation layout of :mod:`seff_gym.envs.config` (index, SI scale).
-_OBS_Q = slice(0, 4)
-_OBS_W = slice(4, 7)
-_OBS_REF = slice(9, 12)
-
+_OBS_Q = OBS_INDEX["q"]
+_OBS_W = OBS_INDEX["w"]
+_OBS_REF = (OBS_INDEX["S_d"], OBS_INDEX["S_d_dot"], OBS_INDEX["S_d_ddot"])
+_W_SCALE = OBS_SCALES["w"]
+_REF_SCALE = np.array([OBS_SCALES["S_d"], OBS_SCALES["S_d_dot"], OBS_SCALES["S_d_ddot"]])
+_OBS_MIN_LENGTH = max(_OBS_REF) + 1
 
 _B = TypeVar("_B", bound="_Backstepping")
-
-
-def _obs_layout() -> tuple[float, NDArray[np.float64]]:
-    """(w scale, scales of S_d, S_d', S_d'') from the environment module."""
-    from seff_gym.envs.config import OBS_INDEX, OBS_SCALES
-
-    assert OBS_INDEX["q"] == _OBS_Q and OBS_INDEX["w"] == _OBS_W
-    assert (OBS_INDEX["S_d"], OBS_INDEX["S_d_dot"], OBS_INDEX["S_d_ddot"]) == (9, 10, 11)
-    ref = np.array([OBS_SCALES["S_d"], OBS_SCALES["S_d_dot"], OBS_SCALES["S_d_ddot"]])
-    return float(OBS_SCALES["w"]), ref
 
 
 def _config_of(env: Any) -> Any:
@@ -90,7 +80,7 @@ class _Backstepping:
     """Shared plumbing: model, state decoding, SB3 ``predict``."""
 
     satellite: Satellite = field(default_factory=paper_cubesat)
-    velocity_inertial: tuple[float, float, float] = (1.0, 0.0, 0.0)
+    velocity_inertial: tuple[float, float, float] = VELOCITY_INERTIAL
     torque_limit: float = DEFAULT_TORQUE_LIMIT
     derivatives: Derivatives = "exact"
     pinv_eps: float = DEFAULT_PINV_EPS
@@ -103,7 +93,6 @@ class _Backstepping:
         if self.derivatives not in ("exact", "finite_difference"):
             raise ValueError(f"derivatives must be 'exact' or 'finite_difference', "
                              f"got {self.derivatives!r}")  # fmt: skip
-        self._w_scale, self._ref_scale = _obs_layout()
 
     # ------------------------------------------------------------------ law
     def terms(
@@ -128,15 +117,13 @@ class _Backstepping:
     def decode(self, obs: ArrayLike) -> tuple[NDArray[np.float64], ...]:
         """``(q, w, s_d, s_d', s_d'')`` in SI from observations (..., 12)."""
         o = np.asarray(obs, dtype=np.float64)
-        if o.shape[-1] < 12:
+        if o.shape[-1] < _OBS_MIN_LENGTH:
             raise ValueError(
-                "the backstepping baselines need the reference features obs[9:12] "
+                "the backstepping baselines need the reference features S_d, S_d', S_d'' "
                 f"(include_reference=True); got observations of length {o.shape[-1]}"
             )
-        ref = o[..., _OBS_REF] * self._ref_scale
-        return o[..., _OBS_Q], o[..., _OBS_W] * self._w_scale, ref[..., 0], ref[..., 1], ref[
-            ..., 2
-        ]
+        ref = o[..., list(_OBS_REF)] * _REF_SCALE
+        return o[..., _OBS_Q], o[..., _OBS_W] * _W_SCALE, ref[..., 0], ref[..., 1], ref[..., 2]
 
     def predict(
         self,
@@ -181,7 +168,7 @@ class _Backstepping:
     def _config_kwargs(cls, config: Any) -> dict[str, Any]:
         """Constructor arguments taken from an EnvConfig (model, directions, torque scale)."""
         return {
-            "satellite": config.build_satellite(),
+            "satellite": config.satellite_model,
             "velocity_inertial": tuple(config.velocity_inertial),
             "torque_limit": float(config.torque_limit),
         }
@@ -232,8 +219,17 @@ class BacksteppingTracking(_Backstepping):
     ) -> LawTerms:
         """All terms of the tracking law (SI)."""
         return tracking_terms(
-            q, w, s_d, s_d_dot, s_d_ddot, self.satellite, self.velocity_inertial, self.gains,
-            derivatives=self.derivatives, pinv_eps=self.pinv_eps, fd_step=self.fd_step,
+            q,
+            w,
+            s_d,
+            s_d_dot,
+            s_d_ddot,
+            self.satellite,
+            self.velocity_inertial,
+            self.gains,
+            derivatives=self.derivatives,
+            pinv_eps=self.pinv_eps,
+            fd_step=self.fd_step,
         )
 
 
@@ -268,7 +264,7 @@ class BacksteppingSunTracking(_Backstepping):
         paper's law: True). False gives the cascade design ``I z1' = -K_z z1``.
     """
 
-    sun_inertial: tuple[float, float, float] = (0.0, 2**-0.5, 2**-0.5)
+    sun_inertial: tuple[float, float, float] = SUN_INERTIAL
     panel_normal: tuple[float, float, float] | None = None
     gains: SunTrackingGains = field(default_factory=SunTrackingGains)
     sun_jacobian: SunJacobian = "paper"
@@ -287,10 +283,22 @@ class BacksteppingSunTracking(_Backstepping):
     ) -> LawTerms:
         """All terms of the tracking + Sun law (SI)."""
         return sun_tracking_terms(
-            q, w, s_d, s_d_dot, s_d_ddot, self.satellite, self.velocity_inertial,
-            self.sun_inertial, self._n_body, self.gains, sun_jacobian=self.sun_jacobian,
-            derivatives=self.derivatives, pinv_eps=self.pinv_eps, null_eps=self.null_eps,
-            fd_step=self.fd_step, cross_term=self.cross_term,
+            q,
+            w,
+            s_d,
+            s_d_dot,
+            s_d_ddot,
+            self.satellite,
+            self.velocity_inertial,
+            self.sun_inertial,
+            self._n_body,
+            self.gains,
+            sun_jacobian=self.sun_jacobian,
+            derivatives=self.derivatives,
+            pinv_eps=self.pinv_eps,
+            null_eps=self.null_eps,
+            fd_step=self.fd_step,
+            cross_term=self.cross_term,
         )
 
     @classmethod

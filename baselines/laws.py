@@ -107,6 +107,7 @@ from numpy.typing import ArrayLike, NDArray
 from seff_gym.attitude import body_vector
 from seff_gym.finite_difference import DEFAULT_STEP, fd_area_derivatives
 from seff_gym.geometry import Satellite
+from seff_gym.paper import PAPER_CASES
 from seff_gym.sun import (
     sun_error_and_jacobian,
     sun_error_full_jacobian,
@@ -200,8 +201,8 @@ class TrackingGains(_LawGains):
         ``K_z`` [N m s]: scalar (times I3), diagonal (3,) or (3, 3) (paper: 0.05 I3).
     """
 
-    k_e: float = 1e-6
-    k_z: float | tuple[float, ...] = 0.05
+    k_e: float = PAPER_CASES[1].k_e
+    k_z: float | tuple[float, ...] = PAPER_CASES[1].k_z
 
 
 @dataclass(frozen=True)
@@ -220,9 +221,9 @@ class SunTrackingGains(_LawGains):
 
     _nonnegative: ClassVar[tuple[str, ...]] = ("k_e", "k_s")
 
-    k_e: float = 1e-6
-    k_s: float = 0.1
-    k_z: float | tuple[float, ...] = 0.03
+    k_e: float = PAPER_CASES[2].k_e
+    k_s: float = PAPER_CASES[2].k_s  # type: ignore[assignment]
+    k_z: float | tuple[float, ...] = PAPER_CASES[2].k_z
 
 
 @dataclass(frozen=True)
@@ -413,9 +414,20 @@ def _law_terms(
     iw = inertia @ w
     tau = inertia @ xi_dot - np.cross(iw, w) - k_z @ z1 + feedback
     return LawTerms(
-        tau=tau, xi=xi, xi_dot=xi_dot, z1=z1, s_eff=area.s, e_e=area.e_e,
-        e_e_dot=area.e_e_dot, g=area.g, g_dot=area.g_dot, e_s=e_s, e_s_dot=e_s_dot,
-        sun_jac=sun_jac, v1=v1, v2=v1 + 0.5 * float(z1 @ inertia @ z1),
+        tau=tau,
+        xi=xi,
+        xi_dot=xi_dot,
+        z1=z1,
+        s_eff=area.s,
+        e_e=area.e_e,
+        e_e_dot=area.e_e_dot,
+        g=area.g,
+        g_dot=area.g_dot,
+        e_s=e_s,
+        e_s_dot=e_s_dot,
+        sun_jac=sun_jac,
+        v1=v1,
+        v2=v1 + 0.5 * float(z1 @ inertia @ z1),
     )
 
 
@@ -470,8 +482,17 @@ def tracking_terms(
     xi = ar.gp * ar.a
     xi_dot = ar.gp * ar.a_dot + ar.gp_dot * ar.a
     return _law_terms(
-        inertia, ww, xi, xi_dot, gains.k_z_matrix, ar.g * ar.e_e, ar,
-        e_s=0.0, e_s_dot=0.0, sun_jac=np.zeros(3), v1=0.5 * ar.e_e * ar.e_e,
+        inertia,
+        ww,
+        xi,
+        xi_dot,
+        gains.k_z_matrix,
+        ar.g * ar.e_e,
+        ar,
+        e_s=0.0,
+        e_s_dot=0.0,
+        sun_jac=np.zeros(3),
+        v1=0.5 * ar.e_e * ar.e_e,
     )
 
 
@@ -572,9 +593,16 @@ def sun_tracking_terms(
     else:
         raise ValueError(f"sun_jacobian must be 'paper' or 'exact', got {sun_jacobian!r}")
     return _law_terms(
-        inertia, ww, xi, xi_dot, gains.k_z_matrix,
-        float(cross_term) * ((k_e * e_e) * g - (k_s * e_s) * sj), ar,
-        e_s=float(e_s), e_s_dot=e_s_dot, sun_jac=np.asarray(sj, dtype=np.float64),
+        inertia,
+        ww,
+        xi,
+        xi_dot,
+        gains.k_z_matrix,
+        float(cross_term) * ((k_e * e_e) * g - (k_s * e_s) * sj),
+        ar,
+        e_s=float(e_s),
+        e_s_dot=e_s_dot,
+        sun_jac=np.asarray(sj, dtype=np.float64),
         v1=0.5 * k_s * e_s * e_s + 0.5 * k_e * e_e * e_e,
     )
 

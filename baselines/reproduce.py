@@ -52,21 +52,22 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from seff_gym.attitude import direction_from_euler_yz, euler_yz_from_direction
+from seff_gym.envs.config import DEFAULT_MAX_RATE, DEFAULT_TORQUE_LIMIT
 from seff_gym.geometry import Satellite, paper_cubesat
 from seff_gym.metrics import trajectory_metrics
+from seff_gym.paper import PAPER_CASES, SUN_INERTIAL, VELOCITY_INERTIAL
+from seff_gym.paper import PAPER_Q0 as _PAPER_Q0
 from seff_gym.references import paper_reference
 
-from .backstepping import DEFAULT_TORQUE_LIMIT, BacksteppingSunTracking, BacksteppingTracking
+from .backstepping import BacksteppingSunTracking, BacksteppingTracking
 from .simulate import ClosedLoopTrajectory, simulate_closed_loop
 
 __all__ = ["PAPER_Q0", "Variant", "variants", "run_metrics", "run", "main"]
 
-PAPER_Q0 = np.array([0.96, 0.14, 0.20, 0.14]) / np.linalg.norm([0.96, 0.14, 0.20, 0.14])
-V_INERTIAL = (1.0, 0.0, 0.0)
-K_INERTIAL = (0.0, 2**-0.5, 2**-0.5)
+PAPER_Q0 = np.array(_PAPER_Q0)
+V_INERTIAL = VELOCITY_INERTIAL
+K_INERTIAL = SUN_INERTIAL
 CM2 = 1e4
-#: The environment's tumble bound on |w| [rad/s] (seff_gym.envs.config.EnvConfig.max_rate).
-ENV_MAX_RATE = 1.0
 #: Headline run of each case.
 HEADLINE = "exact-unlimited"
 
@@ -134,7 +135,7 @@ def run_metrics(tr: ClosedLoopTrajectory, case: int) -> dict[str, float]:
         max_abs_torque_cmd_Nm=float(np.max(np.abs(tr.tau_cmd))),
         max_abs_torque_after_5s_Nm=float(np.max(np.abs(tr.tau_cmd[late]))) if late.any() else None,
         max_abs_rate_rad_s=float(np.max(np.abs(tr.w))),
-        tumbles=bool(np.any(rate > ENV_MAX_RATE)),
+        tumbles=bool(np.any(rate > DEFAULT_MAX_RATE)),
         rms_e_e_cm2_sd_below_200=float(np.sqrt(np.mean(ee[low] ** 2))) if low.any() else None,
         rms_e_e_cm2_sd_above_200=float(np.sqrt(np.mean(ee[~low] ** 2))),
         final_abs_e_e_cm2=float(abs(ee[-1])),
@@ -173,9 +174,11 @@ def run(
             entry[v.name] = m
             trajs[case][v.name] = tr
             if log is not None:
-                log(f"case {case} {v.name:28s} rms e_e {m['rms_e_e_cm2']:8.2f} cm^2  max|tau| "
+                log(
+                    f"case {case} {v.name:28s} rms e_e {m['rms_e_e_cm2']:8.2f} cm^2  max|tau| "
                     f"{m['max_abs_torque_Nm']:.3g} N m applied, "
-                    f"{m['max_abs_torque_cmd_Nm']:.3g} commanded ({m['wall_s']:.1f} s)")
+                    f"{m['max_abs_torque_cmd_Nm']:.3g} commanded ({m['wall_s']:.1f} s)"
+                )
         head = HEADLINE if HEADLINE in entry else next(iter(entry))
         law = "tracking (Proposition)" if case == 1 else "tracking + Sun (Theorem, paper H)"
         metrics[f"case{case}"] = {
@@ -190,8 +193,10 @@ def run(
         "v_inertial": list(V_INERTIAL), "k_inertial": list(K_INERTIAL),
         "panel_normal_body": sat.panel_normal.tolist(),
         "inertia_kgm2": np.diag(sat.require_inertia()).tolist(),
-        "gains": {"case1": {"k_e": 1e-6, "K_z": 0.05}, "case2": {"k_e": 1e-6, "k_s": 0.1,
-                                                                   "K_z": 0.03}},
+        "gains": {
+            f"case{c.case}": {"k_e": c.k_e, "K_z": c.k_z, **({"k_s": c.k_s} if c.k_s else {})}
+            for c in PAPER_CASES.values()
+        },
         "torque_limit_Nm": DEFAULT_TORQUE_LIMIT,
         "integrator": "RK4, zero-order-hold torque recomputed every step",
     }  # fmt: skip

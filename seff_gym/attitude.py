@@ -39,6 +39,10 @@ __all__ = [
     "rotation_matrix",
     "kinematics_matrix",
     "attitude_derivative",
+    "quaternion_rate",
+    "body_rate_derivative",
+    "rk4_hold",
+    "rotate_to_body",
     "rk4_step",
     "rk4_step_batch",
     "rk4_propagate",
@@ -150,37 +154,101 @@ def kinematics_matrix(q: NDArray[np.float64]) -> NDArray[np.float64]:
     return t
 
 
-@nb.njit(**_JIT)
-def _quat_dot(q: NDArray[np.float64], w: NDArray[np.float64]) -> NDArray[np.float64]:
-    """``T(q) w`` without forming ``T``."""
-    e, x, y, z = q[0], q[1], q[2], q[3]
-    dq = np.empty(4)
-    dq[0] = -0.5 * (x * w[0] + y * w[1] + z * w[2])
-    dq[1] = 0.5 * (e * w[0] - z * w[1] + y * w[2])
-    dq[2] = 0.5 * (z * w[0] + e * w[1] - x * w[2])
-    dq[3] = 0.5 * (-y * w[0] + x * w[1] + e * w[2])
-    return dq
+@nb.njit(inline="always", **_JIT)
+def quaternion_rate(q0, q1, q2, q3, w0, w1, w2):
+    """``q' = T(q) w`` on scalars (paper eq. of the kinematics), without forming ``T``."""
+    return (
+        -0.5 * (q1 * w0 + q2 * w1 + q3 * w2),
+        0.5 * (q0 * w0 - q3 * w1 + q2 * w2),
+        0.5 * (q3 * w0 + q0 * w1 - q1 * w2),
+        0.5 * (-q2 * w0 + q1 * w1 + q0 * w2),
+    )
 
 
-@nb.njit(**_JIT)
-def _omega_dot(
-    w: NDArray[np.float64],
-    tau: NDArray[np.float64],
-    inertia: NDArray[np.float64],
-    inertia_inv: NDArray[np.float64],
-) -> NDArray[np.float64]:
-    """``I^-1 ((I w) x w + tau)``."""
-    h0 = inertia[0, 0] * w[0] + inertia[0, 1] * w[1] + inertia[0, 2] * w[2]
-    h1 = inertia[1, 0] * w[0] + inertia[1, 1] * w[1] + inertia[1, 2] * w[2]
-    h2 = inertia[2, 0] * w[0] + inertia[2, 1] * w[1] + inertia[2, 2] * w[2]
-    r0 = h1 * w[2] - h2 * w[1] + tau[0]
-    r1 = h2 * w[0] - h0 * w[2] + tau[1]
-    r2 = h0 * w[1] - h1 * w[0] + tau[2]
-    dw = np.empty(3)
-    dw[0] = inertia_inv[0, 0] * r0 + inertia_inv[0, 1] * r1 + inertia_inv[0, 2] * r2
-    dw[1] = inertia_inv[1, 0] * r0 + inertia_inv[1, 1] * r1 + inertia_inv[1, 2] * r2
-    dw[2] = inertia_inv[2, 0] * r0 + inertia_inv[2, 1] * r1 + inertia_inv[2, 2] * r2
-    return dw
+@nb.njit(inline="always", **_JIT)
+def body_rate_derivative(inertia, inertia_inv, w0, w1, w2, tau0, tau1, tau2):
+    """``w' = I^-1 ((I w) x w + tau)`` on scalars; ``inertia``, ``inertia_inv`` flat (9,).
+
+    From ``I w' - S(I w) w = tau`` with ``S(a) b = a x b``: ``S(I w) w = (I w) x w``.
+    """
+    h0 = inertia[0] * w0 + inertia[1] * w1 + inertia[2] * w2
+    h1 = inertia[3] * w0 + inertia[4] * w1 + inertia[5] * w2
+    h2 = inertia[6] * w0 + inertia[7] * w1 + inertia[8] * w2
+    r0 = h1 * w2 - h2 * w1 + tau0
+    r1 = h2 * w0 - h0 * w2 + tau1
+    r2 = h0 * w1 - h1 * w0 + tau2
+    return (
+        inertia_inv[0] * r0 + inertia_inv[1] * r1 + inertia_inv[2] * r2,
+        inertia_inv[3] * r0 + inertia_inv[4] * r1 + inertia_inv[5] * r2,
+        inertia_inv[6] * r0 + inertia_inv[7] * r1 + inertia_inv[8] * r2,
+    )
+
+
+@nb.njit(inline="always", **_JIT)
+def _rates(inertia, inertia_inv, q0, q1, q2, q3, w0, w1, w2, tau0, tau1, tau2):
+    dq0, dq1, dq2, dq3 = quaternion_rate(q0, q1, q2, q3, w0, w1, w2)
+    dw0, dw1, dw2 = body_rate_derivative(inertia, inertia_inv, w0, w1, w2, tau0, tau1, tau2)
+    return dq0, dq1, dq2, dq3, dw0, dw1, dw2
+
+
+@nb.njit(inline="always", **_JIT)
+def rk4_hold(inertia, inertia_inv, q0, q1, q2, q3, w0, w1, w2, tau0, tau1, tau2, h, n_steps):
+    """``n_steps`` classic RK4 steps of length ``h`` under a held torque, on scalars.
+
+    The one integrator of the project: :func:`rk4_step`, the environments' compiled step
+    and the closed-loop simulator all call it. The quaternion is renormalised after every
+    step. ``inertia`` and ``inertia_inv`` are flat row-major (9,) arrays.
+    """
+    hh = 0.5 * h
+    h6 = h / 6.0
+    for _ in range(n_steps):
+        a0, a1, a2, a3, b0, b1, b2 = _rates(
+            inertia, inertia_inv, q0, q1, q2, q3, w0, w1, w2, tau0, tau1, tau2
+        )
+        c0, c1, c2, c3, d0, d1, d2 = _rates(
+            inertia, inertia_inv,
+            q0 + hh * a0, q1 + hh * a1, q2 + hh * a2, q3 + hh * a3,
+            w0 + hh * b0, w1 + hh * b1, w2 + hh * b2, tau0, tau1, tau2,
+        )  # fmt: skip
+        e0, e1, e2, e3, f0, f1, f2 = _rates(
+            inertia, inertia_inv,
+            q0 + hh * c0, q1 + hh * c1, q2 + hh * c2, q3 + hh * c3,
+            w0 + hh * d0, w1 + hh * d1, w2 + hh * d2, tau0, tau1, tau2,
+        )  # fmt: skip
+        g0, g1, g2, g3, k0, k1, k2 = _rates(
+            inertia, inertia_inv,
+            q0 + h * e0, q1 + h * e1, q2 + h * e2, q3 + h * e3,
+            w0 + h * f0, w1 + h * f1, w2 + h * f2, tau0, tau1, tau2,
+        )  # fmt: skip
+        q0 = q0 + h6 * (a0 + 2.0 * c0 + 2.0 * e0 + g0)
+        q1 = q1 + h6 * (a1 + 2.0 * c1 + 2.0 * e1 + g1)
+        q2 = q2 + h6 * (a2 + 2.0 * c2 + 2.0 * e2 + g2)
+        q3 = q3 + h6 * (a3 + 2.0 * c3 + 2.0 * e3 + g3)
+        w0 = w0 + h6 * (b0 + 2.0 * d0 + 2.0 * f0 + k0)
+        w1 = w1 + h6 * (b1 + 2.0 * d1 + 2.0 * f1 + k1)
+        w2 = w2 + h6 * (b2 + 2.0 * d2 + 2.0 * f2 + k2)
+        n = np.sqrt(q0 * q0 + q1 * q1 + q2 * q2 + q3 * q3)
+        q0, q1, q2, q3 = q0 / n, q1 / n, q2 / n, q3 / n
+    return q0, q1, q2, q3, w0, w1, w2
+
+
+@nb.njit(inline="always", **_JIT)
+def rotate_to_body(q0, q1, q2, q3, x0, x1, x2):
+    """``R(q)^T x`` on scalars (inertial to body)."""
+    r00 = 1.0 - 2.0 * (q2 * q2 + q3 * q3)
+    r01 = 2.0 * (q1 * q2 - q0 * q3)
+    r02 = 2.0 * (q1 * q3 + q0 * q2)
+    r10 = 2.0 * (q1 * q2 + q0 * q3)
+    r11 = 1.0 - 2.0 * (q1 * q1 + q3 * q3)
+    r12 = 2.0 * (q2 * q3 - q0 * q1)
+    r20 = 2.0 * (q1 * q3 - q0 * q2)
+    r21 = 2.0 * (q2 * q3 + q0 * q1)
+    r22 = 1.0 - 2.0 * (q1 * q1 + q2 * q2)
+    return (
+        r00 * x0 + r10 * x1 + r20 * x2,
+        r01 * x0 + r11 * x1 + r21 * x2,
+        r02 * x0 + r12 * x1 + r22 * x2,
+    )
 
 
 @nb.njit(**_JIT)
@@ -191,7 +259,8 @@ def attitude_derivative(
     inertia: NDArray[np.float64],
     inertia_inv: NDArray[np.float64],
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """Right-hand side of the attitude equations.
+    """Right-hand side of the attitude equations (array form of :func:`quaternion_rate`
+    and :func:`body_rate_derivative`).
 
     Parameters
     ----------
@@ -211,7 +280,10 @@ def attitude_derivative(
     dw : ndarray, shape (3,)
         ``I^-1 (S(I w) w + tau)`` [rad/s^2].
     """
-    return _quat_dot(q, w), _omega_dot(w, tau, inertia, inertia_inv)
+    i9 = np.ascontiguousarray(inertia).reshape(9)
+    v9 = np.ascontiguousarray(inertia_inv).reshape(9)
+    r = _rates(i9, v9, q[0], q[1], q[2], q[3], w[0], w[1], w[2], tau[0], tau[1], tau[2])
+    return np.array([r[0], r[1], r[2], r[3]]), np.array([r[4], r[5], r[6]])
 
 
 @nb.njit(**_JIT)
@@ -223,7 +295,8 @@ def rk4_step(
     inertia_inv: NDArray[np.float64],
     h: float,
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """One classic fourth-order Runge-Kutta step with zero-order-hold torque.
+    """One classic fourth-order Runge-Kutta step with zero-order-hold torque
+    (:func:`rk4_hold` with one step).
 
     The quaternion is renormalised to unit length at the end of the step.
 
@@ -247,25 +320,10 @@ def rk4_step(
     w_new : ndarray, shape (3,)
         Body rate after the step.
     """
-    k1q = _quat_dot(q, w)
-    k1w = _omega_dot(w, tau, inertia, inertia_inv)
-    q2 = q + 0.5 * h * k1q
-    w2 = w + 0.5 * h * k1w
-    k2q = _quat_dot(q2, w2)
-    k2w = _omega_dot(w2, tau, inertia, inertia_inv)
-    q3 = q + 0.5 * h * k2q
-    w3 = w + 0.5 * h * k2w
-    k3q = _quat_dot(q3, w3)
-    k3w = _omega_dot(w3, tau, inertia, inertia_inv)
-    q4 = q + h * k3q
-    w4 = w + h * k3w
-    k4q = _quat_dot(q4, w4)
-    k4w = _omega_dot(w4, tau, inertia, inertia_inv)
-    q_new = q + (h / 6.0) * (k1q + 2.0 * k2q + 2.0 * k3q + k4q)
-    w_new = w + (h / 6.0) * (k1w + 2.0 * k2w + 2.0 * k3w + k4w)
-    n = np.sqrt(q_new[0] ** 2 + q_new[1] ** 2 + q_new[2] ** 2 + q_new[3] ** 2)
-    q_new /= n
-    return q_new, w_new
+    i9 = np.ascontiguousarray(inertia).reshape(9)
+    v9 = np.ascontiguousarray(inertia_inv).reshape(9)
+    r = rk4_hold(i9, v9, q[0], q[1], q[2], q[3], w[0], w[1], w[2], tau[0], tau[1], tau[2], h, 1)
+    return np.array([r[0], r[1], r[2], r[3]]), np.array([r[4], r[5], r[6]])
 
 
 @nb.njit(cache=True, fastmath=False, parallel=True)
@@ -491,11 +549,8 @@ def body_vector(q: NDArray[np.float64], v_inertial: NDArray[np.float64]) -> NDAr
     ndarray, shape (3,)
         Body components.
     """
-    r = rotation_matrix(q)
-    out = np.empty(3)
-    for i in range(3):
-        out[i] = r[0, i] * v_inertial[0] + r[1, i] * v_inertial[1] + r[2, i] * v_inertial[2]
-    return out
+    x = rotate_to_body(q[0], q[1], q[2], q[3], v_inertial[0], v_inertial[1], v_inertial[2])
+    return np.array([x[0], x[1], x[2]])
 
 
 @nb.njit(**_JIT)

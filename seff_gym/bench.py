@@ -61,11 +61,11 @@ def area_figures(quick: bool = False) -> list[dict[str, Any]]:
     from . import paper_cubesat
     from .attitude import rotation_matrix
     from .finite_difference import fd_area_derivatives
+    from .paper import PAPER_Q0, VELOCITY_INERTIAL
 
     sat = paper_cubesat()
-    q = np.array([0.96, 0.14, 0.20, 0.14])
-    q /= np.linalg.norm(q)
-    v_i = np.array([1.0, 0.0, 0.0])
+    q = np.array(PAPER_Q0)
+    v_i = np.array(VELOCITY_INERTIAL)
     v = rotation_matrix(q).T @ v_i
     w = np.array([0.01, 0.02, -0.03])
     n_single = 2_000 if quick else 20_000
@@ -84,16 +84,43 @@ def area_figures(quick: bool = False) -> list[dict[str, Any]]:
         t_ref = _best_time(lambda: ref(v), 200 if quick else 2_000)
     except ImportError:
         t_ref = float("nan")
-    rows.append(_row("S_eff, one direction per call", t_one * 1e6, "us/call",
-                     "shapely union_all", t_ref * 1e6, t_ref / t_one, ">= 200x"))
+    rows.append(
+        _row(
+            "S_eff, one direction per call",
+            t_one * 1e6,
+            "us/call",
+            "shapely union_all",
+            t_ref * 1e6,
+            t_ref / t_one,
+            ">= 200x",
+        )
+    )
     rate = n_batch / t_batch
-    rows.append(_row("S_eff, batch of 100,000 directions", rate / 1e6, "M evals/s",
-                     "one-direction calls", 1e-6 / t_one, rate * t_one, ">= 2 M/s"))
+    rows.append(
+        _row(
+            "S_eff, batch of 100,000 directions",
+            rate / 1e6,
+            "M evals/s",
+            "one-direction calls",
+            1e-6 / t_one,
+            rate * t_one,
+            ">= 2 M/s",
+        )
+    )
 
     t_der = _best_time(lambda: sat.area_derivatives(v, w), n_single)
     t_fd = _best_time(lambda: fd_area_derivatives(sat, q, w, v_i), 50 if quick else 500)
-    rows.append(_row("S, G, G' for one state (exact)", t_der * 1e6, "us/call",
-                     "paper's FD route", t_fd * 1e6, t_fd / t_der, "< 10 us"))
+    rows.append(
+        _row(
+            "S, G, G' for one state (exact)",
+            t_der * 1e6,
+            "us/call",
+            "paper's FD route",
+            t_fd * 1e6,
+            t_fd / t_der,
+            "< 10 us",
+        )
+    )
     return rows
 
 
@@ -101,7 +128,7 @@ def env_figures(quick: bool = False) -> list[dict[str, Any]]:
     """Step throughput of the environments, against Pendulum-v1 in the same process."""
     import gymnasium as gym
 
-    from . import envs  # noqa: F401  (registers the ids)
+    from .envs import ENV_IDS
 
     n_steps = 3_000 if quick else 30_000
 
@@ -122,10 +149,19 @@ def env_figures(quick: bool = False) -> list[dict[str, Any]]:
 
     pend = steps_per_second("Pendulum-v1")
     rows = []
-    for env_id in ("seff_gym/SeffTracking-v0", "seff_gym/SeffSunTracking-v0"):
+    for env_id in ENV_IDS:
         sps = steps_per_second(env_id)
-        rows.append(_row(f"{env_id.split('/')[1]} single-env step", sps / 1e3, "k steps/s",
-                         "Pendulum-v1", pend / 1e3, sps / pend, ">= 1.0x"))
+        rows.append(
+            _row(
+                f"{env_id.split('/')[1]} single-env step",
+                sps / 1e3,
+                "k steps/s",
+                "Pendulum-v1",
+                pend / 1e3,
+                sps / pend,
+                ">= 1.0x",
+            )
+        )
 
     from .envs.config import EnvConfig
     from .envs.vector import SeffVectorEnv
@@ -140,22 +176,42 @@ def env_figures(quick: bool = False) -> list[dict[str, Any]]:
         venv.close()
         rate = n / t
         base = base or rate
-        rows.append(_row(f"SeffVectorEnv, {n} envs", rate / 1e3, "k env-steps/s",
-                         "1 env", base / 1e3, rate / base, ">= 500 k at 1,024"))
+        rows.append(
+            _row(
+                f"SeffVectorEnv, {n} envs",
+                rate / 1e3,
+                "k env-steps/s",
+                "1 env",
+                base / 1e3,
+                rate / base,
+                ">= 500 k at 1,024",
+            )
+        )
     return rows
 
 
 def _row(name, value, unit, ref_name, ref_value, ratio, target) -> dict[str, Any]:
-    return {"figure": name, "value": float(value), "unit": unit, "reference": ref_name,
-            "reference_value": float(ref_value), "ratio": float(ratio), "target": target}
+    return {
+        "figure": name,
+        "value": float(value),
+        "unit": unit,
+        "reference": ref_name,
+        "reference_value": float(ref_value),
+        "ratio": float(ratio),
+        "target": target,
+    }
 
 
 def _print(rows: list[dict[str, Any]]) -> None:
-    print(f"{'figure':42s} {'value':>10s} {'unit':14s} {'reference':22s} "
-          f"{'ref value':>10s} {'ratio':>9s}  target")
+    print(
+        f"{'figure':42s} {'value':>10s} {'unit':14s} {'reference':22s} "
+        f"{'ref value':>10s} {'ratio':>9s}  target"
+    )
     for r in rows:
-        print(f"{r['figure']:42s} {r['value']:10.3f} {r['unit']:14s} {r['reference']:22s} "
-              f"{r['reference_value']:10.3f} {r['ratio']:9.2f}  {r['target']}")
+        print(
+            f"{r['figure']:42s} {r['value']:10.3f} {r['unit']:14s} {r['reference']:22s} "
+            f"{r['reference_value']:10.3f} {r['ratio']:9.2f}  {r['target']}"
+        )
 
 
 def run(parts: tuple[str, ...] = ("area", "env"), quick: bool = False) -> list[dict[str, Any]]:
@@ -174,8 +230,16 @@ def run(parts: tuple[str, ...] = ("area", "env"), quick: bool = False) -> list[d
         for part in parts:
             with tempfile.TemporaryDirectory() as tmp:
                 out = f"{tmp}/rows.json"
-                cmd = [sys.executable, "-m", "seff_gym.bench", "--only", part, "--json", out,
-                       "--silent"] + (["--quick"] if quick else [])
+                cmd = [
+                    sys.executable,
+                    "-m",
+                    "seff_gym.bench",
+                    "--only",
+                    part,
+                    "--json",
+                    out,
+                    "--silent",
+                ] + (["--quick"] if quick else [])
                 subprocess.run(cmd, check=True)
                 with open(out) as fh:
                     rows += json.load(fh)

@@ -25,25 +25,24 @@ import numba as nb
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from .paper import PAPER_CASES, REFERENCE_PERIOD_S
+
 __all__ = [
     "Reference",
     "SumOfSinusoidsReference",
     "SinusoidReference",
     "SmoothStepReference",
     "RandomSmoothReference",
+    "draw_sinusoids",
     "paper_reference",
     "eval_sinusoids",
     "eval_smooth_steps",
     "PAPER_PERIOD_S",
 ]
 
-PAPER_PERIOD_S: float = 20.0
-"""Period of the paper's sinusoidal references [s]."""
+PAPER_PERIOD_S: float = REFERENCE_PERIOD_S
+"""Period of the paper's sinusoidal references [s] (:mod:`seff_gym.paper`)."""
 
-_PAPER_CASES: dict[int, tuple[float, float]] = {
-    1: (350e-4, 250e-4),  # [100, 600] cm^2, tracking only
-    2: (400e-4, 200e-4),  # [200, 600] cm^2, tracking + Sun pointing
-}
 
 Value = float | NDArray[np.float64]
 
@@ -416,16 +415,35 @@ class RandomSmoothReference(SumOfSinusoidsReference):
             raise ValueError(
                 f"amplitude_fraction must satisfy 0 < lo <= hi <= 1, got {amplitude_fraction!r}"
             )
-        k = int(n_components)
-        freq = rng.uniform(min_frequency, max_frequency, size=k)
-        raw = 1.0 - rng.random(size=k)  # in (0, 1]
-        phases = rng.uniform(0.0, 2.0 * math.pi, size=k)
-        half = 0.5 * (hi - lo)
-        total = rng.uniform(f_lo, f_hi) * half
-        amp = raw * (total / raw.sum())
-        slack = half - total
-        offset = 0.5 * (lo + hi) + rng.uniform(-slack, slack)
+        offset, amp, freq, phases = draw_sinusoids(
+            rng, lo, hi, int(n_components), min_frequency, max_frequency, (f_lo, f_hi)
+        )
         return cls(float(offset), tuple(amp.tolist()), tuple(freq.tolist()), tuple(phases.tolist()))
+
+
+def draw_sinusoids(
+    rng: np.random.Generator,
+    lo: float,
+    hi: float,
+    n_components: int,
+    min_frequency: float,
+    max_frequency: float,
+    amplitude_fraction: tuple[float, float] = (0.5, 1.0),
+) -> tuple[float, NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """The draws of :meth:`RandomSmoothReference.sample` (unvalidated): ``(offset,
+    amplitudes, frequencies [Hz], phases)`` of a sum of sinusoids inside ``[lo, hi]``.
+
+    The environments call it directly (it costs ~5 us, building the dataclass ~50 us).
+    """
+    freq = rng.uniform(min_frequency, max_frequency, size=n_components)
+    raw = 1.0 - rng.random(size=n_components)  # in (0, 1]
+    phases = rng.uniform(0.0, 2.0 * math.pi, size=n_components)
+    half = 0.5 * (hi - lo)
+    total = rng.uniform(*amplitude_fraction) * half
+    amp = raw * (total / raw.sum())
+    slack = half - total
+    offset = 0.5 * (lo + hi) + rng.uniform(-slack, slack)
+    return offset, amp, freq, phases
 
 
 @dataclass(frozen=True)
@@ -515,7 +533,7 @@ def paper_reference(case: int) -> SinusoidReference:
     ValueError
         If ``case`` is not 1 or 2.
     """
-    if case not in _PAPER_CASES:
+    if case not in PAPER_CASES:
         raise ValueError(f"case must be 1 or 2, got {case!r}")
-    mid, amp = _PAPER_CASES[case]
-    return SinusoidReference(mean=mid, amplitude=amp, period=PAPER_PERIOD_S, phase=0.0)
+    c = PAPER_CASES[case]
+    return SinusoidReference(mean=c.mean, amplitude=c.amplitude, period=PAPER_PERIOD_S, phase=0.0)

@@ -50,6 +50,7 @@ __all__ = [
     "DEFAULT_PANEL_NORMAL",
     "DEGENERATE_TOL",
     "sun_error",
+    "sun_error_scalar",
     "sun_error_and_jacobian",
     "sun_error_full_jacobian",
     "sun_error_rate",
@@ -93,6 +94,33 @@ def _perp(v: NDArray[np.float64], x: NDArray[np.float64]) -> tuple[NDArray[np.fl
     return p, np.sqrt(_dot(p, p))
 
 
+@nb.njit(inline="always", **_JIT)
+def sun_error_scalar(v0, v1, v2, k0, k1, k2, n0, n1, n2):
+    """``e_s = 1 - k_perp . n_perp`` on scalars (1 when undefined); the one implementation
+    that the environments' compiled step and :func:`sun_error` share.
+
+    ``k_perp = P k / |P k|``, ``n_perp = P n / |P n|`` with ``P = I - v v^T``; the same
+    operations in the same order as :func:`sun_error_and_jacobian`, so both agree to the bit.
+    """
+    vn = np.sqrt(v0 * v0 + v1 * v1 + v2 * v2)
+    v0, v1, v2 = v0 / vn, v1 / vn, v2 / vn
+    kn = np.sqrt(k0 * k0 + k1 * k1 + k2 * k2)
+    k0, k1, k2 = k0 / kn, k1 / kn, k2 / kn
+    nn = np.sqrt(n0 * n0 + n1 * n1 + n2 * n2)
+    n0, n1, n2 = n0 / nn, n1 / nn, n2 / nn
+    kv = k0 * v0 + k1 * v1 + k2 * v2
+    pk0, pk1, pk2 = k0 - kv * v0, k1 - kv * v1, k2 - kv * v2
+    nv = n0 * v0 + n1 * v1 + n2 * v2
+    pn0, pn1, pn2 = n0 - nv * v0, n1 - nv * v1, n2 - nv * v2
+    pk_norm = np.sqrt(pk0 * pk0 + pk1 * pk1 + pk2 * pk2)
+    pn_norm = np.sqrt(pn0 * pn0 + pn1 * pn1 + pn2 * pn2)
+    if pk_norm < DEGENERATE_TOL or pn_norm < DEGENERATE_TOL:
+        return 1.0
+    pk0, pk1, pk2 = pk0 / pk_norm, pk1 / pk_norm, pk2 / pk_norm
+    pn0, pn1, pn2 = pn0 / pn_norm, pn1 / pn_norm, pn2 / pn_norm
+    return 1.0 - (pk0 * pn0 + pk1 * pn1 + pk2 * pn2)
+
+
 @nb.njit(**_JIT)
 def sun_error(
     v_b: NDArray[np.float64], k_b: NDArray[np.float64], n_b: NDArray[np.float64]
@@ -107,9 +135,9 @@ def sun_error(
     Returns
     -------
     float
-        ``e_s``.
+        ``e_s`` (:func:`sun_error_scalar`).
     """
-    return sun_error_and_jacobian(v_b, k_b, n_b)[0]
+    return sun_error_scalar(v_b[0], v_b[1], v_b[2], k_b[0], k_b[1], k_b[2], n_b[0], n_b[1], n_b[2])
 
 
 @nb.njit(**_JIT)

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import time
 
 import numpy as np
 import pytest
@@ -146,13 +145,16 @@ def test_silhouette_is_the_view_along_v(sat, q):
     assert s_raster == pytest.approx(s_exact, rel=0.015)
 
 
-def test_frame_time(sat, renderer):
+def test_successive_frames_reuse_the_figure(sat, renderer):
+    """Frames after the first redraw the same figure (no timing here: speed is a bench
+    figure, never a timed test)."""
     t, s_eff, s_d = _history()
-    renderer.render(sat, Q0, V, SUN, t, s_eff, s_d)  # build + background
-    start = time.perf_counter()
-    for k in range(10):
+    first = renderer.render(sat, Q0, V, SUN, t, s_eff, s_d)
+    fig = renderer._fig if hasattr(renderer, "_fig") else None
+    for k in range(3):
         q = Q0 + 0.02 * k * np.array([0.0, 1.0, 0.0, 0.0])
-        renderer.render(sat, q / np.linalg.norm(q), V, SUN, t[: 100 + k], s_eff[: 100 + k],
-                        s_d[: 100 + k])
-    per_frame = (time.perf_counter() - start) / 10
-    assert per_frame < 0.25  # ~30 ms on a laptop-class CPU; loose for slow CI
+        frame = renderer.render(sat, q / np.linalg.norm(q), V, SUN, t[: 100 + k],
+                                s_eff[: 100 + k], s_d[: 100 + k])  # fmt: skip
+        assert frame.shape == first.shape and frame.dtype == np.uint8
+    if fig is not None:
+        assert renderer._fig is fig

@@ -45,7 +45,21 @@ def test_gymnasium_checker(env_id):
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         check_env(env.unwrapped, skip_render_check=True)
-    assert env.spec.max_episode_steps == env.unwrapped.config.max_episode_steps == 400
+    # the env truncates itself: no registered TimeLimit that could disagree with it
+    assert env.spec.max_episode_steps is None
+    assert env.unwrapped.config.max_episode_steps == 400
+
+
+def test_episode_length_follows_the_control_period_under_gym_make():
+    """A shorter control period lengthens the episode; no TimeLimit cuts it at 400 steps."""
+    env = gym.make(IDS[0], control_substeps=5)
+    env.reset(seed=0)
+    n, trunc = 0, False
+    while not trunc:
+        _, _, term, trunc, _ = env.step(np.zeros(3))
+        assert not term
+        n += 1
+    assert n == 800 == env.unwrapped.config.max_episode_steps
 
 
 @pytest.mark.parametrize("env_id", IDS)
@@ -195,7 +209,7 @@ def test_bad_reset_options_raise(options):
 
 
 def test_bad_constructor_arguments_raise():
-    with pytest.raises(ValueError, match="unknown EnvConfig field"):
+    with pytest.raises(TypeError, match="unexpected keyword argument 'torque_limt'"):
         gym.make(IDS[0], torque_limt=1e-3)
     with pytest.raises(ValueError, match="render_mode"):
         SeffEnv(render_mode="ascii")

@@ -180,7 +180,7 @@ def test_bad_inputs_raise():
         SeffVectorEnv(0)
     with pytest.raises(ValueError, match="render"):
         SeffVectorEnv(2, render_mode="rgb_array")
-    with pytest.raises(ValueError, match="unknown EnvConfig field"):
+    with pytest.raises(TypeError, match="unexpected keyword argument 'torqe_limit'"):
         SeffVectorEnv(2, torqe_limit=1.0)
 
 

@@ -25,16 +25,16 @@ def _demo(argv: list[str]) -> int:
 
     from seff_gym import paper_cubesat
     from seff_gym.attitude import rotation_matrix
+    from seff_gym.paper import PAPER_Q0, VELOCITY_INERTIAL
 
     parser = argparse.ArgumentParser(prog="seff-gym demo")
     parser.add_argument("--no-bench", action="store_true", help="skip the benchmark figures")
     args = parser.parse_args(argv)
     sat = paper_cubesat()
-    q0 = np.array([0.96, 0.14, 0.20, 0.14])
-    q0 /= np.linalg.norm(q0)
-    v0 = rotation_matrix(q0).T @ np.array([1.0, 0.0, 0.0])
+    q0 = np.array(PAPER_Q0)
+    v0 = rotation_matrix(q0).T @ np.array(VELOCITY_INERTIAL)
     s_all = sat.effective_area(np.random.default_rng(0).normal(size=(200_000, 3)))
-    print("The paper's CubeSat (SPEC.md): hull 10 x 10 x 15 cm, two 15 x 15 cm panels")
+    print("The paper's CubeSat: hull 10 x 10 x 15 cm, two 15 x 15 cm panels")
     inertia = tuple(np.round(np.diag(sat.inertia), 5).tolist())
     print(f"  inertia about the CoM [kg m^2]: diag{inertia}")
     print(f"  S_eff along +z (end face)       : {sat.effective_area([0, 0, 1]) * 1e4:8.2f} cm^2")

@@ -7,9 +7,10 @@
 
 Both use :class:`SeffEnv` (``entry_point``) and :class:`SeffVectorEnv`
 (``vector_entry_point``, ``gym.make_vec(id, n, vectorization_mode="vector_entry_point")``).
-``max_episode_steps`` = 400: the default 40 s at the default 0.1 s control period; pass
-``max_episode_steps`` to ``gym.make`` when changing ``dt``, ``control_substeps`` or
-``episode_seconds`` (the env also truncates by itself at ``episode_seconds``).
+The ids register no ``max_episode_steps``: the environment truncates by itself after
+``episode_seconds`` (400 steps by default, whatever ``dt`` and ``control_substeps``), so
+no ``TimeLimit`` wrapper can disagree with it. ``max_episode_steps`` passed to
+``gym.make`` still adds a (shorter) ``TimeLimit``.
 """
 
 from __future__ import annotations
@@ -20,18 +21,29 @@ from .config import EnvConfig, RewardConfig
 from .seff_env import SeffEnv
 from .vector import SeffVectorEnv
 
-__all__ = ["EnvConfig", "RewardConfig", "SeffEnv", "SeffVectorEnv", "ENV_IDS", "register_envs"]
+__all__ = [
+    "EnvConfig",
+    "RewardConfig",
+    "SeffEnv",
+    "SeffVectorEnv",
+    "ENV_IDS",
+    "TRACKING_ID",
+    "SUN_TRACKING_ID",
+    "register_envs",
+]
+
+TRACKING_ID = "seff_gym/SeffTracking-v0"
+SUN_TRACKING_ID = "seff_gym/SeffSunTracking-v0"
 
 ENV_IDS: dict[str, dict[str, bool]] = {
-    "seff_gym/SeffTracking-v0": {"sun_pointing": False},
-    "seff_gym/SeffSunTracking-v0": {"sun_pointing": True},
+    TRACKING_ID: {"sun_pointing": False},
+    SUN_TRACKING_ID: {"sun_pointing": True},
 }
-"""Registered ids and their keyword arguments."""
+"""Registered ids and their keyword arguments (the one home of the ids)."""
 
 
 def register_envs() -> None:
     """Register the ids (idempotent)."""
-    steps = EnvConfig().max_episode_steps
     for env_id, kwargs in ENV_IDS.items():
         if env_id in gym.registry:
             continue
@@ -39,6 +51,5 @@ def register_envs() -> None:
             id=env_id,
             entry_point="seff_gym.envs.seff_env:SeffEnv",
             vector_entry_point="seff_gym.envs.vector:SeffVectorEnv",
-            max_episode_steps=steps,
             kwargs=dict(kwargs),
         )

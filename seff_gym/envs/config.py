@@ -35,6 +35,7 @@ from __future__ import annotations
 import hashlib
 import math
 from dataclasses import dataclass, field, fields
+from functools import cached_property
 from pathlib import Path
 from typing import Any
 
@@ -44,7 +45,9 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..area import _eval_one, packed
 from ..geometry import Satellite, paper_cubesat
+from ..paper import DURATION_S, PAPER_Q0, STEP_S, SUN_INERTIAL, VELOCITY_INERTIAL
 from ..references import Reference, SmoothStepReference, SumOfSinusoidsReference
+from .layout import OBSERVATION, widths
 
 __all__ = [
     "DEFAULT_TORQUE_LIMIT",
@@ -57,6 +60,8 @@ __all__ = [
     "OBS_INDEX",
     "OBS_SCALES",
     "PAPER_Q0",
+    "MAX_TORQUE_LIMIT",
+    "MAX_EPISODE_STEPS",
     "REFERENCE_MODES",
     "INITIAL_STATE_MODES",
     "RewardConfig",
@@ -94,15 +99,10 @@ REFERENCE_DERIVATIVE_BOUND: float = 10.0
 """Box bound of the scaled ``S_d'`` and ``S_d''`` features (values beyond are clipped)."""
 
 OBS_INDEX: dict[str, slice | int] = {
-    "q": slice(0, 4),
-    "w": slice(4, 7),
-    "e_e": 7,
-    "e_s": 8,
-    "S_d": 9,
-    "S_d_dot": 10,
-    "S_d_ddot": 11,
+    name: (slice(OBSERVATION[i], OBSERVATION[i] + width) if width > 1 else OBSERVATION[i])
+    for i, (name, width) in enumerate(widths(OBSERVATION).items())
 }
-"""Where each feature sits in the observation vector."""
+"""Where each feature sits in the observation vector (from ``layout.OBSERVATION``)."""
 
 OBS_SCALES: dict[str, float] = {
     "q": 1.0,
@@ -115,10 +115,13 @@ OBS_SCALES: dict[str, float] = {
 }
 """SI value = observation feature * scale."""
 
-PAPER_Q0: tuple[float, float, float, float] = tuple(
-    (np.array([0.96, 0.14, 0.20, 0.14]) / np.linalg.norm([0.96, 0.14, 0.20, 0.14])).tolist()
-)
-"""The paper's initial attitude, normalised (SPEC.md, Section 5 of the paper)."""
+MAX_TORQUE_LIMIT: float = 1.0
+"""Upper bound of ``torque_limit`` [N m]: two orders of magnitude above any CubeSat
+actuator; beyond it one RK4 step overflows the paper CubeSat's state."""
+
+MAX_EPISODE_STEPS: int = 1_000_000
+"""Upper bound of the control steps per episode (the renderer's trace is allocated for an
+episode; 1e6 steps is 28 hours at the default 0.1 s period)."""
 
 REFERENCE_MODES: tuple[str, ...] = ("paper", "random", "mixed", "steps")
 """Accepted string values of ``reference`` (see :class:`EnvConfig`)."""
@@ -262,6 +265,11 @@ def _check_reference(name: str, value: Any) -> Any:
     raise ValueError(f"{name} must be one of {REFERENCE_MODES} or a Reference, got {value!r}")
 
 
+_EPISODE = {"distribution": True}
+"""Field metadata: the field shapes the distribution of episodes (references, initial
+states, length), not the plant or the task; policies may be compared across it."""
+
+
 @dataclass(frozen=True)
 class EnvConfig:
     """Everything that defines a :class:`~seff_gym.envs.seff_env.SeffEnv`.
@@ -326,26 +334,25 @@ class EnvConfig:
     sun_pointing: bool = False
     satellite: Satellite | str | Path | None = None
     panel_normal: tuple[float, float, float] | None = None
-    velocity_inertial: tuple[float, float, float] = (1.0, 0.0, 0.0)
-    sun_inertial: tuple[float, float, float] = (0.0, 1.0 / math.sqrt(2.0), 1.0 / math.sqrt(2.0))
+    velocity_inertial: tuple[float, float, float] = VELOCITY_INERTIAL
+    sun_inertial: tuple[float, float, float] = SUN_INERTIAL
     torque_limit: float = DEFAULT_TORQUE_LIMIT
-    dt: float = 0.01
+    dt: float = STEP_S
     control_substeps: int = 10
-    episode_seconds: float = 40.0
-    reference: Any = "paper"
-    paper_reference_probability: float = 0.5
-    reference_margin: float = 0.05
-    reference_components: int = 3
-    reference_min_frequency: float = 0.01
-    reference_max_frequency: float = 0.1
-    reference_steps: int = 3
-    reference_rise_time: float = 4.0
-    initial_state: Any = "paper"
-    initial_rate: float = 0.02
+    episode_seconds: float = field(default=DURATION_S, metadata=_EPISODE)
+    reference: Any = field(default="paper", metadata=_EPISODE)
+    paper_reference_probability: float = field(default=0.5, metadata=_EPISODE)
+    reference_margin: float = field(default=0.05, metadata=_EPISODE)
+    reference_components: int = field(default=3, metadata=_EPISODE)
+    reference_min_frequency: float = field(default=0.01, metadata=_EPISODE)
+    reference_max_frequency: float = field(default=0.1, metadata=_EPISODE)
+    reference_steps: int = field(default=3, metadata=_EPISODE)
+    reference_rise_time: float = field(default=4.0, metadata=_EPISODE)
+    initial_state: Any = field(default="paper", metadata=_EPISODE)
+    initial_rate: float = field(default=0.02, metadata=_EPISODE)
     include_reference: bool = True
     max_rate: float = DEFAULT_MAX_RATE
     reward: RewardConfig | None = None
-    _satellite_cache: list = field(default_factory=list, init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
@@ -369,6 +376,14 @@ class EnvConfig:
             "max_rate",
         ):
             set_(self, name, _positive(name, getattr(self, name)))
+        if self.torque_limit > MAX_TORQUE_LIMIT:
+            raise ValueError(
+                f"torque_limit must be <= {MAX_TORQUE_LIMIT} N m, got {self.torque_limit!r}"
+            )
+        if self.max_rate > 100.0:
+            raise ValueError(f"max_rate must be <= 100 rad/s, got {self.max_rate!r}")
+        if not 1e-5 <= self.dt <= 1.0:
+            raise ValueError(f"dt must be in [1e-5, 1] s, got {self.dt!r}")
         for name in ("control_substeps", "reference_components", "reference_steps"):
             v = getattr(self, name)
             if isinstance(v, bool) or int(v) != v or v < 1:
@@ -412,6 +427,13 @@ class EnvConfig:
             )
         if self.control_period > self.episode_seconds:
             raise ValueError("episode_seconds must be at least one control period")
+        if self.max_episode_steps > MAX_EPISODE_STEPS:
+            raise ValueError(
+                f"episode_seconds / (dt * control_substeps) must be <= {MAX_EPISODE_STEPS} "
+                f"steps, got {self.max_episode_steps} (episode_seconds={self.episode_seconds!r})"
+            )
+        if self.control_substeps > 10_000:
+            raise ValueError(f"control_substeps must be <= 10000, got {self.control_substeps!r}")
         rew = self.reward
         if isinstance(rew, dict):
             try:
@@ -452,26 +474,29 @@ class EnvConfig:
         """The paper's reference case of this variant: 2 with Sun pointing, else 1."""
         return 2 if self.sun_pointing else 1
 
+    @cached_property
+    def satellite_model(self) -> Satellite:
+        """The satellite, loaded once per config and checked to have an inertia."""
+        sat = self.satellite
+        if sat is None:
+            sat = paper_cubesat()
+        elif not isinstance(sat, Satellite):
+            try:
+                sat = Satellite.from_file(sat)
+            except (OSError, KeyError, TypeError) as exc:
+                raise ValueError(f"satellite: cannot load {self.satellite!r}: {exc}") from exc
+        sat.require_inertia()
+        return sat
+
     def build_satellite(self) -> Satellite:
-        """The satellite, loaded once per config (file) and checked to have an inertia."""
-        if not self._satellite_cache:
-            sat = self.satellite
-            if sat is None:
-                sat = paper_cubesat()
-            elif not isinstance(sat, Satellite):
-                try:
-                    sat = Satellite.from_file(sat)
-                except (OSError, KeyError, TypeError) as exc:
-                    raise ValueError(f"satellite: cannot load {self.satellite!r}: {exc}") from exc
-            sat.require_inertia()
-            self._satellite_cache.append(sat)
-        return self._satellite_cache[0]
+        """:attr:`satellite_model` (kept for callers of the earlier name)."""
+        return self.satellite_model
 
     def panel_normal_body(self) -> tuple[float, float, float]:
         """``panel_normal`` or, when None, the satellite's."""
         if self.panel_normal is not None:
             return self.panel_normal
-        return tuple(self.build_satellite().panel_normal.tolist())
+        return tuple(self.satellite_model.panel_normal.tolist())
 
     @classmethod
     def field_names(cls) -> tuple[str, ...]:

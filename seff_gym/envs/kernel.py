@@ -1,20 +1,21 @@
-"""Compiled physics of one environment step (numba), shared by the single and vector envs.
+"""Compiled step of the S_eff environments (numba), shared by every shell over the model.
 
-One call of :func:`step_kernel` does the whole step of SPEC.md's model: ``n`` RK4 steps of
-``I w' - S(I w) w = tau``, ``q' = T(q) w`` with the torque held (zero-order hold) and the
-quaternion renormalised after every step, then the body directions
-``v^b = R(q)^T v^i``, ``k^b = R(q)^T k^i``, the exact ``S_eff`` and face-visibility mode
+One control period: ``control_substeps`` RK4 steps of ``I w' - S(I w) w = tau``,
+``q' = T(q) w`` with the torque held (:func:`seff_gym.attitude.rk4_hold`), then the body
+directions ``v^b = R(q)^T v^i`` and ``k^b = R(q)^T k^i``
+(:func:`seff_gym.attitude.rotate_to_body`), the exact ``S_eff`` and face-visibility mode
 (:func:`seff_gym.area._eval_one`), the Sun error ``e_s = 1 - k_perp . n_perp``
-(:mod:`seff_gym.sun`), the reference ``S_d, S_d', S_d''`` (:mod:`seff_gym.references`
-kernels), the reward, the tumble and time-limit flags and the scaled observation.
-:func:`step_batch` does the same for ``N`` environments in parallel (``numba.prange``),
-resetting the ones flagged for autoreset.
+(:func:`seff_gym.sun.sun_error_scalar`), the reference ``S_d, S_d', S_d''``
+(:mod:`seff_gym.references` kernels), the reward and its terms, the tumble, time-limit and
+non-finite flags and the scaled, clipped observation. Nothing here re-implements physics:
+it composes the physics modules' inline primitives.
 
-The kernels take flat ``float64`` arrays to keep numba's dispatch cheap; the ``P_*``,
-``S_*`` and ``O_*`` constants index them. :func:`pack_parameters` builds the parameter
-vector from an :class:`~seff_gym.envs.config.EnvConfig` and :func:`pack_reference` a
-reference. The RK4 here works on scalars (no temporary arrays) and is checked against
-:func:`seff_gym.attitude.rk4_step` in the tests.
+The kernels take flat ``float64`` arrays indexed by the named layouts of
+:mod:`seff_gym.envs.layout` (``PARAMS``, ``STATE``, ``OUTPUTS``, ``OBSERVATION``).
+:func:`step_rows` steps a batch of satellites (optionally with ``numba.prange``),
+resetting the rows flagged for a new episode. A state that becomes NaN or inf (for example
+under an absurd torque) is never propagated: the row's observation is zeroed,
+``OUTPUTS.non_finite`` is set and the episode terminates.
 """
 
 from __future__ import annotations
@@ -26,8 +27,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..area import _eval_one
+from ..attitude import rk4_hold, rotate_to_body
 from ..references import SmoothStepReference, SumOfSinusoidsReference, eval_sinusoids
 from ..references import eval_smooth_steps as _eval_steps
+from ..sun import sun_error_scalar
 from .config import (
     AREA_ACC_SCALE,
     AREA_RATE_SCALE,
@@ -36,40 +39,27 @@ from .config import (
     W_SCALE,
     EnvConfig,
 )
+from .layout import OBSERVATION, OUTPUTS, PARAMS, STATE
 
 __all__ = [
-    "STATE_SIZE",
-    "OUT_SIZE",
+    "FEATURE_BUFFER",
     "pack_parameters",
     "pack_reference",
     "observation_bounds",
-    "step_kernel",
-    "observe_kernel",
-    "step_batch",
-    "step_batch_serial",
+    "observe",
+    "observe_reset",
+    "step_one",
+    "step_single",
+    "step_rows",
+    "step_rows_parallel",
 ]
 
-# parameter vector
-P_DT, P_NSUB, P_TLIM = 0, 1, 2
-P_I, P_IINV = 3, 12  # 3x3 row-major each
-P_V, P_K, P_N = 21, 24, 27  # v^i, k^i, n^b (unit)
-P_MAXRATE, P_SIGMA, P_WT, P_WS, P_WE = 30, 31, 32, 33, 34
-P_MAXSTEPS, P_NOBS = 35, 36
-P_LOW, P_HIGH = 37, 49  # 12 each
-P_TOL = 61
-P_SIZE = 62
+P, S, OUT, F = PARAMS, STATE, OUTPUTS, OBSERVATION
 
-# state vector: q (4), w (3), t, step count
-S_Q, S_W, S_T, S_K = 0, 4, 7, 8
-STATE_SIZE = 9
+FEATURE_BUFFER: int = 6 + OBSERVATION.size
+"""Length of the per-thread scratch vector (3 body directions + the raw features)."""
 
-# outputs
-O_REWARD, O_SEFF, O_SD, O_EE, O_ES, O_SUNPROJ = 0, 1, 2, 3, 4, 5
-O_TAU = 6  # 3
-O_MODE, O_SAT, O_TUMBLED, O_TRUNC, O_T, O_SDD, O_SDDD = 9, 10, 11, 12, 13, 14, 15
-OUT_SIZE = 16
-
-# reference kinds
+# reference kinds of a packed reference
 R_SINUSOIDS, R_STEPS = 0.0, 1.0
 
 _JIT = {"cache": True, "fastmath": False, "error_model": "numpy"}
@@ -99,28 +89,28 @@ def observation_bounds(
 def pack_parameters(
     config: EnvConfig, inertia: NDArray[np.float64], tol: float, s_min: float, s_max: float
 ) -> NDArray[np.float64]:
-    """The kernel's parameter vector for ``config`` (see the ``P_*`` indices)."""
-    par = np.zeros(P_SIZE)
+    """The kernel's parameter vector for ``config`` (layout :data:`PARAMS`)."""
+    par = np.zeros(P.size)
     rew = config.reward_config
-    par[P_DT] = config.dt
-    par[P_NSUB] = config.control_substeps
-    par[P_TLIM] = config.torque_limit
-    par[P_I : P_I + 9] = np.asarray(inertia, dtype=np.float64).reshape(9)
-    par[P_IINV : P_IINV + 9] = np.linalg.inv(inertia).reshape(9)
-    par[P_V : P_V + 3] = config.velocity_inertial
-    par[P_K : P_K + 3] = config.sun_inertial
-    par[P_N : P_N + 3] = config.panel_normal_body()
-    par[P_MAXRATE] = config.max_rate
-    par[P_SIGMA] = rew.sigma_e
-    par[P_WT] = rew.track_weight
-    par[P_WS] = rew.sun_weight
-    par[P_WE] = rew.effort_weight
-    par[P_MAXSTEPS] = config.max_episode_steps
-    par[P_NOBS] = config.obs_dim
+    par[P.dt] = config.dt
+    par[P.substeps] = config.control_substeps
+    par[P.torque_limit] = config.torque_limit
+    par[P.inertia : P.inertia + 9] = np.asarray(inertia, dtype=np.float64).reshape(9)
+    par[P.inertia_inv : P.inertia_inv + 9] = np.linalg.inv(inertia).reshape(9)
+    par[P.velocity : P.velocity + 3] = config.velocity_inertial
+    par[P.sun : P.sun + 3] = config.sun_inertial
+    par[P.panel_normal : P.panel_normal + 3] = config.panel_normal_body()
+    par[P.max_rate] = config.max_rate
+    par[P.sigma_e] = rew.sigma_e
+    par[P.track_weight] = rew.track_weight
+    par[P.sun_weight] = rew.sun_weight
+    par[P.effort_weight] = rew.effort_weight
+    par[P.max_steps] = config.max_episode_steps
+    par[P.obs_dim] = config.obs_dim
     low, high = observation_bounds(config, s_min, s_max)
-    par[P_LOW : P_LOW + low.size] = low
-    par[P_HIGH : P_HIGH + high.size] = high
-    par[P_TOL] = tol
+    par[P.obs_low : P.obs_low + low.size] = low
+    par[P.obs_high : P.obs_high + high.size] = high
+    par[P.area_tol] = tol
     return par
 
 
@@ -136,247 +126,223 @@ def pack_reference(ref: SumOfSinusoidsReference | SmoothStepReference) -> NDArra
     raise ValueError(f"reference of type {type(ref).__name__} cannot be compiled")
 
 
-# --------------------------------------------------------------------------- kernels
-@nb.njit(inline="always", **_JIT)
-def _deriv(par, q0, q1, q2, q3, w0, w1, w2, t0, t1, t2):
-    """(q', w') = (T(q) w, I^-1 ((I w) x w + tau)) on scalars."""
-    dq0 = -0.5 * (q1 * w0 + q2 * w1 + q3 * w2)
-    dq1 = 0.5 * (q0 * w0 - q3 * w1 + q2 * w2)
-    dq2 = 0.5 * (q3 * w0 + q0 * w1 - q1 * w2)
-    dq3 = 0.5 * (-q2 * w0 + q1 * w1 + q0 * w2)
-    h0 = par[P_I + 0] * w0 + par[P_I + 1] * w1 + par[P_I + 2] * w2
-    h1 = par[P_I + 3] * w0 + par[P_I + 4] * w1 + par[P_I + 5] * w2
-    h2 = par[P_I + 6] * w0 + par[P_I + 7] * w1 + par[P_I + 8] * w2
-    r0 = h1 * w2 - h2 * w1 + t0
-    r1 = h2 * w0 - h0 * w2 + t1
-    r2 = h0 * w1 - h1 * w0 + t2
-    dw0 = par[P_IINV + 0] * r0 + par[P_IINV + 1] * r1 + par[P_IINV + 2] * r2
-    dw1 = par[P_IINV + 3] * r0 + par[P_IINV + 4] * r1 + par[P_IINV + 5] * r2
-    dw2 = par[P_IINV + 6] * r0 + par[P_IINV + 7] * r1 + par[P_IINV + 8] * r2
-    return dq0, dq1, dq2, dq3, dw0, dw1, dw2
-
-
-@nb.njit(**_JIT)
-def _integrate(state, par, t0, t1, t2, n_sub, h):
-    """``n_sub`` RK4 steps of length ``h`` under constant torque; renormalise q each step."""
-    q0, q1, q2, q3 = state[0], state[1], state[2], state[3]
-    w0, w1, w2 = state[4], state[5], state[6]
-    hh = 0.5 * h
-    h6 = h / 6.0
-    for _ in range(n_sub):
-        a0, a1, a2, a3, b0, b1, b2 = _deriv(par, q0, q1, q2, q3, w0, w1, w2, t0, t1, t2)
-        c0, c1, c2, c3, d0, d1, d2 = _deriv(
-            par, q0 + hh * a0, q1 + hh * a1, q2 + hh * a2, q3 + hh * a3,
-            w0 + hh * b0, w1 + hh * b1, w2 + hh * b2, t0, t1, t2,
-        )  # fmt: skip
-        e0, e1, e2, e3, f0, f1, f2 = _deriv(
-            par, q0 + hh * c0, q1 + hh * c1, q2 + hh * c2, q3 + hh * c3,
-            w0 + hh * d0, w1 + hh * d1, w2 + hh * d2, t0, t1, t2,
-        )  # fmt: skip
-        g0, g1, g2, g3, k0, k1, k2 = _deriv(
-            par, q0 + h * e0, q1 + h * e1, q2 + h * e2, q3 + h * e3,
-            w0 + h * f0, w1 + h * f1, w2 + h * f2, t0, t1, t2,
-        )  # fmt: skip
-        q0 = q0 + h6 * (a0 + 2.0 * c0 + 2.0 * e0 + g0)
-        q1 = q1 + h6 * (a1 + 2.0 * c1 + 2.0 * e1 + g1)
-        q2 = q2 + h6 * (a2 + 2.0 * c2 + 2.0 * e2 + g2)
-        q3 = q3 + h6 * (a3 + 2.0 * c3 + 2.0 * e3 + g3)
-        w0 = w0 + h6 * (b0 + 2.0 * d0 + 2.0 * f0 + k0)
-        w1 = w1 + h6 * (b1 + 2.0 * d1 + 2.0 * f1 + k1)
-        w2 = w2 + h6 * (b2 + 2.0 * d2 + 2.0 * f2 + k2)
-        n = math.sqrt(q0 * q0 + q1 * q1 + q2 * q2 + q3 * q3)
-        q0, q1, q2, q3 = q0 / n, q1 / n, q2 / n, q3 / n
-    state[0], state[1], state[2], state[3] = q0, q1, q2, q3
-    state[4], state[5], state[6] = w0, w1, w2
-
-
-@nb.njit(inline="always", **_JIT)
-def _body(q0, q1, q2, q3, x0, x1, x2):
-    """``R(q)^T x`` (inertial to body)."""
-    r00 = 1.0 - 2.0 * (q2 * q2 + q3 * q3)
-    r01 = 2.0 * (q1 * q2 - q0 * q3)
-    r02 = 2.0 * (q1 * q3 + q0 * q2)
-    r10 = 2.0 * (q1 * q2 + q0 * q3)
-    r11 = 1.0 - 2.0 * (q1 * q1 + q3 * q3)
-    r12 = 2.0 * (q2 * q3 - q0 * q1)
-    r20 = 2.0 * (q1 * q3 - q0 * q2)
-    r21 = 2.0 * (q2 * q3 + q0 * q1)
-    r22 = 1.0 - 2.0 * (q1 * q1 + q2 * q2)
-    return (
-        r00 * x0 + r10 * x1 + r20 * x2,
-        r01 * x0 + r11 * x1 + r21 * x2,
-        r02 * x0 + r12 * x1 + r22 * x2,
-    )
-
-
-@nb.njit(inline="always", **_JIT)
-def _sun_error(v0, v1, v2, k0, k1, k2, n0, n1, n2):
-    """``e_s = 1 - k_perp . n_perp`` (1 when undefined), as :func:`seff_gym.sun.sun_error`."""
-    vn = math.sqrt(v0 * v0 + v1 * v1 + v2 * v2)
-    v0, v1, v2 = v0 / vn, v1 / vn, v2 / vn
-    kn = math.sqrt(k0 * k0 + k1 * k1 + k2 * k2)
-    k0, k1, k2 = k0 / kn, k1 / kn, k2 / kn
-    nn = math.sqrt(n0 * n0 + n1 * n1 + n2 * n2)
-    n0, n1, n2 = n0 / nn, n1 / nn, n2 / nn
-    kv = k0 * v0 + k1 * v1 + k2 * v2
-    a0, a1, a2 = k0 - kv * v0, k1 - kv * v1, k2 - kv * v2
-    nv = n0 * v0 + n1 * v1 + n2 * v2
-    b0, b1, b2 = n0 - nv * v0, n1 - nv * v1, n2 - nv * v2
-    na = math.sqrt(a0 * a0 + a1 * a1 + a2 * a2)
-    nb_ = math.sqrt(b0 * b0 + b1 * b1 + b2 * b2)
-    if na < 1e-9 or nb_ < 1e-9:  # seff_gym.sun.DEGENERATE_TOL
-        return 1.0
-    return 1.0 - (a0 * b0 + a1 * b1 + a2 * b2) / (na * nb_)
-
-
+# --------------------------------------------------------------------------- pieces
 @nb.njit(**_JIT)
 def _reference(ref, t):
     """``(S_d, S_d', S_d'')`` of a packed reference at time ``t``."""
     n = int(ref[1])
     if ref[0] == R_SINUSOIDS:
-        return eval_sinusoids(t, ref[2], ref[3 : 3 + n], ref[3 + n : 3 + 2 * n],
-                              ref[3 + 2 * n : 3 + 3 * n])  # fmt: skip
-    return _eval_steps(t, ref[3 : 4 + n], ref[4 + n : 4 + 2 * n], ref[2])
+        offset = ref[2]
+        amplitudes = ref[3 : 3 + n]
+        omegas = ref[3 + n : 3 + 2 * n]
+        phases = ref[3 + 2 * n : 3 + 3 * n]
+        return eval_sinusoids(t, offset, amplitudes, omegas, phases)
+    rise = ref[2]
+    levels = ref[3 : 4 + n]
+    times = ref[4 + n : 4 + 2 * n]
+    return _eval_steps(t, levels, times, rise)
+
+
+@nb.njit(inline="always", **_JIT)
+def _state_is_finite(state):
+    for i in range(S.size):
+        if not math.isfinite(state[i]):
+            return False
+    return True
+
+
+@nb.njit(inline="always", **_JIT)
+def _mark_non_finite(par, state, obs, out):
+    """A row whose state is not finite: nothing is evaluated on it, its observation is
+    zero, ``non_finite`` and ``tumbled`` (which terminates the episode) are set."""
+    out[OUT.S_eff] = 0.0
+    out[OUT.S_d] = 0.0
+    out[OUT.S_d_dot] = 0.0
+    out[OUT.S_d_ddot] = 0.0
+    out[OUT.e_e] = 0.0
+    out[OUT.e_s] = 0.0
+    out[OUT.sun_projection] = 0.0
+    out[OUT.mode] = 0.0
+    out[OUT.t] = state[S.t] if math.isfinite(state[S.t]) else 0.0
+    out[OUT.non_finite] = 1.0
+    out[OUT.tumbled] = 1.0
+    out[OUT.truncated] = 1.0 if state[S.step] >= par[P.max_steps] else 0.0
+    for i in range(int(par[P.obs_dim])):
+        obs[i] = 0.0
 
 
 @nb.njit(**_JIT)
-def observe_kernel(state, par, ref, fgeo, igeo, fwork, iwork, buf, obs, out):
-    """Fill ``obs`` and ``out`` (all but reward/torque/saturation) for the current state."""
-    q0, q1, q2, q3 = state[0], state[1], state[2], state[3]
-    t = state[S_T]
-    v0, v1, v2 = _body(q0, q1, q2, q3, par[P_V], par[P_V + 1], par[P_V + 2])
-    k0, k1, k2 = _body(q0, q1, q2, q3, par[P_K], par[P_K + 1], par[P_K + 2])
-    n0, n1, n2 = par[P_N], par[P_N + 1], par[P_N + 2]
+def observe(state, par, ref, fgeo, igeo, fwork, iwork, buf, obs, out):
+    """Fill ``obs`` and the state-dependent ``out`` fields for the current state."""
+    if not _state_is_finite(state):
+        _mark_non_finite(par, state, obs, out)
+        return
+    q0, q1, q2, q3 = state[S.q], state[S.q + 1], state[S.q + 2], state[S.q + 3]
+    w0, w1, w2 = state[S.w], state[S.w + 1], state[S.w + 2]
+    t = state[S.t]
+    v0, v1, v2 = rotate_to_body(q0, q1, q2, q3, par[P.velocity], par[P.velocity + 1],
+                                par[P.velocity + 2])  # fmt: skip
+    k0, k1, k2 = rotate_to_body(q0, q1, q2, q3, par[P.sun], par[P.sun + 1], par[P.sun + 2])
+    n0, n1, n2 = par[P.panel_normal], par[P.panel_normal + 1], par[P.panel_normal + 2]
     buf[0], buf[1], buf[2] = v0, v1, v2
     buf[3], buf[4], buf[5] = 0.0, 0.0, 0.0
-    _eval_one(buf[0:3], buf[3:6], 0, fgeo, igeo, par[P_TOL], fwork, iwork)
-    m = fwork.shape[0] - 8
-    s_eff = fwork[m]
-    mode = fwork[m + 7]
-    e_s = _sun_error(v0, v1, v2, k0, k1, k2, n0, n1, n2)
-    s_d, s_dd, s_ddd = _reference(ref, t)
+    _eval_one(buf[0:3], buf[3:6], 0, fgeo, igeo, par[P.area_tol], fwork, iwork)
+    result = fwork.shape[0] - 8
+    s_eff = fwork[result]
+    s_d, s_d_dot, s_d_ddot = _reference(ref, t)
     e_e = s_d - s_eff
-    w0, w1, w2 = state[4], state[5], state[6]
-    out[O_SEFF] = s_eff
-    out[O_SD] = s_d
-    out[O_SDD] = s_dd
-    out[O_SDDD] = s_ddd
-    out[O_EE] = e_e
-    out[O_ES] = e_s
-    out[O_SUNPROJ] = n0 * k0 + n1 * k1 + n2 * k2
-    out[O_MODE] = mode
-    out[O_T] = t
-    out[O_TUMBLED] = 1.0 if math.sqrt(w0 * w0 + w1 * w1 + w2 * w2) > par[P_MAXRATE] else 0.0
-    out[O_TRUNC] = 1.0 if state[S_K] >= par[P_MAXSTEPS] else 0.0
-    sg = 1.0 if q0 >= 0.0 else -1.0  # canonical sign: eta >= 0
-    feats = buf[6:18]
-    feats[0], feats[1], feats[2], feats[3] = sg * q0, sg * q1, sg * q2, sg * q3
-    feats[4], feats[5], feats[6] = w0 / W_SCALE, w1 / W_SCALE, w2 / W_SCALE
-    feats[7] = e_e / AREA_SCALE
-    feats[8] = e_s
-    feats[9] = s_d / AREA_SCALE
-    feats[10] = s_dd / AREA_RATE_SCALE
-    feats[11] = s_ddd / AREA_ACC_SCALE
-    for i in range(int(par[P_NOBS])):
-        x = min(max(feats[i], par[P_LOW + i]), par[P_HIGH + i])
-        obs[i] = x
+    e_s = sun_error_scalar(v0, v1, v2, k0, k1, k2, n0, n1, n2)
+    out[OUT.S_eff] = s_eff
+    out[OUT.S_d] = s_d
+    out[OUT.S_d_dot] = s_d_dot
+    out[OUT.S_d_ddot] = s_d_ddot
+    out[OUT.e_e] = e_e
+    out[OUT.e_s] = e_s
+    out[OUT.sun_projection] = n0 * k0 + n1 * k1 + n2 * k2
+    out[OUT.mode] = fwork[result + 7]
+    out[OUT.t] = t
+    out[OUT.non_finite] = 0.0
+    out[OUT.tumbled] = 1.0 if math.sqrt(w0 * w0 + w1 * w1 + w2 * w2) > par[P.max_rate] else 0.0
+    out[OUT.truncated] = 1.0 if state[S.step] >= par[P.max_steps] else 0.0
+    sign = 1.0 if q0 >= 0.0 else -1.0  # canonical sign: eta >= 0
+    feats = buf[6 : 6 + F.size]
+    feats[F.q], feats[F.q + 1], feats[F.q + 2], feats[F.q + 3] = (
+        sign * q0, sign * q1, sign * q2, sign * q3,
+    )  # fmt: skip
+    feats[F.w], feats[F.w + 1], feats[F.w + 2] = w0 / W_SCALE, w1 / W_SCALE, w2 / W_SCALE
+    feats[F.e_e] = e_e / AREA_SCALE
+    feats[F.e_s] = e_s
+    feats[F.S_d] = s_d / AREA_SCALE
+    feats[F.S_d_dot] = s_d_dot / AREA_RATE_SCALE
+    feats[F.S_d_ddot] = s_d_ddot / AREA_ACC_SCALE
+    for i in range(int(par[P.obs_dim])):
+        obs[i] = min(max(feats[i], par[P.obs_low + i]), par[P.obs_high + i])
 
 
-@nb.njit(**_JIT)
-def _step_one(state, action, par, ref, fgeo, igeo, fwork, iwork, buf, obs, out):
-    """Advance one control period with ``action`` (assumed finite) and observe."""
-    n_sat = 0
-    eff = 0.0
-    tl = par[P_TLIM]
+@nb.njit(inline="always", **_JIT)
+def _apply_action(par, action, out):
+    """Clip the action into [-1, 1]^3, write the torque; returns (clipped count, |a|^2)."""
+    n_clipped = 0
+    effort = 0.0
     for i in range(3):
         a = action[i]
         if a > 1.0:
             a = 1.0
-            n_sat += 1
+            n_clipped += 1
         elif a < -1.0:
             a = -1.0
-            n_sat += 1
-        out[O_TAU + i] = a * tl
-        eff += a * a
-    n_sub = int(par[P_NSUB])
-    dt = par[P_DT]
-    _integrate(state, par, out[O_TAU], out[O_TAU + 1], out[O_TAU + 2], n_sub, dt)
-    state[S_K] += 1.0
-    state[S_T] = state[S_K] * n_sub * dt
-    observe_kernel(state, par, ref, fgeo, igeo, fwork, iwork, buf, obs, out)
-    x = out[O_EE] / par[P_SIGMA]
-    task = par[P_WT] / (1.0 + x * x) + par[P_WS] * (1.0 - 0.5 * out[O_ES])
-    out[O_REWARD] = (1.0 - par[P_WE]) * task + par[P_WE] * (1.0 - eff / 3.0)
-    out[O_SAT] = n_sat
+            n_clipped += 1
+        out[OUT.torque + i] = a * par[P.torque_limit]
+        effort += a * a
+    return n_clipped, effort
+
+
+@nb.njit(inline="always", **_JIT)
+def _reward(par, out, effort):
+    """``(1 - w_e)[w_t / (1 + (e_e/sigma_e)^2) + w_s (1 - e_s/2)] + w_e (1 - |a|^2/3)``
+    and its three terms (:class:`~seff_gym.envs.config.RewardConfig`)."""
+    x = out[OUT.e_e] / par[P.sigma_e]
+    track = par[P.track_weight] / (1.0 + x * x)
+    sun = par[P.sun_weight] * (1.0 - 0.5 * out[OUT.e_s])
+    keep = 1.0 - par[P.effort_weight]
+    rest = par[P.effort_weight] * (1.0 - effort / 3.0)
+    out[OUT.reward] = keep * (track + sun) + rest
+    out[OUT.reward_track] = keep * track
+    out[OUT.reward_sun] = keep * sun
+    out[OUT.reward_effort] = rest
 
 
 @nb.njit(**_JIT)
-def step_kernel(state, action, par, ref, fgeo, igeo, fwork, iwork, buf, obs, out, hist):
-    """One step of the single environment; False (nothing changed) for a non-finite action.
+def step_one(state, action, par, ref, fgeo, igeo, fwork, iwork, buf, obs, out):
+    """Advance one satellite by one control period with a finite ``action``, observe it
+    and compute the reward (all outputs written)."""
+    n_clipped, effort = _apply_action(par, action, out)
+    i9 = par[P.inertia : P.inertia + 9]
+    v9 = par[P.inertia_inv : P.inertia_inv + 9]
+    q0, q1, q2, q3, w0, w1, w2 = rk4_hold(
+        i9, v9,
+        state[S.q], state[S.q + 1], state[S.q + 2], state[S.q + 3],
+        state[S.w], state[S.w + 1], state[S.w + 2],
+        out[OUT.torque], out[OUT.torque + 1], out[OUT.torque + 2],
+        par[P.dt], int(par[P.substeps]),
+    )  # fmt: skip
+    state[S.q], state[S.q + 1], state[S.q + 2], state[S.q + 3] = q0, q1, q2, q3
+    state[S.w], state[S.w + 1], state[S.w + 2] = w0, w1, w2
+    state[S.step] += 1.0
+    state[S.t] = state[S.step] * int(par[P.substeps]) * par[P.dt]
+    observe(state, par, ref, fgeo, igeo, fwork, iwork, buf, obs, out)
+    out[OUT.saturated] = n_clipped
+    if out[OUT.non_finite] > 0.0:
+        out[OUT.reward] = 0.0
+        out[OUT.reward_track] = 0.0
+        out[OUT.reward_sun] = 0.0
+        out[OUT.reward_effort] = 0.0
+    else:
+        _reward(par, out, effort)
 
-    ``hist`` (3, K) receives ``[t, S_eff, S_d]`` at column ``step`` while it fits.
-    """
+
+@nb.njit(**_JIT)
+def step_single(state, action, par, ref, fgeo, igeo, fwork, iwork, buf, obs, out, hist):
+    """:func:`step_one` for the single environment: False (nothing changed) for a
+    non-finite action; ``hist`` (3, K) receives ``[t, S_eff, S_d]`` at column ``step``
+    while it fits (the renderer's trace)."""
     for i in range(3):
         if not math.isfinite(action[i]):
             return False
-    _step_one(state, action, par, ref, fgeo, igeo, fwork, iwork, buf, obs, out)
-    k = int(state[S_K])
+    step_one(state, action, par, ref, fgeo, igeo, fwork, iwork, buf, obs, out)
+    k = int(state[S.step])
     if k < hist.shape[1]:
-        hist[0, k] = out[O_T]
-        hist[1, k] = out[O_SEFF]
-        hist[2, k] = out[O_SD]
+        hist[0, k] = out[OUT.t]
+        hist[1, k] = out[OUT.S_eff]
+        hist[2, k] = out[OUT.S_d]
     return True
 
 
+@nb.njit(inline="always", **_JIT)
+def observe_reset(state, par, ref, fgeo, igeo, fwork, iwork, buf, obs, out):
+    """Observe a row that starts a new episode: no reward, torque or flags."""
+    for i in range(OUT.size):
+        out[i] = 0.0
+    observe(state, par, ref, fgeo, igeo, fwork, iwork, buf, obs, out)
+    out[OUT.tumbled] = 0.0
+    out[OUT.truncated] = 0.0
+
+
 @nb.njit(**_JIT)
-def _batch_rows(
-    lo, hi, states, actions, reset_mask, step_others, par, refs, fgeo, igeo, n_fwork, n_iwork,
-    obs, out,
-):  # fmt: skip
-    """Rows ``lo:hi`` of :func:`step_batch`, with their own S_eff scratch arrays."""
+def _rows(lo, hi, states, actions, reset_mask, step_others, par, refs, fgeo, igeo,
+          n_fwork, n_iwork, obs, out):  # fmt: skip
+    """Rows ``lo:hi`` of :func:`step_rows`, with their own scratch arrays."""
     fwork = np.zeros(n_fwork)
     iwork = np.zeros(n_iwork, np.int64)
-    buf = np.zeros(18)
+    buf = np.zeros(FEATURE_BUFFER)
     for i in range(lo, hi):
         if reset_mask[i]:
-            observe_kernel(states[i], par, refs[i], fgeo, igeo, fwork, iwork, buf, obs[i],
+            observe_reset(states[i], par, refs[i], fgeo, igeo, fwork, iwork, buf, obs[i],
                            out[i])  # fmt: skip
-            out[i, O_REWARD] = 0.0
-            out[i, O_TAU] = 0.0
-            out[i, O_TAU + 1] = 0.0
-            out[i, O_TAU + 2] = 0.0
-            out[i, O_SAT] = 0.0
-            out[i, O_TUMBLED] = 0.0
-            out[i, O_TRUNC] = 0.0
         elif step_others:
-            _step_one(states[i], actions[i], par, refs[i], fgeo, igeo, fwork, iwork, buf,
-                      obs[i], out[i])  # fmt: skip
+            step_one(states[i], actions[i], par, refs[i], fgeo, igeo, fwork, iwork, buf,
+                     obs[i], out[i])  # fmt: skip
+
+
+@nb.njit(**_JIT)
+def step_rows(states, actions, reset_mask, step_others, par, refs, fgeo, igeo, n_fwork,
+              n_iwork, obs, out, n_chunks):  # fmt: skip
+    """Step ``N`` satellites on the calling thread.
+
+    Rows with ``reset_mask`` are only observed (the caller has written the new episode's
+    start into their state): reward 0, zero torque, no saturation, cleared flags. With
+    ``step_others`` False the other rows are left untouched (a partial reset). Actions
+    must be finite. ``n_chunks`` is unused (same signature as the parallel kernel).
+    """
+    _rows(0, states.shape[0], states, actions, reset_mask, step_others, par, refs, fgeo,
+          igeo, n_fwork, n_iwork, obs, out)  # fmt: skip
 
 
 @nb.njit(cache=True, fastmath=False, error_model="numpy", parallel=True)
-def step_batch(
-    states, actions, reset_mask, step_others, par, refs, fgeo, igeo, n_fwork, n_iwork, obs, out,
-    n_chunks,
-):  # fmt: skip
-    """Step ``N`` environments in parallel (``numba.prange`` over ``n_chunks`` chunks).
-
-    Rows with ``reset_mask`` are only observed: they get reward 0, zero torque, no
-    saturation and cleared flags (the caller has already set their state to the new
-    episode's start). With ``step_others`` False the other rows are left untouched (a
-    partial reset). Actions must be finite.
-    """
+def step_rows_parallel(states, actions, reset_mask, step_others, par, refs, fgeo, igeo,
+                       n_fwork, n_iwork, obs, out, n_chunks):  # fmt: skip
+    """:func:`step_rows` in parallel over ``n_chunks`` chunks (``numba.prange``)."""
     n = states.shape[0]
     for ch in nb.prange(n_chunks):
-        _batch_rows((ch * n) // n_chunks, ((ch + 1) * n) // n_chunks, states, actions,
-                    reset_mask, step_others, par, refs, fgeo, igeo, n_fwork, n_iwork, obs,
-                    out)  # fmt: skip
-
-
-@nb.njit(cache=True, fastmath=False, error_model="numpy")
-def step_batch_serial(
-    states, actions, reset_mask, step_others, par, refs, fgeo, igeo, n_fwork, n_iwork, obs, out,
-    n_chunks,
-):  # fmt: skip
-    """:func:`step_batch` on the calling thread (cheaper for a few environments)."""
-    _batch_rows(0, states.shape[0], states, actions, reset_mask, step_others, par, refs, fgeo,
-                igeo, n_fwork, n_iwork, obs, out)  # fmt: skip
+        _rows((ch * n) // n_chunks, ((ch + 1) * n) // n_chunks, states, actions, reset_mask,
+              step_others, par, refs, fgeo, igeo, n_fwork, n_iwork, obs, out)  # fmt: skip

@@ -16,26 +16,34 @@ import numpy as np
 from gymnasium import spaces
 from numpy.typing import NDArray
 
-from ..area import packed
 from ..geometry import Satellite
+from ..model import Model
 from ..references import Reference
-from . import kernel as K
-from .config import EnvConfig, achievable_area_range
-from .episode import check_reset_options, draw_reference, sample_initial_state
+from .config import EnvConfig
+from .episode import check_reset_options
+from .layout import OUTPUTS, STATE
 
 __all__ = ["SeffEnv", "make_config"]
 
 
-def make_config(config: EnvConfig | None, overrides: dict[str, Any]) -> EnvConfig:
-    """``config`` (default ``EnvConfig()``) with keyword ``overrides`` of its fields."""
+def make_config(
+    config: EnvConfig | None, overrides: dict[str, Any], owner: str = "SeffEnv"
+) -> EnvConfig:
+    """``config`` (default ``EnvConfig()``) with keyword ``overrides`` of its fields.
+
+    An unknown keyword raises ``TypeError`` (``"SeffEnv got an unexpected keyword argument
+    'frameskip'"``), as Python does and as wrappers such as TorchRL's ``GymEnv`` expect;
+    a bad value raises ``ValueError`` naming the field.
+    """
     config = EnvConfig() if config is None else config
     if not isinstance(config, EnvConfig):
         raise ValueError(f"config must be an EnvConfig or None, got {config!r}")
     if overrides:
-        unknown = set(overrides) - set(EnvConfig.field_names())
+        unknown = sorted(set(overrides) - set(EnvConfig.field_names()))
         if unknown:
-            raise ValueError(
-                f"unknown EnvConfig field(s) {sorted(unknown)}; see EnvConfig.field_names()"
+            raise TypeError(
+                f"{owner} got an unexpected keyword argument {unknown[0]!r} "
+                f"(EnvConfig fields: {', '.join(EnvConfig.field_names())})"
             )
         config = dataclasses.replace(config, **overrides)
     return config
@@ -115,29 +123,25 @@ class SeffEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         self.render_mode = render_mode
         cfg = self.config
         self.metadata = {**self.metadata, "render_fps": max(1, round(1.0 / cfg.control_period))}
-        self.satellite: Satellite = cfg.build_satellite()
-        self.area_range: tuple[float, float] = achievable_area_range(self.satellite)
-        fgeo, igeo, tol, fwork, iwork = packed(self.satellite)
-        self._fgeo, self._igeo = fgeo, igeo
-        self._fwork = np.zeros(fwork.shape[0])
-        self._iwork = np.zeros(iwork.shape[0], np.int64)
-        self._par = K.pack_parameters(cfg, self.satellite.require_inertia(), tol, *self.area_range)
-        low, high = K.observation_bounds(cfg, *self.area_range)
+        self.model = Model.from_config(cfg)
+        self.satellite: Satellite = self.model.satellite
+        self.area_range: tuple[float, float] = self.model.area_range
         self.observation_space = spaces.Box(
-            low.astype(np.float32), high.astype(np.float32), dtype=np.float32
+            self.model.obs_low.astype(np.float32),
+            self.model.obs_high.astype(np.float32),
+            dtype=np.float32,
         )
         self.action_space = spaces.Box(-1.0, 1.0, shape=(3,), dtype=np.float32)
 
-        self._state = np.zeros(K.STATE_SIZE)
+        self._state = np.zeros(self.model.state_size)
         self._obs = np.zeros(cfg.obs_dim, np.float32)
-        self._out = np.zeros(K.OUT_SIZE)
-        self._buf = np.zeros(18)
+        self._out = np.zeros(OUTPUTS.size)
+        self._scratch = self.model.scratch()
         self._hist = np.zeros((3, cfg.max_episode_steps + 1))
         self._renderer: Any = None
-        self._warned_time_limit = False
         # a valid state before the first reset: the paper's start, no randomness drawn
-        q0, w0 = sample_initial_state(None, cfg, "paper")  # type: ignore[arg-type]
-        self._begin(q0, w0, *draw_reference(None, cfg, self.area_range, "paper"))
+        self._begin(*self.model.draw_episode(None, {"initial_state": "paper",
+                                                    "reference": "paper"}))  # fmt: skip
 
     # ------------------------------------------------------------------ properties
     @property
@@ -151,7 +155,7 @@ class SeffEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     def state(self) -> tuple[NDArray[np.float64], NDArray[np.float64], float]:
         """Copies of the true state ``(q, w, t)`` (q as integrated, not sign-canonicalised)."""
         s = self._state
-        return s[K.S_Q : K.S_Q + 4].copy(), s[K.S_W : K.S_W + 3].copy(), float(s[K.S_T])
+        return s[STATE.q : STATE.q + 4].copy(), s[STATE.w : STATE.w + 3].copy(), float(s[STATE.t])
 
     # ------------------------------------------------------------------ gymnasium API
     def _begin(
@@ -164,34 +168,9 @@ class SeffEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         self._ref = packed_ref
         self._build_reference = build_ref
         self._reference: Reference | None = None
-        s = self._state
-        s[K.S_Q : K.S_Q + 4] = q0
-        s[K.S_W : K.S_W + 3] = w0
-        s[K.S_T] = 0.0
-        s[K.S_K] = 0.0
-        self._out[:] = 0.0
-        K.observe_kernel(s, self._par, self._ref, self._fgeo, self._igeo, self._fwork,
-                         self._iwork, self._buf, self._obs, self._out)  # fmt: skip
-        self._hist[:, 0] = self._out[K.O_T], self._out[K.O_SEFF], self._out[K.O_SD]
-
-    def _info(self) -> dict[str, Any]:
-        return self._info_reward_truncated()[0]
-
-    def _info_reward_truncated(self) -> tuple[dict[str, Any], float, bool]:
-        o = self._out.tolist()
-        info = {
-            "S_eff": o[K.O_SEFF],
-            "S_d": o[K.O_SD],
-            "e_e": o[K.O_EE],
-            "e_s": o[K.O_ES],
-            "sun_projection": o[K.O_SUNPROJ],
-            "torque": self._out[K.O_TAU : K.O_TAU + 3].copy(),
-            "mode": int(o[K.O_MODE]),
-            "saturated": int(o[K.O_SAT]),
-            "tumbled": o[K.O_TUMBLED] > 0.0,
-            "t": o[K.O_T],
-        }
-        return info, o[K.O_REWARD], o[K.O_TRUNC] > 0.0
+        self.model.write_start(self._state, q0, w0)
+        self.model.observe_reset(self._state, self._ref, self._scratch, self._obs, self._out)
+        self._hist[:, 0] = self._out[OUTPUTS.t], self._out[OUTPUTS.S_eff], self._out[OUTPUTS.S_d]
 
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
@@ -199,39 +178,38 @@ class SeffEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         """Start an episode; ``options`` may override ``initial_state`` and ``reference``."""
         super().reset(seed=seed)
         opts = check_reset_options(options)
-        if not self._warned_time_limit:
-            self._warned_time_limit = True
-            limit = None if self.spec is None else self.spec.max_episode_steps
-            if limit is not None and limit != self.config.max_episode_steps:
-                gym.logger.warn(
-                    f"TimeLimit max_episode_steps={limit} differs from the env's own "
-                    f"{self.config.max_episode_steps} steps (episode_seconds / control "
-                    "period); pass max_episode_steps to gym.make to match."
-                )
-        ref = draw_reference(self.np_random, self.config, self.area_range, opts.get("reference"))
-        q0, w0 = sample_initial_state(self.np_random, self.config, opts.get("initial_state"))
-        self._begin(q0, w0, *ref)
+        self._begin(*self.model.draw_episode(self.np_random, opts))
         if self.render_mode == "human":
             self.render()
-        return self._obs.copy(), self._info()
+        return self._obs.copy(), self.model.info(self._out)
 
     def step(
         self, action: NDArray[np.float32]
     ) -> tuple[NDArray[np.float32], float, bool, bool, dict[str, Any]]:
-        """Apply ``torque_limit * clip(action)`` for one control period."""
+        """Apply ``torque_limit * clip(action)`` for one control period.
+
+        A state that is no longer finite ends the episode (``terminated``) with
+        ``info['non_finite'] = True`` and a zero observation; it is never stepped again.
+        """
         a = np.asarray(action, dtype=np.float64)
         if a.shape != (3,):
             if a.size != 3:
                 raise ValueError(f"action must have shape (3,), got {a.shape}")
             a = a.reshape(3)
-        if not K.step_kernel(self._state, a, self._par, self._ref, self._fgeo, self._igeo,
-                             self._fwork, self._iwork, self._buf, self._obs, self._out,
-                             self._hist):  # fmt: skip
+        if not self.model.step_single(self._state, a, self._ref, self._scratch, self._obs,
+                                      self._out, self._hist):  # fmt: skip
             raise ValueError(f"action must be finite, got {action!r}")
-        info, reward, truncated = self._info_reward_truncated()
+        out = self._out
+        info = self.model.info(out)
         if self.render_mode == "human":
             self.render()
-        return self._obs.copy(), reward, info["tumbled"], truncated, info
+        return (
+            self._obs.copy(),
+            float(out[OUTPUTS.reward]),
+            bool(out[OUTPUTS.tumbled] > 0.0),
+            bool(out[OUTPUTS.truncated] > 0.0),
+            info,
+        )
 
     def render(self) -> NDArray[np.uint8] | None:
         """An RGB frame (``'rgb_array'``) or a window update (``'human'``)."""
@@ -244,11 +222,11 @@ class SeffEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
 
         if self._renderer is None:
             self._renderer = Renderer()
-        k = min(int(self._state[K.S_K]), self._hist.shape[1] - 1)
+        k = min(int(self._state[STATE.step]), self._hist.shape[1] - 1)
         h = self._hist[:, : k + 1]
         frame = self._renderer.render(
             self.satellite,
-            self._state[K.S_Q : K.S_Q + 4].copy(),
+            self._state[STATE.q : STATE.q + 4].copy(),
             np.asarray(self.config.velocity_inertial),
             np.asarray(self.config.sun_inertial),
             h[0].copy(),

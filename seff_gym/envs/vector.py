@@ -12,7 +12,6 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import Any
 
-import numba
 import numpy as np
 from gymnasium import spaces
 from gymnasium.utils import seeding
@@ -20,40 +19,38 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 from numpy.typing import NDArray
 
-from ..area import packed
+from ..model import Model
 from ..references import Reference
-from . import kernel as K
-from .config import EnvConfig, achievable_area_range
-from .episode import check_reset_options, draw_reference, sample_initial_state
+from .config import EnvConfig
+from .episode import check_reset_options
+from .layout import OUTPUTS
 from .seff_env import make_config
 
 __all__ = ["SeffVectorEnv"]
 
-_PARALLEL_MIN_ENVS = 32
-"""Below this many sub-environments the batch runs on the calling thread."""
-
-_FLOAT_KEYS = {
-    "S_eff": K.O_SEFF,
-    "S_d": K.O_SD,
-    "e_e": K.O_EE,
-    "e_s": K.O_ES,
-    "sun_projection": K.O_SUNPROJ,
-    "t": K.O_T,
-}
+_AUTORESET_MODES = (AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP, AutoresetMode.DISABLED)
 
 
 class SeffVectorEnv(VectorEnv):
-    """``num_envs`` S_eff environments stepped together by one ``numba.prange`` kernel.
+    """``num_envs`` S_eff environments stepped together by one compiled kernel.
 
     Observations ``(num_envs, obs_dim)`` float32, rewards ``(num_envs,)`` float64,
     terminations/truncations bool, as :class:`~seff_gym.envs.seff_env.SeffEnv`. ``info`` is
     a dict of arrays with the single env's keys (``torque`` is ``(num_envs, 3)``), each
     with the usual ``'_key'`` mask (all True: every sub-env reports every key).
 
-    Autoreset follows Gymnasium 1.x's default ``AutoresetMode.NEXT_STEP``: after a step
-    in which sub-env ``i`` terminated or truncated, the next ``step`` ignores its action,
-    starts its new episode and returns the new episode's first observation with reward 0,
-    ``terminated = truncated = False`` and the reset's info.
+    Autoreset follows the three modes of Gymnasium 1.x (``autoreset_mode``, also in
+    ``metadata``), each bit-identical to ``SyncVectorEnv`` over ``SeffEnv``:
+
+    * ``NEXT_STEP`` (default): after a step in which sub-env ``i`` ended, the next
+      ``step`` ignores its action, starts its new episode and returns the new episode's
+      first observation with reward 0, ``terminated = truncated = False`` and the reset's
+      info.
+    * ``SAME_STEP``: an ending sub-env is reset within the same ``step``; the returned
+      observation and info are the new episode's, the last observation and info of the
+      old one are in ``info['final_obs']`` (object array) and ``info['final_info']``.
+    * ``DISABLED``: nothing is reset automatically; call
+      ``reset(options={'reset_mask': mask})``. Stepping an ended sub-env raises.
 
     Parameters
     ----------
@@ -62,8 +59,10 @@ class SeffVectorEnv(VectorEnv):
     config : EnvConfig, optional
         Configuration shared by all sub-environments.
     max_episode_steps : int, optional
-        Extra truncation cap (``gym.make_vec`` passes the id's 400); the episode also ends
-        at ``config.episode_seconds``.
+        Extra truncation cap; the episode also ends at ``config.episode_seconds``.
+    autoreset_mode : AutoresetMode or str, optional
+        ``'NextStep'`` (default), ``'SameStep'`` or ``'Disabled'``; ``gym.make_vec``
+        passes it through ``vector_kwargs={'autoreset_mode': ...}``.
     render_mode : None
         Rendering is not supported by the batched env (use ``SeffEnv``).
     **overrides
@@ -78,49 +77,62 @@ class SeffVectorEnv(VectorEnv):
         config: EnvConfig | None = None,
         *,
         max_episode_steps: int | None = None,
+        autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
         render_mode: str | None = None,
         **overrides: Any,
     ) -> None:
-        if isinstance(num_envs, bool) or int(num_envs) != num_envs or num_envs < 1:
+        if (
+            isinstance(num_envs, bool)
+            or not isinstance(num_envs, (int, np.integer))
+            or num_envs < 1
+        ):
             raise ValueError(f"num_envs must be a positive integer, got {num_envs!r}")
         if render_mode is not None:
             raise ValueError("SeffVectorEnv does not render; use SeffEnv with a render_mode")
-        self.config = make_config(config, overrides)
+        try:
+            mode = AutoresetMode(autoreset_mode)
+        except ValueError:
+            raise ValueError(
+                f"autoreset_mode must be one of {[m.value for m in _AUTORESET_MODES]}, "
+                f"got {autoreset_mode!r}"
+            ) from None
+        self.autoreset_mode = mode
+        self.metadata = {**self.metadata, "autoreset_mode": mode}
+        self.config = make_config(config, overrides, owner="SeffVectorEnv")
         cfg = self.config
         self.num_envs = int(num_envs)
         self.render_mode = None
-        self.satellite = cfg.build_satellite()
-        self.area_range = achievable_area_range(self.satellite)
-        fgeo, igeo, tol, fwork, iwork = packed(self.satellite)
-        self._fgeo, self._igeo = fgeo, igeo
-        self._n_fwork, self._n_iwork = fwork.shape[0], iwork.shape[0]
-        self._par = K.pack_parameters(cfg, self.satellite.require_inertia(), tol, *self.area_range)
+        self.model = Model.from_config(cfg)
+        self.satellite = self.model.satellite
+        self.area_range = self.model.area_range
         if max_episode_steps is not None:
-            if int(max_episode_steps) != max_episode_steps or max_episode_steps < 1:
+            if (
+                isinstance(max_episode_steps, bool)
+                or int(max_episode_steps) != max_episode_steps
+                or max_episode_steps < 1
+            ):
                 raise ValueError(f"max_episode_steps must be >= 1, got {max_episode_steps!r}")
-            self._par[K.P_MAXSTEPS] = min(self._par[K.P_MAXSTEPS], int(max_episode_steps))
+            self.model.cap_episode_steps(int(max_episode_steps))
 
-        low, high = K.observation_bounds(cfg, *self.area_range)
         self.single_observation_space = spaces.Box(
-            low.astype(np.float32), high.astype(np.float32), dtype=np.float32
+            self.model.obs_low.astype(np.float32),
+            self.model.obs_high.astype(np.float32),
+            dtype=np.float32,
         )
         self.single_action_space = spaces.Box(-1.0, 1.0, shape=(3,), dtype=np.float32)
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self.action_space = batch_space(self.single_action_space, self.num_envs)
 
         n = self.num_envs
-        self._states = np.zeros((n, K.STATE_SIZE))
-        k, m = cfg.reference_components, cfg.reference_steps
-        self._refs = np.zeros((n, max(3 + 3 * k, 4 + 2 * m, 6)))
+        self._states = np.zeros((n, self.model.state_size))
+        self._refs = np.zeros((n, self.model.reference_width()))
         self._obs = np.zeros((n, cfg.obs_dim), np.float32)
-        self._out = np.zeros((n, K.OUT_SIZE))
+        self._out = np.zeros((n, OUTPUTS.size))
         self._actions = np.zeros((n, 3))
-        self._autoreset = np.zeros(n, bool)
+        self._ended = np.zeros(n, bool)
         self._rngs: list[np.random.Generator | None] = [None] * n
-        self._seeds: list[int | None] = [None] * n
         self._references: list[Reference | None] = [None] * n
         self._builders: list[Callable[[], Reference] | None] = [None] * n
-        self._episode_options: dict[str, Any] = {}
         self._mask = np.ones(n, bool)
         self._mask.flags.writeable = False
 
@@ -135,14 +147,12 @@ class SeffVectorEnv(VectorEnv):
 
     def _rng(self, i: int) -> np.random.Generator:
         if self._rngs[i] is None:
-            self._rngs[i], self._seeds[i] = seeding.np_random()
+            self._rngs[i], _ = seeding.np_random()
         return self._rngs[i]  # type: ignore[return-value]
 
     def _begin(self, i: int, opts: dict[str, Any]) -> None:
         """Draw sub-env ``i``'s next episode (as ``SeffEnv.reset`` does) into its rows."""
-        rng = self._rng(i)
-        packed_ref, build = draw_reference(rng, self.config, self.area_range, opts.get("reference"))
-        q0, w0 = sample_initial_state(rng, self.config, opts.get("initial_state"))
+        q0, w0, packed_ref, build = self.model.draw_episode(self._rng(i), opts)
         if packed_ref.size > self._refs.shape[1]:
             grown = np.zeros((self.num_envs, packed_ref.size))
             grown[:, : self._refs.shape[1]] = self._refs
@@ -150,29 +160,14 @@ class SeffVectorEnv(VectorEnv):
         self._refs[i, : packed_ref.size] = packed_ref
         self._builders[i] = build
         self._references[i] = None
-        s = self._states[i]
-        s[K.S_Q : K.S_Q + 4] = q0
-        s[K.S_W : K.S_W + 3] = w0
-        s[K.S_T] = 0.0
-        s[K.S_K] = 0.0
+        self.model.write_start(self._states[i], q0, w0)
 
     def _run(self, reset_mask: NDArray[np.bool_], step_others: bool) -> None:
-        n = self.num_envs
-        if n < _PARALLEL_MIN_ENVS:
-            kernel, n_chunks = K.step_batch_serial, 1
-        else:
-            kernel, n_chunks = K.step_batch, min(n, 4 * numba.get_num_threads())
-        kernel(self._states, self._actions, reset_mask, step_others, self._par, self._refs,
-               self._fgeo, self._igeo, self._n_fwork, self._n_iwork, self._obs, self._out,
-               n_chunks)  # fmt: skip
+        self.model.step_rows(self._states, self._actions, self._refs, self._obs, self._out,
+                             reset_mask, step_others)  # fmt: skip
 
-    def _info(self) -> dict[str, Any]:
-        o = self._out
-        info: dict[str, Any] = {key: o[:, j].copy() for key, j in _FLOAT_KEYS.items()}
-        info["torque"] = o[:, K.O_TAU : K.O_TAU + 3].copy()
-        info["mode"] = o[:, K.O_MODE].astype(np.int64)
-        info["saturated"] = o[:, K.O_SAT].astype(np.int64)
-        info["tumbled"] = o[:, K.O_TUMBLED] > 0.0
+    def _info(self, rows: NDArray[np.float64] | None = None) -> dict[str, Any]:
+        info = self.model.batch_info(self._out if rows is None else rows)
         for key in list(info):
             info["_" + key] = self._mask
         return info
@@ -195,7 +190,7 @@ class SeffVectorEnv(VectorEnv):
         n = self.num_envs
         if seed is None:
             seeds: list[int | None] = [None] * n
-        elif isinstance(seed, (int, np.integer)):
+        elif isinstance(seed, (int, np.integer)) and not isinstance(seed, bool):
             seeds = [int(seed) + i for i in range(n)]
         else:
             seeds = list(seed)
@@ -209,10 +204,10 @@ class SeffVectorEnv(VectorEnv):
                 raise ValueError(f"options['reset_mask'] must be a bool array of shape ({n},)")
         for i in np.flatnonzero(mask):
             if seeds[i] is not None:
-                self._rngs[i], self._seeds[i] = seeding.np_random(seeds[i])
+                self._rngs[i], _ = seeding.np_random(seeds[i])
             self._begin(int(i), opts)
         self._run(mask, False)
-        self._autoreset[mask] = False
+        self._ended[mask] = False
         return self._obs.copy(), self._info()
 
     def step(
@@ -220,29 +215,53 @@ class SeffVectorEnv(VectorEnv):
     ) -> tuple[
         NDArray[np.float32], NDArray[np.float64], NDArray[np.bool_], NDArray[np.bool_], dict
     ]:
-        """Step every sub-environment (NEXT_STEP autoreset, see the class docstring)."""
+        """Step every sub-environment (autoreset as ``autoreset_mode``, see the class)."""
         a = np.asarray(actions, dtype=np.float64)
         if a.shape != (self.num_envs, 3):
             raise ValueError(f"actions must have shape ({self.num_envs}, 3), got {a.shape}")
         if not np.isfinite(a).all():
             bad = np.flatnonzero(~np.isfinite(a).all(axis=1))
             raise ValueError(f"actions must be finite (rows {bad.tolist()} are not)")
+        mode = self.autoreset_mode
+        if mode == AutoresetMode.DISABLED and self._ended.any():
+            raise ValueError(
+                f"sub-envs {np.flatnonzero(self._ended).tolist()} have ended; with "
+                "autoreset_mode DISABLED reset them with reset(options={'reset_mask': mask})"
+            )
         self._actions[:] = a
-        reset = self._autoreset.copy()
+        reset = (
+            self._ended.copy() if mode == AutoresetMode.NEXT_STEP else np.zeros_like(self._ended)
+        )
         for i in np.flatnonzero(reset):
             self._begin(int(i), {})
         self._run(reset, True)
         o = self._out
-        terminated = o[:, K.O_TUMBLED] > 0.0
-        truncated = o[:, K.O_TRUNC] > 0.0
-        self._autoreset = terminated | truncated
-        return (
-            self._obs.copy(),
-            o[:, K.O_REWARD].copy(),
-            terminated,
-            truncated,
-            self._info(),
-        )
+        terminated = o[:, OUTPUTS.tumbled] > 0.0
+        truncated = o[:, OUTPUTS.truncated] > 0.0
+        rewards = o[:, OUTPUTS.reward].copy()
+        ended = terminated | truncated
+        if mode == AutoresetMode.SAME_STEP and ended.any():
+            return self._obs_after_same_step_reset(ended, rewards, terminated, truncated)
+        self._ended = ended
+        return self._obs.copy(), rewards, terminated, truncated, self._info()
+
+    def _obs_after_same_step_reset(self, ended, rewards, terminated, truncated):
+        """SAME_STEP: keep the ended rows' last observation and info, then reset them."""
+        rows = np.flatnonzero(ended)
+        final_obs = np.full(self.num_envs, None, dtype=object)
+        for i in rows:
+            final_obs[i] = self._obs[i].copy()
+        final_info = self.model.batch_info(self._out)
+        for key in list(final_info):
+            final_info["_" + key] = ended.copy()
+        for i in rows:
+            self._begin(int(i), {})
+        self._run(ended, False)
+        self._ended = np.zeros_like(ended)
+        info = self._info()
+        info["final_obs"], info["_final_obs"] = final_obs, ended.copy()
+        info["final_info"], info["_final_info"] = final_info, ended.copy()
+        return self._obs.copy(), rewards, terminated, truncated, info
 
     def close_extras(self, **kwargs: Any) -> None:
         """Nothing to release."""
