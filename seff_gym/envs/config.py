@@ -389,6 +389,8 @@ class EnvConfig:
             if isinstance(v, bool) or int(v) != v or v < 1:
                 raise ValueError(f"{name} must be a positive integer, got {v!r}")
             set_(self, name, int(v))
+        if self.control_substeps > 10_000:
+            raise ValueError(f"control_substeps must be <= 10000, got {self.control_substeps!r}")
         p = _finite("paper_reference_probability", self.paper_reference_probability)
         if not 0.0 <= p <= 1.0:
             raise ValueError(f"paper_reference_probability must be in [0, 1], got {p!r}")
@@ -432,8 +434,6 @@ class EnvConfig:
                 f"episode_seconds / (dt * control_substeps) must be <= {MAX_EPISODE_STEPS} "
                 f"steps, got {self.max_episode_steps} (episode_seconds={self.episode_seconds!r})"
             )
-        if self.control_substeps > 10_000:
-            raise ValueError(f"control_substeps must be <= 10000, got {self.control_substeps!r}")
         rew = self.reward
         if isinstance(rew, dict):
             try:
