@@ -20,33 +20,30 @@ from __future__ import annotations
 
 import math
 
-import numba as nb
 import numpy as np
 from numpy.typing import NDArray
 
 from seff_gym.geometry import Satellite
 
-__all__ = ["BasinMap", "basin_map", "cell_index"]
+__all__ = ["BasinMap", "basin_map", "cell_indices"]
 
 _OTHER = ((1, 2), (0, 2), (0, 1))
 
 
-@nb.njit(inline="always", cache=True)
-def cell_index(v0: float, v1: float, v2: float, n: int) -> int:
-    """Cube-map cell of the direction ``(v0, v1, v2)`` (not necessarily unit)."""
-    a0, a1, a2 = abs(v0), abs(v1), abs(v2)
-    if a0 >= a1 and a0 >= a2:
-        axis, m, x, y = 0, v0, v1, v2
-    elif a1 >= a2:
-        axis, m, x, y = 1, v1, v0, v2
-    else:
-        axis, m, x, y = 2, v2, v0, v1
-    face = 2 * axis + (0 if m >= 0.0 else 1)
-    am = abs(m)
-    i = int((x / am + 1.0) * 0.5 * n)
-    j = int((y / am + 1.0) * 0.5 * n)
-    i = min(max(i, 0), n - 1)
-    j = min(max(j, 0), n - 1)
+def cell_indices(v: NDArray[np.float64], n: int) -> NDArray[np.int64]:
+    """Cube-map cells of directions ``v`` (N, 3) (not necessarily unit)."""
+    v = np.atleast_2d(np.asarray(v, dtype=np.float64))
+    a = np.abs(v)
+    axis = np.where((a[:, 0] >= a[:, 1]) & (a[:, 0] >= a[:, 2]), 0,
+                    np.where(a[:, 1] >= a[:, 2], 1, 2))  # fmt: skip
+    rows = np.arange(v.shape[0])
+    major = v[rows, axis]
+    o1 = np.array([1, 0, 0])[axis]
+    o2 = np.array([2, 2, 1])[axis]
+    face = 2 * axis + (major < 0.0)
+    am = np.abs(major)
+    i = np.clip(((v[rows, o1] / am + 1.0) * 0.5 * n).astype(np.int64), 0, n - 1)
+    j = np.clip(((v[rows, o2] / am + 1.0) * 0.5 * n).astype(np.int64), 0, n - 1)
     return (face * n + i) * n + j
 
 
@@ -98,7 +95,7 @@ class BasinMap:
 
     def lookup(self, v: NDArray[np.float64]) -> tuple[float, float]:
         """``(floor, ceiling)`` [m^2] of direction ``v`` (3,)."""
-        c = cell_index(float(v[0]), float(v[1]), float(v[2]), self.n)
+        c = int(cell_indices(v, self.n)[0])
         return float(self.floor[c]), float(self.ceiling[c])
 
 

@@ -13,9 +13,9 @@ At every control period the controller
    ``eps`` time-correlated by a first-order autoregression per axis,
    ``eps_h = phi eps_{h-1} + sqrt(1 - phi^2) sigma n_h`` (stationary standard deviation
    ``sigma``, correlation time ``-dt / ln phi``);
-4. rolls every sequence through the NOMINAL model, the environment's own compiled step
-   (:func:`seff_gym.envs.kernel._step_one` with the parameters packed from the env's
-   :class:`~seff_gym.envs.config.EnvConfig`: its satellite, inertia, directions and torque
+4. rolls every sequence through the NOMINAL model, :func:`seff_gym.rollout.rollout` of the
+   :class:`~seff_gym.model.Model` built from the env's
+   :class:`~seff_gym.envs.config.EnvConfig` (its satellite, inertia, directions and torque
    scale; on a randomised plant it does not see the drawn parameters), and scores it with
    the environment's error terms (``e_e = S_d - S_eff`` after each step, and ``e_s``)
    plus a torque-rate term:
@@ -48,15 +48,16 @@ import zlib
 from dataclasses import dataclass, fields
 from typing import Any
 
-import numba as nb
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from seff_gym.area import packed
-from seff_gym.envs import kernel as K
-from seff_gym.envs.config import EnvConfig, achievable_area_range, decode_observation
+from seff_gym.envs.config import EnvConfig, decode_observation
+from seff_gym.envs.kernel import R_SINUSOIDS
+from seff_gym.envs.layout import PARAMS, STATE
+from seff_gym.model import Model
+from seff_gym.rollout import rollout
 
-from .basins import basin_map, cell_index
+from .basins import basin_map, cell_indices
 
 __all__ = ["MPPIConfig", "MPPI", "mppi_weights", "predict_reference"]
 
@@ -182,39 +183,20 @@ def predict_reference(
     return np.clip(pred, s_min, s_max)
 
 
-@nb.njit(cache=True, fastmath=False, error_model="numpy")
-def _rollout_costs(x0, seqs, s_ref, u_prev, par, ref, fgeo, igeo, n_fwork, n_iwork,
-                   inv_area2, sun_weight, rate_weight, tumble_cost, basin_weight, basin_cost,
-                   n_cells, costs):  # fmt: skip
-    """Cost of each sequence ``seqs[k]`` (H, 3) from state ``x0`` on the compiled step;
-    ``basin_cost[c]`` is the terminal cost of cube-map cell ``c``."""
-    fwork = np.zeros(n_fwork)
-    iwork = np.zeros(n_iwork, np.int64)
-    buf = np.zeros(18)
-    obs = np.zeros(12)
-    out = np.zeros(K.OUT_SIZE)
-    state = np.zeros(x0.shape[0])
-    n_k, n_h = seqs.shape[0], seqs.shape[1]
-    for k in range(n_k):
-        state[:] = x0
-        c = 0.0
-        p0, p1, p2 = u_prev[0], u_prev[1], u_prev[2]
-        for h in range(n_h):
-            a = seqs[k, h]
-            K._step_one(state, a, par, ref, fgeo, igeo, fwork, iwork, buf, obs, out)
-            e = s_ref[h] - out[K.O_SEFF]
-            d0, d1, d2 = a[0] - p0, a[1] - p1, a[2] - p2
-            c += e * e * inv_area2 + sun_weight * out[K.O_ES]
-            c += rate_weight * (d0 * d0 + d1 * d1 + d2 * d2)
-            p0, p1, p2 = a[0], a[1], a[2]
-            if out[K.O_TUMBLED] > 0.0:
-                c += tumble_cost
-                break
-        if basin_weight > 0.0:
-            v0, v1, v2 = K._body(state[0], state[1], state[2], state[3], par[K.P_V],
-                                 par[K.P_V + 1], par[K.P_V + 2])  # fmt: skip
-            c += basin_weight * basin_cost[cell_index(v0, v1, v2, n_cells)]
-        costs[k] = c
+def _body_directions(q: NDArray[np.float64], v_i: NDArray[np.float64]) -> NDArray[np.float64]:
+    """``R(q)^T v^i`` for quaternions ``q`` (N, 4) [eta, eps] (the kernel's body direction)."""
+    e, x, y, z = q[:, 0], q[:, 1], q[:, 2], q[:, 3]
+    r = np.empty((q.shape[0], 3, 3))
+    r[:, 0, 0] = 1.0 - 2.0 * (y * y + z * z)
+    r[:, 0, 1] = 2.0 * (x * y - e * z)
+    r[:, 0, 2] = 2.0 * (x * z + e * y)
+    r[:, 1, 0] = 2.0 * (x * y + e * z)
+    r[:, 1, 1] = 1.0 - 2.0 * (x * x + z * z)
+    r[:, 1, 2] = 2.0 * (y * z - e * x)
+    r[:, 2, 0] = 2.0 * (x * z - e * y)
+    r[:, 2, 1] = 2.0 * (y * z + e * x)
+    r[:, 2, 2] = 1.0 - 2.0 * (x * x + y * y)
+    return np.einsum("nji,j->ni", r, v_i)
 
 
 class MPPI:
@@ -241,19 +223,17 @@ class MPPI:
             raise ValueError("MPPI needs the reference features (include_reference=True)")
         self.env_config = config
         self.config = mppi
-        sat = config.build_satellite()
-        self.area_range = achievable_area_range(sat)
-        fgeo, igeo, tol, fwork, iwork = packed(sat)
-        self._fgeo, self._igeo = fgeo, igeo
-        self._n_fwork, self._n_iwork = fwork.shape[0], iwork.shape[0]
-        n_sub = config.control_substeps if mppi.model_substeps is None else mppi.model_substeps
+        self.model = Model.from_config(config)  # the nominal plant
+        self.area_range = self.model.area_range
         period = config.control_period
-        self._par = K.pack_parameters(config, sat.require_inertia(), tol, *self.area_range)
-        self._par[K.P_NSUB] = n_sub
-        self._par[K.P_DT] = period / n_sub if mppi.model_substeps is not None else config.dt
-        self._par[K.P_MAXSTEPS] = np.inf  # the nominal rollout never truncates
-        self._ref = np.array([K.R_SINUSOIDS, 0.0, 0.0])  # unused: S_d is predicted here
+        if mppi.model_substeps is not None:
+            self.model.params[PARAMS.substeps] = mppi.model_substeps
+            self.model.params[PARAMS.dt] = period / mppi.model_substeps
+        self.model.params[PARAMS.max_steps] = np.inf  # the nominal rollout never truncates
+        self._ref = np.array([R_SINUSOIDS, 0.0, 0.0])  # unused: S_d is predicted here
+        self._v_inertial = np.asarray(config.velocity_inertial, dtype=np.float64)
         self.period = period
+        sat = self.model.satellite
         s_min, s_max = self.area_range
         bm = basin_map(sat, mppi.basin_cells)
         self._basin_cost = (
@@ -318,15 +298,18 @@ class MPPI:
     ) -> NDArray[np.float64]:  # fmt: skip
         """Cost of every sequence (K, H, 3) from state ``(q, w)`` against ``s_ref`` (H,)."""
         c = self.config
-        x0 = np.zeros(K.STATE_SIZE)
-        x0[K.S_Q : K.S_Q + 4] = q
-        x0[K.S_W : K.S_W + 3] = w
-        out = np.empty(seqs.shape[0])
-        _rollout_costs(x0, np.ascontiguousarray(seqs, np.float64), s_ref, u_prev, self._par,
-                       self._ref, self._fgeo, self._igeo, self._n_fwork, self._n_iwork,
-                       1.0 / c.area_scale**2, c.sun_weight, c.rate_weight, c.tumble_cost,
-                       c.basin_weight, self._basin_cost, c.basin_cells, out)  # fmt: skip
-        return out
+        n = seqs.shape[0]
+        x0 = self.model.initial_states(np.repeat(q[None], n, axis=0), np.repeat(w[None], n, axis=0))
+        r = rollout(self.model, x0, self._ref, seqs)
+        e = (s_ref[None, :] - r.S_eff) / c.area_scale
+        du = np.diff(np.concatenate([np.broadcast_to(u_prev, (n, 1, 3)), seqs], axis=1), axis=1)
+        live = ~np.concatenate([np.zeros((n, 1), bool), r.done[:, :-1]], axis=1)
+        per_step = e * e + c.sun_weight * r.e_s + c.rate_weight * np.sum(du * du, axis=2)
+        cost = np.sum(per_step * live, axis=1) + c.tumble_cost * r.done[:, -1]
+        if c.basin_weight > 0.0:
+            v_end = _body_directions(r.states[:, -1, STATE.q : STATE.q + 4], self._v_inertial)
+            cost = cost + c.basin_weight * self._basin_cost[cell_indices(v_end, c.basin_cells)]
+        return cost
 
     def plan_step(
         self, rng: np.random.Generator, plan: NDArray[np.float64], q: NDArray[np.float64],

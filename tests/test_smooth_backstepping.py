@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from baselines import BacksteppingTracking
-from baselines.basins import basin_map, cell_index
+from baselines.basins import basin_map, cell_indices
 from baselines.simulate import simulate_closed_loop
 from baselines.smooth_backstepping import (
     BacksteppingSmooth,
@@ -126,8 +126,8 @@ def test_basin_map_of_the_paper_cubesat() -> None:
     assert bm.lookup(np.array([0.05, 1.0, 0.02]))[0] > s_min + 40e-4  # the side-face basin
     assert np.all(bm.ceiling >= bm.areas) and np.all(bm.floor <= bm.areas)
     n = 25
-    assert cell_index(0.0, 0.0, -1.0, n) // (n * n) == 5
-    assert cell_index(1.0, 0.0, 0.0, n) == (0 * n + n // 2) * n + n // 2
+    assert cell_indices(np.array([0.0, 0.0, -1.0]), n)[0] // (n * n) == 5
+    assert cell_indices(np.array([1.0, 0.0, 0.0]), n)[0] == (0 * n + n // 2) * n + n // 2
 
 
 def test_predict_and_config() -> None:
