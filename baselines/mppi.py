@@ -54,7 +54,7 @@ from numpy.typing import ArrayLike, NDArray
 from seff_gym.envs.config import EnvConfig, decode_observation
 from seff_gym.envs.kernel import R_SINUSOIDS
 from seff_gym.envs.layout import PARAMS, STATE
-from seff_gym.model import Model
+from seff_gym.model import PARALLEL_MIN_ROWS, Model
 from seff_gym.rollout import rollout
 
 from .basins import basin_map, cell_indices
@@ -292,6 +292,18 @@ class MPPI:
         eps[0] = 0.0
         return np.clip(plan[None] + eps, -1.0, 1.0)
 
+    def _rollout(self, x0: NDArray[np.float64], seqs: NDArray[np.float64]) -> Any:
+        """:func:`seff_gym.rollout.rollout` on the calling thread: in blocks below
+        :data:`seff_gym.model.PARALLEL_MIN_ROWS` rows (a controller runs on one core; the
+        thread pool slowed it 2-3x on a loaded machine), concatenated."""
+        step = PARALLEL_MIN_ROWS - 1
+        parts = [rollout(self.model, x0[i : i + step], self._ref, seqs[i : i + step])
+                 for i in range(0, seqs.shape[0], step)]  # fmt: skip
+        if len(parts) == 1:
+            return parts[0]
+        return type(parts[0])(**{f: np.concatenate([getattr(p, f) for p in parts])
+                                 for f in parts[0].__dataclass_fields__})  # fmt: skip
+
     def costs(
         self, q: NDArray[np.float64], w: NDArray[np.float64], s_ref: NDArray[np.float64],
         u_prev: NDArray[np.float64], seqs: NDArray[np.float64],
@@ -300,7 +312,7 @@ class MPPI:
         c = self.config
         n = seqs.shape[0]
         x0 = self.model.initial_states(np.repeat(q[None], n, axis=0), np.repeat(w[None], n, axis=0))
-        r = rollout(self.model, x0, self._ref, seqs)
+        r = self._rollout(x0, seqs)
         e = (s_ref[None, :] - r.S_eff) / c.area_scale
         du = np.diff(np.concatenate([np.broadcast_to(u_prev, (n, 1, 3)), seqs], axis=1), axis=1)
         live = ~np.concatenate([np.zeros((n, 1), bool), r.done[:, :-1]], axis=1)
