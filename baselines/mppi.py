@@ -122,14 +122,14 @@ class MPPIConfig:
         Seed of the sampling noise.
     """
 
-    samples: int = 128
-    horizon: int = 15
-    noise_std: float = 0.2
+    samples: int = 96
+    horizon: int = 20
+    noise_std: float = 0.12
     noise_correlation: float = 0.8
     temperature: float = 0.1
     area_scale: float = 25e-4
     sun_weight: float = 0.0
-    rate_weight: float = 0.3
+    rate_weight: float = 1.0
     tumble_cost: float = 1e6
     basin_weight: float = 0.2
     basin_cells: int = 25

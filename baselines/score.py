@@ -183,8 +183,10 @@ def score(
     episodes: int = 8,
     seed: int = 2024,
     out: Path | None = None,
+    spread_seeds: tuple[int, ...] = (1, 2, 3, 4),
 ) -> dict[str, Any]:
-    """Run the policies; returns (and writes to ``out``) the figures."""
+    """Run the policies; returns (and writes to ``out``) the figures. ``spread_seeds``:
+    MPPI noise seeds re-run on the paper case (its figure's sensitivity to the draw)."""
     import gymnasium as gym
 
     import seff_gym  # noqa: F401  (registers the ids)
@@ -225,6 +227,18 @@ def score(
                 flush=True,
             )
         result["envs"][env_id] = per_env
+        if "mppi" in names and spread_seeds:
+            from .mppi import MPPI
+
+            spread = []
+            for k in spread_seeds:
+                tr = run_episode(MPPI.from_env(env, seed=k), env, *specs[0], bounds)
+                spread.append(_figures(tr, limit))
+            result.setdefault("mppi_paper_case_seed_spread", {})[env_id] = {
+                "seeds": list(spread_seeds),
+                "rms_e_e_cm2": [f["rms_e_e_cm2"] for f in spread],
+                "torque_tv_per_s": [f["torque_tv_per_s"] for f in spread],
+            }
     if out is not None:
         out = Path(out)
         atomic_write_text(out / "scores.json", json.dumps(_clean(result), indent=1))
@@ -270,6 +284,10 @@ def markdown(result: dict[str, Any]) -> str:
             cells = ["" if v is None else fmt.format(v) for v in vals]
             lines.append(f"| {label} | " + " | ".join(cells) + " |")
         lines.append("")
+        sp = result.get("mppi_paper_case_seed_spread", {}).get(env_id)
+        if sp:
+            vals = ", ".join(f"{v:.1f}" for v in sp["rms_e_e_cm2"])
+            lines += [f"MPPI paper-case RMS e_e with noise seeds {sp['seeds']}: {vals} cm^2.", ""]
     return "\n".join(lines)
 
 
