@@ -131,7 +131,7 @@ class MPPIConfig:
     sun_weight: float = 0.0
     rate_weight: float = 1.0
     tumble_cost: float = 1e6
-    basin_weight: float = 0.2
+    basin_weight: float = 3.0
     basin_cells: int = 25
     model_substeps: int | None = 2
     reference_order: int = 3
