@@ -38,9 +38,8 @@ All variants of both cases take about 10-20 s on one core.
 from __future__ import annotations
 
 import argparse
+import io
 import json
-import os
-import tempfile
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -54,15 +53,25 @@ from matplotlib.figure import Figure
 from seff_gym.attitude import direction_from_euler_yz, euler_yz_from_direction
 from seff_gym.envs.config import DEFAULT_MAX_RATE, DEFAULT_TORQUE_LIMIT
 from seff_gym.geometry import Satellite, paper_cubesat
+from seff_gym.io import atomic_write_bytes, atomic_write_text
 from seff_gym.metrics import trajectory_metrics
-from seff_gym.paper import PAPER_CASES, SUN_INERTIAL, VELOCITY_INERTIAL
+from seff_gym.paper import PAPER_CASES, PAPER_W0, SUN_INERTIAL, VELOCITY_INERTIAL
 from seff_gym.paper import PAPER_Q0 as _PAPER_Q0
 from seff_gym.references import paper_reference
 
 from .backstepping import BacksteppingSunTracking, BacksteppingTracking
 from .simulate import ClosedLoopTrajectory, simulate_closed_loop
 
-__all__ = ["PAPER_Q0", "Variant", "variants", "run_metrics", "run", "main"]
+__all__ = [
+    "PAPER_Q0",
+    "CASE2_PANEL_NORMAL",
+    "Variant",
+    "variants",
+    "simulate_variant",
+    "run_metrics",
+    "run",
+    "main",
+]
 
 PAPER_Q0 = np.array(_PAPER_Q0)
 V_INERTIAL = VELOCITY_INERTIAL
@@ -70,6 +79,24 @@ K_INERTIAL = SUN_INERTIAL
 CM2 = 1e4
 #: Headline run of each case.
 HEADLINE = "exact-unlimited"
+
+
+CASE2_PANEL_NORMAL: tuple[float, float, float] = (-1.0, 0.0, 0.0)
+"""Panel normal of case 2's headline runs. The paper does not state ``n^b``; with its
+geometry it is +x_b or -x_b. Only with -x_b does the paper's Sun law show what the text
+says ("closely tracks"): the area error decays (23, 14, 12, 10 cm^2 RMS per 10 s)
+instead of settling at 39 cm^2 as with +x_b (kept as the ``-n+x`` variants). Why: the
+Sun-error torque ``-k_s e_s H^T`` is parallel to ``v^b`` and so area-neutral, but the
+body answers with ``I^-1 H^T``, which is not parallel to ``v^b`` for the CubeSat's
+anisotropic inertia; during the initial ~90 deg slew about the flow, ``z1`` gains a
+component across the flow and ``-G z1`` moves S_eff. With +x_b the slew turns one way
+and adds +15 cm^2 to the initial 24 cm^2 error, with -x_b it turns the other way and
+removes 7 cm^2. With ``k_e = 1e-6`` the law has practically no area-error feedback, so
+whatever the slew leaves stays (+x_b); with -x_b the small later Sun corrections keep
+spilling in the favourable direction. Neither is an asymptotic property of the law."""
+
+OTHER_PANEL_NORMAL: tuple[float, float, float] = (1.0, 0.0, 0.0)
+"""The other reading of the panel normal (+x_b), run as case 2's ``-n+x`` variants."""
 
 
 @dataclass(frozen=True)
@@ -80,17 +107,23 @@ class Variant:
     derivatives: str
     torque_limit: float | None
     sun_jacobian: str = "paper"
+    panel_normal: tuple[float, float, float] = OTHER_PANEL_NORMAL
 
 
 def variants(case: int, routes: tuple[str, ...] = ("exact", "finite_difference")) -> list[Variant]:
-    """Runs of ``case``: every route, unlimited and limited (+ exact-J Sun law in case 2)."""
+    """Runs of ``case``: every route, unlimited and limited (+ in case 2 the exact-J Sun
+    law and the +x_b panel normal, ``-n+x``)."""
+    normal = CASE2_PANEL_NORMAL if case == 2 else OTHER_PANEL_NORMAL
+    limits = (("unlimited", None), ("limited", DEFAULT_TORQUE_LIMIT))
     out = []
     for route in routes:
-        for tag, lim in (("unlimited", None), ("limited", DEFAULT_TORQUE_LIMIT)):
-            out.append(Variant(f"{route}-{tag}", route, lim))
+        for tag, lim in limits:
+            out.append(Variant(f"{route}-{tag}", route, lim, panel_normal=normal))
     if case == 2 and "exact" in routes:
-        for tag, lim in (("unlimited", None), ("limited", DEFAULT_TORQUE_LIMIT)):
-            out.append(Variant(f"sunJ-exact-{tag}", "exact", lim, "exact"))
+        for tag, lim in limits:
+            out.append(Variant(f"sunJ-exact-{tag}", "exact", lim, "exact", normal))
+        for tag, lim in limits:
+            out.append(Variant(f"exact-{tag}-n+x", "exact", lim, panel_normal=OTHER_PANEL_NORMAL))
     return out
 
 
@@ -102,6 +135,18 @@ def _controller(case: int, v: Variant, sat: Satellite) -> Any:
     return BacksteppingSunTracking(
         satellite=sat, velocity_inertial=V_INERTIAL, sun_inertial=K_INERTIAL,
         derivatives=v.derivatives, sun_jacobian=v.sun_jacobian,
+    )  # fmt: skip
+
+
+def simulate_variant(
+    case: int, v: Variant, t_final: float = 40.0, h: float = 0.01
+) -> ClosedLoopTrajectory:
+    """One closed-loop run of the paper's ``case`` from its initial state."""
+    sat = paper_cubesat(panel_normal=v.panel_normal)
+    ctl = _controller(case, v, sat)
+    return simulate_closed_loop(
+        ctl.law, sat, paper_reference(case), PAPER_Q0, PAPER_W0, t_final=t_final, h=h,
+        torque_limit=v.torque_limit, v_inertial=V_INERTIAL, k_inertial=K_INERTIAL,
     )  # fmt: skip
 
 
@@ -151,24 +196,19 @@ def run(
     log: Callable[[str], None] | None = None,
 ) -> tuple[dict[str, Any], dict[int, dict[str, ClosedLoopTrajectory]]]:
     """Simulate all variants; return ``(metrics, {case: {variant: trajectory}})``."""
-    sat = paper_cubesat()
     metrics: dict[str, Any] = {}
     trajs: dict[int, dict[str, ClosedLoopTrajectory]] = {}
     for case in cases:
-        ref = paper_reference(case)
         trajs[case] = {}
         entry: dict[str, Any] = {}
         for v in variants(case, routes):
             t0 = time.perf_counter()
-            ctl = _controller(case, v, sat)
-            tr = simulate_closed_loop(
-                ctl.law, sat, ref, PAPER_Q0, (0.0, 0.0, 0.0), t_final=t_final, h=h,
-                torque_limit=v.torque_limit, v_inertial=V_INERTIAL, k_inertial=K_INERTIAL,
-            )  # fmt: skip
+            tr = simulate_variant(case, v, t_final, h)
             m = run_metrics(tr, case)
             m.update(
                 derivatives=v.derivatives, torque_limit_Nm=v.torque_limit,
                 sun_jacobian=v.sun_jacobian if case == 2 else None,
+                panel_normal_body=list(v.panel_normal),
                 wall_s=round(time.perf_counter() - t0, 3),
             )  # fmt: skip
             entry[v.name] = m
@@ -191,8 +231,9 @@ def run(
     metrics["setup"] = {
         "q0": PAPER_Q0.tolist(), "w0": [0.0, 0.0, 0.0], "h_s": h, "t_final_s": t_final,
         "v_inertial": list(V_INERTIAL), "k_inertial": list(K_INERTIAL),
-        "panel_normal_body": sat.panel_normal.tolist(),
-        "inertia_kgm2": np.diag(sat.require_inertia()).tolist(),
+        "panel_normal_body": {"case1": list(OTHER_PANEL_NORMAL),
+                              "case2": list(CASE2_PANEL_NORMAL)},
+        "inertia_kgm2": np.diag(paper_cubesat().require_inertia()).tolist(),
         "gains": {
             f"case{c.case}": {"k_e": c.k_e, "K_z": c.k_z, **({"k_s": c.k_s} if c.k_s else {})}
             for c in PAPER_CASES.values()
@@ -204,21 +245,11 @@ def run(
 
 
 # --------------------------------------------------------------------------- output
-def _atomic_write(path: Path, write: Callable[[Any], None], binary: bool) -> None:
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb" if binary else "w") as fh:
-            write(fh)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-
-
 def _save_figure(fig: Figure, path: Path, dpi: int = 110) -> None:
+    buf = io.BytesIO()
     FigureCanvasAgg(fig)
-    _atomic_write(path, lambda fh: fig.savefig(fh, format="png", dpi=dpi), binary=True)
+    fig.savefig(buf, format="png", dpi=dpi)
+    atomic_write_bytes(path, buf.getvalue())
 
 
 def _jsonable(x: Any) -> Any:
@@ -281,6 +312,10 @@ def figure_case(case: int, runs: dict[str, ClosedLoopTrajectory]) -> Figure:
         if sj is not None:
             ax.plot(sj.t, sj.s_eff * CM2, "C2", lw=0.9, alpha=0.8,
                     label=r"$S_\mathrm{eff}$ (exact J)")  # fmt: skip
+        other = runs.get(f"exact-{tag}-n+x")
+        if other is not None:
+            ax.plot(other.t, other.s_eff * CM2, "C4", lw=0.7, alpha=0.9,
+                    label=r"$S_\mathrm{eff}$, $n^b=+x_b$")  # fmt: skip
         ax.axhline(200, color="0.6", lw=0.6, ls=":")
         ax.set_ylabel(r"area [cm$^2$]")
         ax.set_title(f"Case {case}, {title}")
@@ -338,14 +373,29 @@ def _parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     """Command-line entry point (``seff-gym reproduce``); returns the exit status."""
-    args = _parser().parse_args(argv)
+    parser = _parser()
+    args = parser.parse_args(argv)
+    for name in ("dt", "t_final"):
+        value = getattr(args, name)
+        if not (np.isfinite(value) and value > 0):
+            parser.error(f"--{name.replace('_', '-')} must be a positive number, got {value!r}")
+    if args.t_final / args.dt > 1e7:
+        parser.error(
+            f"--t-final / --dt must be at most 1e7 steps, got {args.t_final / args.dt:.3g}"
+        )
     if args.threads >= 1:
         import numba
 
         numba.set_num_threads(min(args.threads, numba.config.NUMBA_NUM_THREADS))
     cases = tuple(sorted(set(args.cases or [1, 2])))
     out: Path = args.out
-    out.mkdir(parents=True, exist_ok=True)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        probe = out / ".seff-gym-write-test"
+        probe.write_bytes(b"")
+        probe.unlink()
+    except OSError as exc:
+        parser.error(f"cannot write to --out {out}: {exc.strerror or exc}")
     log = None if args.quiet else print
     t0 = time.perf_counter()
     metrics, trajs = run(cases, tuple(args.routes), args.t_final, args.dt, log)
@@ -358,7 +408,7 @@ def main(argv: list[str] | None = None) -> int:
                 _save_figure(figure_case(case, trajs[case]), out / name)
     metrics["setup"]["total_wall_s"] = round(time.perf_counter() - t0, 2)
     text = json.dumps(_jsonable(metrics), indent=2)
-    _atomic_write(out / "metrics.json", lambda fh: fh.write(text + "\n"), binary=False)
+    atomic_write_text(out / "metrics.json", text + "\n")
     if log is not None:
         log(f"wrote {out}/ in {metrics['setup']['total_wall_s']:.1f} s")
     return 0
