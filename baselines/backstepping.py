@@ -2,7 +2,7 @@
 
 :class:`BacksteppingTracking` is the tracking law (paper Proposition, Section 4.2) and
 :class:`BacksteppingSunTracking` the tracking + Sun-pointing law (paper Theorem,
-Section 4.3), both with SPEC.md's corrections; the laws, their Lyapunov functions and the
+Section 4.3), both with docs/physics.md's corrections; the laws, their Lyapunov functions and the
 derivation of every sign are in :mod:`baselines.laws`.
 
 **Model-based.** These controllers are not learned: they know the satellite model
@@ -188,7 +188,7 @@ class _Backstepping:
 
 @dataclass
 class BacksteppingTracking(_Backstepping):
-    """Tracking law of the paper's Proposition (Sec. 4.2), SPEC.md's corrections.
+    """Tracking law of the paper's Proposition (Sec. 4.2), docs/physics.md's corrections.
 
     ``tau = I xi' - S(I w) w - K_z z1 + G^T e_e`` with ``xi = G^+ (S_d' + k_e e_e)``;
     Lyapunov function ``V2 = 1/2 e_e^2 + 1/2 z1^T I z1`` (:func:`baselines.laws.tracking_terms`).
@@ -235,7 +235,7 @@ class BacksteppingTracking(_Backstepping):
 
 @dataclass
 class BacksteppingSunTracking(_Backstepping):
-    """Tracking + Sun-pointing law of the paper's Theorem (Sec. 4.3), SPEC.md's corrections.
+    """Tracking + Sun-pointing law of the paper's Theorem (Sec. 4.3), docs/physics.md's corrections.
 
     ``sun_jacobian="paper"`` (default, the reproduction):
     ``xi = -k_s e_s H^T + G^+ (S_d' + k_e e_e)``,

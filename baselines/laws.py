@@ -1,6 +1,6 @@
-"""The paper's backstepping laws as pure functions of the state (paper Section 4, SPEC.md).
+"""The paper's backstepping laws as pure functions of the state (paper Section 4, docs/physics.md).
 
-Everything here is SI (m^2, m^2/rad, N m, rad/s; SPEC.md "SI units") and model-based: the
+Everything here is SI (m^2, m^2/rad, N m, rad/s; docs/physics.md "Conventions") and model-based: the
 functions read the true attitude ``q``, body rate ``w``, the reference ``S_d, S_d', S_d''``
 and the satellite model. Notation (paper Sections 2-4; ``S(a) b = a x b``):
 
@@ -23,7 +23,7 @@ CubeSat is 100-300 cm^2/rad) and its exact rate
 paper's references) and ``G G^+ = rho = |G|^2 / g`` instead of 1: ``e_e' = -k_e e_e``
 holds up to a relative error ``1 - rho`` (below 2e-3 once ``|G| > 20 cm^2/rad``).
 
-Tracking law (paper Proposition, Section 4.2; SPEC.md corrections)
+Tracking law (paper Proposition, Section 4.2; docs/physics.md corrections)
 ------------------------------------------------------------------
 ``V1 = 1/2 e_e^2``; with ``w = xi + z1``:
 ``V1' = e_e (S_d' - G xi) - e_e G z1``. Choose ``xi = G^+ a``; then
@@ -40,7 +40,7 @@ so ``V2' = -k_e e_e^2 - e_e G z1 + z1^T ((I w) x w + tau - I xi')``. With
 ``xi' = G^+ a' + (G^+)' a`` (paper's xi'). With the damping the exact identity is
 ``V2' = -rho k_e e_e^2 + (1 - rho) e_e S_d' - z1^T K_z z1``.
 
-Tracking + Sun law (paper Theorem, Section 4.3; SPEC.md corrections)
+Tracking + Sun law (paper Theorem, Section 4.3; docs/physics.md corrections)
 --------------------------------------------------------------------
 ``e_s = 1 - k_perp . n_perp`` (:mod:`seff_gym.sun`). The paper takes ``e_s' = H w`` with
 ``H = (k_perp x n_perp)^T`` parallel to ``v^b``, hence ``G H^T = 0`` and ``H G^+ = 0``
@@ -126,9 +126,7 @@ __all__ = [
     "area_terms",
     "damped_pinv",
     "tracking_terms",
-    "tracking_torque",
     "sun_tracking_terms",
-    "sun_tracking_torque",
     "unit_directions",
 ]
 
@@ -445,7 +443,7 @@ def tracking_terms(
     pinv_eps: float = DEFAULT_PINV_EPS,
     fd_step: float = DEFAULT_STEP,
 ) -> LawTerms:
-    """The tracking law (paper Proposition, Sec. 4.2, with SPEC.md's corrections).
+    """The tracking law (paper Proposition, Sec. 4.2, with docs/physics.md's corrections).
 
     ``xi = G^+ (S_d' + k_e e_e)``, ``z1 = w - xi``,
     ``xi' = G^+ (S_d'' + k_e e_e') + (G^+)' (S_d' + k_e e_e)``,
@@ -496,11 +494,6 @@ def tracking_terms(
     )
 
 
-def tracking_torque(*args, **kwargs) -> NDArray[np.float64]:
-    """Torque [N m] of :func:`tracking_terms` (same arguments)."""
-    return tracking_terms(*args, **kwargs).tau
-
-
 def sun_tracking_terms(
     q: ArrayLike,
     w: ArrayLike,
@@ -520,7 +513,7 @@ def sun_tracking_terms(
     fd_step: float = DEFAULT_STEP,
     cross_term: bool = True,
 ) -> LawTerms:
-    """The tracking + Sun-pointing law (paper Theorem, Sec. 4.3, SPEC.md's corrections).
+    """The tracking + Sun-pointing law (paper Theorem, Sec. 4.3, docs/physics.md's corrections).
 
     ``sun_jacobian="paper"``: ``xi = -k_s e_s H^T + G^+ a``,
     ``tau = I xi' - S(I w) w - K_z z1 + (k_e e_e G - k_s e_s H)^T``.
@@ -605,8 +598,3 @@ def sun_tracking_terms(
         sun_jac=np.asarray(sj, dtype=np.float64),
         v1=0.5 * k_s * e_s * e_s + 0.5 * k_e * e_e * e_e,
     )
-
-
-def sun_tracking_torque(*args, **kwargs) -> NDArray[np.float64]:
-    """Torque [N m] of :func:`sun_tracking_terms` (same arguments)."""
-    return sun_tracking_terms(*args, **kwargs).tau

@@ -1,6 +1,6 @@
 """Re-run the paper's Section 5 and write its Figures 2-4 and a metrics table.
 
-Set-up (paper Table 1, SPEC.md "The paper's simulations"): the paper's CubeSat,
+Set-up (paper Table 1, docs/physics.md "The paper's cases"): the paper's CubeSat,
 ``q0 = [0.96, 0.14, 0.20, 0.14]`` normalised, ``w0 = 0``, ``v^i = [1, 0, 0]``,
 ``k^i = [0, 1, 1]/sqrt 2``, panel normal +x_b, RK4 with ``h = 0.01`` s, torque recomputed
 every step, 40 s, ``S_d(t) = mid + amp cos(2 pi t / 20)``.
@@ -274,15 +274,25 @@ def figure2(sat: Satellite, tr: ClosedLoopTrajectory | None, n_theta: int = 361)
     s = s.reshape(tt.shape) * CM2
     fig = Figure(figsize=(8.0, 4.6))
     ax = fig.add_subplot(1, 1, 1)
-    mesh = ax.pcolormesh(np.degrees(th), np.degrees(ps), s, cmap="gray", shading="auto")
-    ax.contour(np.degrees(th), np.degrees(ps), s, levels=np.arange(100, 650, 50),
-               colors="k", linewidths=0.4, alpha=0.5)  # fmt: skip
+    mesh = ax.pcolormesh(np.degrees(th), np.degrees(ps), s, cmap="cividis", shading="auto")
+    cs = ax.contour(np.degrees(th), np.degrees(ps), s, levels=np.arange(100, 650, 100),
+                    colors="w", linewidths=0.5, alpha=0.7)  # fmt: skip
+    ax.clabel(cs, fmt="%d", fontsize=6)
     fig.colorbar(mesh, ax=ax, label=r"$S_\mathrm{eff}$ [cm$^2$]")
     if tr is not None:
         theta, psi = euler_yz_from_direction(tr.v_body)
-        sc = ax.scatter(np.degrees(theta), np.degrees(psi), c=tr.t, cmap="jet", s=3,
-                        vmin=tr.t[0], vmax=tr.t[-1])  # fmt: skip
-        fig.colorbar(sc, ax=ax, label="t [s]")
+        x, y = np.degrees(theta), np.degrees(psi)
+        ax.plot(x, y, color="w", lw=2.2, alpha=0.6)
+        sc = ax.scatter(x, y, c=tr.t, cmap="magma", s=4, vmin=tr.t[0], vmax=tr.t[-1], zorder=3)
+        ax.plot(x[0], y[0], "o", ms=7, mfc="none", mec="lime", mew=1.5, label="start", zorder=4)
+        ax.plot(x[-1], y[-1], "s", ms=7, mfc="none", mec="red", mew=1.5, label="end", zorder=4)
+        for t_mark in (10.0, 20.0, 30.0):
+            k = int(np.argmin(np.abs(tr.t - t_mark)))
+            ax.annotate(f"{t_mark:g} s", (x[k], y[k]), xytext=(6, -10), textcoords="offset points",
+                        fontsize=7, color="w")  # fmt: skip
+            ax.plot(x[k], y[k], "^", ms=5, color="w", zorder=4)
+        ax.legend(fontsize=7, loc="lower left")
+        fig.colorbar(sc, ax=ax, label="t [s] (the path is retraced each half-period)")
     ax.set_xlabel(r"$\theta$ (about y) [deg]")
     ax.set_ylabel(r"$\psi$ (about z) [deg]")
     ax.set_title(r"$S_\mathrm{eff}(\theta,\psi)$ with the case-2 trajectory")
@@ -292,57 +302,76 @@ def figure2(sat: Satellite, tr: ClosedLoopTrajectory | None, n_theta: int = 361)
     return fig
 
 
+def _traces(case: int, tag: str, runs: dict[str, ClosedLoopTrajectory]):
+    """``(label, colour, width, trajectory)`` of the area traces of one column."""
+    names = [
+        ("exact", r"exact $G$", "C0", 1.5),
+        ("finite_difference", r"FD $G$", "C1", 0.9),
+        ("sunJ-exact", r"exact $J$", "C2", 0.9),
+    ]
+    out = []
+    for prefix, label, colour, lw in names:
+        tr = runs.get(f"{prefix}-{tag}")
+        if tr is not None:
+            out.append((label, colour, lw, tr))
+    other = runs.get(f"exact-{tag}-n+x")
+    if other is not None:
+        out.append((r"exact $G$, $n^b=+x_b$", "C4", 0.7, other))
+    return out
+
+
 def figure_case(case: int, runs: dict[str, ClosedLoopTrajectory]) -> Figure:
-    """Figure 3 (case 1) or 4 (case 2): S_eff vs S_d, torques, rates (+ Sun projection)."""
-    rows = 3 if case == 1 else 4
-    fig = Figure(figsize=(12.0, 2.6 * rows))
+    """Figure 3 (case 1) or 4 (case 2): S_eff vs S_d, e_e, torques, rates (+ Sun
+    projection). The torque, rate and Sun rows show the headline route (exact G)."""
+    rows = 4 if case == 1 else 5
+    fig = Figure(figsize=(12.0, 2.5 * rows))
     cols = [("unlimited", "paper's unlimited torque"),
             ("limited", f"torque limit {DEFAULT_TORQUE_LIMIT * 1e3:g} mN m")]  # fmt: skip
+    normal = "" if case == 1 else r", $n^b = -x_b$"
     for c, (tag, title) in enumerate(cols):
         main_tr = runs.get(f"exact-{tag}")
         if main_tr is None:
             continue
+        traces = _traces(case, tag, runs)
         ax = fig.add_subplot(rows, 2, 1 + c)
         ax.plot(main_tr.t, main_tr.s_d * CM2, "k--", lw=1.2, label=r"$S_d$")
-        ax.plot(main_tr.t, main_tr.s_eff * CM2, "C0", lw=1.5, label=r"$S_\mathrm{eff}$ (exact G)")
-        fd = runs.get(f"finite_difference-{tag}")
-        if fd is not None:
-            ax.plot(fd.t, fd.s_eff * CM2, "C1", lw=0.9, alpha=0.8, label=r"$S_\mathrm{eff}$ (FD G)")
-        sj = runs.get(f"sunJ-exact-{tag}")
-        if sj is not None:
-            ax.plot(sj.t, sj.s_eff * CM2, "C2", lw=0.9, alpha=0.8,
-                    label=r"$S_\mathrm{eff}$ (exact J)")  # fmt: skip
-        other = runs.get(f"exact-{tag}-n+x")
-        if other is not None:
-            ax.plot(other.t, other.s_eff * CM2, "C4", lw=0.7, alpha=0.9,
-                    label=r"$S_\mathrm{eff}$, $n^b=+x_b$")  # fmt: skip
+        for label, colour, lw, tr in traces:
+            ax.plot(tr.t, tr.s_eff * CM2, colour, lw=lw, label=rf"$S_\mathrm{{eff}}$ ({label})")
         ax.axhline(200, color="0.6", lw=0.6, ls=":")
+        ax.text(0.5, 203, r"200 cm$^2$", fontsize=7, color="0.4", va="bottom")
+        ax.set_ylim(0, 860)
         ax.set_ylabel(r"area [cm$^2$]")
-        ax.set_title(f"Case {case}, {title}")
-        ax.legend(fontsize=7, loc="lower right", ncol=2)
+        ax.set_title(f"Case {case}{normal}, {title}")
+        ax.legend(fontsize=7, loc="upper center", ncol=3, frameon=False)
         ax = fig.add_subplot(rows, 2, 3 + c)
-        for i, lab in enumerate("xyz"):
-            ax.plot(main_tr.t, main_tr.tau[:, i], f"C{i}", lw=0.8, label=rf"$\tau_{lab}$")
-        if tag == "unlimited":
-            ax.set_yscale("symlog", linthresh=1e-3)
-            ax.axhline(DEFAULT_TORQUE_LIMIT, color="0.5", lw=0.6, ls=":")
-            ax.axhline(-DEFAULT_TORQUE_LIMIT, color="0.5", lw=0.6, ls=":")
-        ax.set_ylabel(r"$\tau$ [N m]")
-        ax.legend(fontsize=7, loc="upper right", ncol=3)
+        for label, colour, lw, tr in traces:
+            ax.plot(tr.t, tr.e_e * CM2, colour, lw=lw, label=label)
+        ax.axhline(0, color="0.6", lw=0.6)
+        ax.set_ylabel(r"$e_e = S_d - S_\mathrm{eff}$ [cm$^2$]")
+        ax.legend(fontsize=7, loc="upper right", ncol=2, frameon=False)
         ax = fig.add_subplot(rows, 2, 5 + c)
         for i, lab in enumerate("xyz"):
+            ax.plot(main_tr.t, main_tr.tau[:, i], f"C{i}", lw=0.8, label=rf"$\tau_{lab}$")
+        lim = DEFAULT_TORQUE_LIMIT
+        for sign in (1, -1):
+            ax.axhline(sign * lim, color="0.5", lw=0.6, ls=":")
+        ax.text(40, lim, r"$\pm$5 mN m limit", fontsize=7, color="0.4", ha="right", va="bottom")
+        if tag == "unlimited":
+            ax.set_yscale("symlog", linthresh=1e-3)
+        ax.set_ylabel(r"$\tau$ [N m] (exact $G$)")
+        ax.legend(fontsize=7, loc="lower right", ncol=3, frameon=False)
+        ax = fig.add_subplot(rows, 2, 7 + c)
+        for i, lab in enumerate("xyz"):
             ax.plot(main_tr.t, main_tr.w[:, i], f"C{i}", lw=0.8, label=rf"$\omega_{lab}$")
-        ax.set_ylabel(r"$\omega$ [rad/s]")
-        ax.legend(fontsize=7, loc="upper right", ncol=3)
+        ax.set_ylabel(r"$\omega$ [rad/s] (exact $G$)")
+        ax.legend(fontsize=7, loc="lower right", ncol=3, frameon=False)
         if case == 2:
-            ax = fig.add_subplot(rows, 2, 7 + c)
-            ax.plot(main_tr.t, main_tr.sun_projection, "C3", lw=1.2, label=r"$n^b\cdot k^b$ (H)")
-            if sj is not None:
-                ax.plot(sj.t, sj.sun_projection, "C2", lw=0.9, alpha=0.8,
-                        label=r"$n^b\cdot k^b$ (exact J)")  # fmt: skip
+            ax = fig.add_subplot(rows, 2, 9 + c)
+            for label, colour, lw, tr in traces:
+                ax.plot(tr.t, tr.sun_projection, colour, lw=lw, label=label)
             ax.set_ylim(-1.05, 1.05)
-            ax.set_ylabel("Sun projection")
-            ax.legend(fontsize=7, loc="lower right")
+            ax.set_ylabel(r"Sun projection $n^b \cdot k^b$")
+            ax.legend(fontsize=7, loc="lower right", ncol=2, frameon=False)
         ax.set_xlabel("t [s]")
     fig.tight_layout()
     return fig

@@ -1,6 +1,6 @@
 """Rigid-body attitude kinematics and dynamics in the paper's conventions.
 
-Conventions (``SPEC.md``, section "Conventions"; ``paper.tex`` Section 2.3):
+Conventions (docs/physics.md, section "Conventions"; the paper's Section 2.3):
 
 * A unit quaternion ``q = [eta, eps1, eps2, eps3]`` (scalar first) is the rotation of the
   body frame {b} relative to the inertial frame {i}.

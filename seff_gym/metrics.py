@@ -1,7 +1,7 @@
 """Tracking and chattering metrics of a recorded trajectory (pure NumPy).
 
 The paper (Section 5) reports that its tracking law chatters once the state slides along a
-switching surface of ``G`` (``SPEC.md`` "The paper's simulations": case 1 below about
+switching surface of ``G`` (docs/physics.md "The paper's cases": case 1 below about
 200 cm^2). These metrics quantify that, on a trajectory sampled at times ``t`` (normally a
 uniform step ``dt``; the torque is held constant over each step):
 
@@ -17,7 +17,7 @@ uniform step ``dt``; the torque is held constant over each step):
   uniform sampling; it measures *how* spiky the torque is, independent of its size.
 * Face-visibility mode switches per second (:func:`mode_switches_per_s`): changes of an
   integer mode id (e.g. which faces are in the silhouette, i.e. which ``G_i`` is active).
-* Tracking: RMS and max ``|e_e|`` reported in cm^2 (inputs in m^2, SPEC.md "SI units"),
+* Tracking: RMS and max ``|e_e|`` reported in cm^2 (inputs in m^2, docs/physics.md "Conventions"),
   RMS ``e_s``, mean Sun projection ``n^b . k^b``; control effort ``int |tau|^2 dt``
   [N^2 m^2 s]; saturation fraction.
 

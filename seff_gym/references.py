@@ -1,8 +1,8 @@
 """Desired effective-area references ``S_d(t)`` with exact first and second derivatives.
 
-The tracking laws of the paper (Section 4, ``SPEC.md`` "Control laws") need ``S_d``,
+The tracking laws of the paper (Section 4, docs/physics.md "Control laws") need ``S_d``,
 ``S_d'`` and ``S_d''`` (the last one through ``xi'``). The paper's simulations (Section 5,
-``SPEC.md`` "The paper's simulations") use ``S_d(t) = mid + amp cos(2 pi t / 20)`` so that the
+docs/physics.md "The paper's cases") use ``S_d(t) = mid + amp cos(2 pi t / 20)`` so that the
 reference peaks at ``t = 0, 20, 40`` s; case 1 spans [100, 600] cm^2 and case 2 spans
 [200, 600] cm^2 (:func:`paper_reference`). All values are SI: m^2, m^2/s, m^2/s^2.
 

@@ -1,9 +1,9 @@
-"""Sun-pointing error in the invariant subspace of ``S_eff`` (paper Section 4.3, SPEC.md).
+"""Sun-pointing error in the invariant subspace of ``S_eff`` (paper Section 4.3, docs/physics.md).
 
 Inputs are body-frame unit vectors: ``v^b`` (flow/velocity direction), ``k^b`` (towards the
 Sun) and ``n^b`` (solar-panel normal, fixed in the body; default ``+x_b``, see
 :data:`DEFAULT_PANEL_NORMAL` -- with the paper's geometry the panels lie in the plane of the
-hull's +x face, SPEC.md "The paper's CubeSat"). With ``P = I - v v^T``::
+hull's +x face, docs/physics.md "The CubeSat"). With ``P = I - v v^T``::
 
     k_perp = (v x k) x v / |(v x k) x v| = P k / |P k|
     n_perp = (v x n) x v / |(v x n) x v| = P n / |P n|
@@ -17,7 +17,7 @@ Sign and completeness of ``e_s' = H w`` (checked numerically in ``tests/test_sun
 
 * For a rotation about the flow (``w || v``, the freedom that leaves ``S_eff`` unchanged)
   ``e_s' = +H w`` exactly: the paper's sign of ``H`` in eq. (e_s_dot) is right, and with it
-  the Sun term of the control law must enter with a minus sign (SPEC.md "Sun pointing").
+  the Sun term of the control law must enter with a minus sign (docs/physics.md "Control laws").
 * For a general ``w`` the paper's derivation misses that ``n_perp`` moves in the body when
   ``v^b`` tilts relative to ``n^b``. The exact rate is ``e_s' = J w`` with::
 

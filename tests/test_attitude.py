@@ -1,4 +1,4 @@
-"""Tests for :mod:`seff_gym.attitude` (SPEC.md "Conventions", paper eqs. quatkin/dyn)."""
+"""Tests for :mod:`seff_gym.attitude` (docs/physics.md "Conventions", paper eqs. quatkin/dyn)."""
 
 from __future__ import annotations
 

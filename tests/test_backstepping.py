@@ -1,4 +1,4 @@
-"""Tests for the backstepping baselines (paper Section 4, SPEC.md "Control laws")."""
+"""Tests for the backstepping baselines (paper Section 4, docs/physics.md "Control laws")."""
 
 from __future__ import annotations
 

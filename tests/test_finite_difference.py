@@ -48,7 +48,8 @@ def test_fd_gradient_error_is_second_order():
 
 
 def test_fd_hessian_blows_up_across_a_kink():
-    """Within ~h of a kink the FD Hessian is O(1/h) (SPEC): it grows as h shrinks."""
+    """Within ~h of a kink the FD Hessian is O(1/h) (docs/physics.md "S_eff and its
+    derivatives"): it grows as h shrinks."""
     sat = paper_cubesat()
     q = np.array([1.0, 0.0, 0.0, 0.0])  # v^b = +x: the panels' face is exactly face-on
     norms = [np.abs(fd_gradient_hessian(sat, q, [0.0, 0.0, 1.0], h)[2]).max() for h in (1e-3, 1e-4)]

@@ -1,4 +1,4 @@
-"""Tests for :mod:`seff_gym.references` (SPEC.md "The paper's simulations")."""
+"""Tests for :mod:`seff_gym.references` (docs/physics.md "The paper's cases")."""
 
 from __future__ import annotations
 

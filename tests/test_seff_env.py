@@ -75,7 +75,7 @@ def test_paper_start(env_id, case):
     env = gym.make(env_id)
     obs, info = env.reset(seed=0)
     assert env.unwrapped.config.sun_pointing == (case == 2)
-    assert info["S_eff"] == pytest.approx(575.93e-4, abs=0.01e-4)  # SPEC.md
+    assert info["S_eff"] == pytest.approx(575.93e-4, abs=0.01e-4)  # docs/physics.md
     assert info["S_d"] == pytest.approx(600e-4)  # both cases peak at t = 0
     assert info["t"] == 0.0 and info["saturated"] == 0 and not info["tumbled"]
     assert np.allclose(obs[0:4], PAPER_Q0, atol=1e-7)

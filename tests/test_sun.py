@@ -1,4 +1,4 @@
-"""Tests for :mod:`seff_gym.sun` (paper Section 4.3, SPEC.md "Sun pointing")."""
+"""Tests for :mod:`seff_gym.sun` (paper Section 4.3, docs/physics.md "Control laws")."""
 
 from __future__ import annotations
 

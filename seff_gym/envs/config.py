@@ -3,7 +3,7 @@
 :class:`EnvConfig` holds everything that defines an environment (satellite, directions,
 actuator limit, integration, episode, reference, initial state, observation and reward);
 :class:`RewardConfig` holds the reward weights. Both validate in ``__post_init__`` and raise
-``ValueError`` naming the offending field. Defaults follow the paper (SPEC.md, "The paper's
+``ValueError`` naming the offending field. Defaults follow the paper (docs/physics.md, "The paper's
 simulations"): ``h = 0.01`` s RK4, 40 s episodes, ``v^i = [1, 0, 0]``,
 ``k^i = [0, 1, 1]/sqrt 2``, ``q0 = [0.96, 0.14, 0.20, 0.14]`` normalised, ``w0 = 0``.
 
@@ -27,7 +27,7 @@ Indices 9-11 are present only with ``include_reference=True`` (the default).
 
 :func:`achievable_area_range` gives a satellite's ``[S_min, S_max]`` (dense sampling of
 directions plus local refinement, cached on the satellite); for the paper's CubeSat it is
-[100, 608.33] cm^2 (SPEC.md).
+[100, 608.33] cm^2 (docs/physics.md).
 """
 
 from __future__ import annotations
@@ -79,7 +79,7 @@ laws, case 1 and 2, ask for well under 1 mN m once the initial transient is over
 DEFAULT_MAX_RATE: float = 2.0
 """Tumble bound on ``|w|`` [rad/s] (about 115 deg/s). The paper's Sun-pointing law itself
 peaks at about 1.2 rad/s near t = 20 s, where the reference reaches the S_eff maximum and
-``G`` vanishes (SPEC.md), and recovers; the bound leaves it room while still ending
+``G`` vanishes (docs/physics.md), and recovers; the bound leaves it room while still ending
 episodes that spin up without control (5 mN m takes 3.6 s or more to reach it)."""
 
 W_SCALE: float = 0.1
@@ -285,7 +285,7 @@ class EnvConfig:
         inertia.
     panel_normal : 3-vector or None
         Solar-panel normal in body axes; None uses the satellite's (paper CubeSat: +x_b,
-        the face pointing away from the hull, SPEC.md).
+        the face pointing away from the hull, docs/physics.md).
     velocity_inertial, sun_inertial : 3-vector
         Flow direction ``v^i`` and Sun direction ``k^i`` (normalised), constant.
     torque_limit : float

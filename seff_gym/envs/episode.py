@@ -20,19 +20,18 @@ from ..references import (
     RandomSmoothReference,
     Reference,
     SmoothStepReference,
+    draw_sinusoids,
     paper_reference,
 )
 from .config import PAPER_Q0, EnvConfig, _check_initial_state, _check_reference
 from .kernel import R_SINUSOIDS, R_STEPS, pack_reference
 
-_AMPLITUDE_FRACTION = (0.5, 1.0)  # RandomSmoothReference.sample's default
 _PAPER: dict[int, tuple[NDArray[np.float64], Callable[[], Reference]]] = {}
 
 __all__ = [
     "RESET_OPTION_KEYS",
     "check_reset_options",
     "draw_reference",
-    "sample_reference",
     "sample_initial_state",
 ]
 
@@ -75,19 +74,14 @@ def _band(config: EnvConfig, s_range: tuple[float, float]) -> tuple[float, float
 def _random_smooth(
     rng: np.random.Generator, config: EnvConfig, s_range: tuple[float, float]
 ) -> tuple[NDArray[np.float64], Callable[[], Reference]]:
-    """The draws of ``RandomSmoothReference.sample`` (same calls, same arithmetic), packed
-    directly; the dataclass is built only on demand (it costs ~50 us, the draws ~5 us).
+    """The draws of ``RandomSmoothReference.sample`` (:func:`~seff_gym.references.draw_sinusoids`),
+    packed directly; the dataclass is built only on demand (~50 us, the draws ~5 us).
     The builders are ``functools.partial`` objects so that environments pickle."""
     lo, hi = _band(config, s_range)
     k = config.reference_components
-    freq = rng.uniform(config.reference_min_frequency, config.reference_max_frequency, size=k)
-    raw = 1.0 - rng.random(size=k)
-    phases = rng.uniform(0.0, 2.0 * math.pi, size=k)
-    half = 0.5 * (hi - lo)
-    total = rng.uniform(*_AMPLITUDE_FRACTION) * half
-    amp = raw * (total / raw.sum())
-    slack = half - total
-    offset = 0.5 * (lo + hi) + rng.uniform(-slack, slack)
+    offset, amp, freq, phases = draw_sinusoids(
+        rng, lo, hi, k, config.reference_min_frequency, config.reference_max_frequency
+    )
     packed = np.concatenate([[R_SINUSOIDS, k, offset], amp, 2.0 * math.pi * freq, phases])
 
     build = partial(
@@ -156,16 +150,6 @@ def draw_reference(
     tol = 1e-9 * (s_max - s_min)
     ref.check_within(s_min - tol, s_max + tol)
     return pack_reference(ref), partial(_same, ref)
-
-
-def sample_reference(
-    rng: np.random.Generator | None,
-    config: EnvConfig,
-    s_range: tuple[float, float],
-    spec: Any = None,
-) -> Reference:
-    """:func:`draw_reference` as a :class:`~seff_gym.references.Reference` object."""
-    return draw_reference(rng, config, s_range, spec)[1]()
 
 
 def sample_initial_state(

@@ -52,7 +52,7 @@ def make_config(
 class SeffEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     """Steer a CubeSat's attitude so that its drag area ``S_eff`` tracks a reference.
 
-    The satellite (default: the paper's 3U-like CubeSat with two panels, SPEC.md) flies
+    The satellite (default: the paper's 3U-like CubeSat with two panels, docs/physics.md) flies
     through a flow of constant inertial direction ``v^i``; its attitude follows
     ``I w' - S(I w) w = tau``, ``q' = T(q) w`` (RK4, ``dt`` = 0.01 s, ``control_substeps``
     steps per action with the torque held). The agent commands body torques. In
