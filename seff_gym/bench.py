@@ -160,6 +160,7 @@ def env_figures(quick: bool = False) -> list[dict[str, Any]]:
                 pend / 1e3,
                 sps / pend,
                 ">= 1.0x",
+                met=sps / pend >= 1.0,
             )
         )
 
@@ -185,12 +186,51 @@ def env_figures(quick: bool = False) -> list[dict[str, Any]]:
                 base / 1e3,
                 rate / base,
                 ">= 500 k at 1,024",
+                met=(rate >= 5e5) if n == 1024 else None,
             )
         )
     return rows
 
 
-def _row(name, value, unit, ref_name, ref_value, ratio, target) -> dict[str, Any]:
+def rollout_figures(quick: bool = False) -> list[dict[str, Any]]:
+    """Batched rollout (the planners' model) against the vector env stepping as many
+    satellites for as many steps, in the same process."""
+    from .envs.config import EnvConfig
+    from .envs.vector import SeffVectorEnv
+    from .model import Model
+    from .rollout import rollout
+
+    n_rows, horizon = 256, 20
+    model = Model.from_config(EnvConfig())
+    venv = SeffVectorEnv(n_rows, EnvConfig())
+    venv.reset(seed=0)
+    states, refs = venv._states.copy(), venv._refs.copy()
+    actions = np.random.default_rng(0).uniform(-1, 1, (n_rows, horizon, 3))
+    t_roll = _best_time(lambda: rollout(model, states, refs, actions), 1, 3 if quick else 7)
+
+    def step_vector() -> None:
+        for k in range(horizon):
+            venv.step(actions[:, k].astype(np.float32))
+
+    t_vec = _best_time(step_vector, 1, 3 if quick else 7)
+    venv.close()
+    rate = n_rows * horizon / t_roll
+    return [
+        _row(
+            f"rollout, {n_rows} rows x {horizon} steps",
+            rate / 1e3,
+            "k steps/s",
+            "SeffVectorEnv steps",
+            n_rows * horizon / t_vec / 1e3,
+            t_vec / t_roll,
+            ">= 1.0x",
+            met=t_vec / t_roll >= 1.0,
+        )
+    ]
+
+
+def _row(name, value, unit, ref_name, ref_value, ratio, target, met=None) -> dict[str, Any]:
+    """One printed figure; ``met`` says whether ``target`` holds (None: not checkable)."""
     return {
         "figure": name,
         "value": float(value),
@@ -199,66 +239,80 @@ def _row(name, value, unit, ref_name, ref_value, ratio, target) -> dict[str, Any
         "reference_value": float(ref_value),
         "ratio": float(ratio),
         "target": target,
+        "met": None if met is None else bool(met),
     }
 
 
 def _print(rows: list[dict[str, Any]]) -> None:
     print(
         f"{'figure':42s} {'value':>10s} {'unit':14s} {'reference':22s} "
-        f"{'ref value':>10s} {'ratio':>9s}  target"
+        f"{'ref value':>10s} {'ratio':>9s}  {'met':7s} target"
     )
     for r in rows:
+        met = {True: "met", False: "NOT met", None: "-"}[r.get("met")]
         print(
             f"{r['figure']:42s} {r['value']:10.3f} {r['unit']:14s} {r['reference']:22s} "
-            f"{r['reference_value']:10.3f} {r['ratio']:9.2f}  {r['target']}"
+            f"{r['reference_value']:10.3f} {r['ratio']:9.2f}  {met:7s} {r['target']}"
         )
 
 
-def run(parts: tuple[str, ...] = ("area", "env"), quick: bool = False) -> list[dict[str, Any]]:
-    """Measure the figures of the requested parts (``main`` prints them).
+CORE_PARTS: dict[str, str] = {
+    "area": "seff_gym.bench:area_figures",
+    "env": "seff_gym.bench:env_figures",
+    "rollout": "seff_gym.bench:rollout_figures",
+}
+"""The core's benchmark parts: name -> ``module:function`` returning rows."""
 
-    With several parts, each runs in a fresh Python process: what one part leaves
-    behind (OpenMP worker threads spinning after the vector environment, a heap after
-    thousands of GEOS unions) slowed the next part's timings by up to 40 % here.
+
+def _call(target: str, quick: bool) -> list[dict[str, Any]]:
+    import importlib
+
+    module, func = target.split(":")
+    return getattr(importlib.import_module(module), func)(quick)
+
+
+def run(parts: dict[str, str] | None = None, quick: bool = False) -> list[dict[str, Any]]:
+    """Measure the figures of ``parts`` (name -> ``module:function``; default
+    :data:`CORE_PARTS`), each in a fresh Python process; ``main`` prints them.
+
+    Fresh processes, because what one part leaves behind (OpenMP worker threads spinning
+    after the vector environment, a heap after thousands of GEOS unions) slowed the next
+    part's timings by up to 40 % here. Other layers (baselines, training) pass their own
+    parts, so the core imports nothing of theirs.
     """
-    rows: list[dict[str, Any]] = []
-    if len(parts) > 1:
-        import subprocess
-        import sys
-        import tempfile
+    import subprocess
+    import sys
+    import tempfile
 
-        for part in parts:
-            with tempfile.TemporaryDirectory() as tmp:
-                out = f"{tmp}/rows.json"
-                cmd = [
-                    sys.executable,
-                    "-m",
-                    "seff_gym.bench",
-                    "--only",
-                    part,
-                    "--json",
-                    out,
-                    "--silent",
-                ] + (["--quick"] if quick else [])
-                subprocess.run(cmd, check=True)
-                with open(out) as fh:
-                    rows += json.load(fh)
-    elif parts == ("area",):
-        rows = area_figures(quick)
-    elif parts == ("env",):
-        rows = env_figures(quick)
+    parts = CORE_PARTS if parts is None else parts
+    rows: list[dict[str, Any]] = []
+    for target in parts.values():
+        with tempfile.TemporaryDirectory() as tmp:
+            out = f"{tmp}/rows.json"
+            cmd = [sys.executable, "-m", "seff_gym.bench", "--target", target, "--json", out,
+                   "--silent"] + (["--quick"] if quick else [])  # fmt: skip
+            subprocess.run(cmd, check=True)
+            with open(out) as fh:
+                rows += json.load(fh)
     return rows
 
 
-def main(argv: list[str] | None = None) -> int:
+def main(argv: list[str] | None = None, parts: dict[str, str] | None = None) -> int:
+    """``seff-gym bench``: print the figures (``parts`` default :data:`CORE_PARTS`)."""
+    parts = dict(CORE_PARTS if parts is None else parts)
     parser = argparse.ArgumentParser(prog="seff-gym bench", description=__doc__.splitlines()[0])
-    parser.add_argument("--only", choices=("area", "env"), help="run one part only")
+    parser.add_argument("--only", choices=sorted(parts), action="append",
+                        help="run only this part (repeatable)")  # fmt: skip
     parser.add_argument("--quick", action="store_true", help="fewer repeats (noisier)")
     parser.add_argument("--json", metavar="FILE", help="also write the figures as JSON")
+    parser.add_argument("--target", help=argparse.SUPPRESS)  # one part, in this process
     parser.add_argument("--silent", action="store_true", help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
-    parts = (args.only,) if args.only else ("area", "env")
-    rows = run(parts, args.quick)
+    if args.target:
+        rows = _call(args.target, args.quick)
+    else:
+        chosen = {k: parts[k] for k in args.only} if args.only else parts
+        rows = run(chosen, args.quick)
     if not args.silent:
         _print(rows)
     if args.json:
