@@ -9,14 +9,12 @@ time at the environments' 0.1 s control period with a factor 5 to spare.
 
 from __future__ import annotations
 
-import argparse
-import json
 import time
 from typing import Any
 
 import numpy as np
 
-__all__ = ["mppi_figures", "main"]
+__all__ = ["PARTS", "mppi_figures", "main"]
 
 
 def _time_per_call(fn, n: int, repeat: int = 3) -> float:
@@ -30,7 +28,8 @@ def _time_per_call(fn, n: int, repeat: int = 3) -> float:
     return best
 
 
-def _row(name, value, unit, ref_name, ref_value, ratio, target) -> dict[str, Any]:
+def _row(name, value, unit, ref_name, ref_value, ratio, target, met) -> dict[str, Any]:
+    """One figure, in the row format of :mod:`seff_gym.bench`."""
     return {
         "figure": name,
         "value": float(value),
@@ -39,6 +38,7 @@ def _row(name, value, unit, ref_name, ref_value, ratio, target) -> dict[str, Any
         "reference_value": float(ref_value),
         "ratio": float(ratio),
         "target": target,
+        "met": bool(met),
     }
 
 
@@ -64,29 +64,24 @@ def mppi_figures(quick: bool = False) -> list[dict[str, Any]]:
         t_mppi = _time_per_call(lambda m=mppi, o=obs: m.predict(o), max(5, n // 5))
         rows.append(_row(f"MPPI predict, {name} (K={cfg.samples}, H={cfg.horizon})",
                          t_mppi * 1e3, "ms/step", "paper's law predict", t_ref * 1e3,
-                         t_mppi / t_ref, "<= 20 ms"))  # fmt: skip
+                         t_mppi / t_ref, "<= 20 ms", t_mppi <= 0.02))  # fmt: skip
         smooth = BacksteppingSmooth.from_config(env.config)
         t_s = _time_per_call(lambda s=smooth, o=obs: s.predict(o), n)
         rows.append(_row(f"backstepping-smooth predict, {name}", t_s * 1e3, "ms/step",
-                         "paper's law predict", t_ref * 1e3, t_s / t_ref, "<= 20 ms"))  # fmt: skip
+                         "paper's law predict", t_ref * 1e3, t_s / t_ref, "<= 20 ms",
+                         t_s <= 0.02))  # fmt: skip
     return rows
 
 
+PARTS: dict[str, str] = {"baselines": "baselines.bench_mppi:mppi_figures"}
+"""This layer's part for :func:`seff_gym.bench.main` (``parts=``)."""
+
+
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m baselines.bench_mppi",
-                                     description=__doc__.splitlines()[0])  # fmt: skip
-    parser.add_argument("--quick", action="store_true", help="fewer repeats (noisier)")
-    parser.add_argument("--json", metavar="FILE", help="also write the figures as JSON")
-    args = parser.parse_args(argv)
-    rows = mppi_figures(args.quick)
-    from seff_gym.bench import _print
+    """Print the figures through :func:`seff_gym.bench.main` (a fresh process per part)."""
+    from seff_gym.bench import main as bench_main
 
-    _print(rows)
-    if args.json:
-        from seff_gym.io import atomic_write_text
-
-        atomic_write_text(args.json, json.dumps(rows, indent=2))
-    return 0
+    return bench_main(argv, parts=PARTS)
 
 
 if __name__ == "__main__":
