@@ -81,6 +81,9 @@ the training envs' ``s .. s + n_envs - 1``)."""
 
 MAX_SEED: int = 2**31 - 1 - EVAL_SEED_OFFSET
 
+VEC_ENVS: tuple[str, ...] = ("native", "dummy")
+"""Choices of ``TrainConfig.vec_env``."""
+
 
 def ensure_registered(env_id: str) -> None:
     """Import seff-gym (which registers its ids) and check ``env_id`` is registered.
@@ -156,6 +159,10 @@ class TrainConfig:
         folder (e.g. ``training/agents``; :func:`training.artifacts.ship_run`).
     verbose : int
         SB3 verbosity.
+    vec_env : str
+        Training envs: ``'native'`` (the batched ``SeffVectorEnv`` through
+        :class:`training.sb3_vec_env.SeffSb3VecEnv`, same trajectories, faster) or
+        ``'dummy'`` (SB3's ``DummyVecEnv`` of single envs).
     """
 
     algo: str = "ppo"
@@ -179,6 +186,7 @@ class TrainConfig:
     hyperparams: dict[str, Any] = field(default_factory=dict)
     ship_to: Path | None = None
     verbose: int = 0
+    vec_env: str = "native"
 
     def validate(self) -> None:
         """Raise ``ValueError`` for an unknown algo or env id, a bad seed or budget."""
@@ -200,6 +208,8 @@ class TrainConfig:
             raise ValueError("eval_episodes must be >= 1 when eval_freq > 0")
         if int(self.torch_threads) < 1:
             raise ValueError(f"torch_threads must be >= 1, got {self.torch_threads!r}")
+        if self.vec_env not in VEC_ENVS:
+            raise ValueError(f"vec_env must be one of {VEC_ENVS}, got {self.vec_env!r}")
         ensure_registered(self.env_id)
 
     def conf_path(self) -> Path:
@@ -248,8 +258,10 @@ def make_env(
     seed: int,
     env_kwargs: dict[str, Any],
     monitor_dir: Path | None = None,
+    vec_env: str = "dummy",
 ) -> Any:
-    """``make_vec_env`` with a ``DummyVecEnv`` of seeded, monitored envs.
+    """``make_vec_env`` with a ``DummyVecEnv`` of seeded, monitored envs, or with
+    ``vec_env='native'`` the same envs batched (:func:`training.sb3_vec_env.make_sb3_vec_env`).
 
     Raises ``ValueError`` (from the env) for bad ``env_kwargs``.
     """
@@ -257,6 +269,10 @@ def make_env(
     from stable_baselines3.common.vec_env import DummyVecEnv
 
     ensure_registered(env_id)
+    if vec_env == "native":
+        from .sb3_vec_env import make_sb3_vec_env
+
+        return make_sb3_vec_env(env_id, n_envs, seed, env_kwargs, monitor_dir)
     return make_vec_env(
         env_id,
         n_envs=n_envs,
@@ -343,7 +359,8 @@ def train(config: TrainConfig) -> Path:
     out.mkdir(parents=True, exist_ok=True)
     algo_cls = {"ppo": PPO, "sac": SAC}[config.algo]
 
-    venv = make_env(config.env_id, section.n_envs, seed, section.env_kwargs, out / "monitor")
+    venv = make_env(config.env_id, section.n_envs, seed, section.env_kwargs, out / "monitor",
+                    vec_env=config.vec_env)
     eval_env = make_env(config.env_id, 1, seed + EVAL_SEED_OFFSET, section.env_kwargs)
     resume_from: Path | None = None
     if config.resume is not None:
@@ -542,6 +559,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--ship-to", type=Path, default=None, metavar="AGENTS_DIR",
                    help="copy the finished agent there (e.g. training/agents)")
     p.add_argument("--verbose", type=int, default=d.verbose)
+    p.add_argument("--vec-env", choices=VEC_ENVS, default=d.vec_env,
+                   help="training envs: native batched env (default) or SB3 DummyVecEnv")
     return p
 
 

@@ -1,0 +1,265 @@
+"""Stable-Baselines3 ``VecEnv`` over the native batched :class:`~seff_gym.envs.SeffVectorEnv`.
+
+SB3 does not accept a Gymnasium ``VectorEnv``: it has its own ``VecEnv`` interface with
+another end-of-episode convention. :class:`SeffSb3VecEnv` translates:
+
+* ``step_wait`` returns ``(obs, rewards, dones, infos)`` with ``dones = terminated |
+  truncated``, ``rewards`` float32 (as ``DummyVecEnv``'s buffer) and ``infos`` a list of one
+  dict per sub-env with the single env's keys plus ``'TimeLimit.truncated'``
+  (``truncated and not terminated``);
+* **same-step autoreset**: a sub-env that ended is reset right after the step
+  (``reset(options={'reset_mask': dones})`` of the native env, which clears its
+  NEXT_STEP autoreset flag), its returned observation is the new episode's first, and the
+  final one is in ``infos[i]['terminal_observation']``; the reset's info goes to
+  ``reset_infos[i]``;
+* seeding as SB3: ``seed(s)`` makes sub-env ``i`` draw from ``s + i`` at the next
+  ``reset()``, ``set_options`` passes reset options once.
+
+Sub-env ``i`` is the native env's sub-env ``i``, which draws exactly what a
+:class:`~seff_gym.envs.SeffEnv` seeded ``s + i`` draws, so the trajectories are those of a
+``DummyVecEnv`` of ``gym.make(env_id)`` envs under ``make_vec_env(..., seed=s)``, bit for
+bit (``tests/test_sb3_vec_env.py``). The adapter also does what ``make_vec_env``'s
+``Monitor`` wrappers do: ``info['episode'] = {'r', 'l', 't'}`` at each episode's end (the
+return summed in float64 as ``Monitor`` does) and, with ``monitor_file``, SB3's monitor
+CSV; so it replaces ``make_vec_env(...)`` without an extra ``VecEnvWrapper`` layer (which
+would break ``sync_envs_normalization`` against an eval env built by ``make_vec_env``).
+
+All sub-envs share one native env, so ``get_attr``/``env_method`` read the shared
+object (one value per requested index) and ``set_attr`` applies to all sub-envs only.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from numpy.typing import NDArray
+from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices
+
+from seff_gym.envs import SeffVectorEnv
+
+__all__ = ["SeffSb3VecEnv", "make_sb3_vec_env"]
+
+_INFO_FLOATS = ("S_eff", "S_d", "e_e", "e_s", "sun_projection", "t")
+
+
+class SeffSb3VecEnv(VecEnv):
+    """SB3 ``VecEnv`` adapter over one :class:`SeffVectorEnv` (see the module docstring).
+
+    Parameters
+    ----------
+    venv : SeffVectorEnv
+        The native batched env (not reset yet, or reset: the adapter resets it at
+        ``reset()``).
+    env_info : bool
+        Put the single env's info keys (``S_eff``, ``e_e``, ``torque``, ...) in every
+        step's infos, as ``DummyVecEnv`` over ``SeffEnv`` does (default). False keeps only
+        SB3's keys (``'TimeLimit.truncated'``, ``'terminal_observation'``), which is
+        cheaper when nothing reads the others.
+    monitor_file : str or Path, optional
+        Write SB3's monitor CSV (one row per finished episode, all sub-envs) there; a name
+        not ending in ``monitor.csv`` gets that suffix (SB3's ``ResultsWriter``).
+    """
+
+    def __init__(
+        self,
+        venv: SeffVectorEnv,
+        *,
+        env_info: bool = True,
+        monitor_file: str | Path | None = None,
+    ) -> None:
+        if not isinstance(venv, SeffVectorEnv):
+            raise ValueError(f"venv must be a SeffVectorEnv, got {type(venv).__name__}")
+        self.venv = venv
+        self.env_info = bool(env_info)
+        self._actions: NDArray[np.float32] | None = None
+        super().__init__(venv.num_envs, venv.single_observation_space, venv.single_action_space)
+        self.t_start = time.time()
+        self.episode_returns = np.zeros(self.num_envs)
+        self.episode_lengths = np.zeros(self.num_envs, np.int64)
+        self.results_writer = None
+        if monitor_file is not None:
+            from stable_baselines3.common.monitor import ResultsWriter
+
+            self.results_writer = ResultsWriter(
+                str(monitor_file), header={"t_start": self.t_start, "env_id": "SeffVectorEnv"}
+            )
+
+    # ------------------------------------------------------------------ helpers
+    def _split_info(self, info: dict[str, Any]) -> list[dict[str, Any]]:
+        n = self.num_envs
+        if not self.env_info:
+            return [{} for _ in range(n)]
+        cols = {k: info[k].tolist() for k in _INFO_FLOATS}
+        mode = info["mode"].tolist()
+        sat = info["saturated"].tolist()
+        tumbled = info["tumbled"].tolist()
+        torque = info["torque"]
+        return [
+            {
+                "S_eff": cols["S_eff"][i],
+                "S_d": cols["S_d"][i],
+                "e_e": cols["e_e"][i],
+                "e_s": cols["e_s"][i],
+                "sun_projection": cols["sun_projection"][i],
+                "torque": torque[i].copy(),
+                "mode": mode[i],
+                "saturated": sat[i],
+                "tumbled": tumbled[i],
+                "t": cols["t"][i],
+            }
+            for i in range(n)
+        ]
+
+    # ------------------------------------------------------------------ VecEnv API
+    def reset(self) -> NDArray[np.float32]:
+        """Reset every sub-env with the pending seeds and options (then forget them)."""
+        seeds = list(self._seeds)
+        options = list(self._options)
+        n = self.num_envs
+        seed_arg: list[int | None] | None = None if all(s is None for s in seeds) else seeds
+        if all(o == options[0] for o in options):
+            obs, info = self.venv.reset(seed=seed_arg, options=dict(options[0]) or None)
+            infos = self._split_info(info)
+        else:  # per-env options: one masked reset per sub-env
+            obs = np.empty((n, *self.observation_space.shape), np.float32)
+            infos = [{} for _ in range(n)]
+            for i in range(n):
+                mask = np.zeros(n, bool)
+                mask[i] = True
+                o, info = self.venv.reset(seed=seed_arg, options={**options[i], "reset_mask": mask})
+                obs[i] = o[i]
+                infos[i] = self._split_info(info)[i]
+        self.reset_infos = infos
+        self.episode_returns[:] = 0.0
+        self.episode_lengths[:] = 0
+        self._reset_seeds()
+        self._reset_options()
+        return obs
+
+    def step_async(self, actions: NDArray[np.float32]) -> None:
+        """Store the actions ``(num_envs, 3)`` for :meth:`step_wait`."""
+        self._actions = np.asarray(actions)
+
+    def step_wait(self) -> tuple[NDArray[np.float32], NDArray[np.float32], NDArray[np.bool_],
+                                 list[dict[str, Any]]]:  # fmt: skip
+        """Step all sub-envs, reset those that ended in the same call (SB3 convention)."""
+        if self._actions is None:
+            raise ValueError("step_wait called before step_async")
+        actions = self._actions
+        self._actions = None
+        obs, rewards, terminated, truncated, info = self.venv.step(actions)
+        dones = terminated | truncated
+        infos = self._split_info(info)
+        time_limit = (truncated & ~terminated).tolist()
+        for i in range(self.num_envs):
+            infos[i]["TimeLimit.truncated"] = time_limit[i]
+        self.episode_returns += rewards
+        self.episode_lengths += 1
+        if dones.any():
+            ended = np.flatnonzero(dones)
+            elapsed = round(time.time() - self.t_start, 6)
+            for i in ended:
+                infos[i]["terminal_observation"] = obs[i].copy()
+                episode = {"r": round(float(self.episode_returns[i]), 6),
+                           "l": int(self.episode_lengths[i]), "t": elapsed}  # fmt: skip
+                infos[i]["episode"] = episode
+                if self.results_writer is not None:
+                    self.results_writer.write_row(episode)
+            self.episode_returns[ended] = 0.0
+            self.episode_lengths[ended] = 0
+            new_obs, reset_info = self.venv.reset(options={"reset_mask": dones})
+            obs[ended] = new_obs[ended]
+            reset_infos = self._split_info(reset_info)
+            for i in ended:
+                self.reset_infos[i] = reset_infos[i]
+        return obs, rewards.astype(np.float32), dones, infos
+
+    def close(self) -> None:
+        """Close the native env and the monitor file."""
+        self.venv.close()
+        if self.results_writer is not None:
+            self.results_writer.close()
+            self.results_writer = None
+
+    def get_attr(self, attr_name: str, indices: VecEnvIndices = None) -> list[Any]:
+        """The shared native env's attribute, once per requested index."""
+        value = getattr(self.venv, attr_name)
+        return [value for _ in self._get_indices(indices)]
+
+    def set_attr(self, attr_name: str, value: Any, indices: VecEnvIndices = None) -> None:
+        """Set an attribute of the shared native env (all sub-envs at once).
+
+        Raises
+        ------
+        ValueError
+            If ``indices`` selects a strict subset (the sub-envs share one object).
+        """
+        idx = sorted({int(i) % self.num_envs for i in self._get_indices(indices)})
+        if idx != list(range(self.num_envs)):
+            raise ValueError(
+                f"set_attr({attr_name!r}): the sub-envs share one native env, so indices "
+                "must select all of them"
+            )
+        setattr(self.venv, attr_name, value)
+
+    def env_method(
+        self, method_name: str, *method_args: Any, indices: VecEnvIndices = None,
+        **method_kwargs: Any,
+    ) -> list[Any]:  # fmt: skip
+        """Call the shared native env's method once; its result once per requested index."""
+        result = getattr(self.venv, method_name)(*method_args, **method_kwargs)
+        return [result for _ in self._get_indices(indices)]
+
+    def env_is_wrapped(
+        self, wrapper_class: type[gym.Wrapper], indices: VecEnvIndices = None
+    ) -> list[bool]:
+        """No Gymnasium wrapper is involved (the adapter keeps the episode statistics)."""
+        return [False for _ in self._get_indices(indices)]
+
+    def get_images(self) -> Sequence[NDArray[np.uint8] | None]:
+        """The native env does not render: one None per sub-env."""
+        return [None for _ in range(self.num_envs)]
+
+
+def make_sb3_vec_env(
+    env_id: str,
+    n_envs: int,
+    seed: int | None = None,
+    env_kwargs: dict[str, Any] | None = None,
+    monitor_dir: str | Path | None = None,
+    *,
+    env_info: bool = True,
+) -> SeffSb3VecEnv:
+    """The adapter over a native env built for a registered id, seeded and monitored.
+
+    The equivalent of ``make_vec_env(env_id, n_envs, seed=seed, env_kwargs=env_kwargs,
+    monitor_dir=monitor_dir, vec_env_cls=DummyVecEnv)``: the id's own kwargs and
+    ``max_episode_steps`` (or ``env_kwargs['max_episode_steps']``), sub-env ``i`` seeded
+    ``seed + i`` at the first reset, episode statistics in the infos (and one
+    ``vec.monitor.csv`` in ``monitor_dir`` when given, read by SB3's ``load_results``).
+
+    Raises
+    ------
+    ValueError
+        Unknown id, an id without the native vector entry point, or bad ``env_kwargs``.
+    """
+    import seff_gym.envs  # noqa: F401  (registers the ids)
+
+    if env_id not in gym.registry:
+        raise ValueError(f"unknown env id {env_id!r}")
+    spec = gym.registry[env_id]
+    if spec.vector_entry_point != "seff_gym.envs.vector:SeffVectorEnv":
+        raise ValueError(f"{env_id!r} has no SeffVectorEnv vector entry point")
+    kwargs = {**(spec.kwargs or {}), **(env_kwargs or {})}
+    max_steps = kwargs.pop("max_episode_steps", spec.max_episode_steps)
+    native = SeffVectorEnv(int(n_envs), max_episode_steps=max_steps, **kwargs)
+    filename = None if monitor_dir is None else Path(monitor_dir) / "vec.monitor.csv"
+    venv = SeffSb3VecEnv(native, env_info=env_info, monitor_file=filename)
+    if seed is not None:
+        venv.seed(int(seed))
+    return venv
