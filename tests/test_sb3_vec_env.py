@@ -216,3 +216,22 @@ def test_train_native_and_dummy_give_the_same_agent(tmp_path):
     assert all(torch.equal(pa[k], pb[k]) for k in pa)
     with pytest.raises(ValueError, match="vec_env"):
         TrainConfig(vec_env="subproc").validate()
+
+
+def test_num_threads_changes_nothing_but_speed():
+    import numba
+
+    before = numba.get_num_threads()
+    n = 33  # the native env's parallel path
+    a = make_sb3_vec_env(TRACK, n, seed=1, env_kwargs=SHORT, num_threads=1)
+    b = make_sb3_vec_env(TRACK, n, seed=1, env_kwargs=SHORT, num_threads=None)
+    assert np.array_equal(a.reset(), b.reset())
+    rng = np.random.default_rng(6)
+    for _ in range(22):
+        act = rng.uniform(-1, 1, (n, 3)).astype(np.float32)
+        ra, rb = a.step(act), b.step(act)
+        assert all(np.array_equal(x, y) for x, y in zip(ra[:3], rb[:3], strict=True))
+        assert numba.get_num_threads() == before
+    for bad in (0, 1.5, True, numba.config.NUMBA_NUM_THREADS + 1):
+        with pytest.raises(ValueError, match="num_threads"):
+            SeffSb3VecEnv(SeffVectorEnv(2), num_threads=bad)

@@ -4,6 +4,8 @@
     seff-gym reproduce    re-run the paper's Section 5 and write its figures
     seff-gym train        train PPO or SAC with Stable-Baselines3
     seff-gym bench        print the speed figures against their references
+    seff-gym bench-training  PPO throughput: the SB3 adapter against DummyVecEnv
+    seff-gym tune         Optuna hyperparameter study (SQLite or a shared database URL)
     seff-gym demo         S_eff facts of the paper's CubeSat
 
 Sub-commands import their layer lazily, so ``reproduce``, ``bench`` and ``demo`` work
@@ -69,6 +71,8 @@ COMMANDS: dict[str, tuple[Callable[[list[str]], int], str]] = {
     "train": (_lazy("training.train"), "train PPO or SAC (Stable-Baselines3)"),
     "bench": (_lazy("seff_gym.bench"), "print speed figures against their references"),
     "demo": (_demo, "S_eff facts of the paper's CubeSat"),
+    "bench-training": (_lazy("training.bench_training"), "PPO throughput, adapter vs Dummy"),
+    "tune": (_lazy("training.tune"), "Optuna hyperparameter study (seeded, resumable)"),
 }
 
 

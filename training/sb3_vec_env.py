@@ -31,11 +31,13 @@ object (one value per requested index) and ``set_attr`` applies to all sub-envs 
 from __future__ import annotations
 
 import time
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
+import numba
 import numpy as np
 from numpy.typing import NDArray
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices
@@ -44,7 +46,9 @@ from seff_gym.envs import SeffVectorEnv
 
 __all__ = ["SeffSb3VecEnv", "make_sb3_vec_env"]
 
-_INFO_FLOATS = ("S_eff", "S_d", "e_e", "e_s", "sun_projection", "t")
+_INFO_KEYS = ("S_eff", "S_d", "e_e", "e_s", "sun_projection", "torque", "mode", "saturated",
+              "tumbled", "t")  # fmt: skip
+"""The single env's info keys (``SeffEnv``), in its order."""
 
 
 class SeffSb3VecEnv(VecEnv):
@@ -63,6 +67,12 @@ class SeffSb3VecEnv(VecEnv):
     monitor_file : str or Path, optional
         Write SB3's monitor CSV (one row per finished episode, all sub-envs) there; a name
         not ending in ``monitor.csv`` gets that suffix (SB3's ``ResultsWriter``).
+    num_threads : int, optional
+        Numba threads for the batched kernel during this adapter's calls (restored
+        after each); None: numba's current setting. From 32 sub-envs the kernel runs in
+        parallel, and on a loaded machine its threads wait on each other: 64 envs on a
+        2-core machine shared by other jobs stepped at ~15 k env-steps/s with 2 threads
+        and ~350 k with 1 (measured here, best of 3).
     """
 
     def __init__(
@@ -71,9 +81,20 @@ class SeffSb3VecEnv(VecEnv):
         *,
         env_info: bool = True,
         monitor_file: str | Path | None = None,
+        num_threads: int | None = None,
     ) -> None:
         if not isinstance(venv, SeffVectorEnv):
             raise ValueError(f"venv must be a SeffVectorEnv, got {type(venv).__name__}")
+        if num_threads is not None:
+            limit = numba.config.NUMBA_NUM_THREADS
+            if (
+                isinstance(num_threads, bool)
+                or int(num_threads) != num_threads
+                or not (1 <= num_threads <= limit)
+            ):
+                raise ValueError(f"num_threads must be an integer in [1, {limit}] or None, "
+                                 f"got {num_threads!r}")  # fmt: skip
+        self.num_threads = None if num_threads is None else int(num_threads)
         self.venv = venv
         self.env_info = bool(env_info)
         self._actions: NDArray[np.float32] | None = None
@@ -94,30 +115,35 @@ class SeffSb3VecEnv(VecEnv):
         n = self.num_envs
         if not self.env_info:
             return [{} for _ in range(n)]
-        cols = {k: info[k].tolist() for k in _INFO_FLOATS}
-        mode = info["mode"].tolist()
-        sat = info["saturated"].tolist()
-        tumbled = info["tumbled"].tolist()
-        torque = info["torque"]
+        # info's arrays are fresh copies: the torque rows may be views of that copy.
+        # A dict display per row (3x cheaper than dict(zip(keys, row)) at 64 envs).
+        cols = [info[k].tolist() for k in _INFO_KEYS if k != "torque"]
+        cols.insert(_INFO_KEYS.index("torque"), list(info["torque"]))
         return [
-            {
-                "S_eff": cols["S_eff"][i],
-                "S_d": cols["S_d"][i],
-                "e_e": cols["e_e"][i],
-                "e_s": cols["e_s"][i],
-                "sun_projection": cols["sun_projection"][i],
-                "torque": torque[i].copy(),
-                "mode": mode[i],
-                "saturated": sat[i],
-                "tumbled": tumbled[i],
-                "t": cols["t"][i],
-            }
-            for i in range(n)
-        ]
+            {"S_eff": s_eff, "S_d": s_d, "e_e": e_e, "e_s": e_s, "sun_projection": sun,
+             "torque": tau, "mode": mode, "saturated": sat, "tumbled": tumbled, "t": t}
+            for s_eff, s_d, e_e, e_s, sun, tau, mode, sat, tumbled, t in zip(*cols, strict=True)
+        ]  # fmt: skip
+
+    @contextmanager
+    def _threads(self) -> Iterator[None]:
+        if self.num_threads is None:
+            yield
+            return
+        previous = numba.get_num_threads()
+        numba.set_num_threads(self.num_threads)
+        try:
+            yield
+        finally:
+            numba.set_num_threads(previous)
 
     # ------------------------------------------------------------------ VecEnv API
     def reset(self) -> NDArray[np.float32]:
         """Reset every sub-env with the pending seeds and options (then forget them)."""
+        with self._threads():
+            return self._reset()
+
+    def _reset(self) -> NDArray[np.float32]:
         seeds = list(self._seeds)
         options = list(self._options)
         n = self.num_envs
@@ -152,6 +178,12 @@ class SeffSb3VecEnv(VecEnv):
             raise ValueError("step_wait called before step_async")
         actions = self._actions
         self._actions = None
+        with self._threads():
+            return self._step(actions)
+
+    def _step(self, actions: NDArray[np.float32]) -> tuple[
+        NDArray[np.float32], NDArray[np.float32], NDArray[np.bool_], list[dict[str, Any]]
+    ]:  # fmt: skip
         obs, rewards, terminated, truncated, info = self.venv.step(actions)
         dones = terminated | truncated
         infos = self._split_info(info)
@@ -234,13 +266,16 @@ def make_sb3_vec_env(
     monitor_dir: str | Path | None = None,
     *,
     env_info: bool = True,
+    num_threads: int | None = 1,
 ) -> SeffSb3VecEnv:
     """The adapter over a native env built for a registered id, seeded and monitored.
 
     The equivalent of ``make_vec_env(env_id, n_envs, seed=seed, env_kwargs=env_kwargs,
     monitor_dir=monitor_dir, vec_env_cls=DummyVecEnv)``: the id's own kwargs and
     ``max_episode_steps`` (or ``env_kwargs['max_episode_steps']``), sub-env ``i`` seeded
-    ``seed + i`` at the first reset, episode statistics in the infos (and one
+    ``seed + i`` at the first reset, the kernel on ``num_threads`` numba threads (1, as
+    training's one torch thread, robust on a shared machine; None: numba's setting),
+    episode statistics in the infos (and one
     ``vec.monitor.csv`` in ``monitor_dir`` when given, read by SB3's ``load_results``).
 
     Raises
@@ -259,7 +294,8 @@ def make_sb3_vec_env(
     max_steps = kwargs.pop("max_episode_steps", spec.max_episode_steps)
     native = SeffVectorEnv(int(n_envs), max_episode_steps=max_steps, **kwargs)
     filename = None if monitor_dir is None else Path(monitor_dir) / "vec.monitor.csv"
-    venv = SeffSb3VecEnv(native, env_info=env_info, monitor_file=filename)
+    venv = SeffSb3VecEnv(native, env_info=env_info, monitor_file=filename,
+                         num_threads=num_threads)  # fmt: skip
     if seed is not None:
         venv.seed(int(seed))
     return venv

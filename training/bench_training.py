@@ -1,0 +1,168 @@
+"""Training-throughput figures (``seff-gym bench-training``): the SB3 adapter against DummyVecEnv.
+
+Both sides run in the same process, on the same id, seeds and hyperparameters, and give
+the same trajectories (``tests/test_sb3_vec_env.py``); only the vectorisation differs:
+
+* **SB3 VecEnv step** at ``n_envs`` (64) sub-envs, zero actions: env-steps per second of
+  :class:`~training.sb3_vec_env.SeffSb3VecEnv` over the native batched env against
+  ``DummyVecEnv`` of ``gym.make`` envs (``make_vec_env``), infos included on both sides.
+* **PPO training**: ``PPO.learn`` env-steps per second (rollouts *and* gradient updates)
+  with the shipped ``training/hyperparams/ppo.yml`` section, ``n_envs`` sub-envs and
+  ``VecNormalize`` as the section asks, and again with a minibatch of ``LARGE_BATCH``;
+  target >= 1.5x. The gradient updates cost the same on both sides, so the ratio is
+  bounded by the share of the time the rollouts take.
+* **PPO rollout collection**: the same runs' time outside ``PPO.train`` (stepping, policy
+  forward passes, buffer writes).
+
+Timings are the best of ``repeats`` (the machines are shared and noisy); the ratio is
+ours / reference. Training uses one torch thread (``TrainConfig.torch_threads``' default).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+__all__ = ["training_figures", "main"]
+
+ENV_ID = "seff_gym/SeffTracking-v0"
+LARGE_BATCH = 4096
+"""Minibatch of the second PPO figure: with 64 envs x 512 steps per rollout, ppo.yml's 256
+makes 1,280 small gradient steps per rollout, which then dominate both sides."""
+
+
+def _best(fn: Callable[[], float], repeat: int) -> float:
+    """Smallest of ``repeat`` results of ``fn`` (a duration in seconds)."""
+    return min(fn() for _ in range(repeat))
+
+
+def _row(name, value, unit, ref_name, ref_value, target) -> dict[str, Any]:
+    return {"figure": name, "value": float(value), "unit": unit, "reference": ref_name,
+            "reference_value": float(ref_value), "ratio": float(value / ref_value),
+            "target": target}  # fmt: skip
+
+
+def _make(kind: str, n_envs: int, seed: int, env_kwargs: dict[str, Any]) -> Any:
+    from .train import make_env
+
+    return make_env(ENV_ID, n_envs, seed, env_kwargs, vec_env=kind)
+
+
+def _step_rate(kind: str, n_envs: int, env_kwargs: dict[str, Any], n_steps: int,
+               repeat: int) -> float:  # fmt: skip
+    venv = _make(kind, n_envs, 0, env_kwargs)
+    venv.reset()
+    actions = np.zeros((n_envs, 3), np.float32)
+    for _ in range(20):  # warm up (compiled kernels, caches)
+        venv.step(actions)
+
+    def run() -> float:
+        t0 = time.perf_counter()
+        for _ in range(n_steps):
+            venv.step(actions)
+        return time.perf_counter() - t0
+
+    t = _best(run, repeat)
+    venv.close()
+    return n_steps * n_envs / t
+
+
+def _ppo_rates(
+    kind: str, n_envs: int, iterations: int, repeat: int, overrides: dict[str, Any]
+) -> tuple[float, float]:
+    """(training, rollout) env-steps per second of PPO with the shipped section."""
+    import torch
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    from .train import TrainConfig, resolve_section
+
+    torch.set_num_threads(1)
+    config = TrainConfig(algo="ppo", env_id=ENV_ID, n_envs=n_envs, hyperparams=overrides)
+    section = resolve_section(config)
+    steps = iterations * n_envs * int(section.algo_kwargs["n_steps"])
+
+    def one() -> tuple[float, float]:
+        venv = _make(kind, n_envs, 0, section.env_kwargs)
+        if section.normalize is not None:
+            venv = VecNormalize(venv, **section.normalize)
+        model = PPO(section.policy, venv, seed=0, device="cpu", **section.algo_kwargs)
+        spent = [0.0]
+        train = model.train
+
+        def timed_train() -> None:
+            t = time.perf_counter()
+            train()
+            spent[0] += time.perf_counter() - t
+
+        model.train = timed_train  # type: ignore[method-assign]
+        t0 = time.perf_counter()
+        model.learn(steps)
+        total = time.perf_counter() - t0
+        venv.close()
+        return total, total - spent[0]
+
+    one()  # warm up (kernels, torch)
+    runs = [one() for _ in range(repeat)]
+    return steps / min(r[0] for r in runs), steps / min(r[1] for r in runs)
+
+
+def training_figures(n_envs: int = 64, quick: bool = False) -> list[dict[str, Any]]:
+    """Measure the figures of the module docstring; rows as ``seff_gym.bench``'s."""
+    repeat = 2 if quick else 3
+    env_kwargs = {"reference": "mixed", "initial_state": "random"}
+    n_steps = 100 if quick else 400
+    ours = _step_rate("native", n_envs, env_kwargs, n_steps, repeat)
+    ref = _step_rate("dummy", n_envs, env_kwargs, n_steps, repeat)
+    rows = [_row(f"SB3 VecEnv step, {n_envs} envs", ours / 1e3, "k env-steps/s",
+                 "DummyVecEnv", ref / 1e3, "")]  # fmt: skip
+    iterations = 1 if quick else 2
+    for label, overrides in (
+        ("ppo.yml", {}),
+        (f"batch {LARGE_BATCH}", {"batch_size": LARGE_BATCH}),
+    ):
+        train_ours, roll_ours = _ppo_rates("native", n_envs, iterations, repeat, overrides)
+        train_ref, roll_ref = _ppo_rates("dummy", n_envs, iterations, repeat, overrides)
+        rows.append(_row(f"PPO training ({label}), {n_envs} envs", train_ours / 1e3,
+                         "k env-steps/s", "DummyVecEnv", train_ref / 1e3, ">= 1.5x"))  # fmt: skip
+        rows.append(_row(f"PPO rollout collection ({label})", roll_ours / 1e3,
+                         "k env-steps/s", "DummyVecEnv", roll_ref / 1e3, ""))  # fmt: skip
+    return rows
+
+
+def _print(rows: list[dict[str, Any]]) -> None:
+    print(f"{'figure':42s} {'value':>10s} {'unit':14s} {'reference':14s} "
+          f"{'ref value':>10s} {'ratio':>7s}  target")  # fmt: skip
+    for r in rows:
+        print(f"{r['figure']:42s} {r['value']:10.3f} {r['unit']:14s} {r['reference']:14s} "
+              f"{r['reference_value']:10.3f} {r['ratio']:7.2f}  {r['target']}")  # fmt: skip
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of ``seff-gym bench-training``."""
+    parser = argparse.ArgumentParser(
+        prog="seff-gym bench-training", description=__doc__.splitlines()[0]
+    )
+    parser.add_argument("--n-envs", type=int, default=64)
+    parser.add_argument("--quick", action="store_true", help="fewer repeats (noisier)")
+    parser.add_argument("--json", metavar="FILE", help="also write the figures as JSON")
+    args = parser.parse_args(argv)
+    if args.n_envs < 1:
+        raise ValueError(f"--n-envs must be >= 1, got {args.n_envs}")
+    rows = training_figures(args.n_envs, args.quick)
+    _print(rows)
+    if args.json:
+        from seff_gym.io import atomic_write_text
+
+        atomic_write_text(Path(args.json), json.dumps(rows, indent=2))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
