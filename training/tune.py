@@ -1,0 +1,466 @@
+"""``seff-gym tune``: an Optuna hyperparameter study of PPO or SAC, on one machine or many.
+
+The study lives in a database named by a URL (``--storage``), so the command is the
+same for one worker and for many:
+
+* default: a local SQLite file, ``sqlite:///runs/tune/<algo>-<env>.db`` (nothing to
+  start);
+* many machines: every worker runs the same command against one PostgreSQL (or MySQL)
+  server, e.g. ``--storage postgresql+psycopg2://user:pw@db-host:5432/optuna``, each with
+  its own ``--worker`` index (the sampler is seeded ``seed + worker``: two workers with
+  the same seed would propose the same first trials).
+
+Each trial trains the algorithm for ``--timesteps`` env steps on ``hyperparams/<algo>.yml``'s
+section with the sampled hyperparameters (:func:`sample_hyperparams`) replacing the
+file's, and every ``timesteps / n_evaluations`` steps scores the deterministic policy on
+the same ``eval_episodes`` episodes (eval env seeded ``seed + EVAL_SEED_OFFSET``, same env
+kwargs as training); these intermediate values are reported to Optuna, whose
+``MedianPruner`` stops a trial whose curve falls below the median of the earlier trials
+at the same step. The trial's value is its last evaluation (mean episode return).
+The sampler is ``TPESampler(seed=seed + worker)``; the study is created with
+``load_if_exists=True``, so re-running the command resumes it (``--n-trials`` more trials
+per worker). Heartbeats mark the running trials of a worker that died as failed.
+
+The best trial is written as a zoo-format YAML (``--out``, default
+``runs/tune/<algo>-<env>-best.yml``) that ``seff-gym train --conf-file`` (and RL Zoo's
+``--conf-file``) reads: the file's section with the best hyperparameters in place and the
+full training budget ``n_timesteps`` kept.
+
+CLI::
+
+    seff-gym tune --algo ppo --n-trials 20 --timesteps 100000
+    seff-gym tune --algo ppo --storage postgresql+psycopg2://u:pw@host/optuna --worker 3
+    seff-gym train --algo ppo --conf-file runs/tune/ppo-SeffTracking-v0-best.yml
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+import warnings
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+__all__ = [
+    "TuneConfig",
+    "SEARCH_SPACES",
+    "sample_hyperparams",
+    "default_storage",
+    "open_study",
+    "run_study",
+    "best_zoo_section",
+    "write_best_yaml",
+    "build_parser",
+    "main",
+]
+
+PPO_NETS: dict[str, str] = {
+    "small": "dict(pi=[64, 64], vf=[64, 64])",
+    "medium": "dict(pi=[128, 128], vf=[128, 128])",
+}
+SAC_NETS: dict[str, str] = {"small": "[64, 64]", "medium": "[256, 256]"}
+
+SEARCH_SPACES: dict[str, dict[str, tuple[str, Any]]] = {
+    "ppo": {
+        "learning_rate": ("log", (1e-5, 1e-3)),
+        "n_steps": ("cat", (64, 128, 256, 512)),
+        "batch_size": ("cat", (64, 128, 256, 512)),
+        "n_epochs": ("cat", (5, 10, 20)),
+        "gamma": ("cat", (0.95, 0.98, 0.99, 0.995)),
+        "gae_lambda": ("cat", (0.9, 0.95, 0.98)),
+        "clip_range": ("cat", (0.1, 0.2, 0.3)),
+        "ent_coef": ("log", (1e-8, 1e-2)),
+        "net": ("cat", tuple(PPO_NETS)),
+        "log_std_init": ("float", (-2.0, 0.0)),
+    },
+    "sac": {
+        "learning_rate": ("log", (1e-5, 1e-3)),
+        "batch_size": ("cat", (64, 128, 256, 512)),
+        "gamma": ("cat", (0.95, 0.98, 0.99, 0.995)),
+        "tau": ("cat", (0.005, 0.01, 0.02, 0.05)),
+        "train_freq": ("cat", (1, 4, 8)),
+        "learning_starts": ("cat", (1000, 5000, 10000)),
+        "net": ("cat", tuple(SAC_NETS)),
+        "log_std_init": ("float", (-3.0, 0.0)),
+    },
+}
+"""Per algorithm: Optuna parameter name -> (kind, range or choices). ``net`` and
+``log_std_init`` become ``policy_kwargs``; SAC's ``train_freq`` also sets
+``gradient_steps`` (one per env step)."""
+
+
+@dataclass(frozen=True)
+class TuneConfig:
+    """One worker's share of a study (see the module docstring).
+
+    Attributes
+    ----------
+    algo : str
+        ``'ppo'`` or ``'sac'``.
+    env_id : str
+        Registered id.
+    storage : str or None
+        Database URL (SQLAlchemy syntax); None: :func:`default_storage`.
+    study_name : str or None
+        None: ``'<algo>-<env short name>'``.
+    n_trials : int
+        Trials this worker runs (0: only write the best trial's YAML).
+    timesteps : int
+        Env steps per trial.
+    n_evaluations : int
+        Intermediate evaluations per trial (reported to the pruner).
+    eval_episodes : int
+        Episodes per evaluation.
+    seed : int
+        Seed of the sampler (plus ``worker``) and of the trials (plus the trial number).
+    worker : int
+        This worker's index (>= 0).
+    n_envs : int or None
+        Training envs; None: the file's ``n_envs``.
+    conf_file : Path or None
+        Base zoo YAML; None: ``training/hyperparams/<algo>.yml``.
+    env_kwargs : dict
+        EnvConfig overrides (training and evaluation alike).
+    fixed : dict
+        Hyperparameters held fixed (zoo value syntax), not sampled.
+    n_startup_trials : int
+        Trials before the pruner prunes (and TPE models) anything.
+    out : Path or None
+        Best-trial YAML; None: ``runs/tune/<study name>-best.yml``.
+    vec_env : str
+        Training envs, as ``TrainConfig.vec_env``.
+    torch_threads : int
+        ``torch.set_num_threads``.
+    """
+
+    algo: str = "ppo"
+    env_id: str = "seff_gym/SeffTracking-v0"
+    storage: str | None = None
+    study_name: str | None = None
+    n_trials: int = 10
+    timesteps: int = 100_000
+    n_evaluations: int = 5
+    eval_episodes: int = 5
+    seed: int = 0
+    worker: int = 0
+    n_envs: int | None = None
+    conf_file: Path | None = None
+    env_kwargs: dict[str, Any] = field(default_factory=dict)
+    fixed: dict[str, Any] = field(default_factory=dict)
+    n_startup_trials: int = 5
+    out: Path | None = None
+    vec_env: str = "native"
+    torch_threads: int = 1
+
+    def __post_init__(self) -> None:
+        from .artifacts import ALGOS
+        from .train import VEC_ENVS, ensure_registered
+
+        if self.algo not in ALGOS:
+            raise ValueError(f"algo must be one of {ALGOS}, got {self.algo!r}")
+        for name, low in (("n_trials", 0), ("timesteps", 1), ("n_evaluations", 1),
+                          ("eval_episodes", 1), ("seed", 0), ("worker", 0),
+                          ("n_startup_trials", 0), ("torch_threads", 1)):  # fmt: skip
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < low:
+                raise ValueError(f"{name} must be an integer >= {low}, got {v!r}")
+        if self.n_envs is not None and (isinstance(self.n_envs, bool) or self.n_envs < 1):
+            raise ValueError(f"n_envs must be a positive integer or None, got {self.n_envs!r}")
+        if self.n_evaluations > self.timesteps:
+            raise ValueError("n_evaluations must not exceed timesteps")
+        if self.vec_env not in VEC_ENVS:
+            raise ValueError(f"vec_env must be one of {VEC_ENVS}, got {self.vec_env!r}")
+        unknown = set(self.fixed) - set(_SAMPLED_KEYS[self.algo])
+        if unknown:
+            raise ValueError(f"fixed: {sorted(unknown)} are not sampled for {self.algo} "
+                             f"(sampled: {sorted(_SAMPLED_KEYS[self.algo])})")  # fmt: skip
+        ensure_registered(self.env_id)
+
+    @property
+    def name(self) -> str:
+        """The study name."""
+        return self.study_name or f"{self.algo}-{self.env_id.split('/')[-1]}"
+
+    @property
+    def storage_url(self) -> str:
+        """The storage URL."""
+        return self.storage or default_storage(self.name)
+
+    @property
+    def out_path(self) -> Path:
+        """Where the best trial's YAML goes."""
+        return Path(self.out) if self.out else Path("runs/tune") / f"{self.name}-best.yml"
+
+
+_SAMPLED_KEYS: dict[str, tuple[str, ...]] = {
+    "ppo": ("learning_rate", "n_steps", "batch_size", "n_epochs", "gamma", "gae_lambda",
+            "clip_range", "ent_coef", "policy_kwargs"),
+    "sac": ("learning_rate", "batch_size", "gamma", "tau", "train_freq", "gradient_steps",
+            "learning_starts", "policy_kwargs"),
+}  # fmt: skip
+
+
+def default_storage(study_name: str) -> str:
+    """``sqlite:///runs/tune/<study_name>.db`` (relative to the working directory)."""
+    return f"sqlite:///runs/tune/{study_name}.db"
+
+
+def _suggest(trial: Any, name: str, kind: str, spec: Any) -> Any:
+    if kind == "log":
+        return trial.suggest_float(name, *spec, log=True)
+    if kind == "float":
+        return trial.suggest_float(name, *spec)
+    return trial.suggest_categorical(name, list(spec))
+
+
+def sample_hyperparams(trial: Any, algo: str, n_envs: int) -> dict[str, Any]:
+    """Zoo-syntax hyperparameters for one trial (``policy_kwargs`` as a ``dict(...)``
+    string), from :data:`SEARCH_SPACES`. PPO's ``batch_size`` is capped at one rollout
+    (``n_steps * n_envs``)."""
+    p = {k: _suggest(trial, k, kind, spec) for k, (kind, spec) in SEARCH_SPACES[algo].items()}
+    nets = PPO_NETS if algo == "ppo" else SAC_NETS
+    log_std = round(float(p.pop("log_std_init")), 4)
+    p["policy_kwargs"] = f"dict(net_arch={nets[p.pop('net')]}, log_std_init={log_std})"
+    if algo == "ppo":
+        p["batch_size"] = min(int(p["batch_size"]), int(p["n_steps"]) * n_envs)
+    else:
+        p["gradient_steps"] = int(p["train_freq"])
+    return p
+
+
+def _storage(url: str) -> Any:
+    import optuna
+
+    engine_kwargs: dict[str, Any] = {"pool_pre_ping": True}
+    if url.startswith("sqlite:///"):
+        path = Path(url[len("sqlite:///") :])
+        if str(path) not in ("", ":memory:"):
+            path.parent.mkdir(parents=True, exist_ok=True)
+        engine_kwargs = {"connect_args": {"timeout": 60}}  # several local workers
+    with warnings.catch_warnings():  # heartbeats are "experimental" in Optuna 4-5
+        warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
+        return optuna.storages.RDBStorage(url, engine_kwargs=engine_kwargs,
+                                          heartbeat_interval=30, grace_period=120)  # fmt: skip
+
+
+def open_study(config: TuneConfig) -> Any:
+    """Create or load (``load_if_exists``) the study with its seeded sampler and pruner."""
+    import optuna
+
+    sampler = optuna.samplers.TPESampler(
+        seed=int(config.seed) + int(config.worker), n_startup_trials=config.n_startup_trials
+    )
+    pruner = optuna.pruners.MedianPruner(n_startup_trials=config.n_startup_trials,
+                                         n_warmup_steps=0)  # fmt: skip
+    return optuna.create_study(storage=_storage(config.storage_url), study_name=config.name,
+                               sampler=sampler, pruner=pruner, direction="maximize",
+                               load_if_exists=True)  # fmt: skip
+
+
+def _objective(config: TuneConfig) -> Any:
+    import optuna
+
+    def objective(trial: optuna.Trial) -> float:
+        import torch
+        from stable_baselines3 import PPO, SAC
+        from stable_baselines3.common.callbacks import BaseCallback
+        from stable_baselines3.common.evaluation import evaluate_policy
+        from stable_baselines3.common.utils import set_random_seed
+        from stable_baselines3.common.vec_env import VecNormalize, sync_envs_normalization
+
+        from .train import EVAL_SEED_OFFSET, TrainConfig, make_env, resolve_section
+
+        base = resolve_section(TrainConfig(algo=config.algo, env_id=config.env_id,
+                                           conf_file=config.conf_file, n_envs=config.n_envs,
+                                           env_kwargs=dict(config.env_kwargs)))  # fmt: skip
+        params = sample_hyperparams(trial, config.algo, base.n_envs)
+        params.update(config.fixed)
+        trial.set_user_attr("hyperparams", params)
+        trial.set_user_attr("worker", int(config.worker))
+        section = resolve_section(TrainConfig(algo=config.algo, env_id=config.env_id,
+                                              conf_file=config.conf_file, n_envs=config.n_envs,
+                                              env_kwargs=dict(config.env_kwargs),
+                                              hyperparams=params))  # fmt: skip
+        seed = int(config.seed) + trial.number
+        torch.set_num_threads(config.torch_threads)
+        set_random_seed(seed)
+        venv = make_env(config.env_id, section.n_envs, seed, section.env_kwargs,
+                        vec_env=config.vec_env)  # fmt: skip
+        eval_seed = seed + EVAL_SEED_OFFSET
+        eval_env = make_env(config.env_id, 1, eval_seed, section.env_kwargs)
+        if section.normalize is not None:
+            venv = VecNormalize(venv, **section.normalize)
+            eval_env = VecNormalize(eval_env, training=False, norm_reward=False,
+                                    clip_obs=venv.clip_obs)  # fmt: skip
+        algo_cls = {"ppo": PPO, "sac": SAC}[config.algo]
+        model = algo_cls(section.policy, venv, seed=seed, device="cpu", **section.algo_kwargs)
+        every = max(config.timesteps // config.n_evaluations, 1)
+
+        class Report(BaseCallback):
+            """Evaluate every ``every`` steps on the same episodes; report; maybe prune."""
+
+            def __init__(self) -> None:
+                super().__init__()
+                self.next_eval = every
+                self.value = float("nan")
+                self.last_step = -1
+                self.pruned = False
+
+            def evaluate(self) -> None:
+                sync_envs_normalization(model.get_env(), eval_env)
+                eval_env.seed(eval_seed)  # the same episodes every time
+                mean, _ = evaluate_policy(model, eval_env, config.eval_episodes,
+                                          deterministic=True, warn=False)  # fmt: skip
+                self.value = float(mean)
+                self.last_step = int(model.num_timesteps)
+                trial.report(self.value, self.last_step)
+
+            def _on_step(self) -> bool:
+                if self.num_timesteps < self.next_eval:
+                    return True
+                self.next_eval += every
+                self.evaluate()
+                if trial.should_prune():
+                    self.pruned = True
+                    return False
+                return True
+
+        cb = Report()
+        try:
+            model.learn(config.timesteps, callback=cb)
+            if cb.pruned:
+                raise optuna.TrialPruned(f"pruned at step {model.num_timesteps}")
+            if cb.last_step != model.num_timesteps:
+                cb.evaluate()  # the value is the final model's
+        finally:
+            venv.close()
+            eval_env.close()
+        if not math.isfinite(cb.value):
+            raise ValueError(f"trial {trial.number}: evaluation returned {cb.value}")
+        return cb.value
+
+    return objective
+
+
+def run_study(config: TuneConfig) -> Any:
+    """Run this worker's ``n_trials`` trials, write the best trial's YAML, return the study.
+
+    Raises
+    ------
+    ValueError
+        Bad configuration, or no finished trial to write (with ``n_trials = 0`` on an empty
+        study).
+    """
+    study = open_study(config)
+    if config.n_trials:
+        study.optimize(_objective(config), n_trials=config.n_trials, gc_after_trial=True)
+    write_best_yaml(study, config)
+    return study
+
+
+def best_zoo_section(study: Any, config: TuneConfig) -> dict[str, Any]:
+    """The base file's section for ``config.env_id`` with the best trial's hyperparameters
+    (raw zoo syntax, as :func:`training.zoo_config.load_section` reads it)."""
+    import optuna
+    import yaml
+
+    from .train import TrainConfig
+
+    done = [t for t in study.trials if t.state == optuna.trial.TrialState.COMPLETE]
+    if not done:
+        raise ValueError(f"study {study.study_name!r} has no completed trial yet")
+    best = study.best_trial
+    conf = TrainConfig(algo=config.algo, conf_file=config.conf_file).conf_path()
+    raw = yaml.safe_load(conf.read_text(encoding="utf-8"))[config.env_id]
+    section = dict(raw)
+    section.update(best.user_attrs["hyperparams"])
+    if config.n_envs is not None:
+        section["n_envs"] = int(config.n_envs)
+    if config.env_kwargs:
+        section["env_kwargs"] = {**(section.get("env_kwargs") or {}), **config.env_kwargs}
+    return section
+
+
+def _safe_url(url: str) -> str:
+    try:
+        from sqlalchemy.engine import make_url
+
+        return make_url(url).render_as_string(hide_password=True)
+    except Exception:  # noqa: BLE001 - an unparsable URL is shown without its credentials
+        return url.split("@")[-1]
+
+
+def write_best_yaml(study: Any, config: TuneConfig) -> Path:
+    """Write :func:`best_zoo_section` to ``config.out_path`` (atomically); return the path."""
+    import yaml
+
+    from seff_gym.io import atomic_write_text
+
+    section = best_zoo_section(study, config)
+    best = study.best_trial
+    header = (
+        f"# Best trial of Optuna study {study.study_name!r} ({_safe_url(config.storage_url)}):\n"
+        f"# trial {best.number}, value {best.value:.6g} (mean return over "
+        f"{config.eval_episodes} eval episodes after {config.timesteps} steps), "
+        f"{len(study.trials)} trials in the study.\n"
+        f"# Train with: seff-gym train --algo {config.algo} --env {config.env_id} "
+        f"--conf-file {config.out_path}\n"
+    )
+    body = yaml.safe_dump({config.env_id: section}, sort_keys=False, default_flow_style=False)
+    path = config.out_path
+    path.parent.mkdir(parents=True, exist_ok=True)
+    atomic_write_text(path, header + body)
+    return path
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """Argument parser of ``seff-gym tune``."""
+    from .train import _kv
+
+    d = TuneConfig.__dataclass_fields__
+    p = argparse.ArgumentParser(prog="seff-gym tune", description=__doc__.splitlines()[0])
+    p.add_argument("--algo", required=True, help="ppo or sac")
+    p.add_argument("--env", dest="env_id", default=d["env_id"].default)
+    p.add_argument("--storage", default=None,
+                   help="database URL (default sqlite:///runs/tune/<study>.db)")  # fmt: skip
+    p.add_argument("--study-name", default=None)
+    p.add_argument("--n-trials", type=int, default=d["n_trials"].default,
+                   help="trials this worker runs (0: only export the best)")  # fmt: skip
+    p.add_argument("--timesteps", type=int, default=d["timesteps"].default,
+                   help="env steps per trial")  # fmt: skip
+    p.add_argument("--n-evaluations", type=int, default=d["n_evaluations"].default)
+    p.add_argument("--eval-episodes", type=int, default=d["eval_episodes"].default)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--worker", type=int, default=0, help="this worker's index (sampler seed)")
+    p.add_argument("--n-envs", type=int, default=None)
+    p.add_argument("--conf-file", type=Path, default=None)
+    p.add_argument("--env-kwargs", nargs="*", type=_kv, default=[], metavar="KEY=VALUE")
+    p.add_argument("--fix", dest="fixed", nargs="*", type=_kv, default=[], metavar="KEY=VALUE",
+                   help="hyperparameters held fixed, e.g. n_epochs=10")  # fmt: skip
+    p.add_argument("--n-startup-trials", type=int, default=d["n_startup_trials"].default)
+    p.add_argument("--out", type=Path, default=None, help="best-trial YAML")
+    p.add_argument("--vec-env", default="native", choices=("native", "dummy"))
+    p.add_argument("--torch-threads", type=int, default=1)
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of ``seff-gym tune``."""
+    args = vars(build_parser().parse_args(argv))
+    args["env_kwargs"] = dict(args["env_kwargs"])
+    args["fixed"] = dict(args["fixed"])
+    config = TuneConfig(**args)
+    study = run_study(config)
+    best = study.best_trial
+    print(f"study {study.study_name!r}: {len(study.trials)} trials; best #{best.number} "
+          f"value {best.value:.6g}: {best.user_attrs['hyperparams']}")  # fmt: skip
+    print(f"best trial written to {config.out_path}", file=sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
