@@ -348,7 +348,6 @@ def train(config: TrainConfig) -> Path:
     config.validate()
     section = resolve_section(config)
     import torch
-    from stable_baselines3 import PPO, SAC
     from stable_baselines3.common.utils import set_random_seed
     from stable_baselines3.common.vec_env import VecNormalize
 
@@ -357,7 +356,9 @@ def train(config: TrainConfig) -> Path:
     set_random_seed(seed)
     out = run_dir(config.out_dir, config.env_id, config.algo, seed)
     out.mkdir(parents=True, exist_ok=True)
-    algo_cls = {"ppo": PPO, "sac": SAC}[config.algo]
+    from .caps import algo_class  # PPO/SAC, or their CAPS variants (caps_* hyperparameters)
+
+    algo_cls = algo_class(config.algo, section.algo_kwargs)
 
     venv = make_env(config.env_id, section.n_envs, seed, section.env_kwargs, out / "monitor",
                     vec_env=config.vec_env)

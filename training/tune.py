@@ -266,12 +266,12 @@ def _objective(config: TuneConfig) -> Any:
 
     def objective(trial: optuna.Trial) -> float:
         import torch
-        from stable_baselines3 import PPO, SAC
         from stable_baselines3.common.callbacks import BaseCallback
         from stable_baselines3.common.evaluation import evaluate_policy
         from stable_baselines3.common.utils import set_random_seed
         from stable_baselines3.common.vec_env import VecNormalize, sync_envs_normalization
 
+        from .caps import algo_class
         from .train import EVAL_SEED_OFFSET, TrainConfig, make_env, resolve_section
 
         base = resolve_section(TrainConfig(algo=config.algo, env_id=config.env_id,
@@ -296,7 +296,7 @@ def _objective(config: TuneConfig) -> Any:
             venv = VecNormalize(venv, **section.normalize)
             eval_env = VecNormalize(eval_env, training=False, norm_reward=False,
                                     clip_obs=venv.clip_obs)  # fmt: skip
-        algo_cls = {"ppo": PPO, "sac": SAC}[config.algo]
+        algo_cls = algo_class(config.algo, section.algo_kwargs)
         model = algo_cls(section.policy, venv, seed=seed, device="cpu", **section.algo_kwargs)
         every = max(config.timesteps // config.n_evaluations, 1)
 
