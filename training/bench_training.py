@@ -14,8 +14,9 @@ the same trajectories (``tests/test_sb3_vec_env.py``); only the vectorisation di
 * **PPO rollout collection**: the same runs' time outside ``PPO.train`` (stepping, policy
   forward passes, buffer writes).
 
-Timings are the best of ``repeats`` (the machines are shared and noisy); the ratio is
-ours / reference. Training uses one torch thread (``TrainConfig.torch_threads``' default).
+Timings are the best of ``repeat`` rounds, each round timing ours then the reference, so
+that a load change on a shared machine hits both; the ratio is ours / reference. Training
+uses one torch thread (``TrainConfig.torch_threads``' default).
 """
 
 from __future__ import annotations
@@ -35,11 +36,8 @@ ENV_ID = "seff_gym/SeffTracking-v0"
 LARGE_BATCH = 4096
 """Minibatch of the second PPO figure: with 64 envs x 512 steps per rollout, ppo.yml's 256
 makes 1,280 small gradient steps per rollout, which then dominate both sides."""
-
-
-def _best(fn: Callable[[], float], repeat: int) -> float:
-    """Smallest of ``repeat`` results of ``fn`` (a duration in seconds)."""
-    return min(fn() for _ in range(repeat))
+KINDS: tuple[str, str] = ("native", "dummy")
+"""Ours (the adapter) and the reference (DummyVecEnv), ``TrainConfig.vec_env`` values."""
 
 
 def _row(name, value, unit, ref_name, ref_value, target) -> dict[str, Any]:
@@ -54,29 +52,40 @@ def _make(kind: str, n_envs: int, seed: int, env_kwargs: dict[str, Any]) -> Any:
     return make_env(ENV_ID, n_envs, seed, env_kwargs, vec_env=kind)
 
 
-def _step_rate(kind: str, n_envs: int, env_kwargs: dict[str, Any], n_steps: int,
-               repeat: int) -> float:  # fmt: skip
-    venv = _make(kind, n_envs, 0, env_kwargs)
-    venv.reset()
-    actions = np.zeros((n_envs, 3), np.float32)
-    for _ in range(20):  # warm up (compiled kernels, caches)
-        venv.step(actions)
+def _interleaved(measure: Callable[[str], tuple[float, ...]], repeat: int) -> dict[str, Any]:
+    """Best (smallest) durations per side, the two sides measured alternately.
 
-    def run() -> float:
+    One warm-up each, then ``repeat`` rounds of (ours, reference): a load change on the
+    shared machine then hits both sides alike instead of one block of repeats.
+    """
+    for kind in KINDS:
+        measure(kind)
+    runs: dict[str, list[tuple[float, ...]]] = {kind: [] for kind in KINDS}
+    for _ in range(repeat):
+        for kind in KINDS:
+            runs[kind].append(measure(kind))
+    return {kind: np.min(np.array(r), axis=0) for kind, r in runs.items()}
+
+
+def _step_seconds(n_envs: int, env_kwargs: dict[str, Any], n_steps: int) -> Callable:
+    """``measure(kind) -> (seconds for n_steps VecEnv steps,)`` with zero actions."""
+    venvs = {kind: _make(kind, n_envs, 0, env_kwargs) for kind in KINDS}
+    actions = np.zeros((n_envs, 3), np.float32)
+    for v in venvs.values():
+        v.reset()
+
+    def measure(kind: str) -> tuple[float]:
+        venv = venvs[kind]
         t0 = time.perf_counter()
         for _ in range(n_steps):
             venv.step(actions)
-        return time.perf_counter() - t0
+        return (time.perf_counter() - t0,)
 
-    t = _best(run, repeat)
-    venv.close()
-    return n_steps * n_envs / t
+    return measure
 
 
-def _ppo_rates(
-    kind: str, n_envs: int, iterations: int, repeat: int, overrides: dict[str, Any]
-) -> tuple[float, float]:
-    """(training, rollout) env-steps per second of PPO with the shipped section."""
+def _ppo_seconds(n_envs: int, steps: int, overrides: dict[str, Any]) -> Callable:
+    """``measure(kind) -> (learn seconds, seconds outside PPO.train)`` for ``steps``."""
     import torch
     from stable_baselines3 import PPO
     from stable_baselines3.common.vec_env import VecNormalize
@@ -86,9 +95,8 @@ def _ppo_rates(
     torch.set_num_threads(1)
     config = TrainConfig(algo="ppo", env_id=ENV_ID, n_envs=n_envs, hyperparams=overrides)
     section = resolve_section(config)
-    steps = iterations * n_envs * int(section.algo_kwargs["n_steps"])
 
-    def one() -> tuple[float, float]:
+    def measure(kind: str) -> tuple[float, float]:
         venv = _make(kind, n_envs, 0, section.env_kwargs)
         if section.normalize is not None:
             venv = VecNormalize(venv, **section.normalize)
@@ -108,31 +116,34 @@ def _ppo_rates(
         venv.close()
         return total, total - spent[0]
 
-    one()  # warm up (kernels, torch)
-    runs = [one() for _ in range(repeat)]
-    return steps / min(r[0] for r in runs), steps / min(r[1] for r in runs)
+    return measure
 
 
 def training_figures(n_envs: int = 64, quick: bool = False) -> list[dict[str, Any]]:
     """Measure the figures of the module docstring; rows as ``seff_gym.bench``'s."""
+    from .train import TrainConfig, resolve_section
+
     repeat = 2 if quick else 3
     env_kwargs = {"reference": "mixed", "initial_state": "random"}
     n_steps = 100 if quick else 400
-    ours = _step_rate("native", n_envs, env_kwargs, n_steps, repeat)
-    ref = _step_rate("dummy", n_envs, env_kwargs, n_steps, repeat)
-    rows = [_row(f"SB3 VecEnv step, {n_envs} envs", ours / 1e3, "k env-steps/s",
-                 "DummyVecEnv", ref / 1e3, "")]  # fmt: skip
+    best = _interleaved(_step_seconds(n_envs, env_kwargs, n_steps), repeat)
+    rate = {k: n_steps * n_envs / best[k][0] / 1e3 for k in KINDS}
+    rows = [_row(f"SB3 VecEnv step, {n_envs} envs", rate["native"], "k env-steps/s",
+                 "DummyVecEnv", rate["dummy"], "")]  # fmt: skip
     iterations = 1 if quick else 2
     for label, overrides in (
         ("ppo.yml", {}),
         (f"batch {LARGE_BATCH}", {"batch_size": LARGE_BATCH}),
     ):
-        train_ours, roll_ours = _ppo_rates("native", n_envs, iterations, repeat, overrides)
-        train_ref, roll_ref = _ppo_rates("dummy", n_envs, iterations, repeat, overrides)
-        rows.append(_row(f"PPO training ({label}), {n_envs} envs", train_ours / 1e3,
-                         "k env-steps/s", "DummyVecEnv", train_ref / 1e3, ">= 1.5x"))  # fmt: skip
-        rows.append(_row(f"PPO rollout collection ({label})", roll_ours / 1e3,
-                         "k env-steps/s", "DummyVecEnv", roll_ref / 1e3, ""))  # fmt: skip
+        section = resolve_section(TrainConfig(algo="ppo", env_id=ENV_ID, n_envs=n_envs))
+        steps = iterations * n_envs * int(section.algo_kwargs["n_steps"])
+        best = _interleaved(_ppo_seconds(n_envs, steps, overrides), repeat)
+        train = {k: steps / best[k][0] / 1e3 for k in KINDS}
+        roll = {k: steps / best[k][1] / 1e3 for k in KINDS}
+        rows.append(_row(f"PPO training ({label}), {n_envs} envs", train["native"],
+                         "k env-steps/s", "DummyVecEnv", train["dummy"], ">= 1.5x"))  # fmt: skip
+        rows.append(_row(f"PPO rollout collection ({label})", roll["native"],
+                         "k env-steps/s", "DummyVecEnv", roll["dummy"], ""))  # fmt: skip
     return rows
 
 
