@@ -42,3 +42,6 @@ def register_envs() -> None:
             max_episode_steps=steps,
             kwargs=dict(kwargs),
         )
+    from .formation_registration import register_formation  # DragFormation-v0
+
+    register_formation()
