@@ -62,7 +62,7 @@ class FormationModel:
     @classmethod
     def from_config(cls, config: FormationConfig) -> FormationModel:
         """Nominal values of ``config`` (nominal density, the ideal loop's lag)."""
-        s_min, s_max = config.area_range
+        s_min, s_max = config.command_range
         k_d = -0.5 * config.nominal_density * config.orbital_speed**2 * config.drag_coefficient
         k_d /= config.follower_mass_kg
         s_eq = config.leader_area_m2 * config.follower_mass_kg / config.leader_mass

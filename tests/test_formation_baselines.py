@@ -101,3 +101,24 @@ def test_attitude_mode_controller_resolution():
     env.reset(seed=0)
     _, r, term, trunc, info = env.step(np.zeros(1, np.float32))
     assert 0.0 <= r <= 1.0 and not term and np.isfinite(info["S_eff"])
+
+
+def test_evaluate_formation_writes_results(tmp_path):
+    import json
+
+    from baselines.formation_eval import evaluate_formation, results_table
+
+    res = evaluate_formation(tmp_path, seeds=1, tasks=("station_keeping",),
+                             baselines=("backstepping", "passive"),
+                             episode_seconds=6 * 3600.0)  # fmt: skip
+    data = json.loads((tmp_path / "formation_results.json").read_text())
+    assert data["results"].keys() == {"backstepping", "passive"}
+    sk = data["results"]["backstepping"]["station_keeping"]["summary"]
+    assert sk["converged"] == 1 and sk["final_position_error_m"]["mean"] < 50.0
+    passive = data["results"]["passive"]["station_keeping"]["summary"]
+    assert passive["command_tv_cm2"]["mean"] == 0.0
+    # drag is not free: both satellites lose altitude, by S/m-proportional amounts
+    assert sk["altitude_loss_leader_m"]["mean"] > 100.0
+    assert "| backstepping | station_keeping | 1/1 |" in results_table(res)
+    with pytest.raises(ValueError, match="baselines"):
+        evaluate_formation(tmp_path, baselines=("ppo",))

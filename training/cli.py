@@ -5,6 +5,7 @@
     seff-gym train        train PPO or SAC with Stable-Baselines3
     seff-gym bench        print the speed figures against their references
     seff-gym demo         S_eff facts of the paper's CubeSat
+    seff-gym formation    score the differential-drag formation baselines
 
 Sub-commands import their layer lazily, so ``reproduce``, ``bench`` and ``demo`` work
 without the training extra (torch, Stable-Baselines3).
@@ -69,6 +70,7 @@ COMMANDS: dict[str, tuple[Callable[[list[str]], int], str]] = {
     "train": (_lazy("training.train"), "train PPO or SAC (Stable-Baselines3)"),
     "bench": (_lazy("seff_gym.bench"), "print speed figures against their references"),
     "demo": (_demo, "S_eff facts of the paper's CubeSat"),
+    "formation": (_lazy("baselines.formation_eval"), "score the DragFormation-v0 baselines"),
 }
 
 

@@ -132,13 +132,13 @@ def begin_state(
     target: float,
     log_scale: float,
     area: float,
-    area_range: tuple[float, float],
+    command_range: tuple[float, float],
 ) -> None:
     """Fill a kernel state vector for the start of an episode."""
     state[:] = 0.0
     state[K.S_X : K.S_X + 6] = x0
     state[K.S_AREA] = area
-    lo, hi = area_range
+    lo, hi = command_range
     state[K.S_CMD] = min(max((2.0 * area - lo - hi) / (hi - lo), -1.0), 1.0)
     state[K.S_LOGSCALE] = log_scale
     state[K.S_TARGET] = target
@@ -157,11 +157,13 @@ class FormationEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     **Observation** ``Box(float32, (9,))``
     (:mod:`~seff_gym.envs.formation_config`): the position relative to the target
     ``[x, y - y*, z]`` / 1 km, the velocity / 1 m/s, the current ``S_eff`` and the previous
-    command normalised to [-1, 1] over the achievable range, and ``y*`` / 1 km.
+    command normalised to [-1, 1] over the command range, and ``y*`` / 1 km.
 
     **Action** ``Box(float32, [-1, 1], (1,))``: the area command
-    ``S_c = S_mid + a (S_max - S_min) / 2``. Outside [-1, 1] (beyond float32 rounding) or
-    non-finite: ``ValueError``.
+    ``S_c = (S_lo + S_hi) / 2 + a (S_hi - S_lo) / 2`` on the command range ``[S_lo, S_hi]``,
+    the achievable range less 5 % at both ends (``command_margin``; paper CubeSat:
+    [125.4, 583.0] cm^2). Outside [-1, 1] (beyond float32 rounding) or non-finite:
+    ``ValueError``.
 
     **Reward** in [0, 1]: ``(1 - w_c) / (1 + e) + w_c (1 - |a_k - a_{k-1}| / 2)`` with the
     relative-state error ``e = sqrt(|r - r*|^2 + |v / n|^2) / L`` (``L`` = 100 m,
@@ -203,6 +205,7 @@ class FormationEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         self.render_mode = render_mode
         cfg = self.config
         self.area_range = cfg.area_range
+        self.command_range = cfg.command_range
         self._par = K.pack_parameters(cfg)
         self._ad, self._bd = discretize(cfg.mean_motion, cfg.control_period, cfg.ss_c)
         self._area0 = initial_area(cfg.inner)
@@ -227,7 +230,7 @@ class FormationEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     # ------------------------------------------------------------------ episode
     def _begin(self, target, x0, log_scale, noise, task) -> None:
         area = self._inner.reset() if self._inner is not None else self._area0
-        begin_state(self._state, x0, target, log_scale, area, self.area_range)
+        begin_state(self._state, x0, target, log_scale, area, self.command_range)
         self._noise = noise
         self.task = task
         self._out[:] = 0.0
@@ -248,14 +251,14 @@ class FormationEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
 
     def command_area(self, action: float) -> float:
         """Area [m^2] of a normalised command."""
-        lo, hi = self.area_range
+        lo, hi = self.command_range
         return 0.5 * (lo + hi) + float(action) * 0.5 * (hi - lo)
 
     def _info(self) -> dict[str, Any]:
         s, o = self._state.tolist(), self._out.tolist()
         x, y, z, _, vy, _ = s[K.S_X : K.S_X + 6]
         dy = y - s[K.S_TARGET]
-        lo, hi = self.area_range
+        lo, hi = self.command_range
         info = {
             "S_eff": s[K.S_AREA],
             "S_cmd": 0.5 * (lo + hi) + s[K.S_CMD] * 0.5 * (hi - lo),
@@ -329,4 +332,4 @@ class FormationEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
             return None
         from .formation_render import render_frame
 
-        return render_frame(self.history(), self.target, self.area_range)
+        return render_frame(self.history(), self.target, self.command_range)

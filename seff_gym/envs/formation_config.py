@@ -14,10 +14,13 @@ index  feature                                     scale
 1      y - y*, along-track error to the target     :data:`POS_SCALE`
 2      z, cross-track                              :data:`POS_SCALE`
 3:6    x', y', z'                                  :data:`VEL_SCALE` 1 m/s
-6      S_eff, normalised to [-1, 1] on the range   (S_max - S_min) / 2
-7      previous command, normalised                (S_max - S_min) / 2
+6      S_eff, normalised to [-1, 1] (clipped)      (S_hi - S_lo) / 2
+7      previous command, normalised                (S_hi - S_lo) / 2
 8      y*, the target along-track offset           :data:`POS_SCALE`
 =====  ==========================================  =======================
+
+``[S_lo, S_hi]`` is the command range (:attr:`FormationConfig.command_range`), centred on
+``(S_lo + S_hi) / 2``.
 """
 
 from __future__ import annotations
@@ -255,6 +258,10 @@ class FormationConfig:
         Share of the reward for not changing the command, in [0, 1).
     lost_distance : float
         The episode terminates when the follower is farther than this from the target [m].
+    command_margin : float
+        Fraction of ``S_max - S_min`` kept free at both ends of the command range (0.05,
+        as the tracking env's ``reference_margin``): at the range's ends the area's
+        gradient ``G`` vanishes and the attitude law cannot converge onto them.
     """
 
     altitude_m: float = 400e3
@@ -280,6 +287,7 @@ class FormationConfig:
     position_scale: float = 100.0
     command_weight: float = 0.05
     lost_distance: float = 50e3
+    command_margin: float = 0.05
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
@@ -324,6 +332,10 @@ class FormationConfig:
         if not 0.0 <= w < 1.0:
             raise ValueError(f"command_weight must be in [0, 1), got {w!r}")
         set_(self, "command_weight", w)
+        margin = _finite("command_margin", self.command_margin)
+        if not 0.0 <= margin < 0.5:
+            raise ValueError(f"command_margin must be in [0, 0.5), got {margin!r}")
+        set_(self, "command_margin", margin)
         set_(self, "task", _check_task("task", self.task))
         if self.control_period > self.episode_seconds:
             raise ValueError("episode_seconds must be at least one control period")
@@ -358,6 +370,14 @@ class FormationConfig:
     def area_range(self) -> tuple[float, float]:
         """The follower's achievable ``(S_min, S_max)`` [m^2]."""
         return achievable_area_range(self.build_satellite())
+
+    @property
+    def command_range(self) -> tuple[float, float]:
+        """Areas [m^2] that the actions -1 and +1 command: the achievable range less
+        ``command_margin`` at both ends."""
+        s_min, s_max = self.area_range
+        m = self.command_margin * (s_max - s_min)
+        return s_min + m, s_max - m
 
     @property
     def follower_mass_kg(self) -> float:
@@ -400,7 +420,7 @@ class FormationConfig:
         return int(math.ceil(self.episode_seconds / self.control_period - 1e-9))
 
     def drag_authority(self) -> tuple[float, float]:
-        """Relative along-track acceleration [m/s^2] at ``S_min`` and at ``S_max``."""
+        """Relative along-track acceleration [m/s^2] at both ends of the command range."""
         k = 0.5 * self.nominal_density * self.orbital_speed**2 * self.drag_coefficient
         s_l = self.leader_area_m2 / self.leader_mass
-        return tuple(-k * (s / self.follower_mass_kg - s_l) for s in self.area_range)
+        return tuple(-k * (s / self.follower_mass_kg - s_l) for s in self.command_range)

@@ -130,7 +130,7 @@ class AttitudeInnerLoop:
 
 
 def measure_inner_loop(
-    controller: Any, inner: EnvConfig | None = None, rise_time: float = 10.0
+    controller: Any, inner: EnvConfig | None = None, rise_time: float = 10.0, margin: float = 0.05
 ) -> dict[str, float]:
     """Lag and slew-rate figures of an inner loop, for the ``'ideal'`` model.
 
@@ -143,8 +143,13 @@ def measure_inner_loop(
     * a large step (from 10 % to 90 % of the range, 120 s): the slew rate
       ``0.8 (S_c - S_0) / (t_90 - t_10)`` between the 10 % and 90 % crossings.
 
+    * a full swing between the ends of the command range (``margin`` of the range kept
+      free at both ends, as :attr:`FormationConfig.command_range`): from the top, 60 s
+      towards the bottom; ``low_end_shortfall`` is how far above it ``S_eff`` still is
+      (the ideal loop has reached it).
+
     Returns ``{'lag_time_constant', 'slew_rate', 'small_step_final_error',
-    'large_step_final_error'}`` (SI).
+    'large_step_final_error', 'low_end_shortfall'}`` (SI).
     """
     from .config import achievable_area_range
 
@@ -167,9 +172,14 @@ def measure_inner_loop(
     frac = (tr[:, 1] - s0) / (hi - s0)
     t10 = float(np.interp(0.1, np.maximum.accumulate(frac), tr[:, 0]))
     t90 = float(np.interp(0.9, np.maximum.accumulate(frac), tr[:, 0]))
+    large_final = float(abs(hi - tr[-1, 1]))
+    low = s_min + margin * span
+    loop.advance(s_max - margin * span, 60.0)
+    end, _, _ = loop.advance(low, 60.0)
     return {
         "lag_time_constant": lag,
         "slew_rate": 0.8 * (hi - s0) / (t90 - t10),
         "small_step_final_error": small_final,
-        "large_step_final_error": float(abs(hi - tr[-1, 1])),
+        "large_step_final_error": large_final,
+        "low_end_shortfall": float(end - low),
     }

@@ -58,7 +58,7 @@ def pack_parameters(config: FormationConfig) -> np.ndarray:
     from ..relative_orbit import MU_EARTH, R_EARTH
 
     p = np.zeros(P_SIZE)
-    s_min, s_max = config.area_range
+    s_min, s_max = config.command_range
     rho = config.nominal_density
     p[P_T] = config.control_period
     p[P_LAG], p[P_SLEW] = config.lag_time_constant, config.slew_rate

@@ -27,7 +27,8 @@ def plot_formation(
     area_range: tuple[float, float],
     label: str | None = None,
 ) -> None:
-    """Trajectory ``(y, x)`` in km on ``ax_traj``; S_eff and command in cm^2 on ``ax_area``."""
+    """Trajectory ``(y, x)`` in km on ``ax_traj``; S_eff and command in cm^2 on ``ax_area``
+    (``area_range``, dotted: the command range)."""
     t_h = np.asarray(t) / 3600.0
     x_km, y_km = np.asarray(x) / 1e3, np.asarray(y) / 1e3
     (line,) = ax_traj.plot(y_km, x_km, lw=1.2, label=label)

@@ -67,6 +67,7 @@ class FormationVectorEnv(VectorEnv):
         self.num_envs = n = int(num_envs)
         self.render_mode = None
         self.area_range = cfg.area_range
+        self.command_range = cfg.command_range
         self._par = K.pack_parameters(cfg)
         if max_episode_steps is not None:
             if int(max_episode_steps) != max_episode_steps or max_episode_steps < 1:
@@ -94,7 +95,7 @@ class FormationVectorEnv(VectorEnv):
         if self._rngs[i] is None:
             self._rngs[i], _ = seeding.np_random()
         target, x0, log_scale, noise, _ = draw_episode(self._rngs[i], self.config, opts)
-        begin_state(self._states[i], x0, target, log_scale, self._area0, self.area_range)
+        begin_state(self._states[i], x0, target, log_scale, self._area0, self.command_range)
         self._noise[i] = noise
         out = self._out[i]
         out[:] = 0.0
@@ -104,7 +105,7 @@ class FormationVectorEnv(VectorEnv):
 
     def _info(self) -> dict[str, Any]:
         s, o = self._states, self._out
-        lo, hi = self.area_range
+        lo, hi = self.command_range
         dy = s[:, K.S_X + 1] - s[:, K.S_TARGET]
         n = self._par[K.P_N]
         info: dict[str, Any] = {
