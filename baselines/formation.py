@@ -243,8 +243,13 @@ class BacksteppingFormation(_FormationController):
     k_d (S - S_eq)`` and the inner loop as a first-order lag ``S' = (S_c - S) / tau``; the
     oscillator ``(xi, eta)`` is left to itself (bounded, zero-mean in ``y``).
 
-    1. *Drift.* Virtual ``h_d = phi(e) / 3`` with ``phi(e) = v tanh(k1 e / v)`` (``v`` =
-       ``max_drift`` caps the commanded along-track speed). With ``z2 = h - h_d``:
+    1. *Drift.* Virtual ``h_d = phi(e) / 3``, the demanded mean along-track speed ``phi``
+       shaped as a braking curve: ``phi(e) = sign(e) (sqrt(c^2 + 2 b |e|) - c)``, with the
+       deceleration budget ``b = braking_fraction * 3 U`` (``U`` the drag authority) and
+       ``c = b / k1``: linear, ``k1 e``, near the target and ``sqrt(2 b |e|)`` far from it,
+       so that the drift it demands can always be braked in the distance left (a
+       ``tanh`` cap instead overshoots by the braking distance ``v^2 / (6 U)``).
+       ``phi`` is odd, increasing and C1. With ``z2 = h - h_d``:
        ``e' = -phi - 3 z2`` and ``V1 = int_0^e phi(s) ds >= 0`` (radially unbounded) has
        ``V1' = -phi^2 - 3 phi z2``.
     2. *Area as virtual control.* ``z2' = k_d (S - S_eq) + phi'(e) h``. The desired area
@@ -261,7 +266,7 @@ class BacksteppingFormation(_FormationController):
 
        zero only at ``e = z2 = z3 = 0``: the origin (target reached, no mean drift, area
        at ``S_eq``) is globally asymptotically stable for the unsaturated model
-       (LaSalle is not even needed: ``V3'`` is negative definite in ``(e, z2, z3)``).
+       (``V3'`` is negative definite in ``(e, z2, z3)`` since ``phi(e) = 0`` only at 0).
        ``S_d'`` is evaluated analytically from the measured state (``e' = -3 h``,
        ``h' = k_d (S - S_eq)``).
 
@@ -269,26 +274,31 @@ class BacksteppingFormation(_FormationController):
     period (60 s), an emulation design that is sound because the outer rates (``k1``,
     ``k2`` ~ 1e-3 1/s) are far below the sampling rate; ``k3`` defaults to ``1 / tau``,
     which makes ``S_c = S_d + tau S_d' - ...``, a lead on the lag. With ``S_c`` clipped to
-    the range the argument holds where the command is not saturated; ``max_drift`` keeps
-    the demanded drift within reach.
+    the range the argument holds where the command is not saturated; the braking curve
+    keeps the demanded drift within reach.
     """
 
     k1: float = 3e-4
     k2: float = 1e-3
     k3: float | None = None
-    max_drift: float = 0.15
+    braking_fraction: float = 0.5
     c2: float = 1e6
     c3: float = 1e5
+
+    def shaping(self, e: float) -> tuple[float, float, float]:
+        """``(phi, phi', phi'')`` of the braking-curve virtual drift at ``e``."""
+        u = min(-self.model.u_range[0], self.model.u_range[1])
+        b = self.braking_fraction * 3.0 * u
+        c = b / self.k1
+        root = math.sqrt(c * c + 2.0 * b * abs(e))
+        sign = math.copysign(1.0, e)
+        return sign * (root - c), b / root, -sign * b * b / root**3
 
     def command(self, d: dict[str, float]) -> float:
         m = self.model
         k3 = 1.0 / m.lag if self.k3 is None else self.k3
         e, h, _, _ = self.decoupled(d)
-        v = self.max_drift
-        th = math.tanh(self.k1 * e / v)
-        phi = v * th
-        dphi = self.k1 * (1.0 - th * th)
-        ddphi = -2.0 * self.k1 * self.k1 / v * th * (1.0 - th * th)
+        phi, dphi, ddphi = self.shaping(e)
         z2 = h - phi / 3.0
         s_d = m.s_eq + (3.0 * phi / self.c2 - dphi * h - self.k2 * z2) / m.k_d
         s = d["area"]

@@ -7,10 +7,10 @@ For every baseline (:mod:`baselines.formation`, plus the passive drag-free comma
 floor) and task (``rendezvous``, ``station_keeping``), runs seeded episodes in the
 ``'ideal'`` inner loop and reports the mean and worst case of the metrics of
 :mod:`seff_gym.formation_metrics`. With ``attitude_hours > 0`` it also flies the first
-hours of seed 0's rendezvous in the ``'attitude'`` mode (the paper's backstepping law as the
-inner loop) and reports how far that trajectory departs from the ideal one. Writes
-``formation_results.json`` and ``formation_rendezvous_<baseline>.png`` into the output
-folder (atomic writes).
+hours of seed 0's station-keeping episode in the ``'attitude'`` mode (the paper's
+backstepping law as the inner loop) and reports how far that trajectory departs from the
+ideal one. Writes ``formation_results.json`` and ``formation_rendezvous_<baseline>.png``
+into the output folder (atomic writes).
 """
 
 from __future__ import annotations
@@ -178,8 +178,10 @@ def evaluate_formation(
 
 
 def _attitude_check(baselines, hours: float, env_kwargs) -> dict[str, Any]:
-    """Seed 0's rendezvous for ``hours`` in both inner-loop modes: the largest position and
-    area differences, and the wall time of one 'attitude' outer step."""
+    """Seed 0's station-keeping episode (where the baselines modulate the area; a
+    rendezvous starts with hours of saturated command) for ``hours`` in both inner-loop
+    modes: the largest position and area differences, and the wall time of one
+    'attitude' outer step."""
     from baselines import BacksteppingTracking
 
     steps = max(1, int(round(hours * 3600.0 / FormationEnv(**env_kwargs).config.control_period)))
@@ -189,9 +191,9 @@ def _attitude_check(baselines, hours: float, env_kwargs) -> dict[str, Any]:
         att = FormationEnv(inner_loop="attitude", inner_controller=BacksteppingTracking,
                            **env_kwargs)  # fmt: skip
         ctl = BASELINES[name].from_env(ideal)
-        e_i = run_episode(ideal, ctl, 0, "rendezvous", steps)
+        e_i = run_episode(ideal, ctl, 0, "station_keeping", steps)
         t0 = time.perf_counter()
-        e_a = run_episode(att, ctl, 0, "rendezvous", steps)
+        e_a = run_episode(att, ctl, 0, "station_keeping", steps)
         wall = time.perf_counter() - t0
         si, sa = e_i["series"], e_a["series"]
         out[name] = {
@@ -247,7 +249,7 @@ def main(argv: list[str] | None = None) -> int:
         "--attitude-hours",
         type=float,
         default=0.0,
-        help="also fly this many hours of seed 0's rendezvous in 'attitude' mode",
+        help="also fly this many hours of seed 0's station keeping in 'attitude' mode",
     )
     parser.add_argument("--no-figures", action="store_true")
     args = parser.parse_args(argv)
@@ -255,7 +257,7 @@ def main(argv: list[str] | None = None) -> int:
                              args.attitude_hours, not args.no_figures)  # fmt: skip
     print(results_table(res))
     if "attitude_check" in res:
-        print("\nattitude inner loop vs ideal (seed 0 rendezvous):")
+        print("\nattitude inner loop vs ideal (seed 0 station keeping):")
         for name, r in res["attitude_check"].items():
             print(
                 f"  {name:18s} {r['hours']:.1f} h: max |dr| {r['max_position_difference_m']:.3f}"

@@ -211,4 +211,10 @@ def test_drag_authority_and_time_scales():
     lo, hi = cfg.drag_authority()
     assert lo > 0 > hi and 1e-6 < -hi < 5e-6  # a few 1e-6 m/s^2 at 400 km
     assert cfg.max_episode_steps == 2880
+    ts = cfg.time_scales()
+    assert ts["authority"] == pytest.approx(-hi)
+    # bang-bang on ybar'' = -3u: accelerate half the way, brake the other half
+    u3 = 3.0 * ts["authority"]
+    assert 0.5 * u3 * (ts["min_time_8km_h"] * 1800.0) ** 2 == pytest.approx(4000.0)
+    assert 300.0 < ts["decay_leader_m_per_day"] < 600.0
     assert 2 * math.pi / cfg.mean_motion / 60 == pytest.approx(92.6, abs=0.1)

@@ -424,3 +424,29 @@ class FormationConfig:
         k = 0.5 * self.nominal_density * self.orbital_speed**2 * self.drag_coefficient
         s_l = self.leader_area_m2 / self.leader_mass
         return tuple(-k * (s / self.follower_mass_kg - s_l) for s in self.command_range)
+
+    def time_scales(self) -> dict[str, float]:
+        """The anchors of the task (SI unless the key says otherwise).
+
+        ``orbital_period_min``; ``orbital_speed``; ``nominal_density``; ``authority``, the
+        relative along-track acceleration at either end of the command range (symmetric
+        with the default leader area); ``min_time_2km_h`` and ``min_time_8km_h``, the
+        bang-bang minimum time of the mean along-track double integrator
+        ``ybar'' = -3 u`` over 2 and 8 km (``2 sqrt(d / (3 U))``, oscillation ignored);
+        ``decay_leader_m_per_day``, the leader's altitude loss rate.
+        """
+        from ..relative_orbit import decay_rate
+
+        lo, hi = self.drag_authority()
+        u = min(abs(lo), abs(hi))
+        decay = decay_rate(self.nominal_density, self.altitude_m, self.drag_coefficient,
+                           self.leader_area_m2, self.leader_mass)  # fmt: skip
+        return {
+            "orbital_period_min": 2.0 * math.pi / self.mean_motion / 60.0,
+            "orbital_speed": self.orbital_speed,
+            "nominal_density": self.nominal_density,
+            "authority": u,
+            "min_time_2km_h": 2.0 * math.sqrt(2000.0 / (3.0 * u)) / 3600.0,
+            "min_time_8km_h": 2.0 * math.sqrt(8000.0 / (3.0 * u)) / 3600.0,
+            "decay_leader_m_per_day": -decay * 86400.0,
+        }
