@@ -134,10 +134,16 @@ def evaluate_formation(
     baselines: tuple[str, ...] = tuple(BASELINES),
     attitude_hours: float = 0.0,
     figures: bool = True,
+    policies: dict[str, Any] | None = None,
     **env_kwargs: Any,
 ) -> dict[str, Any]:
     """Score every baseline on every task over ``seeds`` seeded episodes; write the JSON
-    (and the rendezvous figures) into ``out_dir``; return the results."""
+    (and the rendezvous figures) into ``out_dir``; return the results.
+
+    ``policies`` adds named objects with the SB3 ``predict`` (for example a trained agent,
+    ``training.policies.AgentPolicy``), scored the same way; ``env_kwargs`` are
+    :class:`FormationConfig` fields.
+    """
     if isinstance(seeds, bool) or int(seeds) != seeds or seeds < 1:
         raise ValueError(f"seeds must be a positive integer, got {seeds!r}")
     unknown = set(baselines) - set(BASELINES)
@@ -156,13 +162,18 @@ def evaluate_formation(
             "drag_authority_m_s2": list(cfg.drag_authority()),
             "area_range_m2": list(cfg.area_range),
             "command_range_m2": list(cfg.command_range),
-        },  # fmt: skip
+            "time_scales": cfg.time_scales(),
+        },
         "tolerances": {"position_m": 50.0, "drift_m_s": 1e-3},
         "seeds": list(range(int(seeds))),
         "results": {},
     }
-    for name in baselines:
-        ctl = BASELINES[name].from_env(env)
+    extra = dict(policies or {})
+    clash = set(extra) & set(baselines)
+    if clash:
+        raise ValueError(f"policies: names {sorted(clash)} clash with the baselines")
+    for name in (*baselines, *extra):
+        ctl = extra[name] if name in extra else BASELINES[name].from_env(env)
         per_task = {}
         for task in tasks:
             eps = [run_episode(env, ctl, seed, task) for seed in range(int(seeds))]
