@@ -166,7 +166,8 @@ def observe(state, par, obs, out):  # pragma: no cover (compiled)
         obs[3 + i] = min(max(vel / VEL_SCALE, -OBS_BOUND), OBS_BOUND) if finite else 0.0
     obs[6] = min(max((state[S_AREA] - mid) / half, -1.0), 1.0)
     obs[7] = state[S_CMD]
-    obs[8] = state[S_TARGET] / POS_SCALE
+    bound = par[P_LOST] / POS_SCALE
+    obs[8] = min(max(state[S_TARGET] / POS_SCALE, -bound), bound)
 
 
 @nb.njit(inline="always", **_JIT)
