@@ -7,6 +7,7 @@
     seff-gym bench-training  PPO throughput: the SB3 adapter against DummyVecEnv
     seff-gym tune         Optuna hyperparameter study (SQLite or a shared database URL)
     seff-gym demo         S_eff facts of the paper's CubeSat
+    seff-gym formation    score the differential-drag formation baselines
 
 Sub-commands import their layer lazily, so ``reproduce``, ``bench`` and ``demo`` work
 without the training extra (torch, Stable-Baselines3).
@@ -73,6 +74,7 @@ COMMANDS: dict[str, tuple[Callable[[list[str]], int], str]] = {
     "demo": (_demo, "S_eff facts of the paper's CubeSat"),
     "bench-training": (_lazy("training.bench_training"), "PPO throughput, adapter vs Dummy"),
     "tune": (_lazy("training.tune"), "Optuna hyperparameter study (seeded, resumable)"),
+    "formation": (_lazy("baselines.formation_eval"), "score the DragFormation-v0 baselines"),
 }
 
 

@@ -53,3 +53,6 @@ def register_envs() -> None:
             vector_entry_point="seff_gym.envs.vector:SeffVectorEnv",
             kwargs=dict(kwargs),
         )
+    from .formation_registration import register_formation  # DragFormation-v0
+
+    register_formation()
