@@ -159,7 +159,7 @@ def test_custom_calls_and_spaces():
         SeffSb3VecEnv(object())  # type: ignore[arg-type]
     with pytest.raises(ValueError, match="unknown env id"):
         make_sb3_vec_env("seff_gym/Nope-v0", 2)
-    with pytest.raises(ValueError, match="EnvConfig"):
+    with pytest.raises(TypeError, match="unexpected keyword argument 'bogus'"):
         make_sb3_vec_env(TRACK, 2, env_kwargs={"bogus": 1})
 
 

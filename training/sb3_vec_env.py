@@ -46,11 +46,6 @@ from seff_gym.envs import SeffVectorEnv
 
 __all__ = ["SeffSb3VecEnv", "make_sb3_vec_env"]
 
-_INFO_KEYS = ("S_eff", "S_d", "e_e", "e_s", "sun_projection", "torque", "mode", "saturated",
-              "tumbled", "t")  # fmt: skip
-"""The single env's info keys (``SeffEnv``), in its order."""
-
-
 class SeffSb3VecEnv(VecEnv):
     """SB3 ``VecEnv`` adapter over one :class:`SeffVectorEnv` (see the module docstring).
 
@@ -115,15 +110,11 @@ class SeffSb3VecEnv(VecEnv):
         n = self.num_envs
         if not self.env_info:
             return [{} for _ in range(n)]
-        # info's arrays are fresh copies: the torque rows may be views of that copy.
-        # A dict display per row (3x cheaper than dict(zip(keys, row)) at 64 envs).
-        cols = [info[k].tolist() for k in _INFO_KEYS if k != "torque"]
-        cols.insert(_INFO_KEYS.index("torque"), list(info["torque"]))
-        return [
-            {"S_eff": s_eff, "S_d": s_d, "e_e": e_e, "e_s": e_s, "sun_projection": sun,
-             "torque": tau, "mode": mode, "saturated": sat, "tumbled": tumbled, "t": t}
-            for s_eff, s_d, e_e, e_s, sun, tau, mode, sat, tumbled, t in zip(*cols, strict=True)
-        ]  # fmt: skip
+        # the vector env's info holds the single env's keys (and their '_key' masks), in
+        # its order; rows of its fresh arrays are the single env's numpy scalars
+        keys = [k for k in info if not k.startswith("_")]
+        cols = [list(info[k]) for k in keys]
+        return [dict(zip(keys, row, strict=True)) for row in zip(*cols, strict=True)]
 
     @contextmanager
     def _threads(self) -> Iterator[None]:
