@@ -260,6 +260,7 @@ CORE_PARTS: dict[str, str] = {
     "area": "seff_gym.bench:area_figures",
     "env": "seff_gym.bench:env_figures",
     "rollout": "seff_gym.bench:rollout_figures",
+    "formation": "seff_gym.bench_formation:formation_figures",
 }
 """The core's benchmark parts: name -> ``module:function`` returning rows."""
 
@@ -268,7 +269,7 @@ def _call(target: str, quick: bool) -> list[dict[str, Any]]:
     import importlib
 
     module, func = target.split(":")
-    return getattr(importlib.import_module(module), func)(quick)
+    return getattr(importlib.import_module(module), func)(quick=quick)
 
 
 def run(parts: dict[str, str] | None = None, quick: bool = False) -> list[dict[str, Any]]:

@@ -42,19 +42,37 @@ def _demo(argv: list[str]) -> int:
     print(f"  inertia about the CoM [kg m^2]: diag{inertia}")
     print(f"  S_eff along +z (end face)       : {sat.effective_area([0, 0, 1]) * 1e4:8.2f} cm^2")
     print(f"  S_eff along +x (panels face-on) : {sat.effective_area([1, 0, 0]) * 1e4:8.2f} cm^2")
-    print(f"  S_eff at [0.986, 0.014, 0.166]  : "
-          f"{sat.effective_area([0.986, 0.014, 0.166]) * 1e4:8.2f} cm^2 (maximum)")
+    print(
+        f"  S_eff at [0.986, 0.014, 0.166]  : "
+        f"{sat.effective_area([0.986, 0.014, 0.166]) * 1e4:8.2f} cm^2 (maximum)"
+    )
     print(f"  S_eff at the paper's q0         : {sat.effective_area(v0) * 1e4:8.2f} cm^2")
     g0 = np.array2string(sat.area_jacobian(v0), precision=5)
     print(f"  G at q0 [m^2/rad]               : {g0}")
-    print(f"  over 200,000 random directions  : min {s_all.min() * 1e4:.2f}, "
-          f"max {s_all.max() * 1e4:.2f}, mean {s_all.mean() * 1e4:.2f} cm^2")
+    print(
+        f"  over 200,000 random directions  : min {s_all.min() * 1e4:.2f}, "
+        f"max {s_all.max() * 1e4:.2f}, mean {s_all.mean() * 1e4:.2f} cm^2"
+    )
     if not args.no_bench:
         from seff_gym.bench import main as bench
 
         print()
         bench(["--only", "area"])
     return 0
+
+
+BENCH_PARTS: dict[str, str] = {
+    "mppi": "baselines.bench_mppi:mppi_figures",
+    "training": "training.bench_training:training_figures",
+}
+"""Benchmark parts of the layers above the core (the core's are ``seff_gym.bench.CORE_PARTS``)."""
+
+
+def _bench(argv: list[str]) -> int:
+    from seff_gym.bench import CORE_PARTS
+    from seff_gym.bench import main as bench_main
+
+    return bench_main(argv, parts={**CORE_PARTS, **BENCH_PARTS})
 
 
 def _lazy(module: str) -> Callable[[list[str]], int]:
@@ -70,7 +88,7 @@ COMMANDS: dict[str, tuple[Callable[[list[str]], int], str]] = {
     "evaluate": (_lazy("training.evaluate"), "score baselines and shipped agents (main job)"),
     "reproduce": (_lazy("baselines.reproduce"), "re-run the paper's Section 5"),
     "train": (_lazy("training.train"), "train PPO or SAC (Stable-Baselines3)"),
-    "bench": (_lazy("seff_gym.bench"), "print speed figures against their references"),
+    "bench": (_bench, "print speed figures against their references"),
     "demo": (_demo, "S_eff facts of the paper's CubeSat"),
     "bench-training": (_lazy("training.bench_training"), "PPO throughput, adapter vs Dummy"),
     "tune": (_lazy("training.tune"), "Optuna hyperparameter study (seeded, resumable)"),
@@ -87,8 +105,10 @@ def main(argv: list[str] | None = None) -> int:
         return 0 if argv else 2
     name, rest = argv[0], argv[1:]
     if name not in COMMANDS:
-        print(f"seff-gym: unknown command {name!r}; choose from {', '.join(COMMANDS)}",
-              file=sys.stderr)
+        print(
+            f"seff-gym: unknown command {name!r}; choose from {', '.join(COMMANDS)}",
+            file=sys.stderr,
+        )
         return 2
     try:
         return int(COMMANDS[name][0](rest) or 0)
