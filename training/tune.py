@@ -247,18 +247,35 @@ def _storage(url: str) -> Any:
                                           heartbeat_interval=30, grace_period=120)  # fmt: skip
 
 
-def open_study(config: TuneConfig) -> Any:
-    """Create or load (``load_if_exists``) the study with its seeded sampler and pruner."""
+def open_study(config: TuneConfig, attempts: int = 10) -> Any:
+    """Create or load (``load_if_exists``) the study with its seeded sampler and pruner.
+
+    Workers that start together on a fresh database race to create its tables (and the
+    study); the loser's ``IntegrityError`` is retried after a short random wait, by when
+    the tables exist.
+    """
+    import random
+    import time
+
     import optuna
+    from sqlalchemy.exc import IntegrityError, OperationalError
 
     sampler = optuna.samplers.TPESampler(
         seed=int(config.seed) + int(config.worker), n_startup_trials=config.n_startup_trials
     )
     pruner = optuna.pruners.MedianPruner(n_startup_trials=config.n_startup_trials,
                                          n_warmup_steps=0)  # fmt: skip
-    return optuna.create_study(storage=_storage(config.storage_url), study_name=config.name,
-                               sampler=sampler, pruner=pruner, direction="maximize",
-                               load_if_exists=True)  # fmt: skip
+    for attempt in range(attempts):
+        try:
+            return optuna.create_study(storage=_storage(config.storage_url),
+                                       study_name=config.name, sampler=sampler,
+                                       pruner=pruner, direction="maximize",
+                                       load_if_exists=True)  # fmt: skip
+        except (IntegrityError, OperationalError):
+            if attempt == attempts - 1:
+                raise
+            time.sleep(0.2 + random.random())  # noqa: S311 - jitter, not security
+    raise AssertionError("unreachable")  # pragma: no cover
 
 
 def _objective(config: TuneConfig) -> Any:
