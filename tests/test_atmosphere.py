@@ -77,3 +77,11 @@ def test_msis_pinned_values():
     assert cfg.density(400e3) == pytest.approx(rho[1], rel=1e-6)
     # same order of magnitude as the exponential table (which is a mean model)
     assert 0.3 < rho[1] / exponential_density_array(400e3) < 3.0
+
+
+def test_msis_missing_names_the_extra(monkeypatch):
+    import sys
+
+    monkeypatch.setitem(sys.modules, "pymsis", None)  # makes `import pymsis` fail
+    with pytest.raises(ImportError, match=r"seff-gym\[atmosphere\]"):
+        msis_density(400e3)

@@ -218,3 +218,17 @@ def test_drag_authority_and_time_scales():
     assert 0.5 * u3 * (ts["min_time_8km_h"] * 1800.0) ** 2 == pytest.approx(4000.0)
     assert 300.0 < ts["decay_leader_m_per_day"] < 600.0
     assert 2 * math.pi / cfg.mean_motion / 60 == pytest.approx(92.6, abs=0.1)
+
+
+def test_schweighart_sedwick_option():
+    x0 = [20.0, 1500.0, 0.0, 0.0, -0.04, 0.0]
+    states = {}
+    for dyn in ("hcw", "ss"):
+        env = FormationEnv(dynamics=dyn, **SHORT)
+        env.reset(seed=0, options={"initial_state": x0})
+        for _ in range(100):
+            env.step(np.zeros(1, np.float32))
+        states[dyn] = env.state
+    assert FormationConfig(dynamics="ss").ss_c > 1.0
+    diff = np.abs(states["ss"] - states["hcw"])
+    assert 0 < diff[1] < 0.01 * abs(states["hcw"][1])  # a J2 correction, not a new model
