@@ -184,9 +184,11 @@ def score(
     seed: int = 2024,
     out: Path | None = None,
     spread_seeds: tuple[int, ...] = (1, 2, 3, 4),
+    mppi: dict[str, Any] | None = None,
 ) -> dict[str, Any]:
     """Run the policies; returns (and writes to ``out``) the figures. ``spread_seeds``:
-    MPPI noise seeds re-run on the paper case (its figure's sensitivity to the draw)."""
+    MPPI noise seeds re-run on the paper case (its figure's sensitivity to the draw);
+    ``mppi``: :class:`~baselines.mppi.MPPIConfig` fields overriding the defaults."""
     import gymnasium as gym
 
     import seff_gym  # noqa: F401  (registers the ids)
@@ -207,7 +209,12 @@ def score(
         per_env: dict[str, Any] = {}
         traces[env_id] = {}
         for name in names:
-            policy = POLICY_REGISTRY[name](env)
+            if name == "mppi" and mppi:
+                from .mppi import MPPI
+
+                policy = MPPI.from_env(env, **mppi)
+            else:
+                policy = POLICY_REGISTRY[name](env)
             figs = []
             for s, o in specs:
                 tr = run_episode(policy, env, s, o, bounds)
@@ -232,7 +239,9 @@ def score(
 
             spread = []
             for k in spread_seeds:
-                tr = run_episode(MPPI.from_env(env, seed=k), env, *specs[0], bounds)
+                tr = run_episode(
+                    MPPI.from_env(env, **{**(mppi or {}), "seed": k}), env, *specs[0], bounds
+                )
                 spread.append(_figures(tr, limit))
             result.setdefault("mppi_paper_case_seed_spread", {})[env_id] = {
                 "seeds": list(spread_seeds),
@@ -317,6 +326,18 @@ def _plot(traces: dict[str, dict[str, dict[str, Any]]], out: Path) -> None:
         tmp.replace(path)
 
 
+def _overrides(items: list[str]) -> dict[str, Any]:
+    import ast
+
+    out: dict[str, Any] = {}
+    for item in items:
+        key, sep, value = item.partition("=")
+        if not sep:
+            raise ValueError(f"--mppi expects FIELD=VALUE, got {item!r}")
+        out[key] = ast.literal_eval(value)
+    return out
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
         prog="python -m baselines.score", description=__doc__.splitlines()[0]
@@ -326,9 +347,11 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--episodes", type=int, default=8)
     parser.add_argument("--seed", type=int, default=2024)
     parser.add_argument("--out", type=Path, default=Path("results/baselines"))
+    parser.add_argument("--mppi", nargs="*", default=[], metavar="FIELD=VALUE",
+                        help="MPPIConfig overrides, e.g. basin_weight=0.2 horizon=15")  # fmt: skip
     args = parser.parse_args(argv)
     score(None if args.policies is None else tuple(args.policies), tuple(args.envs),
-          args.episodes, args.seed, args.out)  # fmt: skip
+          args.episodes, args.seed, args.out, mppi=_overrides(args.mppi))  # fmt: skip
     return 0
 
 
