@@ -43,10 +43,15 @@ All heavy work happens in numba kernels; the public functions take a
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING, NamedTuple
+
 import numpy as np
 from numba import njit, prange
 
-from .geometry import Satellite, polygon_normal_area
+from .polygons import polygon_normal_area
+
+if TYPE_CHECKING:  # the geometry imports this module, never the other way round
+    from .geometry import Satellite
 
 __all__ = [
     "EDGE_ON",
@@ -128,30 +133,35 @@ def _pack(sat: Satellite) -> tuple[np.ndarray, np.ndarray, float, int, int]:
     return fgeo, igeo, tol, n_fwork, n_iwork
 
 
+class KernelBuffers(NamedTuple):
+    """A satellite's packed geometry and scratch (cached as ``Satellite.kernel_buffers``)."""
+
+    #: (fgeo, igeo, tol, fwork, iwork): what :func:`packed` returns
+    packed: tuple[np.ndarray, np.ndarray, float, np.ndarray, np.ndarray]
+    #: (f_all, i_all, n_fgeo, n_igeo, tol): geometry and scratch in one float and one int
+    #: buffer, so that the single-direction entry point takes few arguments (numba's
+    #: dispatch costs about 0.1 us per array)
+    single: tuple[np.ndarray, np.ndarray, int, int, float]
+
+
+def pack_buffers(sat: Satellite) -> KernelBuffers:
+    """Pack ``sat`` for the kernels (use the cached ``sat.kernel_buffers``)."""
+    fgeo, igeo, tol, n_f, n_i = _pack(sat)
+    f_all = np.concatenate([fgeo, np.zeros(n_f)])
+    i_all = np.concatenate([igeo, np.zeros(n_i, np.int64)])
+    nfg, nig = fgeo.shape[0], igeo.shape[0]
+    return KernelBuffers(
+        (f_all[:nfg], i_all[:nig], tol, f_all[nfg:], i_all[nig:]), (f_all, i_all, nfg, nig, tol)
+    )
+
+
 def packed(sat: Satellite) -> tuple[np.ndarray, np.ndarray, float, np.ndarray, np.ndarray]:
     """(fgeo, igeo, tol, fwork, iwork) for the kernels, cached on the satellite.
 
     fwork and iwork are this satellite's scratch for calls from Python; compiled callers
     running in parallel allocate their own of the same sizes.
     """
-    cache = sat.__dict__.get("_area_pack")
-    if cache is None:
-        _cache(sat)
-        cache = sat.__dict__["_area_pack"]
-    return cache
-
-
-def _cache(sat: Satellite) -> None:
-    fgeo, igeo, tol, n_f, n_i = _pack(sat)
-    # geometry and scratch share one float and one int buffer, so that the single-direction
-    # entry point takes few arguments (numba's dispatch costs about 0.1 us per array)
-    f_all = np.concatenate([fgeo, np.zeros(n_f)])
-    i_all = np.concatenate([igeo, np.zeros(n_i, np.int64)])
-    nfg, nig = fgeo.shape[0], igeo.shape[0]
-    object.__setattr__(
-        sat, "_area_pack", (f_all[:nfg], i_all[:nig], tol, f_all[nfg:], i_all[nig:])
-    )
-    object.__setattr__(sat, "_area_single", (f_all, i_all, nfg, nig, tol))
+    return sat.kernel_buffers.packed
 
 
 # --------------------------------------------------------------------------- kernels
@@ -504,7 +514,7 @@ def _eval_one(v, w, need, fgeo, igeo, tol, fwork, iwork):
 def _area_single(v, f_all, i_all, nfg, nig, tol):
     """S_eff [m^2] for one direction v (3,), or NaN if v is zero or not finite.
 
-    ``f_all``, ``i_all``: the satellite's [geometry | scratch] buffers (:func:`_cache`).
+    ``f_all``, ``i_all``: the satellite's [geometry | scratch] buffers (:func:`pack_buffers`).
     """
     geo, scratch = _views(f_all[:nfg], i_all[:nig], f_all[nfg:], i_all[nig:])
     out = scratch[4]
@@ -586,11 +596,7 @@ def effective_area(sat: Satellite, v_body) -> float | np.ndarray:
     """
     if type(v_body) is np.ndarray and v_body.dtype == _F64 and v_body.shape == (3,):
         # the common single-direction call, with no conversion to do
-        args = sat.__dict__.get("_area_single")
-        if args is None:
-            _cache(sat)
-            args = sat.__dict__["_area_single"]
-        area = _area_single(v_body, *args)
+        area = _area_single(v_body, *sat.kernel_buffers.single)
         if area == area:  # not NaN
             return area
     out = _evaluate(sat, v_body, None, _NEED_AREA)

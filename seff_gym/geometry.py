@@ -28,10 +28,15 @@ from __future__ import annotations
 import json
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
+from functools import cached_property
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from . import area as _area
+from .area_range import DEFAULT_N_DIRECTIONS, search_area_range
+from .polygons import polygon_moments, polygon_normal_area
 
 __all__ = [
     "Box",
@@ -43,20 +48,6 @@ __all__ = [
 
 #: Relative tolerance on planarity: max distance to the polygon's plane / its size.
 PLANARITY_TOL = 1e-6
-
-
-def polygon_normal_area(vertices: np.ndarray) -> tuple[np.ndarray, float]:
-    """Unit normal (right-hand rule on the vertex order) and area of a planar polygon.
-
-    Newell's method: exact for any simple planar polygon, convex or not.
-    """
-    v = np.asarray(vertices, dtype=float)
-    nxt = np.roll(v, -1, axis=0)
-    n = 0.5 * np.cross(v, nxt).sum(axis=0)
-    area = float(np.linalg.norm(n))
-    if area == 0.0:
-        return np.zeros(3), 0.0
-    return n / area, area
 
 
 def _check_polygon(vertices: Any, name: str) -> np.ndarray:
@@ -162,12 +153,12 @@ class Plate:
         return [np.asarray(self.vertices, dtype=float)]
 
     def centroid(self) -> np.ndarray:
-        m0, m1, _ = _polygon_moments(np.asarray(self.vertices, dtype=float))
+        m0, m1, _ = polygon_moments(np.asarray(self.vertices, dtype=float))
         return m1 / m0
 
     def inertia_about(self, point: np.ndarray) -> np.ndarray:
         v = np.asarray(self.vertices, dtype=float) - point
-        m0, _, m2 = _polygon_moments(v)
+        m0, _, m2 = polygon_moments(v)
         if self.mass == 0.0:
             return np.zeros((3, 3))
         second = m2 * (self.mass / m0)  # integral of r r^T dm
@@ -176,23 +167,6 @@ class Plate:
 
 def _parallel_axis(mass: float, d: np.ndarray) -> np.ndarray:
     return mass * (float(d @ d) * np.eye(3) - np.outer(d, d))
-
-
-def _polygon_moments(v: np.ndarray) -> tuple[float, np.ndarray, np.ndarray]:
-    """Area, first moment and second-moment tensor (integral of r r^T dA) of a planar polygon.
-
-    Signed triangle fan from vertex 0: exact for simple polygons, convex or not.
-    """
-    n, _ = polygon_normal_area(v)
-    m0, m1, m2 = 0.0, np.zeros(3), np.zeros((3, 3))
-    a = v[0]
-    for b, c in zip(v[1:-1], v[2:], strict=True):
-        area = 0.5 * float(np.cross(b - a, c - a) @ n)  # signed
-        s = a + b + c
-        m0 += area
-        m1 += area * s / 3.0
-        m2 += area / 12.0 * (np.outer(a, a) + np.outer(b, b) + np.outer(c, c) + np.outer(s, s))
-    return m0, m1, m2
 
 
 @dataclass(frozen=True, eq=False)
@@ -224,9 +198,7 @@ class Satellite:
     def __post_init__(self) -> None:
         if len(self.polygons) == 0:
             raise ValueError("polygons: a satellite needs at least one polygon")
-        polys = tuple(
-            _check_polygon(p, f"polygons[{i}]") for i, p in enumerate(self.polygons)
-        )
+        polys = tuple(_check_polygon(p, f"polygons[{i}]") for i, p in enumerate(self.polygons))
         object.__setattr__(self, "polygons", polys)
         body = np.asarray(self.body, dtype=np.int64).reshape(-1)
         if body.shape != (len(polys),):
@@ -241,6 +213,23 @@ class Satellite:
             raise ValueError(f"panel_normal must be a non-zero finite 3-vector, got {pn!r}")
         object.__setattr__(self, "panel_normal", pn / np.linalg.norm(pn))
         object.__setattr__(self, "center_of_mass", np.asarray(self.center_of_mass, float))
+
+    # ------------------------------------------------------------------ cached
+    # functools.cached_property stores into the instance __dict__ directly, so it works on
+    # this frozen dataclass; every derived value of the (immutable) shape is cached so.
+    @cached_property
+    def area_range(self) -> tuple[float, float]:
+        """``(S_min, S_max)`` [m^2] over all flow directions, computed once.
+
+        See :func:`seff_gym.area_range.achievable_area_range`; paper CubeSat:
+        (1.000e-2, 6.0833e-2) m^2.
+        """
+        return search_area_range(self, DEFAULT_N_DIRECTIONS)
+
+    @cached_property
+    def kernel_buffers(self) -> _area.KernelBuffers:
+        """The packed geometry and scratch of the area kernels (:func:`seff_gym.area.packed`)."""
+        return _area.pack_buffers(self)
 
     # ------------------------------------------------------------------ S_eff
     def effective_area(self, v_body: Any) -> float | np.ndarray:
@@ -342,7 +331,7 @@ class Satellite:
         for i, item in enumerate(data.get("parts", []) or []):
             if not isinstance(item, dict) or len(item) != 1:
                 raise ValueError(f"parts[{i}]: expected a mapping like {{box: {{...}}}}")
-            (kind, spec), = item.items()
+            ((kind, spec),) = item.items()
             try:
                 if kind == "box":
                     parts.append(Box(**spec))
@@ -473,7 +462,3 @@ def paper_cubesat(panel_normal: Sequence[float] = (1.0, 0.0, 0.0)) -> Satellite:
     return Satellite.from_parts(
         [Box(size=(0.10, 0.10, 0.15), mass=2.0), *panels], panel_normal=panel_normal
     )
-
-
-# The area engine sits one layer above the geometry; the methods above delegate to it.
-from . import area as _area  # noqa: E402

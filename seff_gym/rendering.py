@@ -174,15 +174,6 @@ def _paint_order(polys: list[np.ndarray], normals: np.ndarray, eye: np.ndarray) 
     return np.array(order)
 
 
-def _fibonacci_sphere(n: int) -> np.ndarray:
-    """``n`` nearly uniform unit vectors (deterministic)."""
-    i = np.arange(n) + 0.5
-    z = 1.0 - 2.0 * i / n
-    r = np.sqrt(1.0 - z * z)
-    phi = math.pi * (3.0 - math.sqrt(5.0)) * i
-    return np.column_stack([r * np.cos(phi), r * np.sin(phi), z])
-
-
 def _arrow_segments(tip: np.ndarray, base: np.ndarray, head: float) -> list[np.ndarray]:
     """Line segments of a 3D arrow from ``base`` to ``tip``: shaft plus a 4-line head."""
     d = tip - base
@@ -394,8 +385,9 @@ class Renderer:
         self._centroids = [p.mean(axis=0) for p in polys]
         r = float(np.max(np.linalg.norm(np.concatenate(polys), axis=1)))  # about the origin
         self._radius = r
-        # Largest S_eff over a dense set of directions: fixes the area axis.
-        self._s_max = float(np.max(sat.effective_area(_fibonacci_sphere(2000))))
+        # The satellite's largest S_eff (cached on it, shared with the environment) fixes
+        # the area axis.
+        self._s_max = sat.area_range[1]
 
         fig = Figure(figsize=(self.width / self._dpi, self.height / self._dpi), dpi=self._dpi)
         self._fig = fig
