@@ -43,6 +43,7 @@ All heavy work happens in numba kernels; the public functions take a
 
 from __future__ import annotations
 
+from collections import namedtuple
 from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
@@ -55,7 +56,15 @@ if TYPE_CHECKING:  # the geometry imports this module, never the other way round
 
 __all__ = [
     "EDGE_ON",
+    "NEED_AREA",
+    "NEED_G",
+    "NEED_GDOT",
     "REL_TOL",
+    "RESULT_G",
+    "RESULT_GDOT",
+    "RESULT_MODE",
+    "RESULT_SEFF",
+    "RESULT_SIZE",
     "area_derivatives",
     "area_jacobian",
     "area_jacobian_rate",
@@ -70,19 +79,28 @@ EDGE_ON = 1e-9
 #: Side-test distance tolerance, relative to the satellite's size.
 REL_TOL = 1e-10
 
-# output slots of the core kernel
-_NEED_AREA, _NEED_G, _NEED_GDOT = 0, 1, 2
+#: What a kernel call computes (``need``); each level includes the ones below.
+NEED_AREA, NEED_G, NEED_GDOT = 0, 1, 2
 #: mode ids travel in a float64 slot: 52 bits stay exact
 _MODE_BITS = 52
+
+#: The result of one direction: the last RESULT_SIZE floats of ``fwork`` (and one row of
+#: the batched output). The RESULT_* offsets count from the END: S_eff is
+#: ``fwork[fwork.shape[0] - RESULT_SEFF]``, G is the 3 floats from ``- RESULT_G``, G' the 3
+#: from ``- RESULT_GDOT``, the visibility mode id is at ``- RESULT_MODE``.
+RESULT_SIZE = 8
+RESULT_SEFF = 8
+RESULT_G = 7
+RESULT_GDOT = 4
+RESULT_MODE = 1
 
 
 # --------------------------------------------------------------------------- packing
 # The kernels see a satellite as two flat arrays (few arguments keep numba's call
-# overhead low):
+# overhead low), cut into named views by :func:`_views`:
 #   fgeo = [unique vertices (U, 3) centred on the bounding box, normals (P, 3)]
-#   igeo = [header (7), polygon vertex ids, polygon offsets (P+1), body id per polygon (P),
-#           convex-body edges (E, 4) as (a, b, face left of a->b, face right), body offsets]
-_HDR = 7
+#   igeo = [header (_HEADER_SIZE), polygon vertex ids, polygon offsets (P+1), body id per
+#           polygon (P), convex-body edges (E, _BODY_EDGE_SIZE), body offsets]
 
 
 def _pack(sat: Satellite) -> tuple[np.ndarray, np.ndarray, float, int, int]:
@@ -123,14 +141,20 @@ def _pack(sat: Satellite) -> tuple[np.ndarray, np.ndarray, float, int, int]:
     n_plate_edges = int(sum(n for n, b in zip(sizes, body, strict=True) if b < 0))
     emax = n_plate_edges + len(gedges)
     rmax = int(np.sum(body < 0)) + len(bodies)
-    header = [len(uverts), len(sizes), len(bodies), len(gedges), len(pverts), emax, rmax]
+    header = [0] * _HEADER_SIZE
+    header[_H_VERTICES], header[_H_POLYGONS], header[_H_BODIES] = (
+        len(uverts),
+        len(sizes),
+        len(bodies),
+    )
+    header[_H_BODY_EDGES], header[_H_POLYGON_VERTICES] = len(gedges), len(pverts)
+    header[_H_MAX_SLOTS], header[_H_MAX_REGIONS] = emax, rmax
     igeo = np.concatenate(
         [header, pverts, pstart, body_index, np.array(gedges, np.int64).reshape(-1), gstart]
     ).astype(np.int64)
     fgeo = np.concatenate([np.array(uverts).reshape(-1), normals.reshape(-1)])
-    lay = _layout(len(uverts), len(sizes), emax, rmax)
-    n_fwork, n_iwork = lay[4], lay[-1]
-    return fgeo, igeo, tol, n_fwork, n_iwork
+    n_fwork, n_iwork = _scratch_sizes(igeo)
+    return fgeo, igeo, tol, int(n_fwork), int(n_iwork)
 
 
 class KernelBuffers(NamedTuple):
@@ -164,67 +188,115 @@ def packed(sat: Satellite) -> tuple[np.ndarray, np.ndarray, float, np.ndarray, n
     return sat.kernel_buffers.packed
 
 
-# --------------------------------------------------------------------------- kernels
-@njit(cache=True, inline="always")
-def _layout(nu, npl, emax, rmax):
-    """Offsets of the scratch arrays in fwork (float) and iwork (int), and their sizes.
+# --------------------------------------------------------------------------- layouts
+# Named record layouts of the flat arrays (offsets inside one record, and its size).
+# igeo header
+_H_VERTICES, _H_POLYGONS, _H_BODIES, _H_BODY_EDGES, _H_POLYGON_VERTICES = 0, 1, 2, 3, 4
+_H_MAX_SLOTS, _H_MAX_REGIONS, _HEADER_SIZE = 5, 6, 7
+# a convex body's edge in geometry.body_edges: vertex a, vertex b, face left of a->b, face right
+_EDGE_A, _EDGE_B, _EDGE_LEFT, _EDGE_RIGHT, _BODY_EDGE_SIZE = 0, 1, 2, 3, 4
+# a projected vertex in scratch.proj: plane coordinates x, y and their rates
+_X, _Y, _XDOT, _YDOT, _PROJ_SIZE = 0, 1, 2, 3, 4
+# a region's bounding box in scratch.region_box
+_XMIN, _XMAX, _YMIN, _YMAX, _BOX_SIZE = 0, 1, 2, 3, 4
+# an event in scratch.events (its parameter t along the edge is in scratch.event_t):
+# the change of the covering count, the kind, and the vertices c, d that made it
+_EV_STEP, _EV_KIND, _EV_C, _EV_D, _EVENT_SIZE = 0, 1, 2, 3, 4
 
-    fwork: proj (4 per vertex: x, y and their rates), rxy (2 per region slot), box (4 per
-           region), ev_t (event parameters), out (8, last).
-    iwork: rv (vertex id per region slot), rstart (region offsets), rpoly (polygon id per
-           region, -1 for a body's silhouette), ev (4 per event: sign, kind, c, d), order,
-           front (per polygon), nxt (per vertex), side (per region slot).
-    """
-    n_ev = 2 * emax + 2
-    f_proj = 0
-    f_rxy = f_proj + 4 * nu
-    f_box = f_rxy + 2 * emax
-    f_evt = f_box + 4 * rmax
-    n_f = f_evt + n_ev + 8
-    i_rv = 0
-    i_rstart = i_rv + emax
-    i_rpoly = i_rstart + rmax + 1
-    i_ev = i_rpoly + rmax
-    i_order = i_ev + 4 * n_ev
-    i_front = i_order + n_ev
-    i_nxt = i_front + npl
-    i_side = i_nxt + nu
-    n_i = i_side + emax
-    return f_proj, f_rxy, f_box, f_evt, n_f, i_rv, i_rstart, i_rpoly, i_ev, i_order, \
-        i_front, i_nxt, i_side, n_i
+#: Event kinds: what cuts an edge A->B at parameter t.
+EVENT_END = 0  # an end of the edge itself (t = 0 or t = 1)
+EVENT_CROSSING = 1  # edge C->D of another region crosses it: the covering count changes
+EVENT_OVERLAP = 2  # an end of a collinear, same-direction edge C->D of a lower region
+
+Geometry = namedtuple(
+    "Geometry",
+    "vertices normals polygon_vertices polygon_start polygon_body body_edges body_start",
+)
+Geometry.__doc__ = """Views of the packed geometry (flat arrays, see :func:`_pack`).
+
+vertices (3 U), normals (3 P): vertex coordinates centred on the bounding box, unit normals;
+polygon_vertices, polygon_start (P + 1): vertex ids of each polygon; polygon_body (P): the
+convex body of each polygon, -1 for a plate; body_edges, body_start (bodies + 1): each body's
+edges (:data:`_BODY_EDGE_SIZE` ints each).
+"""
+
+Scratch = namedtuple(
+    "Scratch",
+    "proj slot_xy region_box event_t result "
+    "slot_vertex region_start region_poly events order front next_vertex",
+)
+Scratch.__doc__ = """Views of the scratch buffers of one evaluation.
+
+Floats: proj (per vertex), slot_xy (x, y per region slot), region_box (per region), event_t
+(per event), result (:data:`RESULT_SIZE`, last). Ints: slot_vertex (vertex id per region
+slot), region_start (slot offsets of the regions), region_poly (polygon of a plate region,
+-1 for a body's silhouette), events, order (sorted events), front (+1/-1/0 per polygon: its
+normal towards u, away, edge-on) and next_vertex (silhouette chaining).
+"""
+
+
+@njit(cache=True, inline="always")
+def _take(buf, start, n):
+    """The view buf[start : start + n] and the offset after it."""
+    return buf[start : start + n], start + n
 
 
 @njit(cache=True, inline="always")
 def _views(fgeo, igeo, fwork, iwork):
-    """Named views of the packed geometry and of the scratch buffers."""
-    nu, npl, nb, neg, npv, emax, rmax = (
-        igeo[0], igeo[1], igeo[2], igeo[3], igeo[4], igeo[5], igeo[6]
+    """Named views of the packed geometry and of the scratch, and the scratch sizes used."""
+    nu, npl, nb = igeo[_H_VERTICES], igeo[_H_POLYGONS], igeo[_H_BODIES]
+    n_slots, n_regions = igeo[_H_MAX_SLOTS], igeo[_H_MAX_REGIONS]
+    at = _HEADER_SIZE
+    polygon_vertices, at = _take(igeo, at, igeo[_H_POLYGON_VERTICES])
+    polygon_start, at = _take(igeo, at, npl + 1)
+    polygon_body, at = _take(igeo, at, npl)
+    body_edges, at = _take(igeo, at, _BODY_EDGE_SIZE * igeo[_H_BODY_EDGES])
+    body_start, at = _take(igeo, at, nb + 1)
+    vertices, at = _take(fgeo, 0, 3 * nu)
+    normals, at = _take(fgeo, at, 3 * npl)
+    geo = Geometry(
+        vertices, normals, polygon_vertices, polygon_start, polygon_body, body_edges, body_start
     )
-    (f_proj, f_rxy, f_box, f_evt, n_f, i_rv, i_rstart, i_rpoly, i_ev, i_order, i_front, i_nxt,
-     i_side, n_i) = _layout(nu, npl, emax, rmax)
-    o_ps = _HDR + npv
-    o_bd = o_ps + npl + 1
-    o_ge = o_bd + npl
-    o_gs = o_ge + 4 * neg
-    geo = (
-        fgeo[: 3 * nu],  # uv: vertices (flat x, y, z)
-        fgeo[3 * nu : 3 * nu + 3 * npl],  # nrm: unit normals (flat)
-        igeo[_HDR:o_ps],  # pv: vertex ids of the polygons
-        igeo[o_ps:o_bd],  # ps: polygon offsets into pv
-        igeo[o_bd:o_ge],  # bd: body of each polygon (-1: plate)
-        igeo[o_ge:o_gs],  # ge: body edges (a, b, face left, face right), flat
-        igeo[o_gs : o_gs + nb + 1],  # gs: body offsets into ge
+    n_events = 2 * n_slots + 2  # both ends, a crossing per other edge, 2 per collinear edge
+    f = 0
+    proj, f = _take(fwork, f, _PROJ_SIZE * nu)
+    slot_xy, f = _take(fwork, f, 2 * n_slots)
+    region_box, f = _take(fwork, f, _BOX_SIZE * n_regions)
+    event_t, f = _take(fwork, f, n_events)
+    result, f = _take(fwork, f, RESULT_SIZE)  # last: at the end of fwork
+    i = 0
+    slot_vertex, i = _take(iwork, i, n_slots)
+    region_start, i = _take(iwork, i, n_regions + 1)
+    region_poly, i = _take(iwork, i, n_regions)
+    events, i = _take(iwork, i, _EVENT_SIZE * n_events)
+    order, i = _take(iwork, i, n_events)
+    front, i = _take(iwork, i, npl)
+    next_vertex, i = _take(iwork, i, nu)
+    scratch = Scratch(
+        proj,
+        slot_xy,
+        region_box,
+        event_t,
+        result,
+        slot_vertex,
+        region_start,
+        region_poly,
+        events,
+        order,
+        front,
+        next_vertex,
     )
-    scratch = (
-        fwork[f_proj:f_rxy], fwork[f_rxy:f_box], fwork[f_box:f_evt], fwork[f_evt : n_f - 8],
-        fwork[n_f - 8 : n_f],
-        iwork[i_rv:i_rstart], iwork[i_rstart:i_rpoly], iwork[i_rpoly:i_ev],
-        iwork[i_ev:i_order], iwork[i_order:i_front], iwork[i_front:i_nxt],
-        iwork[i_nxt:i_side], iwork[i_side:n_i],
-    )
-    return geo, scratch
+    return geo, scratch, f, i
 
 
+@njit(cache=True)
+def _scratch_sizes(igeo):
+    """(floats, ints) of scratch that the kernels need for this packed geometry."""
+    _, _, n_float, n_int = _views(np.empty(0), igeo, np.empty(0), np.empty(0, np.int64))
+    return n_float, n_int
+
+
+# --------------------------------------------------------------------------- kernels
 @njit(cache=True, inline="always")
 def _sgn_tol(x: float, tol: float) -> int:
     """Sign of x with a dead band of +-tol."""
@@ -241,293 +313,455 @@ def _cross3(a0, a1, a2, b0, b1, b2):
 
 
 @njit(cache=True, inline="always")
-def _add_slot(g, n, rv, rxy, proj):
-    rv[n] = g
-    rxy[2 * n] = proj[4 * g]
-    rxy[2 * n + 1] = proj[4 * g + 1]
+def _plane_basis(ux, uy, uz):
+    """(e1, e2), with (e1, e2, u) orthonormal and right-handed, as 6 floats."""
+    ax, ay, az = abs(ux), abs(uy), abs(uz)
+    if ax <= ay and ax <= az:
+        e1x, e1y, e1z = 0.0, uz, -uy
+    elif ay <= az:
+        e1x, e1y, e1z = -uz, 0.0, ux
+    else:
+        e1x, e1y, e1z = uy, -ux, 0.0
+    n1 = np.sqrt(e1x * e1x + e1y * e1y + e1z * e1z)
+    e1x, e1y, e1z = e1x / n1, e1y / n1, e1z / n1
+    e2x, e2y, e2z = _cross3(ux, uy, uz, e1x, e1y, e1z)
+    return e1x, e1y, e1z, e2x, e2y, e2z
+
+
+@njit(cache=True, inline="always")
+def _project_vertices(uv, proj, next_vertex, basis, w, with_rates):
+    """Plane coordinates of every vertex (and, with_rates, of its velocity w x p)."""
+    e1x, e1y, e1z, e2x, e2y, e2z = basis
+    wx, wy, wz = w
+    for g in range(uv.shape[0] // 3):
+        px, py, pz = uv[3 * g], uv[3 * g + 1], uv[3 * g + 2]
+        o = _PROJ_SIZE * g
+        proj[o + _X] = e1x * px + e1y * py + e1z * pz
+        proj[o + _Y] = e2x * px + e2y * py + e2z * pz
+        if with_rates:
+            cx, cy, cz = _cross3(wx, wy, wz, px, py, pz)
+            proj[o + _XDOT] = e1x * cx + e1y * cy + e1z * cz
+            proj[o + _YDOT] = e2x * cx + e2y * cy + e2z * cz
+        next_vertex[g] = -1
+
+
+@njit(cache=True, inline="always")
+def _classify_faces(normals, polygon_body, front, ux, uy, uz):
+    """front[p] = +1/-1/0 (normal towards u, away, edge-on); mode bits of front body faces."""
+    mode = 0
+    for p in range(front.shape[0]):
+        d = normals[3 * p] * ux + normals[3 * p + 1] * uy + normals[3 * p + 2] * uz
+        front[p] = 1 if d > EDGE_ON else (-1 if d < -EDGE_ON else 0)
+        if polygon_body[p] >= 0 and front[p] == 1:
+            mode |= np.int64(1) << (p % _MODE_BITS)
+    return mode
+
+
+@njit(cache=True, inline="always")
+def _add_slot(g, n, slot_vertex, slot_xy, proj):
+    """Append vertex g as region slot n; returns n + 1."""
+    slot_vertex[n] = g
+    slot_xy[2 * n] = proj[_PROJ_SIZE * g + _X]
+    slot_xy[2 * n + 1] = proj[_PROJ_SIZE * g + _Y]
     return n + 1
 
 
-@njit(cache=True, inline="always", error_model="numpy")
-def _core(vf, wf, lo, hi, need, tol, geo, scratch, outf):
-    """S, G, G' and the mode id for the directions lo..hi-1 of vf (flat, 3 per row).
+@njit(cache=True, inline="always")
+def _add_plate_regions(pv, ps, body, front, slot_vertex, slot_xy, proj, region_start, region_poly):
+    """Each plate not seen edge-on, counter-clockwise about u; returns (regions, slots).
 
-    Row r of the output, ``outf[8 r : 8 r + 8]``, receives [S, Gx, Gy, Gz, G'x, G'y, G'z,
-    mode] for direction ``vf[3 r : 3 r + 3]`` (any non-zero length) and body rate
-    ``wf[3 r : 3 r + 3]`` (``wf`` empty: w = 0); ``need`` is the highest of _NEED_AREA,
-    _NEED_G, _NEED_GDOT wanted. A zero or non-finite direction gives NaN in its row.
-    Returns the first bad row, or -1. (The loop over rows lives here so that the views in
-    ``geo`` and ``scratch`` are unpacked once, not once per direction.)
+    ``pv``, ``ps``, ``body``: the polygons' vertex ids, offsets and bodies (:class:`Geometry`).
     """
-    uv, nrm, pv, ps, bd, ge, gs = geo
-    proj, rxy, box, ev_t, _, rv, rstart, rpoly, ev, order, front, nxt, side = scratch
-    nu, npl, nb = uv.shape[0] // 3, bd.shape[0], gs.shape[0] - 1
-    has_w = wf.shape[0] > 0
-    wx = wy = wz = 0.0
-    first_bad = -1
-    for row in range(lo, hi):
-        vx, vy, vz = vf[3 * row], vf[3 * row + 1], vf[3 * row + 2]
-        vn = np.sqrt(vx * vx + vy * vy + vz * vz)
-        if not (vn > 0.0 and vn < np.inf):
-            for k in range(8):
-                outf[8 * row + k] = np.nan
-            if first_bad < 0:
-                first_bad = row
+    n_reg = 0
+    n_slot = 0
+    region_start[0] = 0
+    for p in range(front.shape[0]):
+        if body[p] >= 0 or front[p] == 0:
             continue
-        ux, uy, uz = vx / vn, vy / vn, vz / vn
-        if has_w:
-            wx, wy, wz = wf[3 * row], wf[3 * row + 1], wf[3 * row + 2]
+        k0, k1 = ps[p], ps[p + 1]
+        for m in range(k1 - k0):
+            g = pv[k0 + m] if front[p] > 0 else pv[k1 - 1 - m]
+            n_slot = _add_slot(g, n_slot, slot_vertex, slot_xy, proj)
+        region_poly[n_reg] = p
+        n_reg += 1
+        region_start[n_reg] = n_slot
+    return n_reg, n_slot
 
-        # orthonormal basis (e1, e2, u), right-handed
-        ax, ay, az = abs(ux), abs(uy), abs(uz)
-        if ax <= ay and ax <= az:
-            e1x, e1y, e1z = 0.0, uz, -uy
-        elif ay <= az:
-            e1x, e1y, e1z = -uz, 0.0, ux
-        else:
-            e1x, e1y, e1z = uy, -ux, 0.0
-        n1 = np.sqrt(e1x * e1x + e1y * e1y + e1z * e1z)
-        e1x, e1y, e1z = e1x / n1, e1y / n1, e1z / n1
-        e2x, e2y, e2z = _cross3(ux, uy, uz, e1x, e1y, e1z)
 
-        # 1. project the vertices (and, for G', their velocities proj(w x p))
-        for g in range(nu):
-            vx, vy, vz = uv[3 * g], uv[3 * g + 1], uv[3 * g + 2]
-            proj[4 * g] = e1x * vx + e1y * vy + e1z * vz
-            proj[4 * g + 1] = e2x * vx + e2y * vy + e2z * vz
-            if need >= _NEED_GDOT:
-                cx, cy, cz = _cross3(wx, wy, wz, vx, vy, vz)
-                proj[4 * g + 2] = e1x * cx + e1y * cy + e1z * cz
-                proj[4 * g + 3] = e2x * cx + e2y * cy + e2z * cz
-            nxt[g] = -1
+@njit(cache=True, inline="always")
+def _add_body_silhouettes(
+    ge, gs, front, nxt, slot_vertex, slot_xy, proj, region_start, region_poly, n_reg, n_slot
+):
+    """Each convex body's silhouette: its edges between a face turned towards u and one that
+    is not, chained (``nxt``) into counter-clockwise loops. Returns (regions, slots).
 
-        # 2. regions: counter-clockwise vertex loops -- each plate that is not edge-on, and
-        #    the silhouette of each convex body (its edges between a face turned towards u
-        #    and one that is not, chained into a loop)
-        mode = 0
-        for p in range(npl):
-            d = nrm[3 * p] * ux + nrm[3 * p + 1] * uy + nrm[3 * p + 2] * uz
-            front[p] = 1 if d > EDGE_ON else (-1 if d < -EDGE_ON else 0)
-            if bd[p] >= 0 and front[p] == 1:
-                mode |= np.int64(1) << (p % _MODE_BITS)
-        nr = 0
-        ns = 0
-        rstart[0] = 0
-        for p in range(npl):
-            if bd[p] >= 0 or front[p] == 0:
-                continue
-            k0, k1 = ps[p], ps[p + 1]
-            for m in range(k1 - k0):
-                ns = _add_slot(pv[k0 + m] if front[p] > 0 else pv[k1 - 1 - m], ns, rv, rxy, proj)
-            rpoly[nr] = p
-            nr += 1
-            rstart[nr] = ns
-        for k in range(nb):
-            for m in range(gs[k], gs[k + 1]):
-                a, b = ge[4 * m], ge[4 * m + 1]
-                fl, fr = front[ge[4 * m + 2]] == 1, front[ge[4 * m + 3]] == 1
-                if fl and not fr:
-                    nxt[a] = b
-                elif fr and not fl:
-                    nxt[b] = a
-            for m in range(gs[k], gs[k + 1]):
-                for start in (ge[4 * m], ge[4 * m + 1]):
-                    g = start
-                    while nxt[g] >= 0:  # follow the loop, consuming it
-                        ns = _add_slot(g, ns, rv, rxy, proj)
-                        g_next = nxt[g]
-                        nxt[g] = -1
-                        g = g_next
-                    if ns > rstart[nr]:
-                        rpoly[nr] = -1
-                        nr += 1
-                        rstart[nr] = ns
-        for r in range(nr):
-            xmin, xmax, ymin, ymax = np.inf, -np.inf, np.inf, -np.inf
-            for m in range(rstart[r], rstart[r + 1]):
-                xmin, xmax = min(xmin, rxy[2 * m]), max(xmax, rxy[2 * m])
-                ymin, ymax = min(ymin, rxy[2 * m + 1]), max(ymax, rxy[2 * m + 1])
-            box[4 * r], box[4 * r + 1], box[4 * r + 2], box[4 * r + 3] = xmin, xmax, ymin, ymax
+    ``ge``, ``gs``: the bodies' edges and offsets (:class:`Geometry`).
+    """
+    for k in range(gs.shape[0] - 1):
+        for m in range(gs[k], gs[k + 1]):
+            e = _BODY_EDGE_SIZE * m
+            a, b = ge[e + _EDGE_A], ge[e + _EDGE_B]
+            left, right = front[ge[e + _EDGE_LEFT]] == 1, front[ge[e + _EDGE_RIGHT]] == 1
+            if left and not right:
+                nxt[a] = b
+            elif right and not left:
+                nxt[b] = a
+        for m in range(gs[k], gs[k + 1]):
+            e = _BODY_EDGE_SIZE * m
+            for start in (ge[e + _EDGE_A], ge[e + _EDGE_B]):
+                g = start
+                while nxt[g] >= 0:  # follow the loop, consuming it
+                    n_slot = _add_slot(g, n_slot, slot_vertex, slot_xy, proj)
+                    g_next = nxt[g]
+                    nxt[g] = -1
+                    g = g_next
+                if n_slot > region_start[n_reg]:
+                    region_poly[n_reg] = -1
+                    n_reg += 1
+                    region_start[n_reg] = n_slot
+    return n_reg, n_slot
 
-        area = 0.0
-        gx = gy = gz = 0.0
-        hx = hy = hz = 0.0
-        # 3. boundary pieces of the union, edge by edge
-        for i in range(nr):
-            contributes = False
-            s_lo, s_hi = rstart[i], rstart[i + 1]
-            for sa in range(s_lo, s_hi):
-                sb = sa + 1 if sa + 1 < s_hi else s_lo
-                a, b = rv[sa], rv[sb]
-                Ax, Ay, Bx, By = rxy[2 * sa], rxy[2 * sa + 1], rxy[2 * sb], rxy[2 * sb + 1]
-                dx, dy = Bx - Ax, By - Ay
-                dd = dx * dx + dy * dy
-                if dd <= tol * tol:
-                    continue
-                L = np.sqrt(dd)
-                tolc = tol * L
-                c_ab = dx * Ay - dy * Ax  # the line A->B: dx y - dy x = c_ab
-                ex0, ex1 = min(Ax, Bx) - tol, max(Ax, Bx) + tol
-                ey0, ey1 = min(Ay, By) - tol, max(Ay, By) + tol
-                ev_t[0], ev[0], ev[1] = 0.0, 0, 0
-                ev_t[1], ev[4], ev[5] = 1.0, 0, 0
-                n_e = 2
-                for j in range(nr):
-                    if j == i or (
-                        box[4 * j] > ex1 or box[4 * j + 1] < ex0
-                        or box[4 * j + 2] > ey1 or box[4 * j + 3] < ey0
-                    ):
-                        continue
-                    t_lo, t_hi = rstart[j], rstart[j + 1]
-                    # side of region j's vertices relative to the line A->B (+1 left)
-                    for m in range(t_lo, t_hi):
-                        cr = dx * rxy[2 * m + 1] - dy * rxy[2 * m] - c_ab
-                        side[m] = _sgn_tol(cr, tolc)
-                    for sc_ in range(t_lo, t_hi):
-                        sd_ = sc_ + 1 if sc_ + 1 < t_hi else t_lo
-                        sc, sd = side[sc_], side[sd_]
-                        if sc == sd and sc != 0:
-                            continue
-                        Cx, Cy = rxy[2 * sc_], rxy[2 * sc_ + 1]
-                        Dx, Dy = rxy[2 * sd_], rxy[2 * sd_ + 1]
-                        if sc != sd:
-                            if min(sc, sd) < 0:  # C->D crosses the line: winding changes
-                                fx, fy = Dx - Cx, Dy - Cy
-                                na = fx * (Ay - Cy) - fy * (Ax - Cx)
-                                nb_ = fx * (By - Cy) - fy * (Bx - Cx)
-                                ev_t[n_e] = na / (na - nb_)
-                                ev[4 * n_e] = 1 if sc > sd else -1
-                                ev[4 * n_e + 1] = 1
-                                ev[4 * n_e + 2], ev[4 * n_e + 3] = rv[sc_], rv[sd_]
-                                n_e += 1
-                        elif j < i and dx * (Dx - Cx) + dy * (Dy - Cy) > 0.0:
-                            # collinear, same direction: keep the lower-numbered region's edge
-                            ev_t[n_e] = (dx * (Cx - Ax) + dy * (Cy - Ay)) / dd
-                            ev[4 * n_e], ev[4 * n_e + 1], ev[4 * n_e + 2] = 1, 2, rv[sc_]
-                            n_e += 1
-                            ev_t[n_e] = (dx * (Dx - Ax) + dy * (Dy - Ay)) / dd
-                            ev[4 * n_e], ev[4 * n_e + 1], ev[4 * n_e + 2] = -1, 2, rv[sd_]
-                            n_e += 1
-                # sort the events by (t, sign): insertion sort, the lists are short
-                for m in range(n_e):
-                    order[m] = m
-                for m in range(2, n_e):  # the first two (t = 0 and t = 1) are in order
-                    o = order[m]
-                    q = m - 1
-                    while q >= 0 and (
-                        ev_t[order[q]] > ev_t[o]
-                        or (ev_t[order[q]] == ev_t[o] and ev[4 * order[q]] > ev[4 * o])
-                    ):
-                        order[q + 1] = order[q]
-                        q -= 1
-                    order[q + 1] = o
-                cnt = ev[4 * order[0]]
-                for m in range(1, n_e):
-                    o0, o1 = order[m - 1], order[m]
-                    s0 = min(max(ev_t[o0], 0.0), 1.0)
-                    s1 = min(max(ev_t[o1], 0.0), 1.0)
-                    if cnt == 0 and s1 > s0:
-                        # 4. Green's theorem on the piece [s0, s1] of edge A->B
-                        area += 0.5 * (Ax * By - Ay * Bx) * (s1 - s0)
-                        if (s1 - s0) * L > tol:
-                            contributes = True
-                        if need >= _NEED_G:
-                            alpha = (s1 - s0) - 0.5 * (s1 * s1 - s0 * s0)
-                            beta = 0.5 * (s1 * s1 - s0 * s0)
-                            # covector (dy, -dx) lifted to 3-D: m = dy e1 - dx e2
-                            mx = dy * e1x - dx * e2x
-                            my = dy * e1y - dx * e2y
-                            mz = dy * e1z - dx * e2z
-                            Pax, Pay, Paz = uv[3 * a], uv[3 * a + 1], uv[3 * a + 2]
-                            Pbx, Pby, Pbz = uv[3 * b], uv[3 * b + 1], uv[3 * b + 2]
-                            c1x, c1y, c1z = _cross3(Pax, Pay, Paz, mx, my, mz)
-                            c2x, c2y, c2z = _cross3(Pbx, Pby, Pbz, mx, my, mz)
-                            gx += alpha * c1x + beta * c2x
-                            gy += alpha * c1y + beta * c2y
-                            gz += alpha * c1z + beta * c2z
-                            if need >= _NEED_GDOT:
-                                sd0 = _event_rate(ev_t[o0], ev, o0, a, b, proj)
-                                sd1 = _event_rate(ev_t[o1], ev, o1, a, b, proj)
-                                alpha_d = (sd1 - sd0) - (s1 * sd1 - s0 * sd0)
-                                beta_d = s1 * sd1 - s0 * sd0
-                                ddx = proj[4 * b + 2] - proj[4 * a + 2]
-                                ddy = proj[4 * b + 3] - proj[4 * a + 3]
-                                # rate of the lifted covector, plus m x w from the second-order
-                                # motion of the vertices
-                                mwx, mwy, mwz = _cross3(mx, my, mz, wx, wy, wz)
-                                ma0 = ddy * e1x - ddx * e2x + mwx
-                                ma1 = ddy * e1y - ddx * e2y + mwy
-                                ma2 = ddy * e1z - ddx * e2z + mwz
-                                d1x, d1y, d1z = _cross3(Pax, Pay, Paz, ma0, ma1, ma2)
-                                d2x, d2y, d2z = _cross3(Pbx, Pby, Pbz, ma0, ma1, ma2)
-                                hx += alpha_d * c1x + beta_d * c2x + alpha * d1x + beta * d2x
-                                hy += alpha_d * c1y + beta_d * c2y + alpha * d1y + beta * d2y
-                                hz += alpha_d * c1z + beta_d * c2z + alpha * d1z + beta * d2z
-                    cnt += ev[4 * o1]
-            if contributes and rpoly[i] >= 0:
-                mode |= np.int64(1) << (rpoly[i] % _MODE_BITS)
-        o = 8 * row
-        outf[o], outf[o + 1], outf[o + 2], outf[o + 3] = area, gx, gy, gz
-        outf[o + 4], outf[o + 5], outf[o + 6], outf[o + 7] = hx, hy, hz, mode
-    return first_bad
+
+@njit(cache=True, inline="always")
+def _region_boxes(slot_xy, region_start, box, n_reg):
+    """Bounding box of each region's slots."""
+    for r in range(n_reg):
+        xmin, xmax, ymin, ymax = np.inf, -np.inf, np.inf, -np.inf
+        for m in range(region_start[r], region_start[r + 1]):
+            xmin, xmax = min(xmin, slot_xy[2 * m]), max(xmax, slot_xy[2 * m])
+            ymin, ymax = min(ymin, slot_xy[2 * m + 1]), max(ymax, slot_xy[2 * m + 1])
+        o = _BOX_SIZE * r
+        box[o + _XMIN], box[o + _XMAX], box[o + _YMIN], box[o + _YMAX] = xmin, xmax, ymin, ymax
+
+
+@njit(cache=True, inline="always")
+def _set_event(event_t, events, n, t, step, kind, c, d):
+    """Write event n; returns n + 1."""
+    event_t[n] = t
+    o = _EVENT_SIZE * n
+    events[o + _EV_STEP], events[o + _EV_KIND] = step, kind
+    events[o + _EV_C], events[o + _EV_D] = c, d
+    return n + 1
+
+
+@njit(cache=True, inline="always")
+def _cut_by_region(slot_xy, slot_vertex, event_t, events, t_lo, t_hi, lower, n_e, edge, tolc):
+    """Append the events where a region (slots t_lo..t_hi-1) cuts the edge A->B.
+
+    ``edge`` = (Ax, Ay, Bx, By, dx, dy, dd, c_ab): d = B - A, and the line A->B is
+    dx y - dy x = c_ab. Each edge C->D of the region whose ends lie on opposite sides of the
+    line (side test with a dead band of ``tolc``; an end on the line counts with the
+    negative side) changes the covering count by +-1 where it crosses; a collinear edge
+    running the same way covers A->B between its ends if the region is ``lower``-numbered
+    (so that the edge is kept once).
+    """
+    Ax, Ay, Bx, By, dx, dy, dd, c_ab = edge
+    Dx, Dy = slot_xy[2 * t_lo], slot_xy[2 * t_lo + 1]
+    side_d = _sgn_tol(dx * Dy - dy * Dx - c_ab, tolc)  # side of a vertex: +1 left of A->B
+    for c_slot in range(t_lo, t_hi):
+        d_slot = c_slot + 1 if c_slot + 1 < t_hi else t_lo
+        Cx, Cy, side_c = Dx, Dy, side_d
+        Dx, Dy = slot_xy[2 * d_slot], slot_xy[2 * d_slot + 1]
+        side_d = _sgn_tol(dx * Dy - dy * Dx - c_ab, tolc)
+        if side_c == side_d and side_c != 0:
+            continue
+        if side_c != side_d:
+            if min(side_c, side_d) < 0:  # C->D crosses the line: the count changes
+                fx, fy = Dx - Cx, Dy - Cy
+                cross_a = fx * (Ay - Cy) - fy * (Ax - Cx)
+                cross_b = fx * (By - Cy) - fy * (Bx - Cx)
+                step = 1 if side_c > side_d else -1
+                n_e = _set_event(
+                    event_t,
+                    events,
+                    n_e,
+                    cross_a / (cross_a - cross_b),
+                    step,
+                    EVENT_CROSSING,
+                    slot_vertex[c_slot],
+                    slot_vertex[d_slot],
+                )
+        elif lower and dx * (Dx - Cx) + dy * (Dy - Cy) > 0.0:
+            # collinear, same direction: keep the lower-numbered region's edge
+            t_c = (dx * (Cx - Ax) + dy * (Cy - Ay)) / dd
+            n_e = _set_event(event_t, events, n_e, t_c, 1, EVENT_OVERLAP, slot_vertex[c_slot], -1)
+            t_d = (dx * (Dx - Ax) + dy * (Dy - Ay)) / dd
+            n_e = _set_event(event_t, events, n_e, t_d, -1, EVENT_OVERLAP, slot_vertex[d_slot], -1)
+    return n_e
+
+
+@njit(cache=True, inline="always")
+def _sort_events(event_t, events, order, n_e):
+    """order[:n_e] = the events sorted by (t, step): insertion sort (short lists).
+
+    The first two events (the edge's ends, t = 0 and t = 1) are in order already.
+    """
+    for m in range(n_e):
+        order[m] = m
+    for m in range(2, n_e):
+        o = order[m]
+        q = m - 1
+        while q >= 0 and (
+            event_t[order[q]] > event_t[o]
+            or (
+                event_t[order[q]] == event_t[o]
+                and events[_EVENT_SIZE * order[q]] > events[_EVENT_SIZE * o]
+            )
+        ):
+            order[q + 1] = order[q]
+            q -= 1
+        order[q + 1] = o
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def _event_rate(t, ev, o, a, b, proj):
-    """Rate of change of the cut parameter t of event ``o`` on edge a->b (vertex ids)."""
-    kind = ev[4 * o + 1]
-    if kind == 0 or t < 0.0 or t > 1.0:
+def _cut_rate(event_t, events, proj, o, a, b):
+    """Rate of change of the parameter t of event ``o`` on the edge a->b (vertex ids)."""
+    t = event_t[o]
+    kind = events[_EVENT_SIZE * o + _EV_KIND]
+    if kind == EVENT_END or t < 0.0 or t > 1.0:
         return 0.0  # edge end point, or clamped
-    Ax, Ay, Adx, Ady = proj[4 * a], proj[4 * a + 1], proj[4 * a + 2], proj[4 * a + 3]
-    Bx, By, Bdx, Bdy = proj[4 * b], proj[4 * b + 1], proj[4 * b + 2], proj[4 * b + 3]
+    pa, pb = _PROJ_SIZE * a, _PROJ_SIZE * b
+    Ax, Ay, Adx, Ady = proj[pa + _X], proj[pa + _Y], proj[pa + _XDOT], proj[pa + _YDOT]
+    Bx, By, Bdx, Bdy = proj[pb + _X], proj[pb + _Y], proj[pb + _XDOT], proj[pb + _YDOT]
     dx, dy = Bx - Ax, By - Ay
     ddx, ddy = Bdx - Adx, Bdy - Ady
-    c = ev[4 * o + 2]
-    Cx, Cy, Cdx, Cdy = proj[4 * c], proj[4 * c + 1], proj[4 * c + 2], proj[4 * c + 3]
-    if kind == 1:  # crossing with edge C->D: t = cross(C-A, D-C) / cross(B-A, D-C)
-        e = ev[4 * o + 3]
-        fx, fy = proj[4 * e] - Cx, proj[4 * e + 1] - Cy
-        fdx, fdy = proj[4 * e + 2] - Cdx, proj[4 * e + 3] - Cdy
+    pc = _PROJ_SIZE * events[_EVENT_SIZE * o + _EV_C]
+    Cx, Cy, Cdx, Cdy = proj[pc + _X], proj[pc + _Y], proj[pc + _XDOT], proj[pc + _YDOT]
+    if kind == EVENT_CROSSING:  # with edge C->D: t = cross(C-A, D-C) / cross(B-A, D-C)
+        pd = _PROJ_SIZE * events[_EVENT_SIZE * o + _EV_D]
+        fx, fy = proj[pd + _X] - Cx, proj[pd + _Y] - Cy
+        fdx, fdy = proj[pd + _XDOT] - Cdx, proj[pd + _YDOT] - Cdy
         den = dx * fy - dy * fx
         if den == 0.0:
             return 0.0
         num_d = ((Cdx - Adx) * fy - (Cdy - Ady) * fx) + ((Cx - Ax) * fdy - (Cy - Ay) * fdx)
         den_d = (ddx * fy - ddy * fx) + (dx * fdy - dy * fdx)
         return (num_d - t * den_d) / den
-    # collinear end point C projected on A->B: t = (C-A).d / d.d
+    # EVENT_OVERLAP: end point C projected on A->B, t = (C-A).d / d.d
     dd = dx * dx + dy * dy
     num_d = (Cdx - Adx) * dx + (Cdy - Ady) * dy + (Cx - Ax) * ddx + (Cy - Ay) * ddy
     return (num_d - 2.0 * t * (dx * ddx + dy * ddy)) / dd
 
 
-@njit(cache=True)
-def _eval_one(v, w, need, fgeo, igeo, tol, fwork, iwork):
-    """Evaluate direction v (3,) with body rate w (3,) into fwork[-8:]; False if v is bad.
+@njit(cache=True, inline="always", error_model="numpy")
+def _piece_moments(uv, proj, event_t, events, a, b, dx, dy, s0, s1, o0, o1, basis, w, need):
+    """Contributions of the boundary piece [s0, s1] of edge a->b (events o0, o1) to G and G'.
 
-    The entry point for other compiled kernels (one call per environment step).
+    Moving the boundary with the body, dS is the integral of the normal velocity along the
+    piece: ``cross(A', d) alpha + cross(B', d) beta`` (see the module docstring), with the
+    covector (dy, -dx) lifted to 3-D as m = dy e1 - dx e2. Returns (G (3), G' (3)).
     """
-    geo, scratch = _views(fgeo, igeo, fwork, iwork)
-    return _core(v, w, 0, 1, need, tol, geo, scratch, scratch[4]) < 0
+    e1x, e1y, e1z, e2x, e2y, e2z = basis
+    wx, wy, wz = w
+    alpha = (s1 - s0) - 0.5 * (s1 * s1 - s0 * s0)
+    beta = 0.5 * (s1 * s1 - s0 * s0)
+    mx = dy * e1x - dx * e2x
+    my = dy * e1y - dx * e2y
+    mz = dy * e1z - dx * e2z
+    Pax, Pay, Paz = uv[3 * a], uv[3 * a + 1], uv[3 * a + 2]
+    Pbx, Pby, Pbz = uv[3 * b], uv[3 * b + 1], uv[3 * b + 2]
+    c1x, c1y, c1z = _cross3(Pax, Pay, Paz, mx, my, mz)
+    c2x, c2y, c2z = _cross3(Pbx, Pby, Pbz, mx, my, mz)
+    gx = alpha * c1x + beta * c2x
+    gy = alpha * c1y + beta * c2y
+    gz = alpha * c1z + beta * c2z
+    hx = hy = hz = 0.0
+    if need >= NEED_GDOT:
+        rate0 = _cut_rate(event_t, events, proj, o0, a, b)
+        rate1 = _cut_rate(event_t, events, proj, o1, a, b)
+        alpha_d = (rate1 - rate0) - (s1 * rate1 - s0 * rate0)
+        beta_d = s1 * rate1 - s0 * rate0
+        pa, pb = _PROJ_SIZE * a, _PROJ_SIZE * b
+        ddx = proj[pb + _XDOT] - proj[pa + _XDOT]
+        ddy = proj[pb + _YDOT] - proj[pa + _YDOT]
+        # rate of the lifted covector, plus m x w from the second-order motion of the vertices
+        mwx, mwy, mwz = _cross3(mx, my, mz, wx, wy, wz)
+        ma0 = ddy * e1x - ddx * e2x + mwx
+        ma1 = ddy * e1y - ddx * e2y + mwy
+        ma2 = ddy * e1z - ddx * e2z + mwz
+        d1x, d1y, d1z = _cross3(Pax, Pay, Paz, ma0, ma1, ma2)
+        d2x, d2y, d2z = _cross3(Pbx, Pby, Pbz, ma0, ma1, ma2)
+        hx = alpha_d * c1x + beta_d * c2x + alpha * d1x + beta * d2x
+        hy = alpha_d * c1y + beta_d * c2y + alpha * d1y + beta * d2y
+        hz = alpha_d * c1z + beta_d * c2z + alpha * d1z + beta * d2z
+    return gx, gy, gz, hx, hy, hz
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always", error_model="numpy")
+def _direction(ux, uy, uz, w, need, tol, geo, sc):
+    """(S, G (3), G' (3), mode) for the unit direction u and body rate w (a 3-tuple)."""
+    uv = geo.vertices
+    proj, rxy, rv, box = sc.proj, sc.slot_xy, sc.slot_vertex, sc.region_box
+    region_start, region_poly = sc.region_start, sc.region_poly
+    event_t, ev, order = sc.event_t, sc.events, sc.order
+    # 1. project the vertices (and, for G', their velocities)
+    basis = _plane_basis(ux, uy, uz)
+    _project_vertices(uv, proj, sc.next_vertex, basis, w, need >= NEED_GDOT)
+    # 2. regions: counter-clockwise loops of the plates and of the bodies' silhouettes
+    mode = _classify_faces(geo.normals, geo.polygon_body, sc.front, ux, uy, uz)
+    n_reg, n_slot = _add_plate_regions(
+        geo.polygon_vertices,
+        geo.polygon_start,
+        geo.polygon_body,
+        sc.front,
+        rv,
+        rxy,
+        proj,
+        region_start,
+        region_poly,
+    )
+    n_reg, n_slot = _add_body_silhouettes(
+        geo.body_edges,
+        geo.body_start,
+        sc.front,
+        sc.next_vertex,
+        rv,
+        rxy,
+        proj,
+        region_start,
+        region_poly,
+        n_reg,
+        n_slot,
+    )
+    _region_boxes(rxy, region_start, box, n_reg)
+    area = 0.0
+    gx = gy = gz = 0.0
+    hx = hy = hz = 0.0
+    # 3. boundary pieces of the union, edge by edge
+    for i in range(n_reg):
+        contributes = False
+        s_lo, s_hi = region_start[i], region_start[i + 1]
+        for a_slot in range(s_lo, s_hi):
+            b_slot = a_slot + 1 if a_slot + 1 < s_hi else s_lo
+            a, b = rv[a_slot], rv[b_slot]
+            Ax, Ay = rxy[2 * a_slot], rxy[2 * a_slot + 1]
+            Bx, By = rxy[2 * b_slot], rxy[2 * b_slot + 1]
+            dx, dy = Bx - Ax, By - Ay
+            dd = dx * dx + dy * dy
+            if dd <= tol * tol:
+                continue
+            length = np.sqrt(dd)
+            c_ab = dx * Ay - dy * Ax  # the line A->B: dx y - dy x = c_ab
+            edge = (Ax, Ay, Bx, By, dx, dy, dd, c_ab)
+            tolc = tol * length
+            ex0, ex1 = min(Ax, Bx) - tol, max(Ax, Bx) + tol
+            ey0, ey1 = min(Ay, By) - tol, max(Ay, By) + tol
+            n_e = _set_event(event_t, ev, 0, 0.0, 0, EVENT_END, a, b)
+            n_e = _set_event(event_t, ev, n_e, 1.0, 0, EVENT_END, a, b)
+            for j in range(n_reg):
+                o = _BOX_SIZE * j
+                if j == i or (
+                    box[o + _XMIN] > ex1
+                    or box[o + _XMAX] < ex0
+                    or box[o + _YMIN] > ey1
+                    or box[o + _YMAX] < ey0
+                ):
+                    continue
+                n_e = _cut_by_region(
+                    rxy,
+                    rv,
+                    event_t,
+                    ev,
+                    region_start[j],
+                    region_start[j + 1],
+                    j < i,
+                    n_e,
+                    edge,
+                    tolc,
+                )
+            _sort_events(event_t, ev, order, n_e)
+            # 4. Green's theorem on the pieces that no other region covers
+            covered = ev[_EVENT_SIZE * order[0] + _EV_STEP]
+            for m in range(1, n_e):
+                o0, o1 = order[m - 1], order[m]
+                s0 = min(max(event_t[o0], 0.0), 1.0)
+                s1 = min(max(event_t[o1], 0.0), 1.0)
+                if covered == 0 and s1 > s0:
+                    area += 0.5 * (Ax * By - Ay * Bx) * (s1 - s0)
+                    if (s1 - s0) * length > tol:
+                        contributes = True
+                    if need >= NEED_G:
+                        pg = _piece_moments(
+                            uv, proj, event_t, ev, a, b, dx, dy, s0, s1, o0, o1, basis, w, need
+                        )
+                        gx += pg[0]
+                        gy += pg[1]
+                        gz += pg[2]
+                        if need >= NEED_GDOT:
+                            hx += pg[3]
+                            hy += pg[4]
+                            hz += pg[5]
+                covered += ev[_EVENT_SIZE * o1 + _EV_STEP]
+        if contributes and region_poly[i] >= 0:
+            mode |= np.int64(1) << (region_poly[i] % _MODE_BITS)
+    return area, gx, gy, gz, hx, hy, hz, mode
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _rows(vf, wf, lo, hi, need, tol, geo, sc, outf):
+    """Directions lo..hi-1 of vf (flat, 3 per row) into rows of RESULT_SIZE floats of outf.
+
+    Row r, ``outf[RESULT_SIZE r : RESULT_SIZE (r + 1)]``, is laid out as the end of fwork
+    (:data:`RESULT_SEFF`, ...), for direction ``vf[3 r : 3 r + 3]`` (any non-zero length) and
+    body rate ``wf[3 r : 3 r + 3]`` (``wf`` empty: w = 0); ``need`` is the highest of
+    NEED_AREA, NEED_G, NEED_GDOT wanted. A zero or non-finite direction gives NaN in its
+    row. Returns the first bad row, or -1.
+    """
+    has_w = wf.shape[0] > 0
+    w = (0.0, 0.0, 0.0)
+    first_bad = -1
+    for row in range(lo, hi):
+        o = RESULT_SIZE * (row + 1)
+        vx, vy, vz = vf[3 * row], vf[3 * row + 1], vf[3 * row + 2]
+        vn = np.sqrt(vx * vx + vy * vy + vz * vz)
+        if not (vn > 0.0 and vn < np.inf):
+            for k in range(RESULT_SIZE):
+                outf[o - RESULT_SIZE + k] = np.nan
+            if first_bad < 0:
+                first_bad = row
+            continue
+        if has_w:
+            w = (wf[3 * row], wf[3 * row + 1], wf[3 * row + 2])
+        area, gx, gy, gz, hx, hy, hz, mode = _direction(
+            vx / vn, vy / vn, vz / vn, w, need, tol, geo, sc
+        )
+        outf[o - RESULT_SEFF] = area
+        outf[o - RESULT_G], outf[o - RESULT_G + 1], outf[o - RESULT_G + 2] = gx, gy, gz
+        outf[o - RESULT_GDOT], outf[o - RESULT_GDOT + 1], outf[o - RESULT_GDOT + 2] = hx, hy, hz
+        outf[o - RESULT_MODE] = mode
+    return first_bad
+
+
+@njit(cache=True, error_model="numpy")
+def _eval_one(v, w, need, fgeo, igeo, tol, fwork, iwork):
+    """Evaluate direction v (3,) with body rate w (3,) into the end of fwork; False if v is bad.
+
+    The entry point for other compiled kernels (one call per environment step): S_eff is
+    ``fwork[fwork.shape[0] - RESULT_SEFF]``, G starts at ``- RESULT_G``, G' at
+    ``- RESULT_GDOT``, the mode is at ``- RESULT_MODE``.
+    """
+    geo, sc, _, _ = _views(fgeo, igeo, fwork, iwork)
+    return _rows(v, w, 0, 1, need, tol, geo, sc, sc.result) < 0
+
+
+@njit(cache=True, error_model="numpy")
 def _area_single(v, f_all, i_all, nfg, nig, tol):
     """S_eff [m^2] for one direction v (3,), or NaN if v is zero or not finite.
 
     ``f_all``, ``i_all``: the satellite's [geometry | scratch] buffers (:func:`pack_buffers`).
     """
-    geo, scratch = _views(f_all[:nfg], i_all[:nig], f_all[nfg:], i_all[nig:])
-    out = scratch[4]
-    if _core(v, v[:0], 0, 1, _NEED_AREA, tol, geo, scratch, out) >= 0:
+    geo, sc, _, _ = _views(f_all[:nfg], i_all[:nig], f_all[nfg:], i_all[nig:])
+    out = sc.result
+    if _rows(v, v[:0], 0, 1, NEED_AREA, tol, geo, sc, out) >= 0:
         return np.nan
-    return out[0]
+    return out[RESULT_SIZE - RESULT_SEFF]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _chunk(vf, wf, lo, hi, need, fgeo, igeo, tol, fwork, iwork, outf):
     """Rows lo..hi-1 of the flat directions vf into outf; first bad row or -1."""
-    geo, scratch = _views(fgeo, igeo, fwork, iwork)
-    return _core(vf, wf, lo, hi, need, tol, geo, scratch, outf)
+    geo, sc, _, _ = _views(fgeo, igeo, fwork, iwork)
+    return _rows(vf, wf, lo, hi, need, tol, geo, sc, outf)
 
 
 @njit(cache=True, parallel=True)
@@ -563,20 +797,27 @@ def _check_rate(w, shape) -> np.ndarray:
     return w
 
 
+#: Columns of a result row (the RESULT_* offsets count from its end).
+_SEFF = RESULT_SIZE - RESULT_SEFF
+_G = slice(RESULT_SIZE - RESULT_G, RESULT_SIZE - RESULT_G + 3)
+_GDOT = slice(RESULT_SIZE - RESULT_GDOT, RESULT_SIZE - RESULT_GDOT + 3)
+_MODE = RESULT_SIZE - RESULT_MODE
+
+
 def _evaluate(sat: Satellite, v_body, w, need: int) -> np.ndarray:
-    """(8,) or (N, 8) raw kernel output: S, G, G', mode."""
+    """(RESULT_SIZE,) or (N, RESULT_SIZE) raw kernel output: S, G, G', mode."""
     v = np.asarray(v_body, dtype=np.float64)
     fgeo, igeo, tol, fwork, iwork = packed(sat)
     if v.shape == (3,):
         w1 = _ZERO3 if w is None else _check_rate(w, (3,))
         if not _eval_one(v, w1, need, fgeo, igeo, tol, fwork, iwork):
             raise ValueError(f"v_body must be finite and non-zero, got {v}")
-        return fwork[-8:]
+        return fwork[fwork.shape[0] - RESULT_SIZE :]
     if v.ndim != 2 or v.shape[1] != 3:
         raise ValueError(f"v_body must have shape (3,) or (N, 3), got {v.shape}")
     wf = np.zeros(0) if w is None else _check_rate(w, v.shape).reshape(-1)
     vf = np.ascontiguousarray(v).reshape(-1)
-    out = np.empty((v.shape[0], 8))
+    out = np.empty((v.shape[0], RESULT_SIZE))
     if v.shape[0] == 0:
         return out
     outf = out.reshape(-1)
@@ -599,8 +840,8 @@ def effective_area(sat: Satellite, v_body) -> float | np.ndarray:
         area = _area_single(v_body, *sat.kernel_buffers.single)
         if area == area:  # not NaN
             return area
-    out = _evaluate(sat, v_body, None, _NEED_AREA)
-    return float(out[0]) if out.ndim == 1 else out[:, 0].copy()
+    out = _evaluate(sat, v_body, None, NEED_AREA)
+    return float(out[_SEFF]) if out.ndim == 1 else out[:, _SEFF].copy()
 
 
 def area_jacobian(sat: Satellite, v_body) -> np.ndarray:
@@ -609,22 +850,22 @@ def area_jacobian(sat: Satellite, v_body) -> np.ndarray:
     Returns (3,) or (N, 3). G is orthogonal to v_body (paper's Proposition 1) and
     independent of |v_body|.
     """
-    out = _evaluate(sat, v_body, None, _NEED_G)
-    return out[1:4].copy() if out.ndim == 1 else out[:, 1:4].copy()
+    out = _evaluate(sat, v_body, None, NEED_G)
+    return out[_G].copy() if out.ndim == 1 else out[:, _G].copy()
 
 
 def area_jacobian_rate(sat: Satellite, v_body, w) -> np.ndarray:
     """G' = dG/dt [m^2/rad/s] along v^b' = v^b x w (body rate w), exact within a mode."""
-    out = _evaluate(sat, v_body, w, _NEED_GDOT)
-    return out[4:7].copy() if out.ndim == 1 else out[:, 4:7].copy()
+    out = _evaluate(sat, v_body, w, NEED_GDOT)
+    return out[_GDOT].copy() if out.ndim == 1 else out[:, _GDOT].copy()
 
 
 def area_derivatives(sat: Satellite, v_body, w):
     """(S, G, G') in one pass: what the backstepping controllers need each step."""
-    out = _evaluate(sat, v_body, w, _NEED_GDOT)
+    out = _evaluate(sat, v_body, w, NEED_GDOT)
     if out.ndim == 1:
-        return float(out[0]), out[1:4].copy(), out[4:7].copy()
-    return out[:, 0].copy(), out[:, 1:4].copy(), out[:, 4:7].copy()
+        return float(out[_SEFF]), out[_G].copy(), out[_GDOT].copy()
+    return out[:, _SEFF].copy(), out[:, _G].copy(), out[:, _GDOT].copy()
 
 
 def visibility_mode(sat: Satellite, v_body) -> int | np.ndarray:
@@ -634,5 +875,5 @@ def visibility_mode(sat: Satellite, v_body) -> int | np.ndarray:
     silhouette: the switching surfaces of the paper's switched system (Section 3.3).
     Polygons beyond 52 share bits (p mod 52).
     """
-    out = _evaluate(sat, v_body, None, _NEED_AREA)
-    return int(out[7]) if out.ndim == 1 else out[:, 7].astype(np.int64)
+    out = _evaluate(sat, v_body, None, NEED_AREA)
+    return int(out[_MODE]) if out.ndim == 1 else out[:, _MODE].astype(np.int64)

@@ -6,10 +6,11 @@ Fibonacci lattice of a hemisphere (S(u) = S(-u): the silhouette seen from -u is 
 mirror image of the one seen from u), the body axes and every polygon normal, and
 refining the best candidates by a shrinking pattern search on the sphere.
 
-The evaluations run on the calling thread on purpose: the single environment must
-not start numba's (OpenMP) thread pool, which makes fork()-based ``AsyncVectorEnv``
-workers abort.  :attr:`Satellite.area_range <seff_gym.geometry.Satellite.area_range>`
-caches the result per satellite.
+The evaluations run on the calling thread (the area engine's serial kernel) on
+purpose: the single environment must not start numba's (OpenMP) thread pool, which
+makes fork()-based ``AsyncVectorEnv`` workers abort.
+:attr:`Satellite.area_range <seff_gym.geometry.Satellite.area_range>` caches the result
+per satellite.
 """
 
 from __future__ import annotations
@@ -18,10 +19,9 @@ import math
 from typing import TYPE_CHECKING
 
 import numpy as np
-from numba import njit
 from numpy.typing import NDArray
 
-from .area import _eval_one, packed
+from .area import NEED_AREA, RESULT_SEFF, RESULT_SIZE, _chunk, packed
 
 if TYPE_CHECKING:  # the geometry imports this module, never the other way round
     from .geometry import Satellite
@@ -80,23 +80,13 @@ def _fibonacci_hemisphere(n: int) -> NDArray[np.float64]:
     return np.column_stack([r * np.cos(phi), r * np.sin(phi), z])
 
 
-@njit(cache=True)
-def _areas_serial(dirs, fgeo, igeo, tol, fwork, iwork, out):  # pragma: no cover (compiled)
-    """S_eff of each row of ``dirs`` on the calling thread."""
-    w = np.zeros(3)
-    for i in range(dirs.shape[0]):
-        _eval_one(dirs[i], w, 0, fgeo, igeo, tol, fwork, iwork)
-        out[i] = fwork[fwork.shape[0] - 8]
-
-
 def _areas(sat: Satellite, dirs: NDArray[np.float64]) -> NDArray[np.float64]:
+    """S_eff of each row of ``dirs`` (unit vectors), on the calling thread."""
     fgeo, igeo, tol, fwork, iwork = packed(sat)
-    out = np.empty(dirs.shape[0])
-    scratch_f, scratch_i = np.zeros(fwork.shape[0]), np.zeros(iwork.shape[0], np.int64)
-    _areas_serial(
-        np.ascontiguousarray(dirs, dtype=np.float64), fgeo, igeo, tol, scratch_f, scratch_i, out
-    )
-    return out
+    out = np.empty((dirs.shape[0], RESULT_SIZE))
+    vf = np.ascontiguousarray(dirs, dtype=np.float64).reshape(-1)
+    _chunk(vf, vf[:0], 0, dirs.shape[0], NEED_AREA, fgeo, igeo, tol, fwork, iwork, out.reshape(-1))
+    return out[:, RESULT_SIZE - RESULT_SEFF]
 
 
 def _refine(sat: Satellite, u: NDArray[np.float64], sign: float) -> tuple[float, np.ndarray]:
