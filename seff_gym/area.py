@@ -81,6 +81,9 @@ REL_TOL = 1e-10
 
 #: What a kernel call computes (``need``); each level includes the ones below.
 NEED_AREA, NEED_G, NEED_GDOT = 0, 1, 2
+#: Direction norms outside this range are computed after scaling by the largest component
+#: (their squares would under- or overflow); inside it, directly.
+_NORM_MIN, _NORM_MAX = 1e-150, 1e150
 #: mode ids travel in a float64 slot: 52 bits stay exact
 _MODE_BITS = 52
 
@@ -714,6 +717,13 @@ def _rows(vf, wf, lo, hi, need, tol, geo, sc, outf):
         o = RESULT_SIZE * (row + 1)
         vx, vy, vz = vf[3 * row], vf[3 * row + 1], vf[3 * row + 2]
         vn = np.sqrt(vx * vx + vy * vy + vz * vz)
+        if not (vn > _NORM_MIN and vn < _NORM_MAX):
+            # the squares under- or overflow (or v is zero or not finite): scale by the
+            # largest component first
+            big = max(abs(vx), abs(vy), abs(vz))
+            if np.isfinite(vx) and np.isfinite(vy) and np.isfinite(vz) and big > 0.0:
+                vx, vy, vz = vx / big, vy / big, vz / big
+                vn = np.sqrt(vx * vx + vy * vy + vz * vz)
         if not (vn > 0.0 and vn < np.inf):
             for k in range(RESULT_SIZE):
                 outf[o - RESULT_SIZE + k] = np.nan

@@ -48,14 +48,88 @@ __all__ = [
 
 #: Relative tolerance on planarity: max distance to the polygon's plane / its size.
 PLANARITY_TOL = 1e-6
+#: Relative tolerance of the simplicity test: a vertex closer than this times the
+#: polygon's size to a non-adjacent edge makes the polygon non-simple.
+SIMPLICITY_TOL = 1e-9
+#: Largest satellite file read [bytes].
+MAX_FILE_BYTES = 16 * 2**20
+#: Most numbers a satellite description may hold once YAML aliases are expanded.
+MAX_VALUES = 2_000_000
+
+
+def _real_array(value: Any, name: str) -> np.ndarray:
+    """``value`` as a float array, if it is a number or nested lists of numbers.
+
+    Strings (even numeric ones) and booleans are refused: in a file they are typos.
+    """
+    if isinstance(value, np.ndarray):
+        if value.dtype.kind not in "iuf":
+            raise ValueError(f"{name}: must be numeric, got an array of dtype {value.dtype}")
+        return value.astype(float)
+    stack = [value]
+    while stack:
+        item = stack.pop()
+        if isinstance(item, (list, tuple)):
+            stack.extend(item)
+        elif isinstance(item, np.ndarray):
+            stack.append(item.tolist())
+        elif isinstance(item, (bool, np.bool_)) or not isinstance(item, (int, float, np.number)):
+            raise ValueError(f"{name}: expected numbers, got {item!r} ({type(item).__name__})")
+    try:
+        return np.array(value, dtype=float)
+    except ValueError as exc:  # ragged nesting
+        raise ValueError(f"{name}: not a regular array of numbers ({exc})") from None
+
+
+def _real(value: Any, name: str) -> float:
+    """A single real number (not a string or a bool)."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.number)):
+        raise ValueError(f"{name}: expected a number, got {value!r} ({type(value).__name__})")
+    return float(value)
+
+
+def _self_intersection(v: np.ndarray, n: np.ndarray, size: float) -> tuple[int, int] | None:
+    """A pair of non-adjacent edges of the planar polygon ``v`` (normal ``n``) that meet.
+
+    Edges i (v[i] -> v[i+1]) and j meet if each one's end points are not strictly on the
+    same side of the other's line (a dead band of SIMPLICITY_TOL * size) and, for collinear
+    edges, their extents overlap. Returns None for a simple polygon.
+    """
+    k = v.shape[0]
+    if k < 4:
+        return None
+    helper = np.eye(3)[int(np.argmin(np.abs(n)))]
+    e1 = np.cross(n, helper)
+    e1 /= np.linalg.norm(e1)
+    e2 = np.cross(n, e1)
+    p = np.stack([(v - v[0]) @ e1, (v - v[0]) @ e2], axis=1)
+    a, b = p, np.roll(p, -1, axis=0)
+    d = b - a
+    tol = SIMPLICITY_TOL * size
+
+    def side(o, dvec, q):  # signed distance of points q from the line o + t dvec
+        length = np.linalg.norm(dvec, axis=-1)
+        cr = dvec[..., 0] * (q[..., 1] - o[..., 1]) - dvec[..., 1] * (q[..., 0] - o[..., 0])
+        return np.where(np.abs(cr) <= tol * length, 0.0, np.sign(cr))
+
+    for i in range(k - 2):
+        j = np.arange(i + 2, k if i > 0 else k - 1)  # skip i-1, i, i+1 (cyclic)
+        if j.size == 0:
+            continue
+        s1 = side(a[i], d[i], a[j]) * side(a[i], d[i], b[j])
+        s2 = side(a[j], d[j], a[i]) * side(a[j], d[j], b[i])
+        lo_i, hi_i = np.minimum(a[i], b[i]) - tol, np.maximum(a[i], b[i]) + tol
+        lo_j, hi_j = np.minimum(a[j], b[j]), np.maximum(a[j], b[j])
+        boxes = np.all((lo_j <= hi_i) & (hi_j >= lo_i), axis=1)
+        hit = np.flatnonzero((s1 <= 0) & (s2 <= 0) & boxes)
+        if hit.size:
+            return i, int(j[hit[0]])
+    return None
 
 
 def _check_polygon(vertices: Any, name: str) -> np.ndarray:
     """Validate one polygon and return it as a float (k, 3) array."""
-    try:
-        v = np.array(vertices, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise ValueError(f"{name}: vertices are not numeric ({exc})") from None
+    v = _real_array(vertices, f"{name}: vertices")
     if v.ndim != 2 or v.shape[1] != 3:
         raise ValueError(f"{name}: vertices must have shape (k, 3), got {v.shape}")
     if v.shape[0] < 3:
@@ -72,11 +146,17 @@ def _check_polygon(vertices: Any, name: str) -> np.ndarray:
             f"{name}: not planar (a vertex lies {dist.max():.3g} m off the polygon's plane, "
             f"tolerance {PLANARITY_TOL * size:.3g} m)"
         )
+    pair = _self_intersection(v, n, size)
+    if pair is not None:
+        raise ValueError(
+            f"{name}: not simple (edges {pair[0]} and {pair[1]} meet); a self-intersecting "
+            "polygon has no well-defined area: split it into simple polygons"
+        )
     return v
 
 
 def _check_mass(mass: float, name: str) -> float:
-    m = float(mass)
+    m = _real(mass, name)
     if not np.isfinite(m) or m < 0.0:
         raise ValueError(f"{name}: mass must be finite and >= 0, got {mass!r}")
     return m
@@ -98,10 +178,10 @@ class Box:
     center: Sequence[float] = (0.0, 0.0, 0.0)
 
     def __post_init__(self) -> None:
-        size = np.asarray(self.size, dtype=float)
+        size = _real_array(self.size, "Box.size")
         if size.shape != (3,) or not np.all(np.isfinite(size)) or np.any(size <= 0):
             raise ValueError(f"Box.size must be three positive lengths, got {self.size!r}")
-        center = np.asarray(self.center, dtype=float)
+        center = _real_array(self.center, "Box.center")
         if center.shape != (3,) or not np.all(np.isfinite(center)):
             raise ValueError(f"Box.center must be a finite 3-vector, got {self.center!r}")
         _check_mass(self.mass, "Box.mass")
@@ -208,7 +288,7 @@ class Satellite:
             _check_convex_body([polys[i] for i in np.flatnonzero(body == k)], int(k))
         if self.inertia is not None:
             object.__setattr__(self, "inertia", _check_inertia(self.inertia))
-        pn = np.asarray(self.panel_normal, dtype=float)
+        pn = _real_array(self.panel_normal, "panel_normal")
         if pn.shape != (3,) or not np.all(np.isfinite(pn)) or np.linalg.norm(pn) == 0:
             raise ValueError(f"panel_normal must be a non-zero finite 3-vector, got {pn!r}")
         object.__setattr__(self, "panel_normal", pn / np.linalg.norm(pn))
@@ -327,19 +407,27 @@ class Satellite:
         unknown = set(data) - {"parts", "polygons", "inertia", "panel_normal"}
         if unknown:
             raise ValueError(f"satellite file: unknown keys {sorted(unknown)}")
+        n_values = _count_values(data)
+        if n_values > MAX_VALUES:
+            raise ValueError(
+                f"satellite file: {n_values} values once aliases are expanded, more than "
+                f"MAX_VALUES = {MAX_VALUES}"
+            )
+        for key in ("parts", "polygons"):
+            if not isinstance(data.get(key, []) or [], list):
+                raise ValueError(f"{key}: expected a list, got {data[key]!r}")
         parts: list[Box | Plate] = []
         for i, item in enumerate(data.get("parts", []) or []):
             if not isinstance(item, dict) or len(item) != 1:
                 raise ValueError(f"parts[{i}]: expected a mapping like {{box: {{...}}}}")
             ((kind, spec),) = item.items()
+            if not isinstance(spec, dict):
+                raise ValueError(f"parts[{i}] ({kind}): expected a mapping of fields, got {spec!r}")
+            if kind not in ("box", "plate"):
+                raise ValueError(f"parts[{i}]: unknown part kind {kind!r} (box, plate)")
             try:
-                if kind == "box":
-                    parts.append(Box(**spec))
-                elif kind == "plate":
-                    parts.append(Plate(**spec))
-                else:
-                    raise ValueError(f"parts[{i}]: unknown part kind {kind!r} (box, plate)")
-            except TypeError as exc:
+                parts.append(Box(**spec) if kind == "box" else Plate(**spec))
+            except (TypeError, ValueError) as exc:
                 raise ValueError(f"parts[{i}] ({kind}): {exc}") from None
         return cls.from_parts(
             parts,
@@ -362,14 +450,31 @@ class Satellite:
             panel_normal: [1, 0, 0]             # optional, solar-panel normal
         """
         path = Path(path)
+        n_bytes = path.stat().st_size
+        if n_bytes > MAX_FILE_BYTES:
+            raise ValueError(
+                f"{path}: {n_bytes} bytes, more than MAX_FILE_BYTES = {MAX_FILE_BYTES}"
+            )
         text = path.read_text()
         if path.suffix.lower() == ".json":
-            data = json.loads(text)
+            try:
+                data = json.loads(text)
+            except json.JSONDecodeError as exc:
+                raise ValueError(f"{path}: line {exc.lineno}: invalid JSON ({exc.msg})") from None
         else:
             import yaml
 
-            data = yaml.safe_load(text)
-        return cls.from_dict(data)
+            try:
+                data = yaml.safe_load(text)
+            except yaml.YAMLError as exc:
+                mark = getattr(exc, "problem_mark", None)
+                where = f"line {mark.line + 1}: " if mark is not None else ""
+                what = getattr(exc, "problem", None) or str(exc)
+                raise ValueError(f"{path}: {where}invalid YAML ({what})") from None
+        try:
+            return cls.from_dict(data)
+        except ValueError as exc:
+            raise ValueError(f"{path}: {exc}") from None
 
     # ------------------------------------------------------------------ helpers
     @property
@@ -403,6 +508,28 @@ class Satellite:
         return self.inertia
 
 
+def _count_values(data: Any) -> int:
+    """Leaves (numbers, strings, ...) of nested lists and mappings, each alias counted in full.
+
+    YAML aliases make shared objects: counting each object once (memoised by identity)
+    keeps this linear in the document even when its expansion is exponential.
+    """
+    memo: dict[int, int] = {}
+
+    def count(obj: Any, depth: int) -> int:
+        if depth > 64:
+            raise ValueError("satellite file: nested more than 64 levels deep")
+        if not isinstance(obj, (list, dict)):
+            return 1
+        key = id(obj)
+        if key not in memo:
+            items = obj.values() if isinstance(obj, dict) else obj
+            memo[key] = sum(count(x, depth + 1) for x in items)
+        return memo[key]
+
+    return count(data, 0)
+
+
 def _check_convex_body(faces: list[np.ndarray], k: int) -> None:
     """Faces of body k must close up (every edge met once each way) and be convex."""
     pts = np.concatenate(faces)
@@ -426,7 +553,7 @@ def _check_convex_body(faces: list[np.ndarray], k: int) -> None:
 
 
 def _check_inertia(inertia: Any) -> np.ndarray:
-    i = np.asarray(inertia, dtype=float)
+    i = _real_array(inertia, "inertia")
     if i.shape == (3,):
         i = np.diag(i)
     if i.shape != (3, 3) or not np.all(np.isfinite(i)):

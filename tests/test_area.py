@@ -22,8 +22,10 @@ def _rotate(v, axis_angle):
     if th == 0:
         return v.copy()
     k = axis_angle / th
-    return v * np.cos(th) + np.cross(k, v) * np.sin(th) + np.outer(v @ k, k).reshape(v.shape) * (
-        1 - np.cos(th)
+    return (
+        v * np.cos(th)
+        + np.cross(k, v) * np.sin(th)
+        + np.outer(v @ k, k).reshape(v.shape) * (1 - np.cos(th))
     )
 
 
@@ -318,15 +320,25 @@ def test_bad_shapes_and_rates_raise():
 
 
 @pytest.mark.parametrize(
-    "case", ["duplicate", "reversed_duplicate", "coplanar_overlap", "t_junction", "tiled",
-             "touching_boxes"],
+    "case",
+    [
+        "duplicate",
+        "reversed_duplicate",
+        "coplanar_overlap",
+        "t_junction",
+        "tiled",
+        "touching_boxes",
+    ],
 )
 def test_degenerate_coincidences_match_the_oracle(case):
     """Coincident, collinear and touching edges: the cases a tolerance must get right."""
     sq = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]], float) * 0.1
     if case == "touching_boxes":
-        parts = [Box((0.1, 0.1, 0.1)), Box((0.1, 0.1, 0.1), center=(0.1, 0, 0)),
-                 Box((0.1, 0.1, 0.1), center=(0.05, 0.1, 0))]
+        parts = [
+            Box((0.1, 0.1, 0.1)),
+            Box((0.1, 0.1, 0.1), center=(0.1, 0, 0)),
+            Box((0.1, 0.1, 0.1), center=(0.05, 0.1, 0)),
+        ]
         sat = Satellite.from_parts(parts)
         polys = [p for part in parts for p in part.polygons()]
     else:
@@ -334,8 +346,10 @@ def test_degenerate_coincidences_match_the_oracle(case):
             "duplicate": [sq, sq.copy()],
             "reversed_duplicate": [sq, sq[::-1].copy()],
             "coplanar_overlap": [sq, sq + [0.05, 0.03, 0]],
-            "t_junction": [sq, np.array([[0.1, 0.02, 0], [0.2, 0.02, 0], [0.2, 0.08, 0],
-                                         [0.1, 0.08, 0]])],
+            "t_junction": [
+                sq,
+                np.array([[0.1, 0.02, 0], [0.2, 0.02, 0], [0.2, 0.08, 0], [0.1, 0.08, 0]]),
+            ],
             "tiled": [sq, sq + [0, 0.1, 0], sq + [0.1, 0, 0]],
         }[case]
         sat = Satellite.from_polygons(polys)
@@ -344,3 +358,16 @@ def test_degenerate_coincidences_match_the_oracle(case):
     dirs += list(_unit(rng.normal(size=(30, 3))))
     for u in dirs:
         assert sat.effective_area(u) == pytest.approx(_shapely_area(polys, u), abs=1e-12)
+
+
+@pytest.mark.parametrize("scale", [1e-300, 1e-160, 1e-154, 1e154, 1e160, 1e300])
+def test_tiny_and_huge_directions_are_normalised(scale):
+    """Only the direction matters, whatever its magnitude (the squares would under/overflow)."""
+    sat = paper_cubesat()
+    u = _unit(np.random.default_rng(13).normal(size=(5, 3)))
+    for x in u:
+        assert sat.effective_area(x * scale) == pytest.approx(sat.effective_area(x), abs=1e-15)
+        np.testing.assert_allclose(sat.area_jacobian(x * scale), sat.area_jacobian(x), atol=1e-15)
+    np.testing.assert_allclose(sat.effective_area(u * scale), sat.effective_area(u), atol=1e-15)
+    big = np.array([1.7e308, -1.7e308, 1e308])  # |v| overflows, v does not
+    assert sat.effective_area(big) == pytest.approx(sat.effective_area(big / 1e308), abs=1e-15)

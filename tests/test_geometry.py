@@ -15,8 +15,7 @@ SQUARE = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]], float) * 0.1
 
 def test_paper_cubesat_inertia_reproduces_table_1():
     sat = paper_cubesat()
-    np.testing.assert_allclose(sat.inertia, np.diag([2.479167e-2, 0.895833e-2, 2.25e-2]),
-                               atol=1e-8)
+    np.testing.assert_allclose(sat.inertia, np.diag([2.479167e-2, 0.895833e-2, 2.25e-2]), atol=1e-8)
     assert sat.mass == pytest.approx(3.0)
     np.testing.assert_allclose(sat.center_of_mass, [0.05 / 3, 0, 0], atol=1e-15)
     np.testing.assert_allclose(sat.panel_normal, [1, 0, 0])
@@ -33,22 +32,28 @@ def test_box_faces_point_outward():
 
 def test_plate_and_box_inertia_against_closed_forms():
     a, b, m = 0.3, 0.2, 2.0
-    plate = Plate([[0, -a / 2, -b / 2], [0, a / 2, -b / 2], [0, a / 2, b / 2], [0, -a / 2, b / 2]],
-                  mass=m)
-    np.testing.assert_allclose(plate.inertia_about(np.zeros(3)),
-                               m / 12 * np.diag([a * a + b * b, b * b, a * a]), atol=1e-15)
+    plate = Plate(
+        [[0, -a / 2, -b / 2], [0, a / 2, -b / 2], [0, a / 2, b / 2], [0, -a / 2, b / 2]], mass=m
+    )
+    np.testing.assert_allclose(
+        plate.inertia_about(np.zeros(3)),
+        m / 12 * np.diag([a * a + b * b, b * b, a * a]),
+        atol=1e-15,
+    )
     # parallel-axis theorem
     box = Box(size=(0.1, 0.2, 0.3), mass=1.5, center=(0.1, 0, 0))
     i0 = box.inertia_about(np.zeros(3))
     assert i0[1, 1] == pytest.approx(1.5 / 12 * (0.01 + 0.09) + 1.5 * 0.01)
     # a non-convex L-shaped plate: inertia = sum of its two rectangles
-    ell = Plate(np.array([[0, 0, 0], [2, 0, 0], [2, 1, 0], [1, 1, 0], [1, 2, 0], [0, 2, 0]]) * 0.1,
-                mass=3.0)
+    ell = Plate(
+        np.array([[0, 0, 0], [2, 0, 0], [2, 1, 0], [1, 1, 0], [1, 2, 0], [0, 2, 0]]) * 0.1, mass=3.0
+    )
     r1 = Plate(np.array([[0, 0, 0], [2, 0, 0], [2, 1, 0], [0, 1, 0]]) * 0.1, mass=2.0)
     r2 = Plate(np.array([[0, 1, 0], [1, 1, 0], [1, 2, 0], [0, 2, 0]]) * 0.1, mass=1.0)
     p = np.array([0.03, 0.07, 0.0])
-    np.testing.assert_allclose(ell.inertia_about(p), r1.inertia_about(p) + r2.inertia_about(p),
-                               atol=1e-15)
+    np.testing.assert_allclose(
+        ell.inertia_about(p), r1.inertia_about(p) + r2.inertia_about(p), atol=1e-15
+    )
 
 
 @pytest.mark.parametrize(
@@ -92,10 +97,28 @@ def test_files_round_trip(tmp_path):
     spec = {
         "parts": [
             {"box": {"size": [0.1, 0.1, 0.15], "mass": 2.0}},
-            {"plate": {"vertices": [[0.05, 0.05, -0.075], [0.05, 0.2, -0.075],
-                                    [0.05, 0.2, 0.075], [0.05, 0.05, 0.075]], "mass": 0.5}},
-            {"plate": {"vertices": [[0.05, -0.2, -0.075], [0.05, -0.05, -0.075],
-                                    [0.05, -0.05, 0.075], [0.05, -0.2, 0.075]], "mass": 0.5}},
+            {
+                "plate": {
+                    "vertices": [
+                        [0.05, 0.05, -0.075],
+                        [0.05, 0.2, -0.075],
+                        [0.05, 0.2, 0.075],
+                        [0.05, 0.05, 0.075],
+                    ],
+                    "mass": 0.5,
+                }
+            },
+            {
+                "plate": {
+                    "vertices": [
+                        [0.05, -0.2, -0.075],
+                        [0.05, -0.05, -0.075],
+                        [0.05, -0.05, 0.075],
+                        [0.05, -0.2, 0.075],
+                    ],
+                    "mass": 0.5,
+                }
+            },
         ]
     }
     ref = paper_cubesat()
@@ -117,3 +140,100 @@ def test_files_round_trip(tmp_path):
     (tmp_path / "bad3.yaml").write_text("wings: 2\n")
     with pytest.raises(ValueError, match="unknown keys"):
         Satellite.from_file(tmp_path / "bad3.yaml")
+
+
+# --------------------------------------------------------------------------- hostile input
+BOW_TIE = [[0, 0, 0], [3, 0, 0], [0, 2, 0], [1, 3, 0]]  # edges 1 and 3 cross
+
+
+@pytest.mark.parametrize(
+    "polygon",
+    [
+        BOW_TIE,
+        [[0, 0, 0], [1, 0, 0], [1, 1, 0], [0.5, -0.5, 0], [0, 1, 0]],  # a spike through an edge
+        [[0, 0, 0], [2, 0, 0], [2, 2, 0], [1, 0, 0], [0, 2, 0]],  # a vertex on an edge
+    ],
+)
+def test_non_simple_polygons_are_refused(polygon):
+    with pytest.raises(ValueError, match=r"polygons\[0\]: not simple"):
+        Satellite.from_polygons([polygon])
+    with pytest.raises(ValueError, match="not simple"):
+        Plate(polygon)
+
+
+def test_simple_non_convex_polygons_pass():
+    star = [[np.cos(a) * r, np.sin(a) * r, 0.0] for a, r in
+            zip(np.arange(10) * np.pi / 5, [0.15, 0.06] * 5, strict=True)]  # fmt: skip
+    comb = [[0, 0, 0], [3, 0, 0], [3, 1, 0], [2, 1, 0], [2, 0.2, 0], [1, 0.2, 0], [1, 1, 0],
+            [0, 1, 0]]  # fmt: skip
+    sat = Satellite.from_polygons([star, comb])
+    assert sat.n_polygons == 2
+
+
+def test_numbers_must_be_numbers(tmp_path):
+    with pytest.raises(ValueError, match=r"polygons\[0\]: vertices: expected numbers.*'0.1'"):
+        Satellite.from_polygons([[["0.1", 0, 0], [1, 0, 0], [1, 1, 0]]])
+    with pytest.raises(ValueError, match="Box.mass: expected a number"):
+        Box(size=(1, 1, 1), mass="2.0")
+    with pytest.raises(ValueError, match="Box.size: expected numbers"):
+        Box(size=("1", 1, 1))
+    with pytest.raises(ValueError, match="Box.center: expected numbers"):
+        Box(size=(1, 1, 1), center=(0, True, 0))
+    with pytest.raises(ValueError, match="inertia: expected numbers"):
+        Satellite.from_polygons([SQUARE], inertia=["1", "1", "1"])
+    (tmp_path / "s.yaml").write_text("parts:\n  - box: {size: ['0.1', 0.1, 0.1], mass: 1}\n")
+    with pytest.raises(ValueError, match=r"s.yaml: parts\[0\].*Box.size: expected numbers"):
+        Satellite.from_file(tmp_path / "s.yaml")
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        ("polygons: 5\n", "polygons: expected a list"),
+        ("parts: {box: 1}\n", "parts: expected a list"),
+        ("parts:\n  - box: 3\n", r"parts\[0\] \(box\): expected a mapping"),
+        ("parts:\n  - box: {size: [1, 1, 1]\n", "line 3: invalid YAML"),
+        ("a: [1, 2\nb: 3\n", "line 2: invalid YAML"),
+    ],
+)
+def test_bad_yaml_files_are_named(tmp_path, text, message):
+    (tmp_path / "sat.yaml").write_text(text)
+    with pytest.raises(ValueError, match=rf"sat.yaml: {message}"):
+        Satellite.from_file(tmp_path / "sat.yaml")
+
+
+def test_bad_json_names_the_file_and_line(tmp_path):
+    (tmp_path / "sat.json").write_text('{"parts": [\n  {"box": {"size": [1, 1, 1],}}\n]}\n')
+    with pytest.raises(ValueError, match=r"sat.json: line 2: invalid JSON"):
+        Satellite.from_file(tmp_path / "sat.json")
+
+
+def test_billion_laughs_is_refused_quickly(tmp_path):
+    lines = ["a0: &a0 [0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1]"]
+    for k in range(1, 10):
+        prev = f"*a{k - 1}"
+        lines.append(f"a{k}: &a{k} [{', '.join([prev] * 10)}]")
+    lines.append("polygons: [*a9]")
+    (tmp_path / "laughs.yaml").write_text("\n".join(lines) + "\n")
+    with pytest.raises(ValueError, match="unknown keys"):  # the anchors' keys
+        Satellite.from_file(tmp_path / "laughs.yaml")
+    doc = "polygons:\n  - &a0 [0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1]\n"
+    for k in range(1, 10):
+        doc += f"  - &a{k} [{', '.join([f'*a{k - 1}'] * 10)}]\n"
+    (tmp_path / "laughs2.yaml").write_text(doc)
+    assert len(doc) < 1000
+    import time
+
+    t0 = time.perf_counter()
+    with pytest.raises(ValueError, match=r"laughs2.yaml: satellite file: \d+ values.*MAX_VALUES"):
+        Satellite.from_file(tmp_path / "laughs2.yaml")
+    assert time.perf_counter() - t0 < 5.0  # linear in the document, not in its expansion
+
+
+def test_oversized_file_is_refused(tmp_path, monkeypatch):
+    from seff_gym import geometry
+
+    monkeypatch.setattr(geometry, "MAX_FILE_BYTES", 100)
+    (tmp_path / "big.yaml").write_text("polygons: []\n" + "#" * 200 + "\n")
+    with pytest.raises(ValueError, match="big.yaml: .*bytes, more than MAX_FILE_BYTES"):
+        Satellite.from_file(tmp_path / "big.yaml")
