@@ -57,9 +57,11 @@ if TYPE_CHECKING:  # the geometry imports this module, never the other way round
 __all__ = [
     "EDGE_ON",
     "NEED_AREA",
+    "NEED_CENTROID",
     "NEED_G",
     "NEED_GDOT",
     "REL_TOL",
+    "RESULT_CENTROID",
     "RESULT_G",
     "RESULT_GDOT",
     "RESULT_MODE",
@@ -70,6 +72,7 @@ __all__ = [
     "area_jacobian_rate",
     "effective_area",
     "packed",
+    "silhouette_centroid",
     "visibility_mode",
 ]
 
@@ -79,8 +82,11 @@ EDGE_ON = 1e-9
 #: Side-test distance tolerance, relative to the satellite's size.
 REL_TOL = 1e-10
 
-#: What a kernel call computes (``need``); each level includes the ones below.
+#: What a kernel call computes (``need``): a level (each includes the ones below) ...
 NEED_AREA, NEED_G, NEED_GDOT = 0, 1, 2
+#: ... plus, or-ed in, the flag for the silhouette's centroid (``NEED_AREA | NEED_CENTROID``)
+NEED_CENTROID = 4
+_NEED_LEVEL = 3
 #: Direction norms outside this range are computed after scaling by the largest component
 #: (their squares would under- or overflow); inside it, directly.
 _NORM_MIN, _NORM_MAX = 1e-150, 1e150
@@ -91,7 +97,10 @@ _MODE_BITS = 52
 #: the batched output). The RESULT_* offsets count from the END: S_eff is
 #: ``fwork[fwork.shape[0] - RESULT_SEFF]``, G is the 3 floats from ``- RESULT_G``, G' the 3
 #: from ``- RESULT_GDOT``, the visibility mode id is at ``- RESULT_MODE``.
-RESULT_SIZE = 8
+RESULT_SIZE = 11
+#: the silhouette's centroid (3) in body axes, on the plane through the body origin normal
+#: to v: computed only with NEED_CENTROID (otherwise left as it was)
+RESULT_CENTROID = 11
 RESULT_SEFF = 8
 RESULT_G = 7
 RESULT_GDOT = 4
@@ -155,7 +164,7 @@ def _pack(sat: Satellite) -> tuple[np.ndarray, np.ndarray, float, int, int]:
     igeo = np.concatenate(
         [header, pverts, pstart, body_index, np.array(gedges, np.int64).reshape(-1), gstart]
     ).astype(np.int64)
-    fgeo = np.concatenate([np.array(uverts).reshape(-1), normals.reshape(-1)])
+    fgeo = np.concatenate([np.array(uverts).reshape(-1), normals.reshape(-1), centre])
     n_fwork, n_iwork = _scratch_sizes(igeo)
     return fgeo, igeo, tol, int(n_fwork), int(n_iwork)
 
@@ -213,7 +222,7 @@ EVENT_OVERLAP = 2  # an end of a collinear, same-direction edge C->D of a lower 
 
 Geometry = namedtuple(
     "Geometry",
-    "vertices normals polygon_vertices polygon_start polygon_body body_edges body_start",
+    "vertices normals centre polygon_vertices polygon_start polygon_body body_edges body_start",
 )
 Geometry.__doc__ = """Views of the packed geometry (flat arrays, see :func:`_pack`).
 
@@ -257,8 +266,16 @@ def _views(fgeo, igeo, fwork, iwork):
     body_start, at = _take(igeo, at, nb + 1)
     vertices, at = _take(fgeo, 0, 3 * nu)
     normals, at = _take(fgeo, at, 3 * npl)
+    centre, at = _take(fgeo, at, 3)
     geo = Geometry(
-        vertices, normals, polygon_vertices, polygon_start, polygon_body, body_edges, body_start
+        vertices,
+        normals,
+        centre,
+        polygon_vertices,
+        polygon_start,
+        polygon_body,
+        body_edges,
+        body_start,
     )
     n_events = 2 * n_slots + 2  # both ends, a crossing per other edge, 2 per collinear edge
     f = 0
@@ -591,8 +608,12 @@ def _piece_moments(uv, proj, event_t, events, a, b, dx, dy, s0, s1, o0, o1, basi
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def _direction(ux, uy, uz, w, need, tol, geo, sc):
-    """(S, G (3), G' (3), mode) for the unit direction u and body rate w (a 3-tuple)."""
+def _direction(ux, uy, uz, w, need, with_centroid, tol, geo, sc):
+    """(S, G (3), G' (3), mode, centroid (3)) for the unit direction u and body rate w.
+
+    ``need``: NEED_AREA, NEED_G or NEED_GDOT; the centroid is computed if ``with_centroid``
+    (else zeros).
+    """
     uv = geo.vertices
     proj, rxy, rv, box = sc.proj, sc.slot_xy, sc.slot_vertex, sc.region_box
     region_start, region_poly = sc.region_start, sc.region_poly
@@ -630,6 +651,7 @@ def _direction(ux, uy, uz, w, need, tol, geo, sc):
     area = 0.0
     gx = gy = gz = 0.0
     hx = hy = hz = 0.0
+    moment_x = moment_y = 0.0  # 6 times the first moments of the silhouette, in the plane
     # 3. boundary pieces of the union, edge by edge
     for i in range(n_reg):
         contributes = False
@@ -681,6 +703,10 @@ def _direction(ux, uy, uz, w, need, tol, geo, sc):
                 s1 = min(max(event_t[o1], 0.0), 1.0)
                 if covered == 0 and s1 > s0:
                     area += 0.5 * (Ax * By - Ay * Bx) * (s1 - s0)
+                    if with_centroid:  # first moments: x0 + x1 = 2 A + (s0 + s1) d
+                        twice = (Ax * By - Ay * Bx) * (s1 - s0)
+                        moment_x += (2.0 * Ax + (s0 + s1) * dx) * twice
+                        moment_y += (2.0 * Ay + (s0 + s1) * dy) * twice
                     if (s1 - s0) * length > tol:
                         contributes = True
                     if need >= NEED_G:
@@ -697,7 +723,33 @@ def _direction(ux, uy, uz, w, need, tol, geo, sc):
                 covered += ev[_EVENT_SIZE * o1 + _EV_STEP]
         if contributes and region_poly[i] >= 0:
             mode |= np.int64(1) << (region_poly[i] % _MODE_BITS)
-    return area, gx, gy, gz, hx, hy, hz, mode
+    cx = cy = cz = 0.0
+    if with_centroid:
+        cx, cy, cz = _centroid_in_body(moment_x, moment_y, area, basis, geo.centre, ux, uy, uz)
+    return area, gx, gy, gz, hx, hy, hz, mode, cx, cy, cz
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _centroid_in_body(moment_x, moment_y, area, basis, centre, ux, uy, uz):
+    """The silhouette's centroid in body axes, on the plane through the origin normal to u.
+
+    (moment_x, moment_y) / 6 are the first moments of the silhouette in the plane
+    coordinates of the packed (centred) vertices (Green's theorem: the integral of x dA is
+    the boundary integral of x^2 / 2 dy, i.e. the sum over boundary pieces P0 -> P1 of
+    (x0 + x1) cross(P0, P1) / 6). The packed origin is the bounding-box centre c, whose
+    projection c - (c . u) u is added back. With no area (every polygon edge-on) the
+    centroid is that projection.
+    """
+    e1x, e1y, e1z, e2x, e2y, e2z = basis
+    px = py = 0.0
+    if area > 0.0:
+        px, py = moment_x / (6.0 * area), moment_y / (6.0 * area)
+    cu = centre[0] * ux + centre[1] * uy + centre[2] * uz
+    return (
+        px * e1x + py * e2x + centre[0] - cu * ux,
+        px * e1y + py * e2y + centre[1] - cu * uy,
+        px * e1z + py * e2z + centre[2] - cu * uz,
+    )
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -707,11 +759,12 @@ def _rows(vf, wf, lo, hi, need, tol, geo, sc, outf):
     Row r, ``outf[RESULT_SIZE r : RESULT_SIZE (r + 1)]``, is laid out as the end of fwork
     (:data:`RESULT_SEFF`, ...), for direction ``vf[3 r : 3 r + 3]`` (any non-zero length) and
     body rate ``wf[3 r : 3 r + 3]`` (``wf`` empty: w = 0); ``need`` is the highest of
-    NEED_AREA, NEED_G, NEED_GDOT wanted. A zero or non-finite direction gives NaN in its
-    row. Returns the first bad row, or -1.
+    NEED_AREA, NEED_G, NEED_GDOT wanted, or-ed with NEED_CENTROID for the centroid. A zero
+    or non-finite direction gives NaN in its row. Returns the first bad row, or -1.
     """
     has_w = wf.shape[0] > 0
     w = (0.0, 0.0, 0.0)
+    level, with_centroid = need & _NEED_LEVEL, (need & NEED_CENTROID) != 0
     first_bad = -1
     for row in range(lo, hi):
         o = RESULT_SIZE * (row + 1)
@@ -732,9 +785,12 @@ def _rows(vf, wf, lo, hi, need, tol, geo, sc, outf):
             continue
         if has_w:
             w = (wf[3 * row], wf[3 * row + 1], wf[3 * row + 2])
-        area, gx, gy, gz, hx, hy, hz, mode = _direction(
-            vx / vn, vy / vn, vz / vn, w, need, tol, geo, sc
+        area, gx, gy, gz, hx, hy, hz, mode, cx, cy, cz = _direction(
+            vx / vn, vy / vn, vz / vn, w, level, with_centroid, tol, geo, sc
         )
+        if with_centroid:
+            c = o - RESULT_CENTROID
+            outf[c], outf[c + 1], outf[c + 2] = cx, cy, cz
         outf[o - RESULT_SEFF] = area
         outf[o - RESULT_G], outf[o - RESULT_G + 1], outf[o - RESULT_G + 2] = gx, gy, gz
         outf[o - RESULT_GDOT], outf[o - RESULT_GDOT + 1], outf[o - RESULT_GDOT + 2] = hx, hy, hz
@@ -748,7 +804,8 @@ def _eval_one(v, w, need, fgeo, igeo, tol, fwork, iwork):
 
     The entry point for other compiled kernels (one call per environment step): S_eff is
     ``fwork[fwork.shape[0] - RESULT_SEFF]``, G starts at ``- RESULT_G``, G' at
-    ``- RESULT_GDOT``, the mode is at ``- RESULT_MODE``.
+    ``- RESULT_GDOT``, the mode is at ``- RESULT_MODE``. With ``need | NEED_CENTROID`` the
+    silhouette's centroid (body axes) is also written, from ``- RESULT_CENTROID``.
     """
     geo, sc, _, _ = _views(fgeo, igeo, fwork, iwork)
     return _rows(v, w, 0, 1, need, tol, geo, sc, sc.result) < 0
@@ -812,6 +869,7 @@ _SEFF = RESULT_SIZE - RESULT_SEFF
 _G = slice(RESULT_SIZE - RESULT_G, RESULT_SIZE - RESULT_G + 3)
 _GDOT = slice(RESULT_SIZE - RESULT_GDOT, RESULT_SIZE - RESULT_GDOT + 3)
 _MODE = RESULT_SIZE - RESULT_MODE
+_CENTROID = slice(RESULT_SIZE - RESULT_CENTROID, RESULT_SIZE - RESULT_CENTROID + 3)
 
 
 def _evaluate(sat: Satellite, v_body, w, need: int) -> np.ndarray:
@@ -876,6 +934,17 @@ def area_derivatives(sat: Satellite, v_body, w):
     if out.ndim == 1:
         return float(out[_SEFF]), out[_G].copy(), out[_GDOT].copy()
     return out[:, _SEFF].copy(), out[:, _G].copy(), out[:, _GDOT].copy()
+
+
+def silhouette_centroid(sat: Satellite, v_body) -> np.ndarray:
+    """Centroid [m] of the silhouette seen along ``v_body``, in body axes: (3,) or (N, 3).
+
+    The exact centroid of the union of the projected polygons (first moments of the same
+    boundary as S_eff, by Green's theorem), on the plane through the body origin normal to
+    ``v_body``; the centre of pressure of a projected-area drag model.
+    """
+    out = _evaluate(sat, v_body, None, NEED_AREA | NEED_CENTROID)
+    return out[_CENTROID].copy() if out.ndim == 1 else out[:, _CENTROID].copy()
 
 
 def visibility_mode(sat: Satellite, v_body) -> int | np.ndarray:

@@ -328,6 +328,10 @@ class Satellite:
         """(S, G, G') in one pass; see :func:`seff_gym.area.area_derivatives`."""
         return _area.area_derivatives(self, v_body, w)
 
+    def silhouette_centroid(self, v_body: Any) -> np.ndarray:
+        """Silhouette centroid [m], body axes; see :func:`seff_gym.area.silhouette_centroid`."""
+        return _area.silhouette_centroid(self, v_body)
+
     def visibility_mode(self, v_body: Any) -> int | np.ndarray:
         """Face-visibility mode id; see :func:`seff_gym.area.visibility_mode`."""
         return _area.visibility_mode(self, v_body)

@@ -371,3 +371,92 @@ def test_tiny_and_huge_directions_are_normalised(scale):
     np.testing.assert_allclose(sat.effective_area(u * scale), sat.effective_area(u), atol=1e-15)
     big = np.array([1.7e308, -1.7e308, 1e308])  # |v| overflows, v does not
     assert sat.effective_area(big) == pytest.approx(sat.effective_area(big / 1e308), abs=1e-15)
+
+
+# --------------------------------------------------------------------------- centroid
+def _shapely_centroid(polys, u):
+    """Oracle: centroid of the union of the projected polygons, lifted to body axes."""
+    from shapely import union_all
+    from shapely.geometry import Polygon
+
+    u = u / np.linalg.norm(u)
+    a = np.array([1.0, 0, 0]) if abs(u[0]) < 0.9 else np.array([0, 1.0, 0])
+    e1 = _unit(np.cross(u, a))
+    e2 = np.cross(u, e1)
+    shapes = []
+    for p in polys:
+        n, _ = polygon_normal_area(p)
+        if abs(n @ u) < 1e-9:
+            continue
+        shapes.append(Polygon(np.stack([p @ e1, p @ e2], axis=1)))
+    c = union_all(shapes).centroid
+    return c.x * e1 + c.y * e2
+
+
+def test_centroid_matches_shapely_on_paper_cubesat_including_flush_views():
+    sat = paper_cubesat()
+    polys = list(sat.polygons)
+    rng = np.random.default_rng(14)
+    dirs = [np.eye(3)[i] * s for i in range(3) for s in (1, -1)]
+    dirs += [_unit(np.array(d, float)) for d in ([1, 1, 0], [1, 0, 1], [0, 1, 1], [1, 1, 1])]
+    dirs += list(_unit(rng.normal(size=(40, 3))))
+    dirs += list(_unit(np.eye(3)[rng.integers(3, size=20)] + 1e-7 * rng.normal(size=(20, 3))))
+    got = sat.silhouette_centroid(np.array(dirs))
+    for u, c in zip(dirs, got, strict=True):
+        np.testing.assert_allclose(c, _shapely_centroid(polys, u), atol=1e-10)
+        assert abs(c @ u) < 1e-15  # on the plane through the body origin normal to v
+        np.testing.assert_array_equal(sat.silhouette_centroid(u), c)  # single == batch
+        np.testing.assert_allclose(sat.silhouette_centroid(u * 3.7), c, atol=1e-15)
+
+
+def test_centroid_matches_shapely_on_random_nonconvex_assemblies():
+    rng = np.random.default_rng(15)
+    for _ in range(15):
+        parts = _random_assembly(rng)
+        sat = Satellite.from_parts(parts)
+        polys = [p for part in parts for p in part.polygons()]
+        u = _unit(rng.normal(size=(10, 3)))
+        got = sat.silhouette_centroid(u)
+        for x, c in zip(u, got, strict=True):
+            np.testing.assert_allclose(c, _shapely_centroid(polys, x), atol=1e-10)
+
+
+def test_centroid_moves_with_the_satellite():
+    """Translating the body by t moves the centroid by t's projection on the plane."""
+    sq = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]], float) * 0.1
+    t = np.array([0.3, -0.2, 0.5])
+    a = Satellite.from_polygons([sq, sq + [0.05, 0.05, 0.02]])
+    b = Satellite.from_polygons([sq + t, sq + [0.05, 0.05, 0.02] + t])
+    u = _unit(np.random.default_rng(16).normal(size=(20, 3)))
+    proj_t = t - (u @ t)[:, None] * u
+    np.testing.assert_allclose(b.silhouette_centroid(u), a.silhouette_centroid(u) + proj_t,
+                               atol=1e-12)  # fmt: skip
+    # a single square seen face-on: its centre; edge-on (no area): the projected centre
+    one = Satellite.from_polygons([sq])
+    np.testing.assert_allclose(one.silhouette_centroid(np.array([0, 0, 1.0])), [0.05, 0.05, 0])
+    np.testing.assert_allclose(one.silhouette_centroid(np.array([1.0, 0, 0])), [0, 0.05, 0])
+
+
+def test_kernel_entry_returns_area_and_centroid_together():
+    from seff_gym.area import (
+        NEED_AREA,
+        NEED_CENTROID,
+        NEED_GDOT,
+        RESULT_CENTROID,
+        RESULT_SEFF,
+        _eval_one,
+        packed,
+    )
+
+    sat = paper_cubesat()
+    fgeo, igeo, tol, fwork, iwork = packed(sat)
+    n = fwork.shape[0]
+    v, w = np.array([0.3, -0.5, 0.8]), np.array([0.01, 0.02, -0.03])
+    assert _eval_one(v, w, NEED_GDOT | NEED_CENTROID, fgeo, igeo, tol, fwork, iwork)
+    assert fwork[n - RESULT_SEFF] == sat.effective_area(v)
+    np.testing.assert_array_equal(
+        fwork[n - RESULT_CENTROID : n - RESULT_CENTROID + 3], sat.silhouette_centroid(v)
+    )
+    s, g, gd = sat.area_derivatives(v, w)
+    assert _eval_one(v, w, NEED_AREA, fgeo, igeo, tol, fwork, iwork)
+    assert fwork[n - RESULT_SEFF] == s
