@@ -25,25 +25,22 @@ index   content                     scale
 Indices 9-11 are present only with ``include_reference=True`` (the default).
 :func:`decode_observation` undoes the scaling.
 
-:func:`achievable_area_range` gives a satellite's ``[S_min, S_max]`` (dense sampling of
-directions plus local refinement, cached on the satellite); for the paper's CubeSat it is
-[100, 608.33] cm^2 (docs/physics.md).
+:func:`~seff_gym.area_range.achievable_area_range` (re-exported here) gives a satellite's
+``[S_min, S_max]``; for the paper's CubeSat it is [100, 608.33] cm^2 (docs/physics.md).
 """
 
 from __future__ import annotations
 
-import hashlib
 import math
 from dataclasses import dataclass, field, fields
 from functools import cached_property
 from pathlib import Path
 from typing import Any
 
-import numba as nb
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
-from ..area import _eval_one, packed
+from ..area_range import achievable_area_range
 from ..geometry import Satellite, paper_cubesat
 from ..paper import DURATION_S, PAPER_Q0, STEP_S, SUN_INERTIAL, VELOCITY_INERTIAL
 from ..references import Reference, SmoothStepReference, SumOfSinusoidsReference
@@ -502,106 +499,6 @@ class EnvConfig:
     def field_names(cls) -> tuple[str, ...]:
         """Names accepted as keyword overrides (``gym.make(id, torque_limit=...)``)."""
         return tuple(f.name for f in fields(cls) if f.init)
-
-
-# --------------------------------------------------------------------------- area range
-def _fibonacci_hemisphere(n: int) -> NDArray[np.float64]:
-    k = np.arange(n) + 0.5
-    z = k / n  # z in (0, 1): S(u) = S(-u), a hemisphere suffices
-    r = np.sqrt(1.0 - z * z)
-    phi = k * math.pi * (3.0 - math.sqrt(5.0))
-    return np.column_stack([r * np.cos(phi), r * np.sin(phi), z])
-
-
-@nb.njit(cache=True)
-def _areas_serial(dirs, fgeo, igeo, tol, fwork, iwork, out):  # pragma: no cover (compiled)
-    """S_eff of each row of ``dirs`` on the calling thread.
-
-    Serial on purpose: the single environment must not start numba's (OpenMP) thread pool,
-    which makes fork()-based ``AsyncVectorEnv`` workers abort.
-    """
-    w = np.zeros(3)
-    for i in range(dirs.shape[0]):
-        _eval_one(dirs[i], w, 0, fgeo, igeo, tol, fwork, iwork)
-        out[i] = fwork[fwork.shape[0] - 8]
-
-
-def _areas(sat: Satellite, dirs: NDArray[np.float64]) -> NDArray[np.float64]:
-    fgeo, igeo, tol, fwork, iwork = packed(sat)
-    out = np.empty(dirs.shape[0])
-    _areas_serial(np.ascontiguousarray(dirs, dtype=np.float64), fgeo, igeo, tol,
-                  np.zeros(fwork.shape[0]), np.zeros(iwork.shape[0], np.int64), out)  # fmt: skip
-    return out
-
-
-def _refine(sat: Satellite, u: NDArray[np.float64], sign: float) -> tuple[float, np.ndarray]:
-    """Pattern search on the sphere for an extremum of ``sign * S`` starting at ``u``."""
-    best = sign * float(_areas(sat, u[None, :])[0])
-    step = 0.02
-    angles = np.linspace(0.0, 2.0 * math.pi, 8, endpoint=False)
-    while step > 1e-9:
-        a = np.cross(u, [1.0, 0.0, 0.0] if abs(u[0]) < 0.9 else [0.0, 1.0, 0.0])
-        a /= np.linalg.norm(a)
-        b = np.cross(u, a)
-        cand = u + step * (np.cos(angles)[:, None] * a + np.sin(angles)[:, None] * b)
-        cand /= np.linalg.norm(cand, axis=1, keepdims=True)
-        vals = sign * _areas(sat, cand)
-        i = int(np.argmax(vals))
-        if vals[i] > best:
-            best, u = float(vals[i]), cand[i]
-        else:
-            step *= 0.5
-    return sign * best, u
-
-
-def achievable_area_range(sat: Satellite, n_directions: int = 20000) -> tuple[float, float]:
-    """``(S_min, S_max)`` [m^2] of a satellite over all flow directions.
-
-    Evaluates S_eff on ``n_directions`` Fibonacci-lattice directions of a hemisphere
-    (S(u) = S(-u)) plus the body axes and every polygon normal, then refines the best
-    candidates by a shrinking pattern search on the sphere. The result is cached on the
-    satellite. Paper CubeSat: (1.000e-2, 6.0833e-2) m^2, i.e. 100 and 608.33 cm^2.
-    """
-    cache = sat.__dict__.get("_seff_range")
-    if cache is None:
-        key = _geometry_key(sat)
-        cache = _RANGE_CACHE.get((key, n_directions))
-        if cache is None:
-            cache = _RANGE_CACHE[(key, n_directions)] = _search_area_range(sat, n_directions)
-        object.__setattr__(sat, "_seff_range", cache)
-    return cache
-
-
-#: (geometry fingerprint, n_directions) -> (S_min, S_max): shared by all satellites of the
-#: same shape in this process (every environment builds its own Satellite object).
-_RANGE_CACHE: dict[tuple[str, int], tuple[float, float]] = {}
-
-
-def _geometry_key(sat: Satellite) -> str:
-    h = hashlib.sha1(np.asarray(sat.body, np.int64).tobytes())
-    for poly in sat.polygons:
-        h.update(np.ascontiguousarray(poly, np.float64).tobytes())
-    return h.hexdigest()
-
-
-def _search_area_range(sat: Satellite, n_directions: int) -> tuple[float, float]:
-    """The search behind :func:`achievable_area_range` (no caching)."""
-    dirs = [_fibonacci_hemisphere(n_directions), np.eye(3)]
-    normals = []
-    for poly in sat.polygons:
-        n = np.cross(poly[1] - poly[0], poly[2] - poly[0])
-        if np.linalg.norm(n) > 0:
-            normals.append(n / np.linalg.norm(n))
-    if normals:
-        dirs.append(np.array(normals))
-    u = np.concatenate(dirs)
-    s = _areas(sat, u)
-    result = []
-    for sign in (-1.0, 1.0):
-        order = np.argsort(sign * s)[::-1][:6]
-        vals = [_refine(sat, u[i].copy(), sign)[0] for i in order]
-        result.append(min(vals) if sign < 0 else max(vals))
-    return float(result[0]), float(result[1])
 
 
 def decode_observation(obs: ArrayLike) -> dict[str, Any]:
