@@ -118,6 +118,10 @@ class MPPIConfig:
     reference_order : int
         2 or 3: order of the Taylor prediction of ``S_d`` (3 estimates the jerk from the
         last two observations).
+    start_iterations : int
+        MPPI updates at an episode's first step (the plan starts at zero torque; more
+        updates let it converge before the first action; that step costs this many
+        times a normal one). One update per step afterwards.
     seed : int
         Seed of the sampling noise.
     """
@@ -135,6 +139,7 @@ class MPPIConfig:
     basin_cells: int = 25
     model_substeps: int | None = 2
     reference_order: int = 3
+    start_iterations: int = 10
     seed: int = 0
 
     def __post_init__(self) -> None:
@@ -151,6 +156,7 @@ class MPPIConfig:
             _check("model_substeps", self.model_substeps, low=1, integer=True)
         if self.reference_order not in (2, 3):
             raise ValueError(f"reference_order must be 2 or 3, got {self.reference_order!r}")
+        _check("start_iterations", self.start_iterations, low=1, integer=True)
         _check("seed", self.seed, low=0, integer=True)
 
 
@@ -386,8 +392,9 @@ class MPPI:
             self._prev_sdd[i] = sdd
             s_ref = predict_reference(float(d["S_d"][i]), float(d["S_d_dot"][i]), sdd, jerk,
                                       self._times, s_min, s_max)  # fmt: skip
-            plan = self.plan_step(self._rngs[i], self._plans[i], q, d["w"][i], s_ref,
-                                  self._last[i])  # fmt: skip
+            plan = self._plans[i]
+            for _ in range(c.start_iterations if start[i] else 1):
+                plan = self.plan_step(self._rngs[i], plan, q, d["w"][i], s_ref, self._last[i])
             actions[i] = plan[0]
             self._last[i] = plan[0]
             self._plans[i, :-1] = plan[1:]

@@ -124,7 +124,7 @@ def test_exact_nominal_model_predicts_the_env() -> None:
 
 def test_smoke_closed_loop_tracks() -> None:
     env = _env()
-    ctl = MPPI.from_config(env.config, samples=32, horizon=8)
+    ctl = MPPI.from_config(env.config)
     obs, info = env.reset(options={"initial_state": "paper", "reference": "paper"})
     errs = []
     for k in range(30):
