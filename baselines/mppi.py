@@ -139,7 +139,7 @@ class MPPIConfig:
     basin_cells: int = 25
     model_substeps: int | None = 2
     reference_order: int = 3
-    start_iterations: int = 10
+    start_iterations: int = 1
     seed: int = 0
 
     def __post_init__(self) -> None:
