@@ -87,7 +87,9 @@ hold: (a) inside a boundary layer ``Delta xi`` is of the size of the jump of ``G
 sliding-mode design); (b) near ``G = 0`` (``gamma -> 0``) there is no decrease at all:
 the governor keeps the *target* away from the maximum, but a state that sits at the
 maximum stays an (unstable) equilibrium of the virtual rate; (c) the argument assumes the
-torque is applied: the environment clips it at its limit, and then nothing is proven.
+torque is applied: the environment clips it at its limit, and then nothing is proven;
+(d) the governor's band jumps where the flow direction crosses a basin boundary (a ridge
+of ``S_eff``), so ``S_r`` is only piecewise smooth and ``V`` can jump there.
 The governed error ``e_r`` differs from ``e_e = S_d - S_eff`` by ``S_d - S_r``, which is
 at most the margin plus ``b``.
 
