@@ -90,8 +90,8 @@ maximum stays an (unstable) equilibrium of the virtual rate; (c) the argument as
 torque is applied: the environment clips it at its limit, and then nothing is proven;
 (d) the governor's band jumps where the flow direction crosses a basin boundary (a ridge
 of ``S_eff``), so ``S_r`` is only piecewise smooth and ``V`` can jump there.
-The governed error ``e_r`` differs from ``e_e = S_d - S_eff`` by ``S_d - S_r``, which is
-at most the margin plus ``b``.
+The governed error ``e_r`` differs from ``e_e = S_d - S_eff`` by ``S_d - S_r``: about 0
+inside the band, otherwise the distance from ``S_d`` to the band (within ``b``).
 
 The Sun-pointing variant adds the paper's Sun term ``xi_s = -k_s e_s H^T`` to ``xi0``
 before the saturation and ``-k_s e_s H^T`` to the cross term (paper Theorem), with
