@@ -15,16 +15,24 @@ from training.artifacts import (  # noqa: E402
     companion_paths,
     discover_agents,
     latest_checkpoint,
-    load_algo,
     run_dir,
     ship_run,
 )
 from training.policies import AgentPolicy  # noqa: E402
+from training.serialization import load_algo  # noqa: E402
 from training.train import TrainConfig, main, train  # noqa: E402
 from training.zoo_config import LinearSchedule, load_section, safe_eval  # noqa: E402
 
 ENV_IDS = ("seff_gym/SeffTracking-v0", "seff_gym/SeffSunTracking-v0")
 ROOT = Path(__file__).resolve().parents[1]
+
+
+def _spaces(env_id: str = ENV_IDS[0]) -> tuple:
+    import gymnasium as gym
+
+    env = gym.make(env_id, **SHORT)
+    return env.observation_space, env.action_space
+
 
 # Short episodes (3 s = 30 actions) keep the evaluation callback cheap (the step reference's
 # rise time must fit in an episode quarter).
@@ -59,8 +67,14 @@ def _config(tmp_path: Path, algo: str, env_id: str = ENV_IDS[0], **kw) -> TrainC
 def test_smoke_training_writes_artifacts(tmp_path: Path, algo: str, env_id: str) -> None:
     out = train(_config(tmp_path, algo, env_id))
     assert out == run_dir(tmp_path, env_id, algo, 3)
-    for name in ("model.zip", "vecnormalize.pkl", "evaluations.npz", "config.json",
-                 "best_model.zip", "best_model_vecnormalize.pkl"):
+    for name in (
+        "model.zip",
+        "vecnormalize.npz",
+        "evaluations.npz",
+        "config.json",
+        "best_model.zip",
+        "best_model_vecnormalize.npz",
+    ):
         assert (out / name).is_file(), name
     assert list((out / "monitor").glob("*.monitor.csv"))
     assert list((out / "tb").iterdir())
@@ -77,6 +91,7 @@ def test_smoke_training_writes_artifacts(tmp_path: Path, algo: str, env_id: str)
         assert d["timesteps"][-1] == rec["num_timesteps"]
         assert np.all(np.diff(d["timesteps"]) > 0)
     assert not list(out.rglob("*.tmp"))  # atomic writes leave no temporaries
+    assert not list(out.rglob("*.pkl"))  # no pickle is written
     agents = discover_agents(tmp_path, ENV_IDS)
     assert [(a.env_id, a.algo, a.seed) for a in agents] == [(env_id, algo, 3)]
     shipped = ship_run(out, tmp_path / "agents")
@@ -88,32 +103,29 @@ def test_smoke_training_writes_artifacts(tmp_path: Path, algo: str, env_id: str)
 
 def test_save_load_round_trip_with_normalisation(tmp_path: Path) -> None:
     import gymnasium as gym
-    from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
+    from stable_baselines3 import PPO
 
     out = train(_config(tmp_path, "ppo", checkpoint_freq=256))
-    policy = AgentPolicy("ppo", out / "model.zip", out / "vecnormalize.pkl")
+    spaces = _spaces()
+    policy = AgentPolicy("ppo", out / "model.zip", out / "vecnormalize.npz", spaces=spaces)
     vn = policy.vec_normalize
-    assert not vn.training and not vn.norm_reward
-    assert np.any(np.abs(vn.obs_rms.mean) > 1e-3)  # statistics were learned, not defaults
+    assert vn.norm_obs and np.any(np.abs(vn.mean) > 1e-3)  # learned statistics, not defaults
 
-    # Independent reload through SB3's own API gives the same actions.
-    venv = VecNormalize.load(str(out / "vecnormalize.pkl"),
-                             DummyVecEnv([lambda: gym.make(ENV_IDS[0], **SHORT)]))
-    venv.training = False
-    model = load_algo("ppo", out / "model.zip")
+    # Independent reload through SB3's own (pickling) API gives the same actions.
+    model = PPO.load(out / "model.zip", device="cpu")
     env = gym.make(ENV_IDS[0], **SHORT)
     opts = {"initial_state": "random", "reference": "random"}
     obs = np.stack([env.reset(seed=s, options=opts)[0] for s in range(5)])
     assert len(np.unique(obs[:, 0])) == 5
     # row by row, as AgentPolicy predicts (a batched matmul rounds differently)
-    a_ref = np.stack([model.predict(venv.normalize_obs(o), deterministic=True)[0] for o in obs])
+    a_ref = np.stack([model.predict(vn.normalize_obs(o), deterministic=True)[0] for o in obs])
     a, _ = policy.predict(obs)
     np.testing.assert_array_equal(a, a_ref)
     # The statistics matter: raw observations would give other actions.
     a_raw, _ = model.predict(obs, deterministic=True)
     assert not np.allclose(a_raw, a)
     # Reloading twice is reproducible (no hidden state in the policy wrapper).
-    again = AgentPolicy("ppo", out / "model.zip", out / "vecnormalize.pkl")
+    again = AgentPolicy("ppo", out / "model.zip", out / "vecnormalize.npz", spaces=spaces)
     np.testing.assert_array_equal(again.predict(obs)[0], a)
 
 
@@ -125,7 +137,7 @@ def test_resume_continues_the_step_count(tmp_path: Path) -> None:
     rec = json.loads((out / "config.json").read_text())
     assert rec["resumed_from"] == str(ckpt)
     assert rec["num_timesteps"] == 512
-    assert load_algo("ppo", out / "model.zip").num_timesteps == 512
+    assert load_algo("ppo", out / "model.zip", spaces=_spaces()).num_timesteps == 512
     with np.load(out / "evaluations.npz") as d:
         ts = list(d["timesteps"])
     assert ts[0] == 128 and ts[-1] == 512 and ts == sorted(set(ts))
@@ -135,14 +147,22 @@ def test_resume_continues_the_step_count(tmp_path: Path) -> None:
 
 
 def test_sac_resume_with_replay_buffer(tmp_path: Path) -> None:
-    out = train(_config(tmp_path, "sac", total_timesteps=120, checkpoint_freq=60,
-                        save_replay_buffer=True, eval_freq=0))
+    out = train(
+        _config(
+            tmp_path,
+            "sac",
+            total_timesteps=120,
+            checkpoint_freq=60,
+            save_replay_buffer=True,
+            eval_freq=0,
+        )
+    )
     ckpt = latest_checkpoint(out)
     _, rb = companion_paths(ckpt)
     assert rb.is_file()
-    assert len(list((out / "checkpoints").glob("*_replay_buffer.pkl"))) == 1
+    assert len(list((out / "checkpoints").glob("*_replay_buffer.npz"))) == 1
     out2 = train(_config(tmp_path, "sac", total_timesteps=180, resume=ckpt, eval_freq=0))
-    model = load_algo("sac", out2 / "model.zip")
+    model = load_algo("sac", out2 / "model.zip", spaces=_spaces())
     assert model.num_timesteps == 180
 
 
@@ -172,11 +192,11 @@ def test_cli_exit_code_2_on_bad_input(tmp_path: Path, capsys) -> None:
 def test_corrupt_checkpoint_is_a_clear_error(tmp_path: Path) -> None:
     bad = tmp_path / "ppo_10_steps.zip"
     bad.write_bytes(b"not a zip")
-    (tmp_path / "ppo_10_steps_vecnormalize.pkl").write_bytes(b"junk")
+    (tmp_path / "ppo_10_steps_vecnormalize.npz").write_bytes(b"junk")
     with pytest.raises(ValueError, match="cannot"):
         train(_config(tmp_path, "ppo", resume=bad))
     with pytest.raises(ValueError, match="cannot load PPO model"):
-        load_algo("ppo", bad)
+        load_algo("ppo", bad, spaces=_spaces())
 
 
 def test_zoo_files_parse_for_both_algos_and_ids() -> None:

@@ -1,54 +1,74 @@
-"""Where training runs live on disk, and how their files are written and read back.
+"""Where training runs and shipped agents live on disk, and how they are found and checked.
 
 Layout of a run (``<root>`` is ``runs/`` for training, ``training/agents/`` for the shipped
 agents)::
 
     <root>/<env-short>/<algo>/seed<N>/
         model.zip              final SB3 model
-        vecnormalize.pkl       its VecNormalize statistics (absent without normalisation)
+        vecnormalize.npz       its VecNormalize statistics (absent without normalisation)
         best_model.zip         best model by the periodic evaluation
-        best_model_vecnormalize.pkl
+        best_model_vecnormalize.npz
         evaluations.npz        learning curve (timesteps, results, ep_lengths)
         config.json            everything needed to reproduce the run
-        monitor/               SB3 Monitor logs of the training envs
-        checkpoints/           <algo>_<steps>_steps.zip (+ _vecnormalize.pkl, _replay_buffer.pkl)
+        monitor/               SB3 Monitor logs of the training envs (appended on resume)
+        checkpoints/           <algo>_<steps>_steps.zip (+ _vecnormalize.npz, _replay_buffer.npz)
         tb/                    TensorBoard logs
 
-``<env-short>`` is the id without its namespace, e.g. ``SeffTracking-v0``. Every model,
-statistics and buffer file is written atomically (into memory, then a temporary file in
-the same folder, then ``os.replace``), so a crash or a kill never leaves a torn file.
+``<env-short>`` is the id without its namespace, e.g. ``SeffTracking-v0``. No file of a run
+is a pickle (:mod:`training.serialization`). The shipped agents' files are listed with
+their SHA-256 in ``training/agents/MANIFEST.sha256`` (``sha256sum -c`` format), checked
+before any of them is read (:func:`verify_manifest`).
 """
 
 from __future__ import annotations
 
-import io
-import pickle
+import hashlib
 import re
+import shutil
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
 
-from seff_gym.io import atomic_write_bytes
+from seff_gym.io import atomic_write_bytes, atomic_write_text
+
+from .serialization import ALGOS
 
 __all__ = [
     "ALGOS",
+    "MANIFEST_NAME",
+    "RUN_FILES",
+    "SHIPPED_FILES",
     "env_short",
     "run_dir",
     "companion_paths",
-    "save_model_atomic",
-    "save_vecnormalize_atomic",
-    "save_replay_buffer_atomic",
-    "load_algo",
-    "load_vecnormalize_stats",
     "ShippedAgent",
     "discover_agents",
+    "checkpoints_newest_first",
     "latest_checkpoint",
-    "SHIPPED_FILES",
+    "holds_run",
+    "clear_run",
+    "sha256_file",
+    "read_manifest",
+    "verify_manifest",
+    "write_manifest",
+    "ship_destination",
     "ship_run",
 ]
 
-ALGOS: tuple[str, ...] = ("ppo", "sac")
-"""Algorithms the trainer supports (Stable-Baselines3 names, lower case)."""
+MANIFEST_NAME: str = "MANIFEST.sha256"
+"""File beside the shipped agents listing ``<sha256>  <relative path>`` per artefact."""
+
+SHIPPED_FILES: tuple[str, ...] = ("model.zip", "vecnormalize.npz", "evaluations.npz", "config.json")
+"""What of a run goes into the repository (no checkpoints, TensorBoard or monitor logs)."""
+
+RUN_FILES: tuple[str, ...] = (
+    *SHIPPED_FILES,
+    "best_model.zip",
+    "best_model_vecnormalize.npz",
+    "checkpoints",
+    "monitor",
+    "tb",
+)
+"""Everything a training run writes into its folder (removed by ``--overwrite``)."""
 
 _SEED_DIR = re.compile(r"^seed(\d+)$")
 _CKPT = re.compile(r"^(?P<algo>[a-z0-9]+)_(?P<steps>\d+)_steps\.zip$")
@@ -67,81 +87,87 @@ def run_dir(root: str | Path, env_id: str, algo: str, seed: int) -> Path:
 def companion_paths(model_path: str | Path) -> tuple[Path, Path]:
     """VecNormalize and replay-buffer files that belong to a model file.
 
-    ``model.zip`` -> ``vecnormalize.pkl``, ``replay_buffer.pkl``; any other ``X.zip`` ->
-    ``X_vecnormalize.pkl``, ``X_replay_buffer.pkl`` (checkpoints, ``best_model``).
+    ``model.zip`` -> ``vecnormalize.npz``, ``replay_buffer.npz``; any other ``X.zip`` ->
+    ``X_vecnormalize.npz``, ``X_replay_buffer.npz`` (checkpoints, ``best_model``).
     """
     p = Path(model_path)
     stem = p.name[:-4] if p.name.endswith(".zip") else p.name
     if stem == "model":
-        return p.with_name("vecnormalize.pkl"), p.with_name("replay_buffer.pkl")
-    return p.with_name(f"{stem}_vecnormalize.pkl"), p.with_name(f"{stem}_replay_buffer.pkl")
+        return p.with_name("vecnormalize.npz"), p.with_name("replay_buffer.npz")
+    return p.with_name(f"{stem}_vecnormalize.npz"), p.with_name(f"{stem}_replay_buffer.npz")
 
 
-def save_model_atomic(model: Any, path: str | Path) -> Path:
-    """``model.save`` into memory, then an atomic write to ``path`` (a ``.zip``)."""
-    buf = io.BytesIO()
-    model.save(buf)
-    return atomic_write_bytes(path, buf.getvalue())
+def sha256_file(path: str | Path) -> str:
+    """Hex SHA-256 of a file's bytes."""
+    h = hashlib.sha256()
+    with Path(path).open("rb") as fh:
+        for block in iter(lambda: fh.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
 
 
-def save_vecnormalize_atomic(vec_normalize: Any, path: str | Path) -> Path:
-    """Pickle a ``VecNormalize`` (its ``__getstate__`` drops the wrapped envs) atomically."""
-    return atomic_write_bytes(path, pickle.dumps(vec_normalize))
-
-
-def save_replay_buffer_atomic(model: Any, path: str | Path) -> Path:
-    """``model.save_replay_buffer`` into memory, then an atomic write."""
-    buf = io.BytesIO()
-    model.save_replay_buffer(buf)
-    return atomic_write_bytes(path, buf.getvalue())
-
-
-def _algo_class(algo: str) -> Any:
-    from stable_baselines3 import PPO, SAC
-
-    classes = {"ppo": PPO, "sac": SAC}
-    if algo not in classes:
-        raise ValueError(f"unknown algo {algo!r}; choose from {', '.join(ALGOS)}")
-    return classes[algo]
-
-
-def load_algo(algo: str, path: str | Path, env: Any = None, device: str = "cpu") -> Any:
-    """Load an SB3 model, turning every failure into a ``ValueError`` that names the file.
+def read_manifest(root: str | Path) -> dict[str, str] | None:
+    """``{relative path: sha256}`` of ``<root>/MANIFEST.sha256``; None when there is none.
 
     Raises
     ------
     ValueError
-        Unknown algo, missing file, or a file that is not a readable SB3 zip of ``algo``.
+        For a line that is not ``<64 hex digits>  <path>``.
     """
-    cls = _algo_class(algo)
-    p = Path(path)
-    if not p.is_file():
-        raise ValueError(f"model file not found: {p}")
-    try:
-        return cls.load(p, env=env, device=device)
-    except Exception as exc:  # corrupt zip, wrong algo, incompatible spaces, ...
-        raise ValueError(f"cannot load {algo.upper()} model {p}: {exc}") from exc
+    path = Path(root) / MANIFEST_NAME
+    if not path.is_file():
+        return None
+    out: dict[str, str] = {}
+    for n, line in enumerate(path.read_text(encoding="utf-8").splitlines(), 1):
+        if not line.strip():
+            continue
+        m = re.match(r"^([0-9a-f]{64}) [ *](.+)$", line)
+        if not m or Path(m.group(2)).is_absolute() or ".." in Path(m.group(2)).parts:
+            raise ValueError(f"{path}:{n}: not '<sha256>  <relative path>': {line!r}")
+        out[m.group(2)] = m.group(1)
+    return out
 
 
-def load_vecnormalize_stats(path: str | Path) -> Any:
-    """Unpickle a saved ``VecNormalize`` without attaching envs (for ``normalize_obs``).
+def verify_manifest(root: str | Path, paths: list[Path]) -> None:
+    """Check ``paths`` (files under ``root``) against ``root``'s manifest, if it has one.
 
-    The object is put in evaluation mode (``training=False``, ``norm_reward=False``).
+    Raises
+    ------
+    ValueError
+        A file missing from the manifest, or whose SHA-256 differs from it.
     """
-    p = Path(path)
-    try:
-        with p.open("rb") as fh:
-            vn = pickle.load(fh)
-    except Exception as exc:
-        raise ValueError(f"cannot read normalisation statistics {p}: {exc}") from exc
-    vn.training = False
-    vn.norm_reward = False
-    return vn
+    manifest = read_manifest(root)
+    if manifest is None:
+        return
+    root = Path(root)
+    for p in paths:
+        rel = p.relative_to(root).as_posix()
+        want = manifest.get(rel)
+        if want is None:
+            raise ValueError(f"{p} is not listed in {root / MANIFEST_NAME}; refusing to load it")
+        got = sha256_file(p)
+        if got != want:
+            raise ValueError(
+                f"{p} does not match {root / MANIFEST_NAME} (sha256 {got[:12]}..., "
+                f"expected {want[:12]}...): the file was changed; refusing to load it"
+            )
+
+
+def write_manifest(root: str | Path) -> Path:
+    """(Re)write ``<root>/MANIFEST.sha256`` over every run file below ``root``."""
+    root = Path(root)
+    files = sorted(
+        p
+        for p in root.glob("*/*/seed*/*")
+        if p.is_file() and p.name in SHIPPED_FILES and _SEED_DIR.match(p.parent.name)
+    )
+    lines = [f"{sha256_file(p)}  {p.relative_to(root).as_posix()}" for p in files]
+    return atomic_write_text(root / MANIFEST_NAME, "\n".join(lines) + "\n")
 
 
 @dataclass(frozen=True)
 class ShippedAgent:
-    """A trained agent found on disk.
+    """A trained agent found on disk (or named with ``evaluate --model``).
 
     Attributes
     ----------
@@ -150,11 +176,13 @@ class ShippedAgent:
     model_path : Path
         ``model.zip``.
     vecnormalize_path : Path or None
-        ``vecnormalize.pkl`` when present.
+        ``vecnormalize.npz`` when present.
     evaluations_path : Path or None
         ``evaluations.npz`` when present.
     config_path : Path or None
         ``config.json`` when present.
+    label : str or None
+        Row label of a user's model (``None``: a shipped agent, labelled by its algo).
     """
 
     env_id: str
@@ -164,6 +192,21 @@ class ShippedAgent:
     vecnormalize_path: Path | None
     evaluations_path: Path | None
     config_path: Path | None
+    label: str | None = None
+
+    @property
+    def policy(self) -> str:
+        """The row label: the algo for a shipped agent, else :attr:`label`."""
+        return self.label or self.algo
+
+    def files(self) -> list[Path]:
+        """The files of this agent that exist."""
+        paths = (self.model_path, self.vecnormalize_path, self.evaluations_path, self.config_path)
+        return [p for p in paths if p is not None]
+
+
+def _maybe(path: Path) -> Path | None:
+    return path if path.is_file() else None
 
 
 def discover_agents(root: str | Path, env_ids: tuple[str, ...]) -> list[ShippedAgent]:
@@ -179,26 +222,23 @@ def discover_agents(root: str | Path, env_ids: tuple[str, ...]) -> list[ShippedA
                 m = _SEED_DIR.match(d.name)
                 if not (m and (d / "model.zip").is_file()):
                     continue
-                vn, _ = companion_paths(d / "model.zip")
                 found.append(
                     ShippedAgent(
                         env_id=env_id,
                         algo=algo,
                         seed=int(m.group(1)),
                         model_path=d / "model.zip",
-                        vecnormalize_path=vn if vn.is_file() else None,
-                        evaluations_path=(d / "evaluations.npz")
-                        if (d / "evaluations.npz").is_file()
-                        else None,
-                        config_path=(d / "config.json") if (d / "config.json").is_file() else None,
+                        vecnormalize_path=_maybe(companion_paths(d / "model.zip")[0]),
+                        evaluations_path=_maybe(d / "evaluations.npz"),
+                        config_path=_maybe(d / "config.json"),
                     )
                 )
     found.sort(key=lambda a: (env_ids.index(a.env_id), ALGOS.index(a.algo), a.seed))
     return found
 
 
-def latest_checkpoint(folder: str | Path) -> Path | None:
-    """The checkpoint with the most steps in ``folder`` (or its ``checkpoints/``), if any."""
+def checkpoints_newest_first(folder: str | Path) -> list[Path]:
+    """The checkpoints in ``folder`` (or its ``checkpoints/``), most steps first."""
     folder = Path(folder)
     cands = []
     for d in (folder, folder / "checkpoints"):
@@ -207,32 +247,70 @@ def latest_checkpoint(folder: str | Path) -> Path | None:
                 m = _CKPT.match(p.name)
                 if m:
                     cands.append((int(m.group("steps")), p))
-    return max(cands)[1] if cands else None
+    return [p for _, p in sorted(cands, reverse=True)]
 
 
-SHIPPED_FILES: tuple[str, ...] = ("model.zip", "vecnormalize.pkl", "evaluations.npz", "config.json")
-"""What of a run goes into the repository (no checkpoints, TensorBoard or monitor logs)."""
+def latest_checkpoint(folder: str | Path) -> Path | None:
+    """The checkpoint with the most steps in ``folder`` (or its ``checkpoints/``), if any."""
+    ckpts = checkpoints_newest_first(folder)
+    return ckpts[0] if ckpts else None
 
 
-def ship_run(run: str | Path, agents_root: str | Path) -> Path:
-    """Copy a finished run's :data:`SHIPPED_FILES` to ``<agents_root>/<env>/<algo>/seed<N>/``.
+def holds_run(folder: str | Path) -> bool:
+    """Whether ``folder`` already holds (part of) a training run."""
+    folder = Path(folder)
+    return any((folder / name).exists() for name in RUN_FILES)
 
-    The destination mirrors the run's last three folder names. Files are copied
-    atomically; a missing ``vecnormalize.pkl`` (no normalisation) is allowed.
+
+def clear_run(folder: str | Path) -> None:
+    """Remove a run's files (:data:`RUN_FILES`) from ``folder``; other files are kept."""
+    folder = Path(folder)
+    for name in RUN_FILES:
+        p = folder / name
+        if p.is_dir():
+            shutil.rmtree(p)
+        elif p.exists():
+            p.unlink()
+
+
+def ship_destination(run: str | Path, agents_root: str | Path) -> Path:
+    """Where :func:`ship_run` copies ``run`` to.
 
     Raises
     ------
     ValueError
-        If the run has no ``model.zip`` or its folder is not ``<env>/<algo>/seed<N>``.
+        If ``run`` is not a folder ``<env-short>/<algo>/seed<N>``.
+    """
+    run = Path(run)
+    if not (_SEED_DIR.match(run.name) and run.parent.name in ALGOS):
+        raise ValueError(f"{run} is not a run folder <env-short>/<algo>/seed<N>")
+    return Path(agents_root) / run.parent.parent.name / run.parent.name / run.name
+
+
+def ship_run(run: str | Path, agents_root: str | Path, *, force: bool = False) -> Path:
+    """Copy a finished run's :data:`SHIPPED_FILES` to ``<agents_root>/<env>/<algo>/seed<N>/``.
+
+    Files are copied atomically; a missing ``vecnormalize.npz`` (no normalisation) is
+    allowed. A manifest in ``agents_root`` is rewritten to list the new files.
+
+    Raises
+    ------
+    ValueError
+        If the run has no ``model.zip``, its folder is not ``<env>/<algo>/seed<N>``, or the
+        destination already holds an agent and ``force`` is false.
     """
     run = Path(run)
     if not (run / "model.zip").is_file():
         raise ValueError(f"no model.zip in {run} (is the run finished?)")
-    if not (_SEED_DIR.match(run.name) and run.parent.name in ALGOS):
-        raise ValueError(f"{run} is not a run folder <env-short>/<algo>/seed<N>")
-    dest = Path(agents_root) / run.parent.parent.name / run.parent.name / run.name
+    dest = ship_destination(run, agents_root)
+    if (dest / "model.zip").exists() and not force:
+        raise ValueError(f"{dest} already holds a shipped agent; pass --force to replace it")
     for name in SHIPPED_FILES:
         src = run / name
         if src.is_file():
             atomic_write_bytes(dest / name, src.read_bytes())
+        else:
+            (dest / name).unlink(missing_ok=True)
+    if (Path(agents_root) / MANIFEST_NAME).is_file():
+        write_manifest(agents_root)
     return dest

@@ -16,12 +16,8 @@ from stable_baselines3.common.vec_env import VecEnv, sync_envs_normalization
 
 from seff_gym.io import atomic_write_bytes
 
-from .artifacts import (
-    companion_paths,
-    save_model_atomic,
-    save_replay_buffer_atomic,
-    save_vecnormalize_atomic,
-)
+from .artifacts import companion_paths
+from .serialization import save_model, save_replay_buffer, save_vecnormalize
 
 __all__ = ["FixedEpisodeEvalCallback", "AtomicCheckpointCallback"]
 
@@ -124,10 +120,10 @@ class FixedEpisodeEvalCallback(EvalCallback):
         if mean > self.best_mean_reward:
             self.best_mean_reward = mean
             path = self.log_dir / "best_model.zip"
-            save_model_atomic(self.model, path)
+            save_model(self.model, path)
             vn = self.model.get_vec_normalize_env()
             if vn is not None:
-                save_vecnormalize_atomic(vn, companion_paths(path)[0])
+                save_vecnormalize(vn, companion_paths(path)[0])
         return mean
 
     def _on_step(self) -> bool:
@@ -141,8 +137,8 @@ class AtomicCheckpointCallback(BaseCallback):
     """Periodic checkpoints ``<algo>_<steps>_steps.zip`` with their companions, atomically.
 
     Every ``save_freq`` env steps writes the model, the VecNormalize statistics
-    (``..._vecnormalize.pkl``) and, for off-policy algorithms when
-    ``save_replay_buffer``, the replay buffer (``..._replay_buffer.pkl``; only the newest
+    (``..._vecnormalize.npz``) and, for off-policy algorithms when
+    ``save_replay_buffer``, the replay buffer (``..._replay_buffer.npz``; only the newest
     is kept, it is large). Only the ``keep`` newest checkpoints are kept (0: all).
     """
 
@@ -171,19 +167,23 @@ class AtomicCheckpointCallback(BaseCallback):
         """Path of the checkpoint taken at ``steps``."""
         return self.save_dir / f"{self.name_prefix}_{int(steps)}_steps.zip"
 
-    def save_now(self) -> Path:
-        """Write a checkpoint at the current step count and prune old ones."""
+    def save_now(self, replay_buffer: bool | None = None) -> Path:
+        """Write a checkpoint at the current step count and prune old ones.
+
+        ``replay_buffer``: also write the replay buffer (None: as ``save_replay_buffer``).
+        """
+        with_buffer = self.save_replay_buffer if replay_buffer is None else replay_buffer
         path = self.checkpoint_path(self.model.num_timesteps)
         vn_path, rb_path = companion_paths(path)
         vn = self.model.get_vec_normalize_env()
         if vn is not None:
-            save_vecnormalize_atomic(vn, vn_path)
-        if self.save_replay_buffer and hasattr(self.model, "replay_buffer"):
-            save_replay_buffer_atomic(self.model, rb_path)
-            for old in self.save_dir.glob(f"{self.name_prefix}_*_replay_buffer.pkl"):
+            save_vecnormalize(vn, vn_path)
+        if with_buffer and getattr(self.model, "replay_buffer", None) is not None:
+            save_replay_buffer(self.model, rb_path)
+            for old in self.save_dir.glob(f"{self.name_prefix}_*_replay_buffer.npz"):
                 if old != rb_path:
                     old.unlink(missing_ok=True)
-        save_model_atomic(self.model, path)  # last: a checkpoint zip implies its companions
+        save_model(self.model, path)  # last: a checkpoint zip implies its companions
         if self.verbose:
             print(f"checkpoint: {path}")
         self._prune()

@@ -50,10 +50,25 @@ def main(argv: list[str] | None = None) -> int:
                 if (args.agents / short / algo / f"seed{seed}" / "model.zip").exists():
                     continue
                 run_dir = args.out_dir / short / algo / f"seed{seed}"
-                cmd = [sys.executable, "-m", "training", "train", "--algo", algo, "--env",
-                       env_id, "--seed", str(seed), "--timesteps", str(steps),
-                       "--out-dir", str(args.out_dir), "--ship-to", str(args.agents),
-                       "--no-progress-bar"]
+                cmd = [
+                    sys.executable,
+                    "-m",
+                    "training",
+                    "train",
+                    "--algo",
+                    algo,
+                    "--env",
+                    env_id,
+                    "--seed",
+                    str(seed),
+                    "--timesteps",
+                    str(steps),
+                    "--out-dir",
+                    str(args.out_dir),
+                    "--ship-to",
+                    str(args.agents),
+                    "--no-progress-bar",
+                ]
                 if (run_dir / "checkpoints").exists():
                     cmd += ["--resume", str(run_dir)]
                 jobs.append((cmd, args.out_dir / "logs" / f"{short}-{algo}-seed{seed}.log"))

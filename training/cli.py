@@ -39,13 +39,17 @@ def _demo(argv: list[str]) -> int:
     print(f"  inertia about the CoM [kg m^2]: diag{inertia}")
     print(f"  S_eff along +z (end face)       : {sat.effective_area([0, 0, 1]) * 1e4:8.2f} cm^2")
     print(f"  S_eff along +x (panels face-on) : {sat.effective_area([1, 0, 0]) * 1e4:8.2f} cm^2")
-    print(f"  S_eff at [0.986, 0.014, 0.166]  : "
-          f"{sat.effective_area([0.986, 0.014, 0.166]) * 1e4:8.2f} cm^2 (maximum)")
+    print(
+        f"  S_eff at [0.986, 0.014, 0.166]  : "
+        f"{sat.effective_area([0.986, 0.014, 0.166]) * 1e4:8.2f} cm^2 (maximum)"
+    )
     print(f"  S_eff at the paper's q0         : {sat.effective_area(v0) * 1e4:8.2f} cm^2")
     g0 = np.array2string(sat.area_jacobian(v0), precision=5)
     print(f"  G at q0 [m^2/rad]               : {g0}")
-    print(f"  over 200,000 random directions  : min {s_all.min() * 1e4:.2f}, "
-          f"max {s_all.max() * 1e4:.2f}, mean {s_all.mean() * 1e4:.2f} cm^2")
+    print(
+        f"  over 200,000 random directions  : min {s_all.min() * 1e4:.2f}, "
+        f"max {s_all.max() * 1e4:.2f}, mean {s_all.mean() * 1e4:.2f} cm^2"
+    )
     if not args.no_bench:
         from seff_gym.bench import main as bench
 
@@ -81,8 +85,10 @@ def main(argv: list[str] | None = None) -> int:
         return 0 if argv else 2
     name, rest = argv[0], argv[1:]
     if name not in COMMANDS:
-        print(f"seff-gym: unknown command {name!r}; choose from {', '.join(COMMANDS)}",
-              file=sys.stderr)
+        print(
+            f"seff-gym: unknown command {name!r}; choose from {', '.join(COMMANDS)}",
+            file=sys.stderr,
+        )
         return 2
     try:
         return int(COMMANDS[name][0](rest) or 0)

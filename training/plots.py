@@ -82,13 +82,18 @@ def learning_curves(
             mean, lo, hi = bootstrap_mean_ci_over_seeds(ys, seed=0)
             color = _COLORS[algo]
             n = len(curves)
-            ax.plot(grid, mean, color=color,
-                    label=f"{algo.upper()} ({n} seed{'s' if n > 1 else ''})")
+            ax.plot(
+                grid, mean, color=color, label=f"{algo.upper()} ({n} seed{'s' if n > 1 else ''})"
+            )
             ax.fill_between(grid, lo, hi, color=color, alpha=0.25, linewidth=0)
         for r in rows:
             if r["env"] == env_id and r["policy"] == _BASELINE_OF.get(env_id):
-                ax.axhline(r["return"], color=_COLORS[r["policy"]], ls="--",
-                           label=f"{r['policy']} (evaluation episodes)")
+                ax.axhline(
+                    r["return"],
+                    color=_COLORS[r["policy"]],
+                    ls="--",
+                    label=f"{r['policy']} (evaluation episodes)",
+                )
             if r["env"] == env_id and r["policy"] == "zero":
                 ax.axhline(r["return"], color=_COLORS["zero"], ls=":", label="zero torque")
         ax.set_title(env_short(env_id))
@@ -113,14 +118,20 @@ def paper_traces(path: Path, env_id: str, traces: dict[str, list[tuple[Any, Any]
         ax.plot(ref.t, ref.S_d * 1e4, color="k", ls="--", lw=1.2, label="S_d")
         for seed, tr in runs:
             label = "S_eff" if seed is None else f"S_eff seed {seed}"
-            ax.plot(tr.t, tr.S_eff * 1e4, color=_COLORS.get(name, "tab:purple"),
-                    lw=1.0, alpha=0.9 if len(runs) == 1 else 0.6, label=label)
+            ax.plot(
+                tr.t,
+                tr.S_eff * 1e4,
+                color=_COLORS.get(name, "tab:purple"),
+                lw=1.0,
+                alpha=0.9 if len(runs) == 1 else 0.6,
+                label=label,
+            )
         ax.set_title(name)
         ax.set_xlabel("t [s]")
         ax.set_ylabel("area [cm²]")
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7, loc="lower right")
-    for ax in flat[len(names):]:
+    for ax in flat[len(names) :]:
         ax.axis("off")
     fig.suptitle(f"{env_short(env_id)}: the paper's case")
     fig.tight_layout()
@@ -139,9 +150,14 @@ def chattering_scatter(path: Path, rows: list[dict[str, Any]], envs: tuple[str, 
             if x is None or y is None:
                 continue
             name = r["policy"]
-            ax.scatter([x], [max(y, 1e-9)], color=_COLORS.get(name, "tab:purple"),
-                       label=None if name in seen else name, s=36,
-                       marker="o" if r["seed"] is None else "^")
+            ax.scatter(
+                [x],
+                [max(y, 1e-9)],
+                color=_COLORS.get(name, "tab:purple"),
+                label=None if name in seen else name,
+                s=36,
+                marker="o" if r["seed"] is None else "^",
+            )
             seen.add(name)
         ax.set_yscale("log")
         ax.set_xlabel("RMS e_e [cm²] (lower: better tracking)")
@@ -168,8 +184,9 @@ def write_plots(
         out.append(lc)
     for env_id in envs:
         if traces.get(env_id):
-            out.append(paper_traces(folder / f"traces_{env_short(env_id)}.png", env_id,
-                                    traces[env_id]))
+            out.append(
+                paper_traces(folder / f"traces_{env_short(env_id)}.png", env_id, traces[env_id])
+            )
     if rows:
         out.append(chattering_scatter(folder / "chattering_vs_error.png", rows, envs))
     return out

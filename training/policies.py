@@ -7,21 +7,21 @@ with ``obs`` the env's raw observation, shape ``(obs_dim,)`` or ``(n, obs_dim)``
 * :class:`ZeroPolicy`: no torque (the satellite drifts; the scale's lower end);
 * :class:`RandomPolicy`: uniform actions from a seeded generator (deterministic);
 * :class:`AgentPolicy`: a trained SB3 model with its saved ``VecNormalize`` statistics,
-  applied to the raw observation before the network, deterministic actions;
+  applied to the raw observation before the network, deterministic actions (nothing
+  unpickled: :mod:`training.serialization`);
 * :func:`make_backstepping`: the paper's controllers from :mod:`baselines.backstepping`
   (model-based: they decode the true state from the raw observation).
 """
 
 from __future__ import annotations
 
-import inspect
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
-from .artifacts import load_algo, load_vecnormalize_stats
+from .serialization import ObsNormalizer, load_algo, load_obs_normalizer
 
 __all__ = [
     "BASELINE_POLICIES",
@@ -89,7 +89,10 @@ class RandomPolicy(_ObservationFreePolicy):
 
 
 class AgentPolicy:
-    """A trained SB3 agent with its observation normalisation.
+    """A trained SB3 agent with its frozen observation normalisation.
+
+    The zip is read without unpickling anything (:func:`training.serialization.load_algo`),
+    the statistics from their ``.npz``.
 
     Parameters
     ----------
@@ -98,14 +101,16 @@ class AgentPolicy:
     model_path : path
         The model zip.
     vecnormalize_path : path, optional
-        Its ``VecNormalize`` pickle (``None``: the agent was trained on raw observations).
+        Its ``vecnormalize.npz`` (``None``: the agent was trained on raw observations).
+    spaces : (observation_space, action_space)
+        The spaces of the env it acts in (the model's must have the same shapes).
     device : str
         Torch device.
 
     Raises
     ------
     ValueError
-        Missing or corrupt model file or statistics.
+        Missing or corrupt model file or statistics, or spaces that do not match.
     """
 
     def __init__(
@@ -113,21 +118,25 @@ class AgentPolicy:
         algo: str,
         model_path: str | Path,
         vecnormalize_path: str | Path | None = None,
+        *,
+        spaces: tuple[Any, Any],
         device: str = "cpu",
     ) -> None:
         self.algo = algo
-        self.model = load_algo(algo, model_path, device=device)
-        self.vec_normalize = (
-            None if vecnormalize_path is None else load_vecnormalize_stats(vecnormalize_path)
-        )
+        self.model = load_algo(algo, model_path, spaces=spaces, device=device)
         self.observation_space = self.model.observation_space
+        self.vec_normalize: ObsNormalizer | None = (
+            None
+            if vecnormalize_path is None
+            else load_obs_normalizer(vecnormalize_path, self.observation_space.shape)
+        )
 
     def normalize(self, obs: Any) -> NDArray[np.float32]:
         """The observation as the network saw it in training."""
         o = np.asarray(obs, dtype=np.float32)
         if self.vec_normalize is None:
             return o
-        return np.asarray(self.vec_normalize.normalize_obs(o), dtype=np.float32)
+        return self.vec_normalize.normalize_obs(o)
 
     def predict(
         self,
@@ -149,29 +158,15 @@ class AgentPolicy:
 
 
 def make_backstepping(name: str, env: Any) -> Any:
-    """Build a baseline controller for ``env`` (a ``SeffEnv``, unwrapped or not).
-
-    Tries the constructors of :mod:`baselines.backstepping` in order:
-    ``Cls.from_env(env)``, ``Cls(env)``, ``Cls(config=env.config)``.
+    """The baseline controller ``name`` for ``env`` (a ``SeffEnv``, unwrapped or not).
 
     Raises
     ------
     ValueError
         Unknown baseline name.
-    ImportError
-        When :mod:`baselines.backstepping` is not available.
     """
     if name not in BASELINE_POLICIES:
         raise ValueError(f"unknown baseline {name!r}; choose from {', '.join(BASELINE_POLICIES)}")
     import baselines.backstepping as bs
 
-    cls = getattr(bs, BASELINE_POLICIES[name])
-    base = getattr(env, "unwrapped", env)
-    if hasattr(cls, "from_env"):
-        return cls.from_env(base)
-    params = list(inspect.signature(cls).parameters)
-    if params and params[0] in ("env", "environment"):
-        return cls(base)
-    if "config" in params:
-        return cls(config=base.config)
-    return cls(base)
+    return getattr(bs, BASELINE_POLICIES[name]).from_env(getattr(env, "unwrapped", env))

@@ -2,43 +2,52 @@
 
 Hyperparameters come from a zoo-format YAML file (:mod:`training.zoo_config`;
 ``training/hyperparams/<algo>.yml`` by default), the run from a :class:`TrainConfig`.
-:func:`train` builds ``n_envs`` seeded, monitored training envs (``make_vec_env``,
-``DummyVecEnv``), wraps them in ``VecNormalize`` when the section asks for it, and trains
-with
+:func:`train` runs these named steps:
 
-* :class:`~training.callbacks.FixedEpisodeEvalCallback`: every ``eval_freq`` steps, the
-  deterministic policy on the same ``eval_episodes`` episodes of a separate eval env
-  (seed ``seed + EVAL_SEED_OFFSET``, same env kwargs as training) -> ``evaluations.npz``
-  and ``best_model.zip``;
-* :class:`~training.callbacks.AtomicCheckpointCallback`: every ``checkpoint_freq`` steps
-  a checkpoint with its VecNormalize statistics (and the SAC replay buffer with
-  ``save_replay_buffer``);
-* TensorBoard logs in ``tb/`` and SB3's progress bar (tqdm + rich).
+1. :func:`prepare_run`: validate everything (hyperparameter names and types, env kwargs,
+   episode length) and check the run folder (a fresh run into a folder that holds one is
+   refused without ``overwrite``; ``ship_to`` must not hold that agent without ``force``),
+   before anything is written;
+2. :func:`resume_source` (``--resume CKPT``, a checkpoint zip or a run folder): the newest
+   checkpoint that loads, falling back past corrupt ones; the interrupted run's budget
+   is kept unless ``--timesteps`` says otherwise;
+3. :func:`build_envs`: ``n_envs`` seeded, monitored training envs (``make_vec_env``,
+   ``DummyVecEnv``; monitor logs are appended on resume), ``VecNormalize`` when the section
+   asks for it, and a separate eval env;
+4. :func:`build_model`: a new model, or the checkpoint with its statistics and replay
+   buffer (no pickle is read: :mod:`training.serialization`);
+5. :func:`build_callbacks`: :class:`~training.callbacks.FixedEpisodeEvalCallback` (every
+   ``eval_freq`` steps the deterministic policy on the same ``eval_episodes`` episodes ->
+   ``evaluations.npz``, ``best_model.zip``) and
+   :class:`~training.callbacks.AtomicCheckpointCallback` (every ``checkpoint_freq`` steps);
+6. ``learn`` (Ctrl-C or SIGTERM: a checkpoint, the replay buffer included, and the exact
+   command that resumes);
+7. :func:`finish_run`: the final evaluation and save, ``config.json``'s status, shipping;
+   a stop requested here waits until the files are written.
 
-Everything lands in ``<out_dir>/<env-short>/<algo>/seed<N>/`` (:mod:`training.artifacts`):
-``model.zip``, ``vecnormalize.pkl``, ``evaluations.npz``, ``config.json``, ``monitor/``,
-``checkpoints/``, ``tb/``. ``--resume CKPT`` (a checkpoint zip, or a run folder: its newest
-checkpoint) reloads the model, its statistics and replay buffer and continues the step
-count (``reset_num_timesteps=False``) up to the total. Ctrl-C or SIGTERM writes a
-checkpoint first.
+Everything lands in ``<out_dir>/<env-short>/<algo>/seed<N>/`` (:mod:`training.artifacts`).
 
 CLI::
 
     seff-gym train --algo ppo --env seff_gym/SeffTracking-v0 --seed 0
     seff-gym train --algo sac --env seff_gym/SeffSunTracking-v0 --seed 1 \\
-        --timesteps 300000 --resume runs/SeffSunTracking-v0/sac/seed1
+        --resume runs/SeffSunTracking-v0/sac/seed1
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import dataclasses
+import inspect
 import json
 import platform
+import shlex
 import signal
 import subprocess
 import sys
 import time
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -49,24 +58,41 @@ from seff_gym.io import atomic_write_text
 
 from .artifacts import (
     ALGOS,
+    checkpoints_newest_first,
+    clear_run,
     companion_paths,
-    latest_checkpoint,
-    load_algo,
-    load_vecnormalize_stats,
+    holds_run,
     run_dir,
-    save_model_atomic,
-    save_vecnormalize_atomic,
+    ship_destination,
     ship_run,
 )
-from .zoo_config import ZooSection, load_section, parse_value
+from .serialization import (
+    load_algo,
+    load_obs_normalizer,
+    load_replay_buffer,
+    restore_vecnormalize,
+    save_model,
+    save_vecnormalize,
+    saved_observation_shape,
+)
+from .zoo_config import LinearSchedule, ZooSection, load_section, parse_value
 
 __all__ = [
     "DEFAULT_CONF_DIR",
     "EVAL_SEED_OFFSET",
+    "MAX_EPISODE_STEPS",
     "TrainConfig",
     "ensure_registered",
+    "check_env_kwargs",
     "resolve_section",
     "make_env",
+    "prepare_run",
+    "resume_source",
+    "build_envs",
+    "build_model",
+    "build_callbacks",
+    "finish_run",
+    "resume_command",
     "train",
     "build_parser",
     "main",
@@ -81,29 +107,54 @@ the training envs' ``s .. s + n_envs - 1``)."""
 
 MAX_SEED: int = 2**31 - 1 - EVAL_SEED_OFFSET
 
+MAX_EPISODE_STEPS: int = 1_000_000
+"""Longest training episode in control steps (28 h at the default 0.1 s period). Each env
+keeps a 3 x steps float64 history (24 MB here); longer episodes are refused up front."""
+
+_SET_BY_TRAINER = frozenset(
+    {"self", "policy", "env", "seed", "device", "verbose", "tensorboard_log", "_init_setup_model"}
+)
+
 
 def ensure_registered(env_id: str) -> None:
-    """Import seff-gym (which registers its ids) and check ``env_id`` is registered.
+    """Check that ``env_id`` is one of seff-gym's registered Gymnasium ids.
 
     Raises
     ------
     ValueError
-        If ``env_id`` is not a registered Gymnasium id.
+        If it is not (the message lists the ids).
     """
     import gymnasium as gym
 
     import seff_gym  # noqa: F401  (registers the ids)
 
     if env_id not in gym.registry:
-        try:  # the package's __init__ may not import the envs subpackage eagerly
-            from seff_gym.envs import register_envs
-
-            register_envs()
-        except ImportError:  # pragma: no cover - envs subpackage missing
-            pass
-    if env_id not in gym.registry:
         known = sorted(k for k in gym.registry if k.startswith("seff_gym/"))
         raise ValueError(f"unknown env id {env_id!r}; seff-gym ids: {', '.join(known)}")
+
+
+def check_env_kwargs(env_id: str, env_kwargs: dict[str, Any]) -> Any:
+    """The ``EnvConfig`` ``gym.make(env_id, **env_kwargs)`` builds, validated up front.
+
+    Raises
+    ------
+    ValueError
+        Unknown or bad field, or an episode longer than :data:`MAX_EPISODE_STEPS`.
+    """
+    from seff_gym.envs import ENV_IDS, EnvConfig
+
+    ensure_registered(env_id)
+    try:
+        cfg = EnvConfig(**{**ENV_IDS.get(env_id, {}), **env_kwargs})
+    except TypeError as exc:
+        raise ValueError(f"env_kwargs: {exc}") from None
+    if cfg.max_episode_steps > MAX_EPISODE_STEPS:
+        raise ValueError(
+            f"env_kwargs: episode_seconds={cfg.episode_seconds} at a control period of "
+            f"{cfg.control_period} s (dt x control_substeps) is {cfg.max_episode_steps} steps "
+            f"per episode; at most {MAX_EPISODE_STEPS}"
+        )
+    return cfg
 
 
 @dataclass
@@ -119,7 +170,8 @@ class TrainConfig:
     seed : int
         Training seed (envs ``seed .. seed + n_envs - 1``, torch, numpy); >= 0.
     total_timesteps : int or None
-        Budget in env steps; None: the file's ``n_timesteps``.
+        Budget in env steps; None: the file's ``n_timesteps`` (on resume: the resumed
+        run's budget).
     conf_file : Path or None
         Zoo YAML; None: ``training/hyperparams/<algo>.yml``.
     out_dir : Path
@@ -139,7 +191,8 @@ class TrainConfig:
     keep_checkpoints : int
         Newest checkpoints kept (0: all).
     save_replay_buffer : bool
-        Also checkpoint the replay buffer (off-policy algorithms).
+        Also write the replay buffer with every periodic checkpoint (off-policy
+        algorithms; the checkpoint written on interrupt always has it).
     device : str
         Torch device (``'cpu'``).
     progress_bar : bool
@@ -154,6 +207,10 @@ class TrainConfig:
     ship_to : Path or None
         When the run finishes, copy model, statistics, curve and config into this agents
         folder (e.g. ``training/agents``; :func:`training.artifacts.ship_run`).
+    force : bool
+        Let ``ship_to`` replace an agent already shipped there.
+    overwrite : bool
+        Let a fresh run replace the run already in its folder (its files are removed).
     verbose : int
         SB3 verbosity.
     """
@@ -178,6 +235,8 @@ class TrainConfig:
     env_kwargs: dict[str, Any] = field(default_factory=dict)
     hyperparams: dict[str, Any] = field(default_factory=dict)
     ship_to: Path | None = None
+    force: bool = False
+    overwrite: bool = False
     verbose: int = 0
 
     def validate(self) -> None:
@@ -212,8 +271,9 @@ class TrainConfig:
         for k, v in out.items():
             if isinstance(v, Path):
                 out[k] = str(v)
-        out["hyperparams"] = {k: repr(v) if not _jsonable(v) else v
-                              for k, v in self.hyperparams.items()}
+        out["hyperparams"] = {
+            k: repr(v) if not _jsonable(v) else v for k, v in self.hyperparams.items()
+        }
         return out
 
 
@@ -239,7 +299,41 @@ def resolve_section(config: TrainConfig) -> ZooSection:
         section.n_timesteps = int(config.total_timesteps)
     if section.normalize is not None and "gamma" in section.algo_kwargs:
         section.normalize.setdefault("gamma", float(section.algo_kwargs["gamma"]))
+    _check_hyperparams(config.algo, section.algo_kwargs)
+    check_env_kwargs(config.env_id, section.env_kwargs)
     return section
+
+
+def _check_hyperparams(algo: str, kwargs: dict[str, Any]) -> None:
+    """Names and value types against the algorithm's constructor (``ValueError``)."""
+    from stable_baselines3 import PPO, SAC
+
+    cls = {"ppo": PPO, "sac": SAC}[algo]
+    params = inspect.signature(cls.__init__).parameters
+    for key, value in kwargs.items():
+        if key not in params or key in _SET_BY_TRAINER:
+            allowed = sorted(set(params) - _SET_BY_TRAINER)
+            raise ValueError(
+                f"unknown {algo.upper()} hyperparameter {key!r}; choose from {', '.join(allowed)}"
+            )
+        default = params[key].default
+        if key == "train_freq" or default is None or isinstance(default, str):
+            continue  # schedules, "auto", (n, unit), kwargs dicts: SB3 checks them
+        number = isinstance(value, (int, float)) and not isinstance(value, bool)
+        if isinstance(default, bool):
+            ok = isinstance(value, bool)
+        elif isinstance(default, int):
+            ok = number and float(value).is_integer()
+            if ok:
+                kwargs[key] = int(value)
+        else:
+            ok = (number and bool(np.isfinite(value))) or isinstance(value, LinearSchedule)
+        if not ok:
+            kind = type(default).__name__
+            raise ValueError(
+                f"hyperparameter {key}={value!r}: expected a {kind}"
+                + (" or lin_<value>" if kind == "float" else "")
+            )
 
 
 def make_env(
@@ -248,21 +342,24 @@ def make_env(
     seed: int,
     env_kwargs: dict[str, Any],
     monitor_dir: Path | None = None,
+    append_monitor: bool = False,
 ) -> Any:
     """``make_vec_env`` with a ``DummyVecEnv`` of seeded, monitored envs.
 
-    Raises ``ValueError`` (from the env) for bad ``env_kwargs``.
+    ``append_monitor``: continue the monitor logs in ``monitor_dir`` (resume) instead of
+    starting them afresh. Raises ``ValueError`` for bad ``env_kwargs``.
     """
     from stable_baselines3.common.env_util import make_vec_env
     from stable_baselines3.common.vec_env import DummyVecEnv
 
-    ensure_registered(env_id)
+    check_env_kwargs(env_id, env_kwargs)
     return make_vec_env(
         env_id,
         n_envs=n_envs,
         seed=seed,
         env_kwargs=dict(env_kwargs),
         monitor_dir=None if monitor_dir is None else str(monitor_dir),
+        monitor_kwargs={"override_existing": not append_monitor},
         vec_env_cls=DummyVecEnv,
     )
 
@@ -298,187 +395,423 @@ def _versions() -> dict[str, str]:
     }
 
 
-def _resolve_resume(path: Path) -> Path:
-    p = Path(path)
-    if p.is_dir():
-        ckpt = latest_checkpoint(p)
-        if ckpt is None:
-            raise ValueError(f"no checkpoint (<algo>_<steps>_steps.zip) in {p}")
-        return ckpt
-    if not p.is_file():
-        raise ValueError(f"checkpoint not found: {p}")
-    return p
+@dataclass
+class ResumeSource:
+    """The checkpoint a resumed run continues from, and its companions."""
+
+    checkpoint: Path
+    vecnormalize: Path
+    replay_buffer: Path | None
+    budget: int | None
+    """``n_timesteps`` of the run that wrote it (from its ``config.json``), if known."""
+
+
+@dataclass
+class Run:
+    """The pieces of one training run, as :func:`train` assembles them."""
+
+    config: TrainConfig
+    section: ZooSection
+    out: Path
+    resume: ResumeSource | None = None
+    venv: Any = None
+    eval_env: Any = None
+    model: Any = None
+    eval_cb: Any = None
+    ckpt_cb: Any = None
+    record: dict[str, Any] = field(default_factory=dict)
+
+
+def _run_folder_of(checkpoint: Path) -> Path:
+    return (
+        checkpoint.parent.parent if checkpoint.parent.name == "checkpoints" else checkpoint.parent
+    )
+
+
+def _recorded_budget(run_folder: Path) -> int | None:
+    try:
+        rec = json.loads((run_folder / "config.json").read_text(encoding="utf-8"))
+        return int(rec["resolved"]["n_timesteps"])
+    except (OSError, ValueError, KeyError, TypeError):
+        return None
+
+
+def _probe_spaces(config: TrainConfig, section: ZooSection) -> tuple[Any, Any]:
+    import gymnasium as gym
+
+    env = gym.make(config.env_id, **section.env_kwargs)
+    spaces = (env.observation_space, env.action_space)
+    env.close()
+    return spaces
+
+
+def _check_checkpoint(
+    config: TrainConfig, section: ZooSection, ckpt: Path, spaces: tuple[Any, Any]
+) -> ResumeSource:
+    """Everything a resume from ``ckpt`` reads, read once without an env (ValueError)."""
+    shape = saved_observation_shape(ckpt)
+    if shape is not None and shape != tuple(spaces[0].shape):
+        raise ValueError(
+            f"resume: {ckpt} was trained on observations of shape {shape}, the env with "
+            f"these env_kwargs gives {tuple(spaces[0].shape)} (include_reference?)"
+        )
+    load_algo(config.algo, ckpt, spaces=spaces, device=config.device)
+    vn_path, rb_path = companion_paths(ckpt)
+    if section.normalize is not None:
+        if not vn_path.is_file():
+            raise ValueError(f"resume: normalisation statistics {vn_path} not found")
+        load_obs_normalizer(vn_path, tuple(spaces[0].shape))
+    return ResumeSource(
+        ckpt,
+        vn_path,
+        rb_path if rb_path.is_file() else None,
+        _recorded_budget(_run_folder_of(ckpt)),
+    )
+
+
+def resume_source(config: TrainConfig, section: ZooSection) -> ResumeSource:
+    """The checkpoint to continue from: ``config.resume`` itself, or a run folder's newest
+    checkpoint that loads (corrupt newer ones are reported on stderr and skipped).
+
+    Raises
+    ------
+    ValueError
+        Missing path, no checkpoint, or none that loads.
+    """
+    path = Path(config.resume)
+    spaces = _probe_spaces(config, section)
+    if path.is_file():
+        return _check_checkpoint(config, section, path, spaces)
+    if not path.is_dir():
+        raise ValueError(f"checkpoint not found: {path}")
+    candidates = checkpoints_newest_first(path)
+    if not candidates:
+        raise ValueError(f"no checkpoint (<algo>_<steps>_steps.zip) in {path}")
+    problems = []
+    for ckpt in candidates:
+        try:
+            return _check_checkpoint(config, section, ckpt, spaces)
+        except ValueError as exc:
+            problems.append(str(exc))
+            print(f"resume: skipping {ckpt.name}: {exc}", file=sys.stderr)
+    raise ValueError(f"no checkpoint in {path} loads: " + "; ".join(problems))
+
+
+def prepare_run(config: TrainConfig) -> Run:
+    """Validate the whole run and check its folders; nothing is written yet.
+
+    Raises
+    ------
+    ValueError
+        Bad configuration, a fresh run into a folder that holds one without
+        ``overwrite``, an agent already shipped to ``ship_to`` without ``force``, or a
+        checkpoint that cannot be resumed.
+    """
+    config.validate()
+    section = resolve_section(config)
+    out = run_dir(config.out_dir, config.env_id, config.algo, int(config.seed))
+    run = Run(config, section, out)
+    if config.resume is not None:
+        run.resume = resume_source(config, section)
+        if config.total_timesteps is None and run.resume.budget is not None:
+            section.n_timesteps = run.resume.budget
+    elif holds_run(out) and not config.overwrite:
+        raise ValueError(
+            f"{out} already holds a run; resume it with --resume {out}, pick another "
+            "--out-dir or --seed, or pass --overwrite to replace it"
+        )
+    if config.ship_to is not None and not config.force:
+        dest = ship_destination(out, config.ship_to)
+        if (dest / "model.zip").exists():
+            raise ValueError(f"{dest} already holds a shipped agent; pass --force to replace it")
+    return run
+
+
+def build_envs(run: Run) -> None:
+    """Training envs (monitored, normalised when asked) and the eval env."""
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    cfg, section = run.config, run.section
+    seed = int(cfg.seed)
+    venv = make_env(
+        cfg.env_id,
+        section.n_envs,
+        seed,
+        section.env_kwargs,
+        run.out / "monitor",
+        append_monitor=run.resume is not None,
+    )
+    if section.normalize is not None:
+        if run.resume is not None:
+            norm_reward = bool(section.normalize.get("norm_reward", True))
+            venv = restore_vecnormalize(run.resume.vecnormalize, venv, norm_reward=norm_reward)
+        else:
+            venv = VecNormalize(venv, **section.normalize)
+    eval_env = make_env(cfg.env_id, 1, seed + EVAL_SEED_OFFSET, section.env_kwargs)
+    if section.normalize is not None:
+        eval_env = VecNormalize(
+            eval_env, training=False, norm_obs=True, norm_reward=False, clip_obs=venv.clip_obs
+        )
+    run.venv, run.eval_env = venv, eval_env
+
+
+def build_model(run: Run) -> None:
+    """A new model, or the resumed checkpoint with its replay buffer."""
+    from stable_baselines3 import PPO, SAC
+
+    cfg, section = run.config, run.section
+    if run.resume is None:
+        run.model = {"ppo": PPO, "sac": SAC}[cfg.algo](
+            section.policy,
+            run.venv,
+            seed=int(cfg.seed),
+            device=cfg.device,
+            verbose=cfg.verbose,
+            tensorboard_log=str(run.out / "tb") if cfg.tensorboard else None,
+            **section.algo_kwargs,
+        )
+        return
+    spaces = (run.venv.observation_space, run.venv.action_space)
+    model = load_algo(
+        cfg.algo,
+        run.resume.checkpoint,
+        spaces=spaces,
+        env=run.venv,
+        settings=section.algo_kwargs,
+        device=cfg.device,
+    )
+    model.set_random_seed(int(cfg.seed) + model.num_timesteps)
+    if run.resume.replay_buffer is not None and hasattr(model, "replay_buffer"):
+        load_replay_buffer(model, run.resume.replay_buffer)
+    model.tensorboard_log = str(run.out / "tb") if cfg.tensorboard else None
+    model.verbose = cfg.verbose
+    run.model = model
 
 
 def _load_history(path: Path) -> dict[str, np.ndarray] | None:
     if not path.is_file():
         return None
     try:
-        with np.load(path) as data:
+        with np.load(path, allow_pickle=False) as data:
             return {k: data[k] for k in ("timesteps", "results", "ep_lengths")}
     except (OSError, KeyError, ValueError):
         return None
 
 
-def train(config: TrainConfig) -> Path:
-    """Train one agent; return its run folder (see the module docstring for its files).
-
-    Raises
-    ------
-    ValueError
-        Unknown algo or env id, bad seed, missing hyperparameter file or section,
-        unreadable resume checkpoint, or bad env kwargs.
-    """
-    config.validate()
-    section = resolve_section(config)
-    import torch
-    from stable_baselines3 import PPO, SAC
-    from stable_baselines3.common.utils import set_random_seed
-    from stable_baselines3.common.vec_env import VecNormalize
-
-    torch.set_num_threads(int(config.torch_threads))
-    seed = int(config.seed)
-    set_random_seed(seed)
-    out = run_dir(config.out_dir, config.env_id, config.algo, seed)
-    out.mkdir(parents=True, exist_ok=True)
-    algo_cls = {"ppo": PPO, "sac": SAC}[config.algo]
-
-    venv = make_env(config.env_id, section.n_envs, seed, section.env_kwargs, out / "monitor")
-    eval_env = make_env(config.env_id, 1, seed + EVAL_SEED_OFFSET, section.env_kwargs)
-    resume_from: Path | None = None
-    if config.resume is not None:
-        resume_from = _resolve_resume(Path(config.resume))
-        vn_path, rb_path = companion_paths(resume_from)
-        if section.normalize is not None:
-            if not vn_path.is_file():
-                raise ValueError(f"resume: normalisation statistics {vn_path} not found")
-            stats = load_vecnormalize_stats(vn_path)  # ValueError when unreadable
-            stats.set_venv(venv)
-            stats.training = True
-            stats.norm_reward = bool(section.normalize.get("norm_reward", True))
-            venv = stats
-        model = load_algo(config.algo, resume_from, env=venv, device=config.device)
-        model.set_random_seed(seed + model.num_timesteps)
-        if hasattr(model, "load_replay_buffer") and rb_path.is_file():
-            model.load_replay_buffer(str(rb_path))
-        if config.tensorboard:
-            model.tensorboard_log = str(out / "tb")
-    else:
-        if section.normalize is not None:
-            venv = VecNormalize(venv, **section.normalize)
-        model = algo_cls(
-            section.policy,
-            venv,
-            seed=seed,
-            device=config.device,
-            verbose=config.verbose,
-            tensorboard_log=str(out / "tb") if config.tensorboard else None,
-            **section.algo_kwargs,
-        )
-    if section.normalize is not None:
-        eval_env = VecNormalize(eval_env, training=False, norm_obs=True, norm_reward=False,
-                                clip_obs=getattr(model.get_vec_normalize_env(), "clip_obs", 10.0))
-
-    from stable_baselines3.common.callbacks import CallbackList
-
+def build_callbacks(run: Run) -> list[Any]:
+    """The evaluation and checkpoint callbacks (the learning curve continues on resume)."""
     from .callbacks import AtomicCheckpointCallback, FixedEpisodeEvalCallback
 
+    cfg = run.config
     callbacks = []
-    eval_cb = None
-    if config.eval_freq > 0:
+    if cfg.eval_freq > 0:
         history = None
-        if resume_from is not None:  # keep the curve up to the checkpoint, drop what follows
-            history = _load_history(out / "evaluations.npz")
+        if run.resume is not None:  # keep the curve up to the checkpoint, drop what follows
+            history = _load_history(run.out / "evaluations.npz")
             if history is not None:
-                keep = history["timesteps"] <= model.num_timesteps
+                keep = history["timesteps"] <= run.model.num_timesteps
                 history = {k: v[keep] for k, v in history.items()}
-        eval_cb = FixedEpisodeEvalCallback(
-            eval_env,
-            out,
-            eval_freq=config.eval_freq,
-            n_eval_episodes=config.eval_episodes,
-            eval_seed=seed + EVAL_SEED_OFFSET,
+        run.eval_cb = FixedEpisodeEvalCallback(
+            run.eval_env,
+            run.out,
+            eval_freq=cfg.eval_freq,
+            n_eval_episodes=cfg.eval_episodes,
+            eval_seed=int(cfg.seed) + EVAL_SEED_OFFSET,
             history=history,
-            verbose=config.verbose,
+            verbose=cfg.verbose,
         )
-        callbacks.append(eval_cb)
-    ckpt_cb = AtomicCheckpointCallback(
-        max(config.checkpoint_freq, 1),
-        out / "checkpoints",
-        name_prefix=config.algo,
-        save_replay_buffer=config.save_replay_buffer,
-        keep=config.keep_checkpoints,
-        verbose=config.verbose,
+        callbacks.append(run.eval_cb)
+    run.ckpt_cb = AtomicCheckpointCallback(
+        max(cfg.checkpoint_freq, 1),
+        run.out / "checkpoints",
+        name_prefix=cfg.algo,
+        save_replay_buffer=cfg.save_replay_buffer,
+        keep=cfg.keep_checkpoints,
+        verbose=cfg.verbose,
     )
-    if config.checkpoint_freq > 0:
-        callbacks.append(ckpt_cb)
+    if cfg.checkpoint_freq > 0:
+        callbacks.append(run.ckpt_cb)
+    return callbacks
 
-    total = int(section.n_timesteps)
-    start_steps = int(model.num_timesteps)
-    remaining = max(total - start_steps, 0)
-    record: dict[str, Any] = {
-        "train_config": config.to_json(),
-        "hyperparams_file": str(config.conf_path()),
+
+def _run_record(run: Run) -> dict[str, Any]:
+    cfg, section = run.config, run.section
+    return {
+        "train_config": cfg.to_json(),
+        "hyperparams_file": str(cfg.conf_path()),
         "hyperparams": section.raw,
         "resolved": {
-            "n_timesteps": total,
+            "n_timesteps": int(section.n_timesteps),
             "n_envs": section.n_envs,
             "policy": section.policy,
             "normalize": section.normalize,
             "env_kwargs": section.env_kwargs,
-            "algo_kwargs": {k: v if _jsonable(v) else repr(v)
-                            for k, v in section.algo_kwargs.items()},
-            "eval_seed": seed + EVAL_SEED_OFFSET,
+            "algo_kwargs": {
+                k: v if _jsonable(v) else repr(v) for k, v in section.algo_kwargs.items()
+            },
+            "eval_seed": int(cfg.seed) + EVAL_SEED_OFFSET,
         },
         "versions": _versions(),
         "command": sys.argv,
-        "resumed_from": None if resume_from is None else str(resume_from),
+        "resumed_from": None if run.resume is None else str(run.resume.checkpoint),
         "status": "running",
     }
-    atomic_write_text(out / "config.json", json.dumps(record, indent=2, default=repr) + "\n")
 
-    t0 = time.perf_counter()
-    status = "finished"
+
+def _write_record(run: Run) -> None:
+    text = json.dumps(run.record, indent=2, default=repr) + "\n"
+    atomic_write_text(run.out / "config.json", text)
+
+
+@contextlib.contextmanager
+def _deferred_stop() -> Iterator[list[int]]:
+    """Hold SIGINT and SIGTERM while the block writes files; re-raise afterwards.
+
+    Yields the list of signals received (empty: none). Off the main thread, where handlers
+    cannot be set, the block runs unprotected.
+    """
+    received: list[int] = []
+
+    def hold(signum: int, frame: Any) -> None:
+        if not received:
+            print("stop requested: finishing the save first", file=sys.stderr)
+        received.append(signum)
+
+    previous = {}
     try:
-        if remaining > 0:
-            model.learn(
-                total_timesteps=remaining,
-                callback=CallbackList(callbacks),
-                reset_num_timesteps=resume_from is None,
-                progress_bar=config.progress_bar,
-                tb_log_name=config.algo,
-            )
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            previous[sig] = signal.signal(sig, hold)
+    except ValueError:  # not the main thread
+        pass
+    try:
+        yield received
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+
+
+def resume_command(config: TrainConfig, out: Path) -> str:
+    """The ``seff-gym train`` command that continues the run in ``out``, verbatim."""
+    parser = build_parser()
+    default = TrainConfig()
+    argv = ["seff-gym", "train", "--algo", config.algo]
+    for action in parser._actions:
+        dest = action.dest
+        if dest in ("help", "algo", "resume", "overwrite") or not action.option_strings:
+            continue
+        value = getattr(config, dest)
+        if value == getattr(default, dest):
+            continue
+        flag = action.option_strings[-1] if dest == "hyperparams" else action.option_strings[0]
+        if isinstance(action, argparse._StoreFalseAction | argparse._StoreTrueAction):
+            argv.append(flag)
+        elif dest in ("env_kwargs", "hyperparams"):
+            argv.append(flag)
+            argv += [f"{k}={v if isinstance(v, str) else json.dumps(v)}" for k, v in value.items()]
+        else:
+            argv += [flag, str(value)]
+    argv += ["--resume", str(out)]
+    return shlex.join(argv)
+
+
+def _learn(run: Run, callbacks: list[Any]) -> str:
+    """``model.learn`` up to the budget; returns ``'finished'`` or ``'interrupted'``."""
+    from stable_baselines3.common.callbacks import CallbackList
+
+    remaining = max(int(run.section.n_timesteps) - int(run.model.num_timesteps), 0)
+    if remaining == 0:
+        return "finished"
+    try:
+        run.model.learn(
+            total_timesteps=remaining,
+            callback=CallbackList(callbacks),
+            reset_num_timesteps=run.resume is None,
+            progress_bar=run.config.progress_bar,
+            tb_log_name=run.config.algo,
+        )
     except KeyboardInterrupt:
-        status = "interrupted"
-        ckpt_cb.init_callback(model)
-        ckpt_cb.save_now()
-        print(f"interrupted: checkpoint written; resume with --resume {out}", file=sys.stderr)
-    wall = time.perf_counter() - t0
-    steps = int(model.num_timesteps) - start_steps
+        return "interrupted"
+    return "finished"
+
+
+def finish_run(run: Run, status: str, wall: float, start_steps: int) -> None:
+    """Final evaluation and save (finished) or a checkpoint (interrupted), the status in
+    ``config.json``, shipping. Runs with SIGINT/SIGTERM held (:func:`_deferred_stop`)."""
+    model = run.model
     if status == "finished":
-        if eval_cb is not None and (
-            not eval_cb.evaluations_timesteps
-            or eval_cb.evaluations_timesteps[-1] != model.num_timesteps
+        cb = run.eval_cb
+        if cb is not None and (
+            not cb.evaluations_timesteps or cb.evaluations_timesteps[-1] != model.num_timesteps
         ):
-            eval_cb.evaluate_now()  # the curve ends at the final model
-        save_model_atomic(model, out / "model.zip")
+            cb.evaluate_now()  # the curve ends at the final model
+        save_model(model, run.out / "model.zip")
         vn = model.get_vec_normalize_env()
         if vn is not None:
-            save_vecnormalize_atomic(vn, out / "vecnormalize.pkl")
-    record.update(
+            save_vecnormalize(vn, run.out / "vecnormalize.npz")
+    else:
+        run.ckpt_cb.init_callback(model)
+        run.ckpt_cb.save_now(replay_buffer=True)
+    steps = int(model.num_timesteps) - start_steps
+    run.record.update(
         status=status,
         num_timesteps=int(model.num_timesteps),
         wall_seconds=round(wall, 3),
         steps_per_second=round(steps / wall, 1) if wall > 0 else None,
     )
-    atomic_write_text(out / "config.json", json.dumps(record, indent=2, default=repr) + "\n")
-    venv.close()
-    eval_env.close()
+    _write_record(run)
+    run.venv.close()
+    run.eval_env.close()
+    if status == "finished" and run.config.ship_to is not None:
+        ship_run(run.out, run.config.ship_to, force=run.config.force)
+
+
+def train(config: TrainConfig) -> Path:
+    """Train one agent; return its run folder (see the module docstring for the steps).
+
+    Raises
+    ------
+    ValueError
+        Bad configuration or run folder (:func:`prepare_run`), bad env kwargs.
+    KeyboardInterrupt
+        After Ctrl-C or SIGTERM, once the checkpoint (or the finished model) is written.
+    """
+    run = prepare_run(config)
+    import torch
+    from stable_baselines3.common.utils import set_random_seed
+
+    torch.set_num_threads(int(config.torch_threads))
+    set_random_seed(int(config.seed))
+    run.out.mkdir(parents=True, exist_ok=True)
+    if run.resume is None and config.overwrite:
+        clear_run(run.out)
+    build_envs(run)
+    build_model(run)
+    callbacks = build_callbacks(run)
+    run.record = _run_record(run)
+    _write_record(run)
+    start_steps = int(run.model.num_timesteps)
+    t0 = time.perf_counter()
+    status = "failed"
+    try:
+        status = _learn(run, callbacks)
+    finally:
+        with _deferred_stop() as stopped:
+            if status == "failed":  # an exception: say so in config.json, keep the trace
+                run.record.update(status="failed", num_timesteps=int(run.model.num_timesteps))
+                _write_record(run)
+            else:
+                finish_run(run, status, time.perf_counter() - t0, start_steps)
     if status == "interrupted":
+        print(
+            f"interrupted at {run.model.num_timesteps} steps: checkpoint written; resume "
+            f"with\n  {resume_command(config, run.out)}",
+            file=sys.stderr,
+        )
         raise KeyboardInterrupt
-    if config.ship_to is not None:
-        ship_run(out, config.ship_to)
-    return out
+    if stopped:
+        print(f"stopped after the run finished; everything is saved in {run.out}", file=sys.stderr)
+        raise KeyboardInterrupt
+    return run.out
 
 
 def _kv(text: str) -> tuple[str, Any]:
@@ -516,32 +849,126 @@ def build_parser() -> argparse.ArgumentParser:
         description="Train PPO or SAC (Stable-Baselines3) on a seff-gym environment.",
     )
     p.add_argument("--algo", required=True, help=f"one of {', '.join(ALGOS)}")
-    p.add_argument("--env", dest="env_id", default=d.env_id, help="registered env id")
-    p.add_argument("--seed", type=int, default=d.seed)
-    p.add_argument("--timesteps", "-n", dest="total_timesteps", type=int, default=None,
-                   help="total env steps (default: n_timesteps of the hyperparameter file)")
-    p.add_argument("--conf-file", type=Path, default=None,
-                   help="zoo YAML (default: training/hyperparams/<algo>.yml)")
-    p.add_argument("--out-dir", type=Path, default=d.out_dir)
-    p.add_argument("--n-envs", type=int, default=None)
-    p.add_argument("--torch-threads", type=int, default=d.torch_threads)
-    p.add_argument("--resume", type=Path, default=None,
-                   help="checkpoint zip, or a run folder (its newest checkpoint)")
-    p.add_argument("--eval-freq", type=int, default=d.eval_freq)
-    p.add_argument("--eval-episodes", type=int, default=d.eval_episodes)
-    p.add_argument("--checkpoint-freq", type=int, default=d.checkpoint_freq)
-    p.add_argument("--keep-checkpoints", type=int, default=d.keep_checkpoints)
-    p.add_argument("--save-replay-buffer", action="store_true")
-    p.add_argument("--device", default=d.device)
-    p.add_argument("--no-progress-bar", dest="progress_bar", action="store_false")
-    p.add_argument("--no-tensorboard", dest="tensorboard", action="store_false")
-    p.add_argument("--env-kwargs", nargs="*", type=_kv, default=[], metavar="KEY=VALUE",
-                   help="EnvConfig overrides, e.g. torque_limit=0.005")
-    p.add_argument("--hyperparams", "-params", nargs="*", type=_kv, default=[],
-                   metavar="KEY=VALUE", help="hyperparameter overrides, e.g. learning_rate=1e-4")
-    p.add_argument("--ship-to", type=Path, default=None, metavar="AGENTS_DIR",
-                   help="copy the finished agent there (e.g. training/agents)")
-    p.add_argument("--verbose", type=int, default=d.verbose)
+    p.add_argument(
+        "--env", dest="env_id", default=d.env_id, help=f"registered env id (default {d.env_id})"
+    )
+    p.add_argument(
+        "--seed",
+        type=int,
+        default=d.seed,
+        help="training seed: envs seed..seed+n_envs-1, torch, numpy (default 0)",
+    )
+    p.add_argument(
+        "--timesteps",
+        "-n",
+        dest="total_timesteps",
+        type=int,
+        default=None,
+        help="total env steps (default: n_timesteps of the hyperparameter file; "
+        "on resume: the resumed run's budget)",
+    )
+    p.add_argument(
+        "--conf-file",
+        type=Path,
+        default=None,
+        help="zoo YAML (default: training/hyperparams/<algo>.yml)",
+    )
+    p.add_argument(
+        "--out-dir",
+        type=Path,
+        default=d.out_dir,
+        help="root of the run folders <env-short>/<algo>/seed<N> (default runs/)",
+    )
+    p.add_argument(
+        "--n-envs",
+        type=int,
+        default=None,
+        help="parallel training envs (default: the file's n_envs)",
+    )
+    p.add_argument(
+        "--torch-threads", type=int, default=d.torch_threads, help="torch CPU threads (default 1)"
+    )
+    p.add_argument(
+        "--resume",
+        type=Path,
+        default=None,
+        help="checkpoint zip, or a run folder (its newest checkpoint that loads)",
+    )
+    p.add_argument(
+        "--overwrite",
+        action="store_true",
+        help="replace the run already in the run folder (its files are removed)",
+    )
+    p.add_argument(
+        "--eval-freq",
+        type=int,
+        default=d.eval_freq,
+        help=f"env steps between evaluations, 0: none (default {d.eval_freq})",
+    )
+    p.add_argument(
+        "--eval-episodes",
+        type=int,
+        default=d.eval_episodes,
+        help=f"episodes per evaluation (default {d.eval_episodes})",
+    )
+    p.add_argument(
+        "--checkpoint-freq",
+        type=int,
+        default=d.checkpoint_freq,
+        help=f"env steps between checkpoints, 0: none (default {d.checkpoint_freq})",
+    )
+    p.add_argument(
+        "--keep-checkpoints",
+        type=int,
+        default=d.keep_checkpoints,
+        help=f"newest checkpoints kept, 0: all (default {d.keep_checkpoints})",
+    )
+    p.add_argument(
+        "--save-replay-buffer",
+        action="store_true",
+        help="write the SAC replay buffer with every checkpoint (always on interrupt)",
+    )
+    p.add_argument("--device", default=d.device, help="torch device (default cpu)")
+    p.add_argument(
+        "--no-progress-bar",
+        dest="progress_bar",
+        action="store_false",
+        help="no tqdm/rich progress bar",
+    )
+    p.add_argument(
+        "--no-tensorboard",
+        dest="tensorboard",
+        action="store_false",
+        help="no TensorBoard logs in tb/",
+    )
+    p.add_argument(
+        "--env-kwargs",
+        nargs="*",
+        type=_kv,
+        default=[],
+        metavar="KEY=VALUE",
+        help="EnvConfig overrides, e.g. torque_limit=0.005",
+    )
+    p.add_argument(
+        "--hyperparams",
+        "-params",
+        nargs="*",
+        type=_kv,
+        default=[],
+        metavar="KEY=VALUE",
+        help="hyperparameter overrides, e.g. learning_rate=1e-4",
+    )
+    p.add_argument(
+        "--ship-to",
+        type=Path,
+        default=None,
+        metavar="AGENTS_DIR",
+        help="copy the finished agent there (e.g. training/agents)",
+    )
+    p.add_argument(
+        "--force", action="store_true", help="let --ship-to replace an agent already shipped there"
+    )
+    p.add_argument("--verbose", type=int, default=d.verbose, help="SB3 verbosity (default 0)")
     return p
 
 

@@ -35,18 +35,8 @@ __all__ = [
     "safe_eval",
     "parse_value",
     "load_section",
-    "SUPPORTED_SPECIAL_KEYS",
+    "ACTIVATIONS",
 ]
-
-SUPPORTED_SPECIAL_KEYS: tuple[str, ...] = (
-    "n_timesteps",
-    "policy",
-    "n_envs",
-    "normalize",
-    "env_kwargs",
-    "policy_kwargs",
-)
-"""Zoo keys that are not algorithm constructor arguments and that the trainer handles."""
 
 _UNSUPPORTED_KEYS: tuple[str, ...] = (
     "env_wrapper",
@@ -59,7 +49,7 @@ _UNSUPPORTED_KEYS: tuple[str, ...] = (
     "monitor_kwargs",
 )
 
-_ACTIVATIONS: tuple[str, ...] = (
+ACTIVATIONS: tuple[str, ...] = (
     "ReLU",
     "Tanh",
     "ELU",
@@ -69,6 +59,7 @@ _ACTIVATIONS: tuple[str, ...] = (
     "Sigmoid",
     "Softplus",
 )
+"""The ``torch.nn`` activation classes a hyperparameter file may name (``nn.Tanh``, ...)."""
 
 
 class LinearSchedule:
@@ -89,8 +80,8 @@ class LinearSchedule:
 
 
 def _torch_nn(name: str) -> Any:
-    if name not in _ACTIVATIONS:
-        raise ValueError(f"nn.{name} is not an allowed activation; choose from {_ACTIVATIONS}")
+    if name not in ACTIVATIONS:
+        raise ValueError(f"nn.{name} is not an allowed activation; choose from {ACTIVATIONS}")
     import torch.nn as nn
 
     return getattr(nn, name)

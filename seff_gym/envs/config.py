@@ -331,17 +331,17 @@ class EnvConfig:
     torque_limit: float = DEFAULT_TORQUE_LIMIT
     dt: float = 0.01
     control_substeps: int = 10
-    episode_seconds: float = 40.0
-    reference: Any = "paper"
-    paper_reference_probability: float = 0.5
-    reference_margin: float = 0.05
-    reference_components: int = 3
-    reference_min_frequency: float = 0.01
-    reference_max_frequency: float = 0.1
-    reference_steps: int = 3
-    reference_rise_time: float = 4.0
-    initial_state: Any = "paper"
-    initial_rate: float = 0.02
+    episode_seconds: float = field(default=40.0, metadata={"distribution": True})
+    reference: Any = field(default="paper", metadata={"distribution": True})
+    paper_reference_probability: float = field(default=0.5, metadata={"distribution": True})
+    reference_margin: float = field(default=0.05, metadata={"distribution": True})
+    reference_components: int = field(default=3, metadata={"distribution": True})
+    reference_min_frequency: float = field(default=0.01, metadata={"distribution": True})
+    reference_max_frequency: float = field(default=0.1, metadata={"distribution": True})
+    reference_steps: int = field(default=3, metadata={"distribution": True})
+    reference_rise_time: float = field(default=4.0, metadata={"distribution": True})
+    initial_state: Any = field(default="paper", metadata={"distribution": True})
+    initial_rate: float = field(default=0.02, metadata={"distribution": True})
     include_reference: bool = True
     max_rate: float = DEFAULT_MAX_RATE
     reward: RewardConfig | None = None
