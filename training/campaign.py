@@ -1,12 +1,15 @@
 """The real training runs behind the shipped agents: PPO and SAC x both envs x 3 seeds.
 
     python -m training.campaign [--jobs 2] [--ppo-steps 1500000] [--sac-steps 150000]
+                                [--agents training/agents] [--dry-run]
 
 Runs ``seff-gym train ... --ship-to training/agents`` for each (algo, env, seed) in
 ``--jobs`` parallel worker processes (one torch thread each), longest first, with one
 log per run in ``runs/logs/``. A run that already has a shipped model is skipped, and
 an interrupted run resumes from its newest checkpoint, so the campaign can simply be
-started again after a crash. Budgeted for a 2-core machine (about an hour).
+started again after a crash. It first prints its plan: how many agents are already shipped
+(in a fresh clone: all 12, so it trains nothing and says so) and which runs it starts
+(``--dry-run``: only the plan). Budgeted for a 2-core machine (about an hour).
 """
 
 from __future__ import annotations
@@ -18,9 +21,16 @@ import time
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
-__all__ = ["main"]
+from seff_gym.envs import ENV_IDS
 
-ENVS = ("seff_gym/SeffTracking-v0", "seff_gym/SeffSunTracking-v0")
+from .artifacts import env_short, holds_run, latest_checkpoint, run_dir
+
+__all__ = ["plan", "main"]
+
+ENVS: tuple[str, ...] = tuple(ENV_IDS)
+
+AGENTS_DIR: Path = Path(__file__).resolve().parent / "agents"
+"""The shipped agents' folder (the default ``--agents``)."""
 
 
 def _run(cmd: list[str], log: Path) -> int:
@@ -31,25 +41,18 @@ def _run(cmd: list[str], log: Path) -> int:
         return subprocess.call(cmd, stdout=fh, stderr=subprocess.STDOUT)
 
 
-def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m training.campaign", description=__doc__)
-    p.add_argument("--jobs", type=int, default=2)
-    p.add_argument("--ppo-steps", type=int, default=1_500_000)
-    p.add_argument("--sac-steps", type=int, default=150_000)
-    p.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
-    p.add_argument("--algos", nargs="+", default=["sac", "ppo"])
-    p.add_argument("--out-dir", type=Path, default=Path("runs"))
-    p.add_argument("--agents", type=Path, default=Path("training/agents"))
-    args = p.parse_args(argv)
-    jobs = []
+def plan(args: argparse.Namespace) -> tuple[list[tuple[list[str], Path]], list[str]]:
+    """The runs to launch (command, log) and the agents already shipped (skipped)."""
+    jobs, shipped = [], []
     for algo in args.algos:  # SAC first: the longest runs start first
         steps = args.sac_steps if algo == "sac" else args.ppo_steps
         for env_id in ENVS:
             for seed in args.seeds:
-                short = env_id.split("/")[-1]
+                short = env_short(env_id)
                 if (args.agents / short / algo / f"seed{seed}" / "model.zip").exists():
+                    shipped.append(f"{short}/{algo}/seed{seed}")
                     continue
-                run_dir = args.out_dir / short / algo / f"seed{seed}"
+                folder = run_dir(args.out_dir, env_id, algo, seed)
                 cmd = [
                     sys.executable,
                     "-m",
@@ -69,9 +72,53 @@ def main(argv: list[str] | None = None) -> int:
                     str(args.agents),
                     "--no-progress-bar",
                 ]
-                if (run_dir / "checkpoints").exists():
-                    cmd += ["--resume", str(run_dir)]
+                if latest_checkpoint(folder) is not None:
+                    cmd += ["--resume", str(folder)]
+                elif holds_run(folder):  # a start that wrote no checkpoint: begin again
+                    cmd += ["--overwrite"]
                 jobs.append((cmd, args.out_dir / "logs" / f"{short}-{algo}-seed{seed}.log"))
+    return jobs, shipped
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Print the plan, then run it (``--dry-run``: only print it)."""
+    p = argparse.ArgumentParser(
+        prog="python -m training.campaign",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument("--jobs", type=int, default=2, help="parallel training processes")
+    p.add_argument("--ppo-steps", type=int, default=1_500_000, help="PPO budget per run")
+    p.add_argument("--sac-steps", type=int, default=150_000, help="SAC budget per run")
+    p.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2], help="training seeds")
+    p.add_argument("--algos", nargs="+", default=["sac", "ppo"], help="algorithms, in order")
+    p.add_argument("--out-dir", type=Path, default=Path("runs"), help="root of the run folders")
+    p.add_argument(
+        "--agents",
+        type=Path,
+        default=AGENTS_DIR,
+        help="where finished agents are shipped (existing ones are skipped)",
+    )
+    p.add_argument("--dry-run", action="store_true", help="print the plan and stop")
+    args = p.parse_args(argv)
+    jobs, shipped = plan(args)
+    total = len(jobs) + len(shipped)
+    print(
+        f"campaign: {total} agents ({', '.join(args.algos)} x {len(ENVS)} envs x "
+        f"{len(args.seeds)} seeds); {len(shipped)} already shipped under {args.agents} "
+        f"(skipped), {len(jobs)} to train into {args.out_dir}/"
+    )
+    for cmd, log in jobs:
+        resumed = " (resumes its checkpoint)" if "--resume" in cmd else ""
+        print(f"  {log.stem}{resumed}: log {log}")
+    if not jobs:
+        print(
+            "nothing to train: every agent is shipped. To retrain one, remove its folder "
+            f"under {args.agents} or pass --agents <another folder>."
+        )
+        return 0
+    if args.dry_run:
+        return 0
     t0 = time.time()
     with ThreadPoolExecutor(max_workers=args.jobs) as pool:
         codes = list(pool.map(lambda job: _run(*job), jobs))

@@ -17,6 +17,9 @@ from collections.abc import Callable
 
 __all__ = ["main"]
 
+_TRAIN_EXTRA = frozenset({"torch", "stable_baselines3", "tqdm", "rich", "tensorboard"})
+"""Top-level modules of the ``[train]`` extra."""
+
 
 def _demo(argv: list[str]) -> int:
     import argparse
@@ -79,10 +82,15 @@ COMMANDS: dict[str, tuple[Callable[[list[str]], int], str]] = {
 def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     if not argv or argv[0] in ("-h", "--help"):
-        print("usage: seff-gym {" + ",".join(COMMANDS) + "} [options]\n")
+        print("usage: seff-gym [--version] {" + ",".join(COMMANDS) + "} [options]\n")
         for name, (_, text) in COMMANDS.items():
             print(f"  {name:10s} {text}")
         return 0 if argv else 2
+    if argv[0] == "--version":
+        from seff_gym import __version__
+
+        print(f"seff-gym {__version__}")
+        return 0
     name, rest = argv[0], argv[1:]
     if name not in COMMANDS:
         print(
@@ -94,6 +102,16 @@ def main(argv: list[str] | None = None) -> int:
         return int(COMMANDS[name][0](rest) or 0)
     except ValueError as exc:  # bad input: a clear message, not a traceback
         print(f"seff-gym {name}: error: {exc}", file=sys.stderr)
+        return 2
+    except ImportError as exc:  # the core install lacks the training extra
+        missing = getattr(exc, "name", None) or str(exc)
+        if str(missing).split(".")[0] not in _TRAIN_EXTRA:
+            raise
+        print(
+            f"seff-gym {name}: error: {missing} is not installed; this command needs the "
+            "training extra: pip install 'seff-gym[train]'",
+            file=sys.stderr,
+        )
         return 2
 
 

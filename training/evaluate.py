@@ -342,7 +342,8 @@ def evaluate(config: EvalConfig) -> dict[str, Any]:
         if config.plots:
             from .plots import write_plots
 
-            write_plots(Path(config.out) / "plots", rows, traces, agents, config.envs)
+            limit = summary["meta"]["torque_limit_Nm"]
+            write_plots(Path(config.out) / "plots", rows, traces, agents, config.envs, limit)
     return result
 
 

@@ -4,10 +4,13 @@
   env steps (from the shipped ``evaluations.npz``), with a 95 % bootstrap band over
   training seeds, and the return level of that env's backstepping baseline on the
   evaluation episodes as a horizontal line;
-* ``traces_<env-short>.png``: S_eff against S_d [cm^2] over the paper's case of that env,
-  one panel per policy (all training seeds of an algorithm overlaid);
+* ``traces_<env-short>.png``: the paper's case of that env, one column per policy:
+  S_eff against S_d [cm^2], on the Sun env also the Sun projection and e_s, and the
+  largest torque component against the limit [mN m]; the training seeds of an algorithm
+  are overlaid, each with its own line style and label;
 * ``chattering_vs_error.png``: torque total variation per second (headline chattering
-  metric) against RMS e_e, one point per env x policy x seed.
+  metric) against RMS e_e, one point per env x policy x seed; the zero policy (TV = 0)
+  is marked at the axis edge.
 """
 
 from __future__ import annotations
@@ -48,13 +51,15 @@ def _save(fig: Any, path: Path) -> Path:
     return atomic_write_bytes(path, buf.getvalue())
 
 
-def _figure(nrows: int, ncols: int, size: tuple[float, float]) -> tuple[Any, np.ndarray]:
+def _figure(
+    nrows: int, ncols: int, size: tuple[float, float], sharey: str | bool = False
+) -> tuple[Any, np.ndarray]:
     import matplotlib
 
     matplotlib.use("Agg", force=False)
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(nrows, ncols, figsize=size, squeeze=False)
+    fig, axes = plt.subplots(nrows, ncols, figsize=size, squeeze=False, sharey=sharey)
     return fig, axes
 
 
@@ -105,61 +110,127 @@ def learning_curves(
     return _save(fig, path)
 
 
-def paper_traces(path: Path, env_id: str, traces: dict[str, list[tuple[Any, Any]]]) -> Path:
-    """S_eff vs S_d on the paper's case, one panel per policy."""
-    names = list(traces)
-    ncols = min(3, max(1, len(names)))
-    nrows = int(np.ceil(len(names) / ncols)) if names else 1
-    fig, axes = _figure(nrows, ncols, (5.0 * ncols, 3.2 * nrows))
-    flat = axes.ravel()
-    for ax, name in zip(flat, names, strict=False):
-        runs = traces[name]
-        ref = runs[0][1]
-        ax.plot(ref.t, ref.S_d * 1e4, color="k", ls="--", lw=1.2, label="S_d")
-        for seed, tr in runs:
-            label = "S_eff" if seed is None else f"S_eff seed {seed}"
-            ax.plot(
-                tr.t,
-                tr.S_eff * 1e4,
-                color=_COLORS.get(name, "tab:purple"),
-                lw=1.0,
-                alpha=0.9 if len(runs) == 1 else 0.6,
-                label=label,
-            )
-        ax.set_title(name)
-        ax.set_xlabel("t [s]")
-        ax.set_ylabel("area [cm²]")
-        ax.grid(alpha=0.3)
-        ax.legend(fontsize=7, loc="lower right")
-    for ax in flat[len(names) :]:
-        ax.axis("off")
+_SEED_STYLES: tuple[str, ...] = ("-", "--", ":", "-.")
+"""Line style per training seed (in order), so that overlaid seeds stay apart."""
+
+
+def _trace_rows(env_id: str) -> list[tuple[str, str]]:
+    """``(quantity, y label)`` per panel row: the Sun env adds the Sun projection and e_s."""
+    rows = [("area", "area [cm²]")]
+    if "Sun" in env_id:
+        rows += [("sun_projection", "Sun projection"), ("e_s", "e_s")]
+    rows.append(("torque", "|τ|∞ [mN m]"))
+    return rows
+
+
+def _seed_label(seed: Any) -> str:
+    return "" if seed is None else f"seed {seed}"
+
+
+def paper_traces(
+    path: Path,
+    env_id: str,
+    traces: dict[str, list[tuple[Any, Any]]],
+    torque_limit: float | None = None,
+) -> Path:
+    """The paper's case, one column per policy: S_eff against S_d, the Sun projection and
+    e_s (Sun env), and the largest torque component against the limit. Training seeds of
+    one algorithm are overlaid with their own line style and labelled."""
+    names = list(traces) or [""]
+    rows = _trace_rows(env_id)
+    size = (3.6 * len(names), 2.3 * len(rows) + 0.6)
+    fig, axes = _figure(len(rows), len(names), size, sharey="row")  # one scale per quantity
+    for col, name in enumerate(names):
+        runs = traces.get(name, [])
+        color = _COLORS.get(name, "tab:purple")
+        for r, (quantity, ylabel) in enumerate(rows):
+            ax = axes[r, col]
+            if quantity == "area" and runs:
+                ref = runs[0][1]
+                ax.plot(ref.t, ref.S_d * 1e4, color="k", ls="--", lw=1.0, label="S_d")
+            if quantity == "torque" and torque_limit is not None:
+                ax.axhline(torque_limit * 1e3, color="k", lw=0.8, ls=":", label="limit")
+            for k, (seed, tr) in enumerate(runs):
+                y = {
+                    "area": lambda tr=tr: tr.S_eff * 1e4,
+                    "sun_projection": lambda tr=tr: tr.sun_projection,
+                    "e_s": lambda tr=tr: tr.e_s,
+                    "torque": lambda tr=tr: np.max(np.abs(tr.torque), axis=1) * 1e3,
+                }[quantity]()
+                label = ("S_eff " if quantity == "area" else "") + _seed_label(seed)
+                draw = ax.step if quantity == "torque" else ax.plot
+                kw = {"where": "post"} if quantity == "torque" else {}
+                draw(
+                    tr.t,
+                    y,
+                    color=color,
+                    lw=1.0,
+                    ls=_SEED_STYLES[k % len(_SEED_STYLES)],
+                    label=label.strip() or None,
+                    **kw,
+                )
+            if r == 0:
+                ax.set_title(name)
+            if r == len(rows) - 1:
+                ax.set_xlabel("t [s]")
+            if col == 0:
+                ax.set_ylabel(ylabel)
+            ax.grid(alpha=0.3)
+            if ax.get_legend_handles_labels()[0] and (r == 0 or len(runs) > 1):
+                ax.legend(fontsize=6, loc="best")
     fig.suptitle(f"{env_short(env_id)}: the paper's case")
     fig.tight_layout()
     return _save(fig, path)
 
 
 def chattering_scatter(path: Path, rows: list[dict[str, Any]], envs: tuple[str, ...]) -> Path:
-    """Torque TV per second against RMS e_e, one point per row."""
+    """Torque TV per second against RMS e_e, one point per row (log TV axis).
+
+    A policy with no torque variation at all (``zero``: TV = 0) has no place on a log axis;
+    it is marked at the axis' lower edge with a downward triangle and named "TV = 0",
+    rather than drawn at an arbitrary tiny value that would stretch the axis.
+    """
     fig, axes = _figure(1, len(envs), (5.5 * len(envs), 4.2))
     for ax, env_id in zip(axes[0], envs, strict=True):
+        pts = [
+            r
+            for r in rows
+            if r["env"] == env_id
+            and r["rms_e_e_cm2"] is not None
+            and r["torque_tv_per_s"] is not None
+        ]
+        positive = [r["torque_tv_per_s"] for r in pts if r["torque_tv_per_s"] > 0]
+        lo = min(positive) / 3.0 if positive else 1e-4
+        hi = max(positive) * 3.0 if positive else 1.0
         seen = set()
-        for r in rows:
-            if r["env"] != env_id:
-                continue
-            x, y = r["rms_e_e_cm2"], r["torque_tv_per_s"]
-            if x is None or y is None:
-                continue
+        for r in pts:
             name = r["policy"]
+            x, y = r["rms_e_e_cm2"], r["torque_tv_per_s"]
+            at_edge = y <= 0
+            label = None if name in seen else (f"{name} (TV = 0)" if at_edge else name)
             ax.scatter(
                 [x],
-                [max(y, 1e-9)],
+                [lo if at_edge else y],
                 color=_COLORS.get(name, "tab:purple"),
-                label=None if name in seen else name,
-                s=36,
-                marker="o" if r["seed"] is None else "^",
+                label=label,
+                s=44 if at_edge else 36,
+                clip_on=False,
+                zorder=3,
+                marker="v" if at_edge else ("o" if r["seed"] is None else "^"),
             )
+            if at_edge:
+                ax.annotate(
+                    "TV = 0",
+                    (x, lo),
+                    textcoords="offset points",
+                    xytext=(-6, 5),
+                    ha="right",
+                    fontsize=7,
+                    color=_COLORS.get(name, "tab:purple"),
+                )
             seen.add(name)
         ax.set_yscale("log")
+        ax.set_ylim(lo, hi)
         ax.set_xlabel("RMS e_e [cm²] (lower: better tracking)")
         ax.set_ylabel("torque TV [N m/s] (lower: less chattering)")
         ax.set_title(env_short(env_id))
@@ -175,6 +246,7 @@ def write_plots(
     traces: dict[str, dict[str, list[tuple[Any, Any]]]],
     agents: list[ShippedAgent],
     envs: tuple[str, ...],
+    torque_limit: float | None = None,
 ) -> list[Path]:
     """All figures into ``folder``; returns the paths written."""
     folder = Path(folder)
