@@ -279,3 +279,190 @@ def test_shipped_agents_are_bit_deterministic_on_one_machine() -> None:
     a, _ = _committed_paper_case(**short)
     b, _ = _committed_paper_case(**short)
     assert a["episodes"] and a["episodes"] == b["episodes"]
+
+
+# --- user models, output folder, progress (issue: evaluate --model, writes into the checkout) --
+
+
+def _user_model(agents_dir: Path, seed: int = 0, label: str | None = None):
+    from training.evaluate import _parse_model
+
+    path = agents_dir / "SeffTracking-v0" / "ppo" / f"seed{seed}" / "model.zip"
+    return _parse_model(f"SeffTracking-v0:ppo:{seed}:{path}", label)
+
+
+def test_user_models_get_their_own_rows(agents_dir: Path) -> None:
+    cfg = dict(out=None, agents_dir=agents_dir, plots=False, envs=(ENV_IDS[0],), **TINY)
+    res = evaluate(
+        EvalConfig(policies=("ppo", "zero"), extra_agents=[_user_model(agents_dir)], **cfg)
+    )
+    rows = {(r["policy"], r["seed"]) for r in res["rows"]}
+    assert rows == {("ppo", 0), ("ppo", 1), ("ppo-user", 0), ("zero", None)}
+    assert res["summary"][ENV_IDS[0]]["ppo"]["n_seeds"] == 2  # not pooled into the shipped row
+    assert "| ppo-user | 1 |" in res["markdown"]
+    # an algo left out of --policies: the named model is still scored, in its own row
+    res = evaluate(
+        EvalConfig(policies=("zero",), extra_agents=[_user_model(agents_dir, 1, "mine")], **cfg)
+    )
+    assert {(r["policy"], r["seed"]) for r in res["rows"]} == {("mine", 1), ("zero", None)}
+
+
+def test_user_model_errors_are_named(agents_dir: Path, tmp_path: Path) -> None:
+    cfg = dict(out=None, agents_dir=agents_dir, plots=False, envs=(ENV_IDS[0],), **TINY)
+    twice = [_user_model(agents_dir, 0), _user_model(agents_dir, 0)]
+    with pytest.raises(ValueError, match="both ppo-user seed 0"):
+        evaluate(EvalConfig(extra_agents=twice, **cfg))
+    with pytest.raises(ValueError, match="not among --envs"):
+        evaluate(EvalConfig(**{**cfg, "envs": (ENV_IDS[1],)}, extra_agents=twice[:1]))
+    with pytest.raises(ValueError, match="built-in policy name"):
+        evaluate(EvalConfig(extra_agents=[_user_model(agents_dir, 0, "ppo")], **cfg))
+    argv = ["--out", str(tmp_path / "o"), "--no-plots", "--quiet"]
+    with pytest.raises(ValueError, match="unknown env id 'Tracking'"):
+        main([*argv, "--model", f"Tracking:ppo:0:{twice[0].model_path}"])
+    with pytest.raises(ValueError, match="unknown env id"):
+        main([*argv, "--envs", "SeffNope-v0"])
+
+
+def test_short_env_ids_are_accepted(tmp_path: Path) -> None:
+    rc = main(
+        [
+            "--out",
+            str(tmp_path),
+            "--no-plots",
+            "--quiet",
+            "--episodes",
+            "0",
+            "--episode-seconds",
+            str(SECONDS),
+            "--policies",
+            "zero",
+            "--envs",
+            "SeffSunTracking-v0",
+        ]
+    )
+    assert rc == 0
+    rows = json.loads((tmp_path / "results.json").read_text())
+    assert [r["env"] for r in rows] == [ENV_IDS[1]]
+
+
+def test_default_output_is_outside_the_checkout(tmp_path: Path, monkeypatch) -> None:
+    from training.evaluate import COMMITTED_RESULTS, DEFAULT_OUT
+
+    assert EvalConfig().out == DEFAULT_OUT and DEFAULT_OUT.resolve() != COMMITTED_RESULTS
+    gitignore = (COMMITTED_RESULTS.parent / ".gitignore").read_text().splitlines()
+    assert f"/{DEFAULT_OUT}/" in gitignore
+    monkeypatch.chdir(tmp_path)
+    small = [
+        "--no-plots",
+        "--quiet",
+        "--episodes",
+        "0",
+        "--episode-seconds",
+        str(SECONDS),
+        "--policies",
+        "zero",
+        "--envs",
+        ENV_IDS[0],
+    ]
+    assert main(small) == 0
+    assert (tmp_path / DEFAULT_OUT / "results.json").is_file()
+    with pytest.raises(ValueError, match="--update-committed"):
+        main(["--out", str(COMMITTED_RESULTS), *small])
+
+
+def test_unusable_output_folder_fails_before_the_work(tmp_path: Path, monkeypatch) -> None:
+    import training.evaluate as ev
+    import training.report as report
+
+    ran = []
+    monkeypatch.setattr(ev, "run_episodes", lambda *a: ran.append(1))
+    cfg = dict(agents_dir=tmp_path, plots=False, envs=(ENV_IDS[0],), policies=("zero",), **TINY)
+    (tmp_path / "file").write_text("x")
+    with pytest.raises(ValueError, match="not a folder"):
+        evaluate(EvalConfig(out=tmp_path / "file", **cfg))
+    with pytest.raises(ValueError, match="cannot create"):
+        evaluate(EvalConfig(out=tmp_path / "file" / "sub", **cfg))
+
+    def read_only(*a, **k):
+        raise PermissionError(13, "Permission denied")
+
+    monkeypatch.setattr(report.tempfile, "mkstemp", read_only)
+    with pytest.raises(ValueError, match="not writable: Permission denied"):
+        evaluate(EvalConfig(out=tmp_path / "ro", **cfg))
+    monkeypatch.undo()
+    monkeypatch.setattr(ev, "run_episodes", lambda *a: ran.append(1))
+
+    class Full:
+        free = 1024
+
+    monkeypatch.setattr(report.shutil, "disk_usage", lambda p: Full)
+    with pytest.raises(ValueError, match="MiB free"):
+        evaluate(EvalConfig(out=tmp_path / "full", **cfg))
+    assert ran == []
+
+
+def test_progress_lines_on_stderr(tmp_path: Path, capsys) -> None:
+    main(
+        [
+            "--out",
+            str(tmp_path),
+            "--no-plots",
+            "--episodes",
+            "0",
+            "--episode-seconds",
+            str(SECONDS),
+            "--policies",
+            "zero",
+            "random",
+            "--envs",
+            ENV_IDS[0],
+        ]
+    )
+    err = capsys.readouterr().err
+    assert "SeffTracking-v0: zero (1 episodes" in err and "SeffTracking-v0: random" in err
+
+
+def test_altered_shipped_agent_is_refused(tmp_path: Path) -> None:
+    from training.artifacts import write_manifest
+    from training.evaluate import DEFAULT_AGENTS_DIR
+
+    src = DEFAULT_AGENTS_DIR / "SeffTracking-v0" / "ppo" / "seed0"
+    dst = tmp_path / "SeffTracking-v0" / "ppo" / "seed0"
+    shutil.copytree(src, dst)
+    write_manifest(tmp_path)
+    cfg = dict(
+        out=None, agents_dir=tmp_path, plots=False, envs=(ENV_IDS[0],), policies=("ppo",), **TINY
+    )
+    assert evaluate(EvalConfig(**cfg))["rows"]
+    (dst / "vecnormalize.npz").write_bytes((dst / "vecnormalize.npz").read_bytes() + b"\0")
+    with pytest.raises(ValueError, match="does not match"):
+        evaluate(EvalConfig(**cfg))
+    (dst / "extra").mkdir()
+    shutil.copy(dst / "model.zip", dst / "extra" / "model.zip")
+    shutil.move(dst / "extra", tmp_path / "SeffTracking-v0" / "ppo" / "seed7")
+    write_manifest(tmp_path)
+    (tmp_path / "MANIFEST.sha256").write_text(
+        "\n".join(
+            line
+            for line in (tmp_path / "MANIFEST.sha256").read_text().splitlines()
+            if "seed7" not in line
+        )
+        + "\n"
+    )
+    with pytest.raises(ValueError, match="not listed"):
+        evaluate(EvalConfig(**cfg))
+
+
+def test_shipped_manifest_lists_every_shipped_file() -> None:
+    from training.artifacts import SHIPPED_FILES, read_manifest, sha256_file
+    from training.evaluate import DEFAULT_AGENTS_DIR
+
+    manifest = read_manifest(DEFAULT_AGENTS_DIR)
+    files = sorted(
+        p.relative_to(DEFAULT_AGENTS_DIR).as_posix()
+        for p in DEFAULT_AGENTS_DIR.rglob("*")
+        if p.name in SHIPPED_FILES
+    )
+    assert len(files) == 48 and sorted(manifest) == files
+    assert all(sha256_file(DEFAULT_AGENTS_DIR / f) == h for f, h in manifest.items())
+    assert not list(DEFAULT_AGENTS_DIR.rglob("*.pkl"))

@@ -217,3 +217,187 @@ def test_safe_eval_accepts_zoo_literals_and_rejects_code() -> None:
         with pytest.raises(ValueError):
             safe_eval(bad)
     assert LinearSchedule(3e-4)(0.5) == pytest.approx(1.5e-4)
+
+
+# --- run folders, stops and resumes (issue: work lost on stop, run folders mix runs) -------
+
+
+def _argv(tmp_path: Path, algo: str = "ppo", **extra: str) -> list[str]:
+    """CLI arguments equivalent to :func:`_config`."""
+    cfg = _config(tmp_path, algo)
+    argv = [
+        "--algo",
+        algo,
+        "--env",
+        cfg.env_id,
+        "--seed",
+        "3",
+        "--out-dir",
+        str(tmp_path),
+        "--timesteps",
+        str(cfg.total_timesteps),
+        "--n-envs",
+        str(cfg.n_envs),
+        "--eval-freq",
+        str(cfg.eval_freq),
+        "--eval-episodes",
+        "1",
+        "--checkpoint-freq",
+        str(cfg.checkpoint_freq),
+        "--no-progress-bar",
+        "--no-tensorboard",
+        "--env-kwargs",
+        *[f"{k}={v}" for k, v in SHORT.items()],
+        "--hyperparams",
+        *[f"{k}={v}" for k, v in SMOKE_HP[algo].items()],
+    ]
+    for k, v in extra.items():
+        argv += [f"--{k.replace('_', '-')}", v]
+    return argv
+
+
+def test_fresh_run_into_a_used_folder_is_refused_unless_overwrite(tmp_path: Path) -> None:
+    out = train(_config(tmp_path, "ppo", checkpoint_freq=64))
+    assert len(list((out / "checkpoints").glob("*.zip"))) == 3  # 128, 192, 256 (keep 3)
+    with pytest.raises(ValueError, match="already holds a run"):
+        train(_config(tmp_path, "ppo"))
+    again = train(_config(tmp_path, "ppo", total_timesteps=128, overwrite=True))
+    # the old run's checkpoints are gone: a later resume cannot pick them
+    assert sorted(p.name for p in (again / "checkpoints").glob("*.zip")) == ["ppo_128_steps.zip"]
+    assert json.loads((again / "config.json").read_text())["num_timesteps"] == 128
+
+
+def test_resume_keeps_the_interrupted_runs_budget_and_appends_monitor_logs(
+    tmp_path: Path,
+) -> None:
+    first = train(_config(tmp_path, "ppo", total_timesteps=384, checkpoint_freq=128))
+    monitor = sorted((first / "monitor").glob("*.monitor.csv"))
+    before = [len(p.read_text().splitlines()) for p in monitor]
+    ckpt = first / "checkpoints" / "ppo_256_steps.zip"
+    out = train(_config(tmp_path, "ppo", total_timesteps=None, resume=ckpt))
+    rec = json.loads((out / "config.json").read_text())
+    assert rec["resolved"]["n_timesteps"] == 384  # not the YAML's 2e6
+    assert rec["num_timesteps"] == 384
+    after = [len(p.read_text().splitlines()) for p in monitor]
+    assert all(a > b for a, b in zip(after, before, strict=True))  # appended, not truncated
+    for p in monitor:  # one header block only
+        assert sum(line.startswith("#") for line in p.read_text().splitlines()) == 1
+
+
+def test_resume_falls_back_past_a_corrupt_newest_checkpoint(tmp_path: Path, capsys) -> None:
+    first = train(_config(tmp_path, "ppo", total_timesteps=256, checkpoint_freq=128))
+    (first / "checkpoints" / "ppo_256_steps.zip").write_bytes(b"torn")
+    out = train(_config(tmp_path, "ppo", total_timesteps=384, resume=first))
+    rec = json.loads((out / "config.json").read_text())
+    assert rec["resumed_from"].endswith("ppo_128_steps.zip") and rec["num_timesteps"] == 384
+    assert "skipping ppo_256_steps.zip" in capsys.readouterr().err
+
+
+def test_failed_resume_leaves_nothing_behind(tmp_path: Path) -> None:
+    first = train(_config(tmp_path / "a", "ppo", total_timesteps=128, checkpoint_freq=128))
+    ckpt = first / "checkpoints" / "ppo_128_steps.zip"
+    other = tmp_path / "b"
+    kwargs = {**SHORT, "include_reference": False}  # 9 observations instead of 12
+    with pytest.raises(ValueError, match="observations of shape"):
+        train(_config(other, "ppo", resume=ckpt, env_kwargs=kwargs))
+    assert not other.exists()
+    snapshot = {p: p.stat().st_mtime_ns for p in first.rglob("*") if p.is_file()}
+    with pytest.raises(ValueError, match="observations of shape"):
+        train(_config(tmp_path / "a", "ppo", resume=ckpt, env_kwargs=kwargs))
+    assert {p: p.stat().st_mtime_ns for p in first.rglob("*") if p.is_file()} == snapshot
+
+
+def test_interrupt_writes_a_checkpoint_and_a_verbatim_resume_command(
+    tmp_path: Path, monkeypatch, capsys
+) -> None:
+    import shlex
+
+    from training.callbacks import FixedEpisodeEvalCallback
+
+    real = FixedEpisodeEvalCallback.evaluate_now
+
+    def stop_at_first_eval(self):
+        if self.model.num_timesteps < 256:
+            raise KeyboardInterrupt
+        return real(self)
+
+    monkeypatch.setattr(FixedEpisodeEvalCallback, "evaluate_now", stop_at_first_eval)
+    assert main(_argv(tmp_path)) == 130
+    out = run_dir(tmp_path, ENV_IDS[0], "ppo", 3)
+    assert json.loads((out / "config.json").read_text())["status"] == "interrupted"
+    assert latest_checkpoint(out) is not None
+    line = [s for s in capsys.readouterr().err.splitlines() if s.startswith("  seff-gym train")]
+    argv = shlex.split(line[-1])
+    assert argv[:2] == ["seff-gym", "train"] and "--algo" in argv
+    monkeypatch.setattr(FixedEpisodeEvalCallback, "evaluate_now", real)
+    assert main(argv[2:]) == 0  # verbatim
+    rec = json.loads((out / "config.json").read_text())
+    assert rec["status"] == "finished" and rec["num_timesteps"] == 256
+
+
+def test_sac_interrupt_saves_the_replay_buffer_by_default(tmp_path: Path, monkeypatch) -> None:
+    from training.callbacks import FixedEpisodeEvalCallback
+
+    def stop(self):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(FixedEpisodeEvalCallback, "evaluate_now", stop)
+    with pytest.raises(KeyboardInterrupt):
+        train(_config(tmp_path, "sac", checkpoint_freq=1000))
+    ckpt = latest_checkpoint(run_dir(tmp_path, ENV_IDS[0], "sac", 3))
+    assert ckpt is not None and companion_paths(ckpt)[1].is_file()
+
+
+def test_stop_after_learn_returns_still_saves_the_model(tmp_path: Path, monkeypatch) -> None:
+    """SIGTERM during the final evaluation: the model is saved and the status is right."""
+    import os
+    import signal
+
+    from training.callbacks import FixedEpisodeEvalCallback
+
+    real = FixedEpisodeEvalCallback.evaluate_now
+
+    def sigterm_at_the_end(self):
+        if self.model.num_timesteps >= 256:  # after learn() returned
+            os.kill(os.getpid(), signal.SIGTERM)
+        return real(self)
+
+    monkeypatch.setattr(FixedEpisodeEvalCallback, "evaluate_now", sigterm_at_the_end)
+    rc = main(_argv(tmp_path, eval_freq="1000"))
+    out = run_dir(tmp_path, ENV_IDS[0], "ppo", 3)
+    assert rc == 130
+    assert (out / "model.zip").is_file() and (out / "vecnormalize.npz").is_file()
+    assert json.loads((out / "config.json").read_text())["status"] == "finished"
+
+
+def test_ship_to_does_not_replace_a_shipped_agent_without_force(tmp_path: Path) -> None:
+    agents = tmp_path / "agents"
+    out = train(_config(tmp_path, "ppo", total_timesteps=128, ship_to=agents))
+    shipped = agents / "SeffTracking-v0" / "ppo" / "seed3" / "model.zip"
+    first = shipped.read_bytes()
+    with pytest.raises(ValueError, match="already holds a shipped agent"):  # before training
+        train(_config(tmp_path, "ppo", total_timesteps=128, ship_to=agents, overwrite=True))
+    assert (out / "model.zip").is_file()  # the refused run did not clear the old one
+    with pytest.raises(ValueError, match="--force"):
+        ship_run(out, agents)
+    train(_config(tmp_path, "ppo", total_timesteps=192, ship_to=agents, overwrite=True, force=True))
+    assert shipped.read_bytes() != first
+
+
+@pytest.mark.parametrize(
+    ("override", "message"),
+    [
+        ({"hyperparams": {"learning_rate": "abc"}}, "learning_rate='abc': expected a number"),
+        ({"hyperparams": {"n_steps": 6.5}}, "n_steps=6.5: expected an integer"),
+        ({"hyperparams": {"learnin_rate": 1e-3}}, "unknown PPO hyperparameter 'learnin_rate'"),
+        ({"env_kwargs": {"episode_seconds": 1e9}}, "steps per episode"),
+        ({"env_kwargs": {**SHORT, "dt": 1e-9}}, "steps per episode"),
+        ({"env_kwargs": {"frameskip": 2}}, "frameskip"),
+    ],
+)
+def test_bad_settings_are_named_before_anything_is_built(
+    tmp_path: Path, override: dict, message: str
+) -> None:
+    with pytest.raises(ValueError, match=message.replace("(", r"\(")):
+        train(_config(tmp_path, "ppo", **override))
+    assert not any(tmp_path.iterdir())

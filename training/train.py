@@ -329,11 +329,8 @@ def _check_hyperparams(algo: str, kwargs: dict[str, Any]) -> None:
         else:
             ok = (number and bool(np.isfinite(value))) or isinstance(value, LinearSchedule)
         if not ok:
-            kind = type(default).__name__
-            raise ValueError(
-                f"hyperparameter {key}={value!r}: expected a {kind}"
-                + (" or lin_<value>" if kind == "float" else "")
-            )
+            kind = {bool: "a bool", int: "an integer"}.get(type(default), "a number or lin_<x>")
+            raise ValueError(f"hyperparameter {key}={value!r}: expected {kind}")
 
 
 def make_env(
@@ -702,7 +699,7 @@ def resume_command(config: TrainConfig, out: Path) -> str:
         value = getattr(config, dest)
         if value == getattr(default, dest):
             continue
-        flag = action.option_strings[-1] if dest == "hyperparams" else action.option_strings[0]
+        flag = action.option_strings[0]
         if isinstance(action, argparse._StoreFalseAction | argparse._StoreTrueAction):
             argv.append(flag)
         elif dest in ("env_kwargs", "hyperparams"):
