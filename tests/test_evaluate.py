@@ -16,10 +16,10 @@ from training.evaluate import (  # noqa: E402
     POLICY_NAMES,
     ROW_METRICS,
     EvalConfig,
-    episode_specs,
     evaluate,
     main,
 )
+from training.rollout import episode_specs  # noqa: E402
 from training.stats import bootstrap_mean_ci_over_seeds, stratified_bootstrap_ci  # noqa: E402
 from training.train import TrainConfig, train  # noqa: E402
 

@@ -17,6 +17,8 @@ from training.artifacts import (  # noqa: E402
     latest_checkpoint,
     run_dir,
     ship_run,
+    verify_manifest,
+    write_manifest,
 )
 from training.policies import AgentPolicy  # noqa: E402
 from training.serialization import load_algo  # noqa: E402
@@ -375,6 +377,7 @@ def test_ship_to_does_not_replace_a_shipped_agent_without_force(tmp_path: Path) 
     out = train(_config(tmp_path, "ppo", total_timesteps=128, ship_to=agents))
     shipped = agents / "SeffTracking-v0" / "ppo" / "seed3" / "model.zip"
     first = shipped.read_bytes()
+    write_manifest(agents)
     with pytest.raises(ValueError, match="already holds a shipped agent"):  # before training
         train(_config(tmp_path, "ppo", total_timesteps=128, ship_to=agents, overwrite=True))
     assert (out / "model.zip").is_file()  # the refused run did not clear the old one
@@ -382,6 +385,7 @@ def test_ship_to_does_not_replace_a_shipped_agent_without_force(tmp_path: Path) 
         ship_run(out, agents)
     train(_config(tmp_path, "ppo", total_timesteps=192, ship_to=agents, overwrite=True, force=True))
     assert shipped.read_bytes() != first
+    verify_manifest(agents, [shipped])  # shipping rewrote the manifest
 
 
 @pytest.mark.parametrize(

@@ -47,7 +47,7 @@ from .artifacts import verify_manifest as _verify_manifest
 from .policies import BASELINE_POLICIES, AgentPolicy, RandomPolicy, ZeroPolicy, make_backstepping
 from .report import check_output_dir, markdown_table, write_results
 from .rollout import EpisodeSpec, Trajectory, episode_specs, make_envs, run_episodes
-from .scoring import ROW_METRICS, clean, episode_figures, score_rows, summarize
+from .scoring import ROW_METRICS, clean, score_rows, summarize
 
 __all__ = [
     "ENV_IDS",
@@ -57,16 +57,9 @@ __all__ = [
     "DEFAULT_AGENTS_DIR",
     "DEFAULT_OUT",
     "COMMITTED_RESULTS",
-    "EpisodeSpec",
-    "Trajectory",
     "EvalConfig",
-    "episode_specs",
-    "run_episodes",
-    "episode_figures",
     "resolve_env_id",
     "evaluate",
-    "summarize",
-    "markdown_table",
     "build_parser",
     "main",
 ]

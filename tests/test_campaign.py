@@ -1,0 +1,38 @@
+"""``python -m training.campaign`` says what it will do before doing it."""
+
+from __future__ import annotations
+
+from training.campaign import main
+
+
+def test_fresh_clone_says_everything_is_shipped(capsys) -> None:
+    assert main(["--dry-run"]) == 0
+    out = capsys.readouterr().out
+    assert "12 already shipped" in out and "0 to train" in out and "nothing to train" in out
+
+
+def test_plan_lists_runs_to_start_and_resume(tmp_path, capsys) -> None:
+    runs = tmp_path / "runs"
+    ckpts = runs / "SeffTracking-v0" / "sac" / "seed1" / "checkpoints"
+    ckpts.mkdir(parents=True)
+    (ckpts / "sac_100_steps.zip").write_bytes(b"")
+    assert (
+        main(
+            [
+                "--dry-run",
+                "--agents",
+                str(tmp_path / "none"),
+                "--out-dir",
+                str(runs),
+                "--algos",
+                "sac",
+                "--seeds",
+                "1",
+            ]
+        )
+        == 0
+    )
+    out = capsys.readouterr().out
+    assert "2 to train" in out
+    assert "SeffTracking-v0-sac-seed1 (resumes its checkpoint)" in out
+    assert "SeffSunTracking-v0-sac-seed1: log" in out
