@@ -174,14 +174,8 @@ def _env_kwargs(episode_seconds: float | None) -> dict[str, Any]:
     return kwargs
 
 
-def _check(config: EvalConfig) -> list[EpisodeSpec]:
-    """Validate the options; return the episode set (ValueError naming the option)."""
-    for env_id in config.envs:
-        if env_id not in ENV_IDS:
-            raise ValueError(f"unknown env id {env_id!r}; choose from {', '.join(ENV_IDS)}")
-    for name in config.policies:
-        if name not in POLICY_NAMES:
-            raise ValueError(f"unknown policy {name!r}; choose from {', '.join(POLICY_NAMES)}")
+def _check_user_models(config: EvalConfig) -> None:
+    """Each ``--model`` on a scored env, with its own label and a seed of its own."""
     seen: dict[tuple[str, str, int], Path] = {}
     for a in config.extra_agents:
         if a.env_id not in config.envs:
@@ -195,6 +189,17 @@ def _check(config: EvalConfig) -> list[EpisodeSpec]:
                 f"{env_short(a.env_id)}: give each model of a row its own seed"
             )
         seen[key] = a.model_path
+
+
+def _check(config: EvalConfig) -> list[EpisodeSpec]:
+    """Validate the options; return the episode set (ValueError naming the option)."""
+    for env_id in config.envs:
+        if env_id not in ENV_IDS:
+            raise ValueError(f"unknown env id {env_id!r}; choose from {', '.join(ENV_IDS)}")
+    for name in config.policies:
+        if name not in POLICY_NAMES:
+            raise ValueError(f"unknown policy {name!r}; choose from {', '.join(POLICY_NAMES)}")
+    _check_user_models(config)
     specs = episode_specs(config.episodes, config.seed, config.reference)
     if config.episode_indices is not None:  # a subset (reproduction checks)
         bad = sorted(set(config.episode_indices) - {s.index for s in specs})

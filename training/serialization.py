@@ -303,15 +303,8 @@ def _policy_kwargs(item: dict[str, Any], p: Path) -> dict[str, Any]:
     return out
 
 
-def _rebuilt_objects(
-    algo: str, data: dict[str, Any], p: Path, spaces: tuple[Any, Any], settings: dict[str, Any]
-) -> dict[str, Any]:
-    """SB3 ``custom_objects`` that replace every pickled entry of ``data``."""
-    cls = _algo_class(algo)
-    policy_cls = cls.policy_aliases["MlpPolicy"]
-    obs_space, act_space = spaces
-    # Entries SB3 recomputes on load or on the next learn(): their value does not matter.
-    recomputed = {
+_RECOMPUTED: frozenset[str] = frozenset(
+    {
         "lr_schedule",
         "_last_obs",
         "_last_episode_starts",
@@ -322,42 +315,59 @@ def _rebuilt_objects(
         "replay_buffer_class",
         "action_noise",
     }
+)
+"""Pickled entries SB3 recomputes on load or on the next ``learn``: rebuilt as None."""
+
+_SCHEDULES: dict[str, Any] = {
+    "learning_rate": 0.0,
+    "clip_range": 0.2,
+    "clip_range_vf": None,
+    "train_freq": 1,
+}
+"""Pickled settings and their value when the caller gives none (evaluation ignores them)."""
+
+
+def _policy_class(algo: str, item: dict[str, Any], p: Path) -> Any:
+    """SB3's ``MlpPolicy`` of ``algo``, if the readable fields name that class."""
+    policy_cls = _algo_class(algo).policy_aliases["MlpPolicy"]
+    init = re.match(r"<function (\w+)\.__init__", str(item.get("__init__", "")))
+    named = init.group(1) if init else None
+    if item.get("__module__") != policy_cls.__module__ or named != policy_cls.__name__:
+        raise ValueError(f"{p}: policy class is not SB3's {algo.upper()} MlpPolicy")
+    return policy_cls
+
+
+def _checked_space(key: str, item: dict[str, Any], space: Any, p: Path) -> Any:
+    """The env's ``space``, if the recorded shape and dtype agree with it."""
+    shape = item.get("_shape")
+    if shape is not None and tuple(shape) != tuple(space.shape):
+        raise ValueError(
+            f"{p} was trained on {key.split('_')[0]}s of shape {tuple(shape)}, "
+            f"the env's are {tuple(space.shape)}"
+        )
+    if item.get("dtype") not in (None, str(space.dtype)):
+        raise ValueError(f"{p}: {key} dtype {item.get('dtype')} != {space.dtype}")
+    return space
+
+
+def _rebuilt_objects(
+    algo: str, data: dict[str, Any], p: Path, spaces: tuple[Any, Any], settings: dict[str, Any]
+) -> dict[str, Any]:
+    """SB3 ``custom_objects`` that replace every pickled entry of ``data``."""
     out: dict[str, Any] = {}
     unknown = []
     for key, item in data.items():
         if not _is_pickled(item):
             continue
         if key == "policy_class":
-            init = re.match(r"<function (\w+)\.__init__", str(item.get("__init__", "")))
-            if (
-                item.get("__module__") != policy_cls.__module__
-                or not init
-                or (init.group(1) != policy_cls.__name__)
-            ):
-                raise ValueError(f"{p}: policy class is not SB3's {algo.upper()} MlpPolicy")
-            out[key] = policy_cls
+            out[key] = _policy_class(algo, item, p)
         elif key in ("observation_space", "action_space"):
-            space = obs_space if key == "observation_space" else act_space
-            shape = item.get("_shape")
-            if shape is not None and tuple(shape) != tuple(space.shape):
-                raise ValueError(
-                    f"{p} was trained on {key.split('_')[0]}s of shape {tuple(shape)}, "
-                    f"the env's are {tuple(space.shape)}"
-                )
-            if item.get("dtype") not in (None, str(space.dtype)):
-                raise ValueError(f"{p}: {key} dtype {item.get('dtype')} != {space.dtype}")
-            out[key] = space
+            out[key] = _checked_space(key, item, spaces[key == "action_space"], p)
         elif key == "policy_kwargs":
             out[key] = _policy_kwargs(item, p)
-        elif key in ("learning_rate", "clip_range", "clip_range_vf", "train_freq"):
-            default = {
-                "learning_rate": 0.0,
-                "clip_range": 0.2,
-                "clip_range_vf": None,
-                "train_freq": 1,
-            }[key]
-            out[key] = settings.get(key, default)
-        elif key in recomputed:
+        elif key in _SCHEDULES:
+            out[key] = settings.get(key, _SCHEDULES[key])
+        elif key in _RECOMPUTED:
             out[key] = None
         else:
             unknown.append(key)
