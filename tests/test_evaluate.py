@@ -368,6 +368,11 @@ def test_default_output_is_outside_the_checkout(tmp_path: Path, monkeypatch) -> 
     assert (tmp_path / DEFAULT_OUT / "results.json").is_file()
     with pytest.raises(ValueError, match="--update-committed"):
         main(["--out", str(COMMITTED_RESULTS), *small])
+    import training.evaluate as ev
+
+    monkeypatch.setattr(ev, "COMMITTED_RESULTS", tmp_path / "site-packages" / "results")
+    with pytest.raises(ValueError, match="source checkout"):
+        main(["--update-committed", *small])
 
 
 def test_unusable_output_folder_fails_before_the_work(tmp_path: Path, monkeypatch) -> None:

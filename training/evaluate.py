@@ -454,6 +454,8 @@ def _parse_model(text: str, label: str | None) -> ShippedAgent:
 def _out_folder(args: argparse.Namespace) -> Path:
     """``--out`` / ``--update-committed`` -> the folder to write (ValueError on misuse)."""
     if args.update_committed:
+        if not (COMMITTED_RESULTS.parent / "pyproject.toml").is_file():
+            raise ValueError("--update-committed needs a source checkout of seff-gym")
         if args.out is not None and args.out.resolve() != COMMITTED_RESULTS:
             raise ValueError("--update-committed writes the committed results; drop --out")
         return COMMITTED_RESULTS
