@@ -15,16 +15,26 @@ from training.artifacts import (  # noqa: E402
     companion_paths,
     discover_agents,
     latest_checkpoint,
-    load_algo,
     run_dir,
     ship_run,
+    verify_manifest,
+    write_manifest,
 )
 from training.policies import AgentPolicy  # noqa: E402
+from training.serialization import load_algo  # noqa: E402
 from training.train import TrainConfig, main, train  # noqa: E402
 from training.zoo_config import LinearSchedule, load_section, safe_eval  # noqa: E402
 
 ENV_IDS = ("seff_gym/SeffTracking-v0", "seff_gym/SeffSunTracking-v0")
 ROOT = Path(__file__).resolve().parents[1]
+
+
+def _spaces(env_id: str = ENV_IDS[0]) -> tuple:
+    import gymnasium as gym
+
+    env = gym.make(env_id, **SHORT)
+    return env.observation_space, env.action_space
+
 
 # Short episodes (3 s = 30 actions) keep the evaluation callback cheap (the step reference's
 # rise time must fit in an episode quarter).
@@ -59,8 +69,14 @@ def _config(tmp_path: Path, algo: str, env_id: str = ENV_IDS[0], **kw) -> TrainC
 def test_smoke_training_writes_artifacts(tmp_path: Path, algo: str, env_id: str) -> None:
     out = train(_config(tmp_path, algo, env_id))
     assert out == run_dir(tmp_path, env_id, algo, 3)
-    for name in ("model.zip", "vecnormalize.pkl", "evaluations.npz", "config.json",
-                 "best_model.zip", "best_model_vecnormalize.pkl"):
+    for name in (
+        "model.zip",
+        "vecnormalize.npz",
+        "evaluations.npz",
+        "config.json",
+        "best_model.zip",
+        "best_model_vecnormalize.npz",
+    ):
         assert (out / name).is_file(), name
     assert list((out / "monitor").glob("*.monitor.csv"))
     assert list((out / "tb").iterdir())
@@ -77,6 +93,7 @@ def test_smoke_training_writes_artifacts(tmp_path: Path, algo: str, env_id: str)
         assert d["timesteps"][-1] == rec["num_timesteps"]
         assert np.all(np.diff(d["timesteps"]) > 0)
     assert not list(out.rglob("*.tmp"))  # atomic writes leave no temporaries
+    assert not list(out.rglob("*.pkl"))  # no pickle is written
     agents = discover_agents(tmp_path, ENV_IDS)
     assert [(a.env_id, a.algo, a.seed) for a in agents] == [(env_id, algo, 3)]
     shipped = ship_run(out, tmp_path / "agents")
@@ -88,32 +105,29 @@ def test_smoke_training_writes_artifacts(tmp_path: Path, algo: str, env_id: str)
 
 def test_save_load_round_trip_with_normalisation(tmp_path: Path) -> None:
     import gymnasium as gym
-    from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
+    from stable_baselines3 import PPO
 
     out = train(_config(tmp_path, "ppo", checkpoint_freq=256))
-    policy = AgentPolicy("ppo", out / "model.zip", out / "vecnormalize.pkl")
+    spaces = _spaces()
+    policy = AgentPolicy("ppo", out / "model.zip", out / "vecnormalize.npz", spaces=spaces)
     vn = policy.vec_normalize
-    assert not vn.training and not vn.norm_reward
-    assert np.any(np.abs(vn.obs_rms.mean) > 1e-3)  # statistics were learned, not defaults
+    assert vn.norm_obs and np.any(np.abs(vn.mean) > 1e-3)  # learned statistics, not defaults
 
-    # Independent reload through SB3's own API gives the same actions.
-    venv = VecNormalize.load(str(out / "vecnormalize.pkl"),
-                             DummyVecEnv([lambda: gym.make(ENV_IDS[0], **SHORT)]))
-    venv.training = False
-    model = load_algo("ppo", out / "model.zip")
+    # Independent reload through SB3's own (pickling) API gives the same actions.
+    model = PPO.load(out / "model.zip", device="cpu")
     env = gym.make(ENV_IDS[0], **SHORT)
     opts = {"initial_state": "random", "reference": "random"}
     obs = np.stack([env.reset(seed=s, options=opts)[0] for s in range(5)])
     assert len(np.unique(obs[:, 0])) == 5
     # row by row, as AgentPolicy predicts (a batched matmul rounds differently)
-    a_ref = np.stack([model.predict(venv.normalize_obs(o), deterministic=True)[0] for o in obs])
+    a_ref = np.stack([model.predict(vn.normalize_obs(o), deterministic=True)[0] for o in obs])
     a, _ = policy.predict(obs)
     np.testing.assert_array_equal(a, a_ref)
     # The statistics matter: raw observations would give other actions.
     a_raw, _ = model.predict(obs, deterministic=True)
     assert not np.allclose(a_raw, a)
     # Reloading twice is reproducible (no hidden state in the policy wrapper).
-    again = AgentPolicy("ppo", out / "model.zip", out / "vecnormalize.pkl")
+    again = AgentPolicy("ppo", out / "model.zip", out / "vecnormalize.npz", spaces=spaces)
     np.testing.assert_array_equal(again.predict(obs)[0], a)
 
 
@@ -125,7 +139,7 @@ def test_resume_continues_the_step_count(tmp_path: Path) -> None:
     rec = json.loads((out / "config.json").read_text())
     assert rec["resumed_from"] == str(ckpt)
     assert rec["num_timesteps"] == 512
-    assert load_algo("ppo", out / "model.zip").num_timesteps == 512
+    assert load_algo("ppo", out / "model.zip", spaces=_spaces()).num_timesteps == 512
     with np.load(out / "evaluations.npz") as d:
         ts = list(d["timesteps"])
     assert ts[0] == 128 and ts[-1] == 512 and ts == sorted(set(ts))
@@ -135,14 +149,22 @@ def test_resume_continues_the_step_count(tmp_path: Path) -> None:
 
 
 def test_sac_resume_with_replay_buffer(tmp_path: Path) -> None:
-    out = train(_config(tmp_path, "sac", total_timesteps=120, checkpoint_freq=60,
-                        save_replay_buffer=True, eval_freq=0))
+    out = train(
+        _config(
+            tmp_path,
+            "sac",
+            total_timesteps=120,
+            checkpoint_freq=60,
+            save_replay_buffer=True,
+            eval_freq=0,
+        )
+    )
     ckpt = latest_checkpoint(out)
     _, rb = companion_paths(ckpt)
     assert rb.is_file()
-    assert len(list((out / "checkpoints").glob("*_replay_buffer.pkl"))) == 1
+    assert len(list((out / "checkpoints").glob("*_replay_buffer.npz"))) == 1
     out2 = train(_config(tmp_path, "sac", total_timesteps=180, resume=ckpt, eval_freq=0))
-    model = load_algo("sac", out2 / "model.zip")
+    model = load_algo("sac", out2 / "model.zip", spaces=_spaces())
     assert model.num_timesteps == 180
 
 
@@ -172,11 +194,11 @@ def test_cli_exit_code_2_on_bad_input(tmp_path: Path, capsys) -> None:
 def test_corrupt_checkpoint_is_a_clear_error(tmp_path: Path) -> None:
     bad = tmp_path / "ppo_10_steps.zip"
     bad.write_bytes(b"not a zip")
-    (tmp_path / "ppo_10_steps_vecnormalize.pkl").write_bytes(b"junk")
+    (tmp_path / "ppo_10_steps_vecnormalize.npz").write_bytes(b"junk")
     with pytest.raises(ValueError, match="cannot"):
         train(_config(tmp_path, "ppo", resume=bad))
     with pytest.raises(ValueError, match="cannot load PPO model"):
-        load_algo("ppo", bad)
+        load_algo("ppo", bad, spaces=_spaces())
 
 
 def test_zoo_files_parse_for_both_algos_and_ids() -> None:
@@ -197,3 +219,189 @@ def test_safe_eval_accepts_zoo_literals_and_rejects_code() -> None:
         with pytest.raises(ValueError):
             safe_eval(bad)
     assert LinearSchedule(3e-4)(0.5) == pytest.approx(1.5e-4)
+
+
+# --- run folders, stops and resumes (issue: work lost on stop, run folders mix runs) -------
+
+
+def _argv(tmp_path: Path, algo: str = "ppo", **extra: str) -> list[str]:
+    """CLI arguments equivalent to :func:`_config`."""
+    cfg = _config(tmp_path, algo)
+    argv = [
+        "--algo",
+        algo,
+        "--env",
+        cfg.env_id,
+        "--seed",
+        "3",
+        "--out-dir",
+        str(tmp_path),
+        "--timesteps",
+        str(cfg.total_timesteps),
+        "--n-envs",
+        str(cfg.n_envs),
+        "--eval-freq",
+        str(cfg.eval_freq),
+        "--eval-episodes",
+        "1",
+        "--checkpoint-freq",
+        str(cfg.checkpoint_freq),
+        "--no-progress-bar",
+        "--no-tensorboard",
+        "--env-kwargs",
+        *[f"{k}={v}" for k, v in SHORT.items()],
+        "--hyperparams",
+        *[f"{k}={v}" for k, v in SMOKE_HP[algo].items()],
+    ]
+    for k, v in extra.items():
+        argv += [f"--{k.replace('_', '-')}", v]
+    return argv
+
+
+def test_fresh_run_into_a_used_folder_is_refused_unless_overwrite(tmp_path: Path) -> None:
+    out = train(_config(tmp_path, "ppo", checkpoint_freq=64))
+    assert len(list((out / "checkpoints").glob("*.zip"))) == 3  # 128, 192, 256 (keep 3)
+    with pytest.raises(ValueError, match="already holds a run"):
+        train(_config(tmp_path, "ppo"))
+    again = train(_config(tmp_path, "ppo", total_timesteps=128, overwrite=True))
+    # the old run's checkpoints are gone: a later resume cannot pick them
+    assert sorted(p.name for p in (again / "checkpoints").glob("*.zip")) == ["ppo_128_steps.zip"]
+    assert json.loads((again / "config.json").read_text())["num_timesteps"] == 128
+
+
+def test_resume_keeps_the_interrupted_runs_budget_and_appends_monitor_logs(
+    tmp_path: Path,
+) -> None:
+    first = train(_config(tmp_path, "ppo", total_timesteps=384, checkpoint_freq=128))
+    monitor = sorted((first / "monitor").glob("*.monitor.csv"))
+    before = [len(p.read_text().splitlines()) for p in monitor]
+    ckpt = first / "checkpoints" / "ppo_256_steps.zip"
+    out = train(_config(tmp_path, "ppo", total_timesteps=None, resume=ckpt))
+    rec = json.loads((out / "config.json").read_text())
+    assert rec["resolved"]["n_timesteps"] == 384  # not the YAML's 2e6
+    assert rec["num_timesteps"] == 384
+    after = [len(p.read_text().splitlines()) for p in monitor]
+    assert all(a > b for a, b in zip(after, before, strict=True))  # appended, not truncated
+    for p in monitor:  # one header block only
+        assert sum(line.startswith("#") for line in p.read_text().splitlines()) == 1
+
+
+def test_resume_falls_back_past_a_corrupt_newest_checkpoint(tmp_path: Path, capsys) -> None:
+    first = train(_config(tmp_path, "ppo", total_timesteps=256, checkpoint_freq=128))
+    (first / "checkpoints" / "ppo_256_steps.zip").write_bytes(b"torn")
+    out = train(_config(tmp_path, "ppo", total_timesteps=384, resume=first))
+    rec = json.loads((out / "config.json").read_text())
+    assert rec["resumed_from"].endswith("ppo_128_steps.zip") and rec["num_timesteps"] == 384
+    assert "skipping ppo_256_steps.zip" in capsys.readouterr().err
+
+
+def test_failed_resume_leaves_nothing_behind(tmp_path: Path) -> None:
+    first = train(_config(tmp_path / "a", "ppo", total_timesteps=128, checkpoint_freq=128))
+    ckpt = first / "checkpoints" / "ppo_128_steps.zip"
+    other = tmp_path / "b"
+    kwargs = {**SHORT, "include_reference": False}  # 9 observations instead of 12
+    with pytest.raises(ValueError, match="observations of shape"):
+        train(_config(other, "ppo", resume=ckpt, env_kwargs=kwargs))
+    assert not other.exists()
+    snapshot = {p: p.stat().st_mtime_ns for p in first.rglob("*") if p.is_file()}
+    with pytest.raises(ValueError, match="observations of shape"):
+        train(_config(tmp_path / "a", "ppo", resume=ckpt, env_kwargs=kwargs))
+    assert {p: p.stat().st_mtime_ns for p in first.rglob("*") if p.is_file()} == snapshot
+
+
+def test_interrupt_writes_a_checkpoint_and_a_verbatim_resume_command(
+    tmp_path: Path, monkeypatch, capsys
+) -> None:
+    import shlex
+
+    from training.callbacks import FixedEpisodeEvalCallback
+
+    real = FixedEpisodeEvalCallback.evaluate_now
+
+    def stop_at_first_eval(self):
+        if self.model.num_timesteps < 256:
+            raise KeyboardInterrupt
+        return real(self)
+
+    monkeypatch.setattr(FixedEpisodeEvalCallback, "evaluate_now", stop_at_first_eval)
+    assert main(_argv(tmp_path)) == 130
+    out = run_dir(tmp_path, ENV_IDS[0], "ppo", 3)
+    assert json.loads((out / "config.json").read_text())["status"] == "interrupted"
+    assert latest_checkpoint(out) is not None
+    line = [s for s in capsys.readouterr().err.splitlines() if s.startswith("  seff-gym train")]
+    argv = shlex.split(line[-1])
+    assert argv[:2] == ["seff-gym", "train"] and "--algo" in argv
+    monkeypatch.setattr(FixedEpisodeEvalCallback, "evaluate_now", real)
+    assert main(argv[2:]) == 0  # verbatim
+    rec = json.loads((out / "config.json").read_text())
+    assert rec["status"] == "finished" and rec["num_timesteps"] == 256
+
+
+def test_sac_interrupt_saves_the_replay_buffer_by_default(tmp_path: Path, monkeypatch) -> None:
+    from training.callbacks import FixedEpisodeEvalCallback
+
+    def stop(self):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(FixedEpisodeEvalCallback, "evaluate_now", stop)
+    with pytest.raises(KeyboardInterrupt):
+        train(_config(tmp_path, "sac", checkpoint_freq=1000))
+    ckpt = latest_checkpoint(run_dir(tmp_path, ENV_IDS[0], "sac", 3))
+    assert ckpt is not None and companion_paths(ckpt)[1].is_file()
+
+
+def test_stop_after_learn_returns_still_saves_the_model(tmp_path: Path, monkeypatch) -> None:
+    """SIGTERM during the final evaluation: the model is saved and the status is right."""
+    import os
+    import signal
+
+    from training.callbacks import FixedEpisodeEvalCallback
+
+    real = FixedEpisodeEvalCallback.evaluate_now
+
+    def sigterm_at_the_end(self):
+        if self.model.num_timesteps >= 256:  # after learn() returned
+            os.kill(os.getpid(), signal.SIGTERM)
+        return real(self)
+
+    monkeypatch.setattr(FixedEpisodeEvalCallback, "evaluate_now", sigterm_at_the_end)
+    rc = main(_argv(tmp_path, eval_freq="1000"))
+    out = run_dir(tmp_path, ENV_IDS[0], "ppo", 3)
+    assert rc == 130
+    assert (out / "model.zip").is_file() and (out / "vecnormalize.npz").is_file()
+    assert json.loads((out / "config.json").read_text())["status"] == "finished"
+
+
+def test_ship_to_does_not_replace_a_shipped_agent_without_force(tmp_path: Path) -> None:
+    agents = tmp_path / "agents"
+    out = train(_config(tmp_path, "ppo", total_timesteps=128, ship_to=agents))
+    shipped = agents / "SeffTracking-v0" / "ppo" / "seed3" / "model.zip"
+    first = shipped.read_bytes()
+    write_manifest(agents)
+    with pytest.raises(ValueError, match="already holds a shipped agent"):  # before training
+        train(_config(tmp_path, "ppo", total_timesteps=128, ship_to=agents, overwrite=True))
+    assert (out / "model.zip").is_file()  # the refused run did not clear the old one
+    with pytest.raises(ValueError, match="--force"):
+        ship_run(out, agents)
+    train(_config(tmp_path, "ppo", total_timesteps=192, ship_to=agents, overwrite=True, force=True))
+    assert shipped.read_bytes() != first
+    verify_manifest(agents, [shipped])  # shipping rewrote the manifest
+
+
+@pytest.mark.parametrize(
+    ("override", "message"),
+    [
+        ({"hyperparams": {"learning_rate": "abc"}}, "learning_rate='abc': expected a number"),
+        ({"hyperparams": {"n_steps": 6.5}}, "n_steps=6.5: expected an integer"),
+        ({"hyperparams": {"learnin_rate": 1e-3}}, "unknown PPO hyperparameter 'learnin_rate'"),
+        ({"env_kwargs": {"episode_seconds": 1e9}}, "steps per episode"),
+        ({"env_kwargs": {**SHORT, "dt": 1e-9}}, "steps per episode"),
+        ({"env_kwargs": {"frameskip": 2}}, "frameskip"),
+    ],
+)
+def test_bad_settings_are_named_before_anything_is_built(
+    tmp_path: Path, override: dict, message: str
+) -> None:
+    with pytest.raises(ValueError, match=message.replace("(", r"\(")):
+        train(_config(tmp_path, "ppo", **override))
+    assert not any(tmp_path.iterdir())

@@ -62,6 +62,8 @@ class SeffSb3VecEnv(VecEnv):
     monitor_file : str or Path, optional
         Write SB3's monitor CSV (one row per finished episode, all sub-envs) there; a name
         not ending in ``monitor.csv`` gets that suffix (SB3's ``ResultsWriter``).
+    append_monitor : bool
+        Continue an existing monitor file (a resumed run) instead of starting it afresh.
     num_threads : int, optional
         Numba threads for the batched kernel during this adapter's calls (restored
         after each); None: numba's current setting. From 32 sub-envs the kernel runs in
@@ -77,6 +79,7 @@ class SeffSb3VecEnv(VecEnv):
         env_info: bool = True,
         monitor_file: str | Path | None = None,
         num_threads: int | None = None,
+        append_monitor: bool = False,
     ) -> None:
         if not isinstance(venv, SeffVectorEnv):
             raise ValueError(f"venv must be a SeffVectorEnv, got {type(venv).__name__}")
@@ -102,7 +105,9 @@ class SeffSb3VecEnv(VecEnv):
             from stable_baselines3.common.monitor import ResultsWriter
 
             self.results_writer = ResultsWriter(
-                str(monitor_file), header={"t_start": self.t_start, "env_id": "SeffVectorEnv"}
+                str(monitor_file),
+                header={"t_start": self.t_start, "env_id": "SeffVectorEnv"},
+                override_existing=not append_monitor,
             )
 
     # ------------------------------------------------------------------ helpers
@@ -258,6 +263,7 @@ def make_sb3_vec_env(
     *,
     env_info: bool = True,
     num_threads: int | None = 1,
+    append_monitor: bool = False,
 ) -> SeffSb3VecEnv:
     """The adapter over a native env built for a registered id, seeded and monitored.
 
@@ -286,7 +292,7 @@ def make_sb3_vec_env(
     native = SeffVectorEnv(int(n_envs), max_episode_steps=max_steps, **kwargs)
     filename = None if monitor_dir is None else Path(monitor_dir) / "vec.monitor.csv"
     venv = SeffSb3VecEnv(native, env_info=env_info, monitor_file=filename,
-                         num_threads=num_threads)  # fmt: skip
+                         num_threads=num_threads, append_monitor=append_monitor)  # fmt: skip
     if seed is not None:
         venv.seed(int(seed))
     return venv
