@@ -23,12 +23,14 @@ def _paper_law(env: Any) -> Any:
 
 
 POLICY_REGISTRY: dict[str, Callable[[Any], Any]] = {
+    "backstepping-tracking": BacksteppingTracking.from_env,
+    "backstepping-sun": BacksteppingSunTracking.from_env,
     "backstepping-paper": _paper_law,
     "backstepping-smooth": BacksteppingSmooth.from_env,
     "mppi": MPPI.from_env,
 }
-"""Policy name -> ``constructor(env)``; ``backstepping-paper`` is the paper's law of the
-env's variant (tracking, or tracking + Sun)."""
+"""Policy name -> ``constructor(env)`` (the one home of the model-based policies' names);
+``backstepping-paper`` is the paper's law of the env's variant (tracking, or tracking + Sun)."""
 
 __all__ = [
     "BacksteppingTracking",

@@ -68,8 +68,7 @@ ENV_IDS: tuple[str, ...] = tuple(_REGISTERED)
 """The environments scored, in table order."""
 
 POLICY_NAMES: tuple[str, ...] = (
-    "backstepping-tracking",
-    "backstepping-sun",
+    *BASELINE_POLICIES,
     "ppo",
     "sac",
     "zero",

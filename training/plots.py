@@ -31,15 +31,19 @@ __all__ = ["write_plots", "learning_curves", "paper_traces", "chattering_scatter
 _COLORS = {
     "backstepping-tracking": "tab:blue",
     "backstepping-sun": "tab:cyan",
+    "backstepping-smooth": "tab:purple",
+    "mppi": "tab:brown",
     "ppo": "tab:orange",
     "sac": "tab:green",
     "zero": "tab:gray",
     "random": "tab:red",
 }
-_BASELINE_OF = {
-    "seff_gym/SeffTracking-v0": "backstepping-tracking",
-    "seff_gym/SeffSunTracking-v0": "backstepping-sun",
-}
+def _baseline_of(env_id: str) -> str:
+    """The paper's law of an env's task: the Sun law where the task points at the Sun."""
+    from seff_gym.envs import ENV_IDS
+
+    return "backstepping-sun" if ENV_IDS[env_id].get("sun_pointing") else "backstepping-tracking"
+
 
 
 def _save(fig: Any, path: Path) -> Path:
@@ -92,7 +96,7 @@ def learning_curves(
             )
             ax.fill_between(grid, lo, hi, color=color, alpha=0.25, linewidth=0)
         for r in rows:
-            if r["env"] == env_id and r["policy"] == _BASELINE_OF.get(env_id):
+            if r["env"] == env_id and r["policy"] == _baseline_of(env_id):
                 ax.axhline(
                     r["return"],
                     color=_COLORS[r["policy"]],

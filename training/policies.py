@@ -31,11 +31,14 @@ __all__ = [
     "make_backstepping",
 ]
 
-BASELINE_POLICIES: dict[str, str] = {
-    "backstepping-tracking": "BacksteppingTracking",
-    "backstepping-sun": "BacksteppingSunTracking",
-}
-"""Policy names of the baselines and their classes in :mod:`baselines.backstepping`."""
+BASELINE_POLICIES: tuple[str, ...] = (
+    "backstepping-tracking",
+    "backstepping-sun",
+    "backstepping-smooth",
+    "mppi",
+)
+"""The model-based policies ``seff-gym evaluate`` scores (names of
+:data:`baselines.POLICY_REGISTRY`)."""
 
 
 def _batch(obs: Any) -> tuple[NDArray[np.float32], bool]:
@@ -167,6 +170,6 @@ def make_backstepping(name: str, env: Any) -> Any:
     """
     if name not in BASELINE_POLICIES:
         raise ValueError(f"unknown baseline {name!r}; choose from {', '.join(BASELINE_POLICIES)}")
-    import baselines.backstepping as bs
+    from baselines import POLICY_REGISTRY
 
-    return getattr(bs, BASELINE_POLICIES[name]).from_env(getattr(env, "unwrapped", env))
+    return POLICY_REGISTRY[name](getattr(env, "unwrapped", env))
