@@ -19,6 +19,7 @@ from training.evaluate import (  # noqa: E402
     evaluate,
     main,
 )
+from training.policies import BASELINE_POLICIES  # noqa: E402
 from training.rollout import episode_specs  # noqa: E402
 from training.stats import bootstrap_mean_ci_over_seeds, stratified_bootstrap_ci  # noqa: E402
 from training.train import TrainConfig, train  # noqa: E402
@@ -83,11 +84,12 @@ def test_rows_for_every_policy_with_expected_keys(agents_dir: Path, tmp_path: Pa
     rows = res["rows"]
     got = {(r["env"], r["policy"], r["seed"]) for r in rows}
     for env_id in ENV_IDS:
-        for name in ("backstepping-tracking", "backstepping-sun", "zero", "random"):
+        for name in (*BASELINE_POLICIES, "zero", "random"):
             assert (env_id, name, None) in got
     assert (ENV_IDS[0], "ppo", 0) in got and (ENV_IDS[0], "ppo", 1) in got
     assert (ENV_IDS[1], "sac", 0) in got
-    assert len(rows) == len(got) == 11
+    # per env: the model-based policies, zero and random; learned: 2 + 1 agents in the fixture
+    assert len(rows) == len(got) == len(ENV_IDS) * (len(BASELINE_POLICIES) + 2) + 3
     keys = {"env", "policy", "seed", *ROW_METRICS, *(f"paper_case_{k}" for k in ROW_METRICS)}
     for r in rows:
         assert keys <= set(r)
