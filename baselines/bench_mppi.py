@@ -9,37 +9,11 @@ time at the environments' 0.1 s control period with a factor 5 to spare.
 
 from __future__ import annotations
 
-import time
 from typing import Any
 
-import numpy as np
+from seff_gym.bench import best_time, figure_row
 
 __all__ = ["PARTS", "mppi_figures", "main"]
-
-
-def _time_per_call(fn, n: int, repeat: int = 3) -> float:
-    fn()  # compile / warm up
-    best = np.inf
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        for _ in range(n):
-            fn()
-        best = min(best, (time.perf_counter() - t0) / n)
-    return best
-
-
-def _row(name, value, unit, ref_name, ref_value, ratio, target, met) -> dict[str, Any]:
-    """One figure, in the row format of :mod:`seff_gym.bench`."""
-    return {
-        "figure": name,
-        "value": float(value),
-        "unit": unit,
-        "reference": ref_name,
-        "reference_value": float(ref_value),
-        "ratio": float(ratio),
-        "target": target,
-        "met": bool(met),
-    }
 
 
 def mppi_figures(quick: bool = False) -> list[dict[str, Any]]:
@@ -58,16 +32,16 @@ def mppi_figures(quick: bool = False) -> list[dict[str, Any]]:
         obs, _ = env.reset(seed=0, options={"initial_state": "paper", "reference": "paper"})
         name = "SeffSunTracking-v0" if sun else "SeffTracking-v0"
         paper = (BacksteppingSunTracking if sun else BacksteppingTracking).from_config(env.config)
-        t_ref = _time_per_call(lambda p=paper, o=obs: p.predict(o), n)
+        t_ref = best_time(lambda p=paper, o=obs: p.predict(o), n)
         mppi = MPPI.from_config(env.config)
         cfg = mppi.config
-        t_mppi = _time_per_call(lambda m=mppi, o=obs: m.predict(o), max(5, n // 5))
-        rows.append(_row(f"MPPI predict, {name} (K={cfg.samples}, H={cfg.horizon})",
+        t_mppi = best_time(lambda m=mppi, o=obs: m.predict(o), max(5, n // 5))
+        rows.append(figure_row(f"MPPI predict, {name} (K={cfg.samples}, H={cfg.horizon})",
                          t_mppi * 1e3, "ms/step", "paper's law predict", t_ref * 1e3,
                          t_mppi / t_ref, "<= 20 ms", t_mppi <= 0.02))  # fmt: skip
         smooth = BacksteppingSmooth.from_config(env.config)
-        t_s = _time_per_call(lambda s=smooth, o=obs: s.predict(o), n)
-        rows.append(_row(f"backstepping-smooth predict, {name}", t_s * 1e3, "ms/step",
+        t_s = best_time(lambda s=smooth, o=obs: s.predict(o), n)
+        rows.append(figure_row(f"backstepping-smooth predict, {name}", t_s * 1e3, "ms/step",
                          "paper's law predict", t_ref * 1e3, t_s / t_ref, "<= 20 ms",
                          t_s <= 0.02))  # fmt: skip
     return rows

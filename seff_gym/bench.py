@@ -23,10 +23,19 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["area_figures", "env_figures", "main", "run"]
+__all__ = [
+    "CORE_PARTS",
+    "area_figures",
+    "env_figures",
+    "rollout_figures",
+    "best_time",
+    "figure_row",
+    "main",
+    "run",
+]
 
 
-def _best_time(fn: Callable[[], Any], number: int, repeat: int = 5) -> float:
+def best_time(fn: Callable[[], Any], number: int, repeat: int = 5) -> float:
     """Best mean seconds per call of ``fn`` over ``repeat`` runs of ``number`` calls."""
     fn()  # warm up (JIT compilation, caches)
     best = np.inf
@@ -76,16 +85,16 @@ def area_figures(quick: bool = False) -> list[dict[str, Any]]:
     # 1.6 M evals/s), an interference that has nothing to do with either method.
     n_batch = 100_000
     dirs = np.random.default_rng(0).normal(size=(n_batch, 3))
-    t_batch = _best_time(lambda: sat.effective_area(dirs), 1, 3 if quick else 7)
-    t_one = _best_time(lambda: sat.effective_area(v), n_single)
+    t_batch = best_time(lambda: sat.effective_area(dirs), 1, 3 if quick else 7)
+    t_one = best_time(lambda: sat.effective_area(v), n_single)
     try:
         ref = _shapely_reference(sat)
         assert abs(ref(v) - sat.effective_area(v)) < 1e-9
-        t_ref = _best_time(lambda: ref(v), 200 if quick else 2_000)
+        t_ref = best_time(lambda: ref(v), 200 if quick else 2_000)
     except ImportError:
         t_ref = float("nan")
     rows.append(
-        _row(
+        figure_row(
             "S_eff, one direction per call",
             t_one * 1e6,
             "us/call",
@@ -97,7 +106,7 @@ def area_figures(quick: bool = False) -> list[dict[str, Any]]:
     )
     rate = n_batch / t_batch
     rows.append(
-        _row(
+        figure_row(
             "S_eff, batch of 100,000 directions",
             rate / 1e6,
             "M evals/s",
@@ -108,10 +117,10 @@ def area_figures(quick: bool = False) -> list[dict[str, Any]]:
         )
     )
 
-    t_der = _best_time(lambda: sat.area_derivatives(v, w), n_single)
-    t_fd = _best_time(lambda: fd_area_derivatives(sat, q, w, v_i), 50 if quick else 500)
+    t_der = best_time(lambda: sat.area_derivatives(v, w), n_single)
+    t_fd = best_time(lambda: fd_area_derivatives(sat, q, w, v_i), 50 if quick else 500)
     rows.append(
-        _row(
+        figure_row(
             "S, G, G' for one state (exact)",
             t_der * 1e6,
             "us/call",
@@ -143,7 +152,7 @@ def env_figures(quick: bool = False) -> list[dict[str, Any]]:
                 if term or trunc:
                     env.reset()
 
-        t = _best_time(run_steps, 1, 3)
+        t = best_time(run_steps, 1, 3)
         env.close()
         return n_steps / t
 
@@ -152,7 +161,7 @@ def env_figures(quick: bool = False) -> list[dict[str, Any]]:
     for env_id in ENV_IDS:
         sps = steps_per_second(env_id)
         rows.append(
-            _row(
+            figure_row(
                 f"{env_id.split('/')[1]} single-env step",
                 sps / 1e3,
                 "k steps/s",
@@ -173,12 +182,12 @@ def env_figures(quick: bool = False) -> list[dict[str, Any]]:
         venv.reset(seed=0)
         actions = np.zeros((n, 3), np.float32)
         reps = max(2, (200_000 if not quick else 20_000) // n // 10)
-        t = _best_time(lambda venv=venv, actions=actions: venv.step(actions), reps, 3)
+        t = best_time(lambda venv=venv, actions=actions: venv.step(actions), reps, 3)
         venv.close()
         rate = n / t
         base = base or rate
         rows.append(
-            _row(
+            figure_row(
                 f"SeffVectorEnv, {n} envs",
                 rate / 1e3,
                 "k env-steps/s",
@@ -206,17 +215,17 @@ def rollout_figures(quick: bool = False) -> list[dict[str, Any]]:
     venv.reset(seed=0)
     states, refs = venv._states.copy(), venv._refs.copy()
     actions = np.random.default_rng(0).uniform(-1, 1, (n_rows, horizon, 3))
-    t_roll = _best_time(lambda: rollout(model, states, refs, actions), 1, 3 if quick else 7)
+    t_roll = best_time(lambda: rollout(model, states, refs, actions), 1, 3 if quick else 7)
 
     def step_vector() -> None:
         for k in range(horizon):
             venv.step(actions[:, k].astype(np.float32))
 
-    t_vec = _best_time(step_vector, 1, 3 if quick else 7)
+    t_vec = best_time(step_vector, 1, 3 if quick else 7)
     venv.close()
     rate = n_rows * horizon / t_roll
     return [
-        _row(
+        figure_row(
             f"rollout, {n_rows} rows x {horizon} steps",
             rate / 1e3,
             "k steps/s",
@@ -229,7 +238,7 @@ def rollout_figures(quick: bool = False) -> list[dict[str, Any]]:
     ]
 
 
-def _row(name, value, unit, ref_name, ref_value, ratio, target, met=None) -> dict[str, Any]:
+def figure_row(name, value, unit, ref_name, ref_value, ratio, target, met=None) -> dict[str, Any]:
     """One printed figure; ``met`` says whether ``target`` holds (None: not checkable)."""
     return {
         "figure": name,

@@ -16,11 +16,12 @@ from __future__ import annotations
 
 import argparse
 import json
-import time
 from collections.abc import Callable
 from typing import Any
 
 import numpy as np
+
+from .bench import best_time, figure_row
 
 __all__ = ["formation_figures", "main"]
 
@@ -32,30 +33,6 @@ class _ZeroTorque:
 
     def predict(self, obs, state=None, episode_start=None, deterministic=True):
         return np.zeros(3, np.float32), state
-
-
-def _best(fn: Callable[[], Any], number: int, repeat: int = 3) -> float:
-    """Best mean seconds per call over ``repeat`` runs of ``number`` calls (after a warm-up)."""
-    fn()
-    best = np.inf
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        for _ in range(number):
-            fn()
-        best = min(best, (time.perf_counter() - t0) / number)
-    return best
-
-
-def _row(name, value, unit, ref_name, ref_value, ratio, target) -> dict[str, Any]:
-    return {
-        "figure": name,
-        "value": float(value),
-        "unit": unit,
-        "reference": ref_name,
-        "reference_value": float(ref_value),
-        "ratio": float(ratio),
-        "target": target,
-    }
 
 
 def formation_figures(
@@ -80,28 +57,29 @@ def formation_figures(
                 if term or trunc:
                     env.reset()
 
-        return n_steps / _best(run, 1)
+        return n_steps / best_time(run, 1)
 
     pend = steps_per_second(lambda: gym.make("Pendulum-v1"))
     ideal = steps_per_second(lambda: gym.make(FORMATION_ID))
-    rows = [_row("DragFormation-v0 'ideal' single-env step", ideal / 1e3, "k steps/s",
-                 "Pendulum-v1", pend / 1e3, ideal / pend, ">= 50 k steps/s")]  # fmt: skip
+    rows = [figure_row("DragFormation-v0 'ideal' single-env step", ideal / 1e3, "k steps/s",
+                 "Pendulum-v1", pend / 1e3, ideal / pend, ">= 50 k steps/s",
+                 met=ideal >= 5e4)]  # fmt: skip
 
     n = 1024
     venv = FormationVectorEnv(n)
     venv.reset(seed=0)
     actions = np.zeros((n, 1), np.float32)
     reps = 20 if quick else 200
-    rate = n / _best(lambda: venv.step(actions), reps)
-    rows.append(_row(f"FormationVectorEnv, {n} envs", rate / 1e3, "k env-steps/s",
+    rate = n / best_time(lambda: venv.step(actions), reps)
+    rows.append(figure_row(f"FormationVectorEnv, {n} envs", rate / 1e3, "k env-steps/s",
                      "single env (gym.make)", ideal / 1e3, rate / ideal, "-"))  # fmt: skip
 
     name = inner_controller if isinstance(inner_controller, str) else "zero torque"
     att = FormationEnv(inner_loop="attitude", inner_controller=inner_controller or _ZeroTorque())
     att.reset(seed=0)
     a = np.zeros(1, np.float32)
-    cost = _best(lambda: att.step(a), max(1, attitude_steps), repeat=1 if quick else 2)
-    rows.append(_row(f"'attitude' outer step ({name})", cost * 1e3, "ms/step",
+    cost = best_time(lambda: att.step(a), max(1, attitude_steps), repeat=1 if quick else 2)
+    rows.append(figure_row(f"'attitude' outer step ({name})", cost * 1e3, "ms/step",
                      "'ideal' step", 1e3 / ideal, cost * ideal, "-"))  # fmt: skip
     return rows
 

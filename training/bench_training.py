@@ -30,6 +30,8 @@ from typing import Any
 
 import numpy as np
 
+from seff_gym.bench import figure_row
+
 __all__ = ["training_figures", "main"]
 
 ENV_ID = "seff_gym/SeffTracking-v0"
@@ -40,10 +42,11 @@ KINDS: tuple[str, str] = ("native", "dummy")
 """Ours (the adapter) and the reference (DummyVecEnv), ``TrainConfig.vec_env`` values."""
 
 
-def _row(name, value, unit, ref_name, ref_value, target) -> dict[str, Any]:
-    return {"figure": name, "value": float(value), "unit": unit, "reference": ref_name,
-            "reference_value": float(ref_value), "ratio": float(value / ref_value),
-            "target": target}  # fmt: skip
+def _row(name, value, unit, ref_name, ref_value, target, min_ratio=None) -> dict[str, Any]:
+    """:func:`seff_gym.bench.figure_row` with the ratio ours / reference."""
+    ratio = value / ref_value
+    met = None if min_ratio is None else ratio >= min_ratio
+    return figure_row(name, value, unit, ref_name, ref_value, ratio, target, met=met)
 
 
 def _make(kind: str, n_envs: int, seed: int, env_kwargs: dict[str, Any]) -> Any:
@@ -141,7 +144,8 @@ def training_figures(n_envs: int = 64, quick: bool = False) -> list[dict[str, An
         train = {k: steps / best[k][0] / 1e3 for k in KINDS}
         roll = {k: steps / best[k][1] / 1e3 for k in KINDS}
         rows.append(_row(f"PPO training ({label}), {n_envs} envs", train["native"],
-                         "k env-steps/s", "DummyVecEnv", train["dummy"], ">= 1.5x"))  # fmt: skip
+                         "k env-steps/s", "DummyVecEnv", train["dummy"], ">= 1.5x",
+                         min_ratio=1.5))  # fmt: skip
         rows.append(_row(f"PPO rollout collection ({label})", roll["native"],
                          "k env-steps/s", "DummyVecEnv", roll["dummy"], ""))  # fmt: skip
     return rows
