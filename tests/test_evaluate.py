@@ -21,7 +21,7 @@ from training.evaluate import (  # noqa: E402
 )
 from training.policies import BASELINE_POLICIES  # noqa: E402
 from training.rollout import episode_specs  # noqa: E402
-from training.stats import bootstrap_mean_ci_over_seeds, stratified_bootstrap_ci  # noqa: E402
+from training.statistics import bootstrap_mean_ci_over_seeds, seed_bootstrap_ci  # noqa: E402
 from training.train import TrainConfig, train  # noqa: E402
 
 SECONDS = 2.0  # 20 actions per episode
@@ -200,18 +200,18 @@ def test_corrupt_shipped_model_is_a_clear_error(agents_dir: Path, tmp_path: Path
 
 def test_stratified_bootstrap_known_answers() -> None:
     const = np.full((3, 4), 2.5)
-    est, lo, hi, method = stratified_bootstrap_ci(const, n_boot=100)
+    est, lo, hi, method = seed_bootstrap_ci(const, n_boot=100)
     assert (est, lo, hi, method) == (2.5, 2.5, 2.5, "stratified-bootstrap-over-seeds")
     rng = np.random.default_rng(1)
     x = rng.normal(size=(5, 6))
-    a = stratified_bootstrap_ci(x, n_boot=500, seed=7)
-    assert a == stratified_bootstrap_ci(x, n_boot=500, seed=7)
+    a = seed_bootstrap_ci(x, n_boot=500, seed=7)
+    assert a == seed_bootstrap_ci(x, n_boot=500, seed=7)
     assert a[1] < a[0] < a[2] and a[0] == pytest.approx(x.mean())
     # Seeds that differ only by a constant per seed: the interval spans the seed spread.
     y = np.array([[0.0] * 4, [1.0] * 4])
-    _, lo, hi, _ = stratified_bootstrap_ci(y, n_boot=2000, seed=0)
+    _, lo, hi, _ = seed_bootstrap_ci(y, n_boot=2000, seed=0)
     assert lo < 0.5 < hi and 0.0 <= lo and hi <= 1.0
-    one = stratified_bootstrap_ci([[1.0, 2.0, 3.0]], n_boot=500)
+    one = seed_bootstrap_ci([[1.0, 2.0, 3.0]], n_boot=500)
     assert one[3] == "bootstrap-over-episodes" and one[1] < 2.0 < one[2]
     mean, lo, hi = bootstrap_mean_ci_over_seeds([[0.0, 1.0], [2.0, 3.0]], n_boot=200)
     np.testing.assert_allclose(mean, [1.0, 2.0])

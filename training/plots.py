@@ -24,7 +24,7 @@ import numpy as np
 from seff_gym.io import atomic_write_bytes
 
 from .artifacts import ShippedAgent, env_short
-from .stats import bootstrap_mean_ci_over_seeds
+from .statistics import bootstrap_mean_ci_over_seeds
 
 __all__ = ["write_plots", "learning_curves", "paper_traces", "chattering_scatter"]
 

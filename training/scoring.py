@@ -6,7 +6,7 @@
   and the per-episode records of one env x policy x seed;
 * :func:`summarize`: per env and policy, the mean and 95 % interval of every metric:
   stratified bootstrap over training seeds within each episode for the learned agents
-  (rliable's method, :mod:`training.stats`), bootstrap over episodes for single-seed
+  (rliable's method, :mod:`training.statistics`), bootstrap over episodes for single-seed
   policies.
 """
 
@@ -20,7 +20,7 @@ import numpy as np
 from seff_gym.metrics import trajectory_metrics
 
 from .rollout import EpisodeSpec, Trajectory
-from .stats import stratified_bootstrap_ci
+from .statistics import seed_bootstrap_ci
 
 __all__ = ["ROW_METRICS", "episode_figures", "score_rows", "summarize", "clean", "nan_mean"]
 
@@ -145,7 +145,7 @@ def summarize(
                 ]
                 eps.sort(key=lambda e: e["episode"])
                 mat.append([np.nan if e[key] is None else e[key] for e in eps])
-            est, lo, hi, method = stratified_bootstrap_ci(
+            est, lo, hi, method = seed_bootstrap_ci(
                 np.asarray(mat, dtype=np.float64), n_boot=n_boot, seed=seed + k
             )
             entry[key] = {"mean": est, "ci95": [lo, hi], "method": method}
