@@ -81,6 +81,13 @@ __all__ = [
 EDGE_ON = 1e-9
 #: Side-test distance tolerance, relative to the satellite's size.
 REL_TOL = 1e-10
+#: With more regions than this in a view, the regions that may cut an edge are looked up
+#: in a uniform grid of their bounding boxes (near-linear in the number of polygons)
+#: instead of testing every region's box (quadratic); the results are the same.
+GRID_MIN_REGIONS = 32
+#: Grid cells per region at most, and cells one region may cover before it is tested
+#: against every edge instead (a "big" region).
+_GRID_CELLS_PER_REGION, _GRID_ITEMS_PER_REGION = 4, 16
 
 #: What a kernel call computes (``need``): a level (each includes the ones below) ...
 NEED_AREA, NEED_G, NEED_GDOT = 0, 1, 2
@@ -115,7 +122,7 @@ RESULT_MODE = 1
 #           polygon (P), convex-body edges (E, _BODY_EDGE_SIZE), body offsets]
 
 
-def _pack(sat: Satellite) -> tuple[np.ndarray, np.ndarray, float, int, int]:
+def _pack(sat: Satellite, grid_min: int) -> tuple[np.ndarray, np.ndarray, float, int, int]:
     allv = np.concatenate(sat.polygons)
     lo, hi = allv.min(axis=0), allv.max(axis=0)
     tol = REL_TOL * float(np.linalg.norm(hi - lo))
@@ -161,6 +168,7 @@ def _pack(sat: Satellite) -> tuple[np.ndarray, np.ndarray, float, int, int]:
     )
     header[_H_BODY_EDGES], header[_H_POLYGON_VERTICES] = len(gedges), len(pverts)
     header[_H_MAX_SLOTS], header[_H_MAX_REGIONS] = emax, rmax
+    header[_H_GRID_MIN] = grid_min
     igeo = np.concatenate(
         [header, pverts, pstart, body_index, np.array(gedges, np.int64).reshape(-1), gstart]
     ).astype(np.int64)
@@ -180,9 +188,9 @@ class KernelBuffers(NamedTuple):
     single: tuple[np.ndarray, np.ndarray, int, int, float]
 
 
-def pack_buffers(sat: Satellite) -> KernelBuffers:
+def pack_buffers(sat: Satellite, grid_min: int = GRID_MIN_REGIONS) -> KernelBuffers:
     """Pack ``sat`` for the kernels (use the cached ``sat.kernel_buffers``)."""
-    fgeo, igeo, tol, n_f, n_i = _pack(sat)
+    fgeo, igeo, tol, n_f, n_i = _pack(sat, grid_min)
     f_all = np.concatenate([fgeo, np.zeros(n_f)])
     i_all = np.concatenate([igeo, np.zeros(n_i, np.int64)])
     nfg, nig = fgeo.shape[0], igeo.shape[0]
@@ -204,7 +212,7 @@ def packed(sat: Satellite) -> tuple[np.ndarray, np.ndarray, float, np.ndarray, n
 # Named record layouts of the flat arrays (offsets inside one record, and its size).
 # igeo header
 _H_VERTICES, _H_POLYGONS, _H_BODIES, _H_BODY_EDGES, _H_POLYGON_VERTICES = 0, 1, 2, 3, 4
-_H_MAX_SLOTS, _H_MAX_REGIONS, _HEADER_SIZE = 5, 6, 7
+_H_MAX_SLOTS, _H_MAX_REGIONS, _H_GRID_MIN, _HEADER_SIZE = 5, 6, 7, 8
 # a convex body's edge in geometry.body_edges: vertex a, vertex b, face left of a->b, face right
 _EDGE_A, _EDGE_B, _EDGE_LEFT, _EDGE_RIGHT, _BODY_EDGE_SIZE = 0, 1, 2, 3, 4
 # a projected vertex in scratch.proj: plane coordinates x, y and their rates
@@ -222,7 +230,8 @@ EVENT_OVERLAP = 2  # an end of a collinear, same-direction edge C->D of a lower 
 
 Geometry = namedtuple(
     "Geometry",
-    "vertices normals centre polygon_vertices polygon_start polygon_body body_edges body_start",
+    "vertices normals centre polygon_vertices polygon_start polygon_body body_edges body_start "
+    "grid_min",
 )
 Geometry.__doc__ = """Views of the packed geometry (flat arrays, see :func:`_pack`).
 
@@ -235,7 +244,8 @@ edges (:data:`_BODY_EDGE_SIZE` ints each).
 Scratch = namedtuple(
     "Scratch",
     "proj slot_xy region_box event_t result "
-    "slot_vertex region_start region_poly events order front next_vertex",
+    "slot_vertex region_start region_poly events order front next_vertex "
+    "cell_start cell_items big candidates stamp",
 )
 Scratch.__doc__ = """Views of the scratch buffers of one evaluation.
 
@@ -243,7 +253,10 @@ Floats: proj (per vertex), slot_xy (x, y per region slot), region_box (per regio
 (per event), result (:data:`RESULT_SIZE`, last). Ints: slot_vertex (vertex id per region
 slot), region_start (slot offsets of the regions), region_poly (polygon of a plate region,
 -1 for a body's silhouette), events, order (sorted events), front (+1/-1/0 per polygon: its
-normal towards u, away, edge-on) and next_vertex (silhouette chaining).
+normal towards u, away, edge-on), next_vertex (silhouette chaining), and the region grid:
+cell_start, cell_items (regions of each cell, ascending), big (regions covering too many
+cells), candidates (regions that may cut the current edge), stamp (last edge that listed
+each region).
 """
 
 
@@ -276,6 +289,7 @@ def _views(fgeo, igeo, fwork, iwork):
         polygon_body,
         body_edges,
         body_start,
+        igeo[_H_GRID_MIN],
     )
     n_events = 2 * n_slots + 2  # both ends, a crossing per other edge, 2 per collinear edge
     f = 0
@@ -292,6 +306,11 @@ def _views(fgeo, igeo, fwork, iwork):
     order, i = _take(iwork, i, n_events)
     front, i = _take(iwork, i, npl)
     next_vertex, i = _take(iwork, i, nu)
+    cell_start, i = _take(iwork, i, _GRID_CELLS_PER_REGION * n_regions + 2)
+    cell_items, i = _take(iwork, i, _GRID_ITEMS_PER_REGION * n_regions)
+    big, i = _take(iwork, i, n_regions)
+    candidates, i = _take(iwork, i, n_regions)
+    stamp, i = _take(iwork, i, n_regions)
     scratch = Scratch(
         proj,
         slot_xy,
@@ -305,6 +324,11 @@ def _views(fgeo, igeo, fwork, iwork):
         order,
         front,
         next_vertex,
+        cell_start,
+        cell_items,
+        big,
+        candidates,
+        stamp,
     )
     return geo, scratch, f, i
 
@@ -452,6 +476,99 @@ def _region_boxes(slot_xy, region_start, box, n_reg):
             ymin, ymax = min(ymin, slot_xy[2 * m + 1]), max(ymax, slot_xy[2 * m + 1])
         o = _BOX_SIZE * r
         box[o + _XMIN], box[o + _XMAX], box[o + _YMIN], box[o + _YMAX] = xmin, xmax, ymin, ymax
+
+
+@njit(cache=True, inline="always")
+def _cell(x, x0, width, n):
+    """Index of the grid cell holding coordinate x (clamped to 0..n-1)."""
+    k = int((x - x0) / width) if width > 0.0 else 0
+    return min(max(k, 0), n - 1)
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _build_grid(box, n_reg, cell_start, cell_items, big, stamp):
+    """Bin the regions' boxes in a uniform grid; returns (x0, y0, cell w, cell h, nx, ny, n_big).
+
+    About one cell per region, shaped by the mean box size; a region covering more than
+    _GRID_ITEMS_PER_REGION cells goes to the ``big`` list instead. Each cell lists its
+    regions in ascending order (a counting sort over the regions in order).
+    """
+    x0, x1, y0, y1 = np.inf, -np.inf, np.inf, -np.inf
+    mean_w = mean_h = 0.0
+    for r in range(n_reg):
+        o = _BOX_SIZE * r
+        x0, x1 = min(x0, box[o + _XMIN]), max(x1, box[o + _XMAX])
+        y0, y1 = min(y0, box[o + _YMIN]), max(y1, box[o + _YMAX])
+        mean_w += (box[o + _XMAX] - box[o + _XMIN]) / n_reg
+        mean_h += (box[o + _YMAX] - box[o + _YMIN]) / n_reg
+        stamp[r] = -1
+    nx = max(1, min(n_reg, int((x1 - x0) / mean_w))) if mean_w > 0.0 else 1
+    ny = max(1, min(n_reg, int((y1 - y0) / mean_h))) if mean_h > 0.0 else 1
+    max_cells = _GRID_CELLS_PER_REGION * n_reg
+    while nx * ny > max_cells:
+        nx, ny = max(1, nx // 2), max(1, ny // 2)
+    cw, ch = (x1 - x0) / nx, (y1 - y0) / ny
+    n_cells = nx * ny
+    for c in range(n_cells + 2):
+        cell_start[c] = 0
+    n_big = 0
+    for pass_ in range(2):  # 0: count the regions of each cell, 1: list them
+        for r in range(n_reg):
+            o = _BOX_SIZE * r
+            ix0, ix1 = _cell(box[o + _XMIN], x0, cw, nx), _cell(box[o + _XMAX], x0, cw, nx)
+            iy0, iy1 = _cell(box[o + _YMIN], y0, ch, ny), _cell(box[o + _YMAX], y0, ch, ny)
+            if (ix1 - ix0 + 1) * (iy1 - iy0 + 1) > _GRID_ITEMS_PER_REGION:
+                if pass_ == 0:
+                    big[n_big] = r
+                    n_big += 1
+                continue
+            for iy in range(iy0, iy1 + 1):
+                for ix in range(ix0, ix1 + 1):
+                    c = iy * nx + ix
+                    if pass_ == 0:
+                        cell_start[c + 2] += 1
+                    else:
+                        cell_items[cell_start[c + 1]] = r
+                        cell_start[c + 1] += 1
+        if pass_ == 0:  # cell_start[c + 1] = start of cell c (the fill cursor)
+            for c in range(2, n_cells + 2):
+                cell_start[c] += cell_start[c - 1]
+    # now cell_start[c] = start of cell c, cell_start[c + 1] = its end
+    return x0, y0, cw, ch, nx, ny, n_big
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _grid_candidates(grid, near, edge_id, cell_start, cell_items, big, stamp, candidates):
+    """Regions whose box may overlap ``near`` = (x0, x1, y0, y1), ascending, into candidates.
+
+    Returns their number. ``stamp`` marks the regions already listed for ``edge_id``.
+    """
+    x0, y0, cw, ch, nx, ny, n_big = grid
+    ex0, ex1, ey0, ey1 = near
+    n = 0
+    for k in range(n_big):
+        candidates[n] = big[k]
+        stamp[big[k]] = edge_id
+        n += 1
+    for iy in range(_cell(ey0, y0, ch, ny), _cell(ey1, y0, ch, ny) + 1):
+        for ix in range(_cell(ex0, x0, cw, nx), _cell(ex1, x0, cw, nx) + 1):
+            c = iy * nx + ix
+            for m in range(cell_start[c], cell_start[c + 1]):
+                r = cell_items[m]
+                if stamp[r] != edge_id:
+                    stamp[r] = edge_id
+                    candidates[n] = r
+                    n += 1
+    # shell sort (Ciura's gaps): the same order as a scan of all regions
+    for gap in (701, 301, 132, 57, 23, 10, 4, 1):
+        for m in range(gap, n):
+            r = candidates[m]
+            q = m
+            while q >= gap and candidates[q - gap] > r:
+                candidates[q] = candidates[q - gap]
+                q -= gap
+            candidates[q] = r
+    return n
 
 
 @njit(cache=True, inline="always")
@@ -608,7 +725,7 @@ def _piece_moments(uv, proj, event_t, events, a, b, dx, dy, s0, s1, o0, o1, basi
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def _direction(ux, uy, uz, w, need, with_centroid, tol, geo, sc):
+def _direction(ux, uy, uz, w, need, with_centroid, tol, grid_min, grid_path, geo, sc):
     """(S, G (3), G' (3), mode, centroid (3)) for the unit direction u and body rate w.
 
     ``need``: NEED_AREA, NEED_G or NEED_GDOT; the centroid is computed if ``with_centroid``
@@ -648,6 +765,12 @@ def _direction(ux, uy, uz, w, need, with_centroid, tol, geo, sc):
         n_slot,
     )
     _region_boxes(rxy, region_start, box, n_reg)
+    candidates = sc.candidates
+    use_grid = grid_path and n_reg > grid_min
+    grid = (0.0, 0.0, 0.0, 0.0, 1, 1, 0)
+    if use_grid:
+        grid = _build_grid(box, n_reg, sc.cell_start, sc.cell_items, sc.big, sc.stamp)
+    edge_id = 0
     area = 0.0
     gx = gy = gz = 0.0
     hx = hy = hz = 0.0
@@ -673,7 +796,17 @@ def _direction(ux, uy, uz, w, need, with_centroid, tol, geo, sc):
             ey0, ey1 = min(Ay, By) - tol, max(Ay, By) + tol
             n_e = _set_event(event_t, ev, 0, 0.0, 0, EVENT_END, a, b)
             n_e = _set_event(event_t, ev, n_e, 1.0, 0, EVENT_END, a, b)
-            for j in range(n_reg):
+            near = (ex0, ex1, ey0, ey1)
+            n_cand = n_reg  # every region, or those listed in the grid cells the edge meets
+            if use_grid:
+                edge_id += 1
+                n_cand = _grid_candidates(
+                    grid, near, edge_id, sc.cell_start, sc.cell_items, sc.big, sc.stamp, candidates
+                )
+            for q in range(n_cand):
+                j = q
+                if use_grid:
+                    j = candidates[q]
                 o = _BOX_SIZE * j
                 if j == i or (
                     box[o + _XMIN] > ex1
@@ -752,6 +885,12 @@ def _centroid_in_body(moment_x, moment_y, area, basis, centre, ux, uy, uz):
     )
 
 
+@njit(cache=True, error_model="numpy")
+def _direction_with_grid(ux, uy, uz, w, need, with_centroid, tol, geo, sc):
+    """:func:`_direction` with the region grid (a satellite that may show many regions)."""
+    return _direction(ux, uy, uz, w, need, with_centroid, tol, geo.grid_min, True, geo, sc)
+
+
 @njit(cache=True, inline="always", error_model="numpy")
 def _rows(vf, wf, lo, hi, need, tol, geo, sc, outf):
     """Directions lo..hi-1 of vf (flat, 3 per row) into rows of RESULT_SIZE floats of outf.
@@ -765,6 +904,8 @@ def _rows(vf, wf, lo, hi, need, tol, geo, sc, outf):
     has_w = wf.shape[0] > 0
     w = (0.0, 0.0, 0.0)
     level, with_centroid = need & _NEED_LEVEL, (need & NEED_CENTROID) != 0
+    grid_min = geo.grid_min
+    may_use_grid = sc.region_poly.shape[0] > grid_min  # more regions than grid_min possible
     first_bad = -1
     for row in range(lo, hi):
         o = RESULT_SIZE * (row + 1)
@@ -785,9 +926,12 @@ def _rows(vf, wf, lo, hi, need, tol, geo, sc, outf):
             continue
         if has_w:
             w = (wf[3 * row], wf[3 * row + 1], wf[3 * row + 2])
-        area, gx, gy, gz, hx, hy, hz, mode, cx, cy, cz = _direction(
-            vx / vn, vy / vn, vz / vn, w, level, with_centroid, tol, geo, sc
-        )
+        ux, uy, uz = vx / vn, vy / vn, vz / vn
+        if may_use_grid:  # a separate compiled copy, so that the small satellites' is lean
+            res = _direction_with_grid(ux, uy, uz, w, level, with_centroid, tol, geo, sc)
+        else:
+            res = _direction(ux, uy, uz, w, level, with_centroid, tol, grid_min, False, geo, sc)
+        area, gx, gy, gz, hx, hy, hz, mode, cx, cy, cz = res
         if with_centroid:
             c = o - RESULT_CENTROID
             outf[c], outf[c + 1], outf[c + 2] = cx, cy, cz

@@ -460,3 +460,58 @@ def test_kernel_entry_returns_area_and_centroid_together():
     s, g, gd = sat.area_derivatives(v, w)
     assert _eval_one(v, w, NEED_AREA, fgeo, igeo, tol, fwork, iwork)
     assert fwork[n - RESULT_SEFF] == s
+
+
+# --------------------------------------------------------------------------- region grid
+def _many_part_satellite(rng, n_plates=120, n_boxes=4):
+    """Tiles of a sail (touching, collinear edges), random plates and a few boxes."""
+    sq = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]], float) * 0.02
+    polys = [sq + [0.02 * (k % 8), 0.02 * (k // 8), 0.3] for k in range(n_plates // 2)]
+    for _ in range(n_plates - len(polys)):
+        frame = np.linalg.qr(rng.normal(size=(3, 3)))[0]
+        pts = np.array([[0, 0], [1, 0], [1, 1], [0, 1]]) * rng.uniform(0.01, 0.08, 2)
+        polys.append(rng.normal(size=3) * 0.15 + pts[:, :1] * frame[0] + pts[:, 1:] * frame[1])
+    boxes = [Box(size=rng.uniform(0.05, 0.2, 3), center=rng.normal(size=3) * 0.1)
+             for _ in range(n_boxes)]  # fmt: skip
+    return Satellite.from_parts(boxes, extra_polygons=polys)
+
+
+def test_region_grid_gives_the_same_floats_as_the_full_scan():
+    from seff_gym.area import (
+        GRID_MIN_REGIONS,
+        NEED_CENTROID,
+        NEED_GDOT,
+        RESULT_SIZE,
+        _chunk,
+        pack_buffers,
+    )
+
+    rng = np.random.default_rng(17)
+    sat = _many_part_satellite(rng)
+    assert sat.n_polygons > 2 * GRID_MIN_REGIONS
+    u = rng.normal(size=(200, 3))
+    u[:20] = np.eye(3)[rng.integers(3, size=20)]  # flush views: the tiles' edges collinear
+    w = rng.normal(size=(200, 3))
+    outs = []
+    for grid_min in (GRID_MIN_REGIONS, 10**9):  # the grid, and the scan of every region
+        fgeo, igeo, tol, fwork, iwork = pack_buffers(sat, grid_min).packed
+        out = np.empty((200, RESULT_SIZE))
+        bad = _chunk(
+            u.reshape(-1),
+            w.reshape(-1),
+            0,
+            200,
+            NEED_GDOT | NEED_CENTROID,
+            fgeo,
+            igeo,
+            tol,
+            fwork,
+            iwork,
+            out.reshape(-1),
+        )
+        assert bad < 0
+        outs.append(out)
+    np.testing.assert_array_equal(outs[0], outs[1])
+    polys = list(sat.polygons)
+    for x, s in zip(u[:8], sat.effective_area(u[:8]), strict=True):
+        assert s == pytest.approx(_shapely_area(polys, _unit(x)), abs=1e-12)
