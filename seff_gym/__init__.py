@@ -1,6 +1,10 @@
 """seff-gym: a Gymnasium benchmark for tracking the effective surface area of satellites."""
 
-from .geometry import Box, Plate, Satellite, paper_cubesat
+from ._numba_cache import use_source_keyed_cache as _use_source_keyed_cache
+
+_use_source_keyed_cache()  # before any compiled module is imported
+
+from .geometry import Box, Plate, Satellite, paper_cubesat  # noqa: E402
 
 __all__ = ["Box", "Plate", "Satellite", "paper_cubesat"]
 __version__ = "0.1.0"
