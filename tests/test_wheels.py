@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from seff_gym.attitude import rotation_matrix
+from seff_gym.attitude import kinematics_matrix, rotation_matrix
 from seff_gym.wheels import (
     ISOTROPIC_PYRAMID_ELEVATION,
     ReactionWheelConfig,
@@ -44,11 +44,7 @@ class Plant:
         )  # fmt: skip
         hb = np.array(wheel_momentum_body(h, self.a))
         dw = self.i_inv @ (np.cross(self.i @ w + hb, w) + tau)
-        e, x1, y, z = q
-        dq = 0.5 * np.array([-x1 * w[0] - y * w[1] - z * w[2],
-                             e * w[0] - z * w[1] + y * w[2],
-                             z * w[0] + e * w[1] - x1 * w[2],
-                             -y * w[0] + x1 * w[1] + e * w[2]])  # fmt: skip
+        dq = kinematics_matrix(q) @ w
         omega = h / c.wheel_inertia - self.a.T @ w
         power = float(self.h_dot @ omega)
         return np.concatenate([dq, dw, self.h_dot.copy(), [power]])
