@@ -1,0 +1,140 @@
+"""Equations of motion of the flight tier: rigid body + reaction wheels + external torques.
+
+State ``x = [q (4), w (3), h (N)]``: the attitude quaternion (body to inertial, scalar
+first), the body rate [rad/s] and the wheels' spin-axis momenta [N m s]
+(:mod:`seff_gym.wheels`). Over one control period the motor torques ``u`` and the
+aerodynamic torque ``tau_aero`` are held (zero-order hold: the flight software commands
+the wheels once per period, and the drag torque is evaluated with the ``S_eff`` and
+silhouette centroid that the step computes at the start of the period anyway); friction
+and the gravity-gradient torque are evaluated at every RK4 stage::
+
+    q'   = T(q) w
+    h'   = u + f(h, w)                                   (wheels.wheel_momentum_rates)
+    I w' = (I w + A h) x w - A h' + tau_aero + tau_gg(q, t)
+
+with ``tau_gg = 3 n^2 r^b x (I r^b)`` (:func:`seff_gym.orbit.gravity_gradient_torque`)
+and ``r^b = R(q)^T r_hat^i(t)`` from the orbit.
+:func:`flight_rk4` integrates it with the classic RK4 and renormalises ``q`` after every
+step, like the ideal tier's integrator. With no wheels momentum, no friction, no external
+torque it reduces to the ideal tier's equations.
+"""
+
+from __future__ import annotations
+
+import numba as nb
+import numpy as np
+
+from .orbit import gravity_gradient_torque, orbit_directions
+from .wheels import wheel_momentum_body, wheel_momentum_rates
+
+__all__ = ["FLIGHT_STATE_BASE", "ORBIT_PACK", "WHEEL_PACK", "flight_derivative", "flight_rk4"]
+
+FLIGHT_STATE_BASE: int = 7
+"""Length of ``[q, w]``; the wheel momenta follow."""
+
+ORBIT_PACK: tuple[str, ...] = ("u0", "n", "p0", "p1", "p2", "q0", "q1", "q2")
+"""Order of the packed orbit vector: argument of latitude at t = 0, rate, P, Q."""
+
+WHEEL_PACK: tuple[str, ...] = ("wheel_inertia", "viscous_friction", "coulomb_friction")
+"""Order of the packed wheel-friction vector."""
+
+_JIT = {"cache": True, "fastmath": False, "error_model": "numpy"}
+
+
+@nb.njit(inline="always", **_JIT)
+def _rotate_to_body(q0, q1, q2, q3, x0, x1, x2):
+    """``R(q)^T x`` (inertial to body)."""
+    r00 = 1.0 - 2.0 * (q2 * q2 + q3 * q3)
+    r01 = 2.0 * (q1 * q2 - q0 * q3)
+    r02 = 2.0 * (q1 * q3 + q0 * q2)
+    r10 = 2.0 * (q1 * q2 + q0 * q3)
+    r11 = 1.0 - 2.0 * (q1 * q1 + q3 * q3)
+    r12 = 2.0 * (q2 * q3 - q0 * q1)
+    r20 = 2.0 * (q1 * q3 - q0 * q2)
+    r21 = 2.0 * (q2 * q3 + q0 * q1)
+    r22 = 1.0 - 2.0 * (q1 * q1 + q2 * q2)
+    return (
+        r00 * x0 + r10 * x1 + r20 * x2,
+        r01 * x0 + r11 * x1 + r21 * x2,
+        r02 * x0 + r12 * x1 + r22 * x2,
+    )
+
+
+@nb.njit(inline="always", **_JIT)
+def flight_derivative(x, u, t, inertia, inertia_inv, axes, wheel, tau_aero, orbit, gg, dx):
+    """Fill ``dx`` with ``x'`` (see the module docstring); returns the gravity-gradient
+    torque ``(g0, g1, g2)`` used.
+
+    ``inertia``, ``inertia_inv``: flat (9,); ``axes`` (3, N); ``wheel`` packed as
+    :data:`WHEEL_PACK`; ``tau_aero`` (3,) held; ``orbit`` packed as :data:`ORBIT_PACK`;
+    ``gg``: include the gravity gradient.
+    """
+    q0, q1, q2, q3 = x[0], x[1], x[2], x[3]
+    w0, w1, w2 = x[4], x[5], x[6]
+    h = x[FLIGHT_STATE_BASE:]
+    t0, t1, t2 = wheel_momentum_rates(
+        u, h, w0, w1, w2, axes, wheel[0], wheel[1], wheel[2], dx[FLIGHT_STATE_BASE:]
+    )
+    g0 = 0.0
+    g1 = 0.0
+    g2 = 0.0
+    if gg:
+        r0, r1, r2, _, _, _ = orbit_directions(
+            t, orbit[0], orbit[1], orbit[2], orbit[3], orbit[4], orbit[5], orbit[6], orbit[7]
+        )
+        b0, b1, b2 = _rotate_to_body(q0, q1, q2, q3, r0, r1, r2)
+        g0, g1, g2 = gravity_gradient_torque(b0, b1, b2, inertia, orbit[1])
+    hb0, hb1, hb2 = wheel_momentum_body(h, axes)
+    m0 = inertia[0] * w0 + inertia[1] * w1 + inertia[2] * w2 + hb0
+    m1 = inertia[3] * w0 + inertia[4] * w1 + inertia[5] * w2 + hb1
+    m2 = inertia[6] * w0 + inertia[7] * w1 + inertia[8] * w2 + hb2
+    r0 = m1 * w2 - m2 * w1 + t0 + tau_aero[0] + g0
+    r1 = m2 * w0 - m0 * w2 + t1 + tau_aero[1] + g1
+    r2 = m0 * w1 - m1 * w0 + t2 + tau_aero[2] + g2
+    dx[0] = -0.5 * (q1 * w0 + q2 * w1 + q3 * w2)
+    dx[1] = 0.5 * (q0 * w0 - q3 * w1 + q2 * w2)
+    dx[2] = 0.5 * (q3 * w0 + q0 * w1 - q1 * w2)
+    dx[3] = 0.5 * (-q2 * w0 + q1 * w1 + q0 * w2)
+    dx[4] = inertia_inv[0] * r0 + inertia_inv[1] * r1 + inertia_inv[2] * r2
+    dx[5] = inertia_inv[3] * r0 + inertia_inv[4] * r1 + inertia_inv[5] * r2
+    dx[6] = inertia_inv[6] * r0 + inertia_inv[7] * r1 + inertia_inv[8] * r2
+    return g0, g1, g2
+
+
+@nb.njit(inline="always", **_JIT)
+def flight_rk4(x, u, t, h, n_steps, inertia, inertia_inv, axes, wheel, tau_aero, orbit, gg, work):
+    """``n_steps`` RK4 steps of length ``h`` from time ``t``, in place on ``x``.
+
+    ``work`` is a caller-owned (5, len(x)) scratch array. Returns the gravity-gradient
+    torque at the start of the last step (for ``info``).
+    """
+    n = x.shape[0]
+    k1, k2, k3, k4, xt = work[0], work[1], work[2], work[3], work[4]
+    hh = 0.5 * h
+    g0 = 0.0
+    g1 = 0.0
+    g2 = 0.0
+    for s in range(n_steps):
+        ts = t + s * h
+        g0, g1, g2 = flight_derivative(
+            x, u, ts, inertia, inertia_inv, axes, wheel, tau_aero, orbit, gg, k1
+        )
+        for i in range(n):
+            xt[i] = x[i] + hh * k1[i]
+        flight_derivative(
+            xt, u, ts + hh, inertia, inertia_inv, axes, wheel, tau_aero, orbit, gg, k2
+        )
+        for i in range(n):
+            xt[i] = x[i] + hh * k2[i]
+        flight_derivative(
+            xt, u, ts + hh, inertia, inertia_inv, axes, wheel, tau_aero, orbit, gg, k3
+        )
+        for i in range(n):
+            xt[i] = x[i] + h * k3[i]
+        flight_derivative(xt, u, ts + h, inertia, inertia_inv, axes, wheel, tau_aero, orbit, gg, k4)
+        for i in range(n):
+            x[i] += (h / 6.0) * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+        qn = np.sqrt(x[0] * x[0] + x[1] * x[1] + x[2] * x[2] + x[3] * x[3])
+        for i in range(4):
+            x[i] /= qn
+    return g0, g1, g2
