@@ -21,13 +21,26 @@ torque it reduces to the ideal tier's equations.
 
 from __future__ import annotations
 
+from dataclasses import dataclass, field
+from typing import Any
+
 import numba as nb
 import numpy as np
 
-from .orbit import gravity_gradient_torque, orbit_directions
-from .wheels import wheel_momentum_body, wheel_momentum_rates
+from .disturbances import AerodynamicsConfig
+from .orbit import OrbitConfig, gravity_gradient_torque, orbit_directions
+from .randomization import RandomizationConfig
+from .sensors import SensorConfig
+from .wheels import ReactionWheelConfig, wheel_momentum_body, wheel_momentum_rates
 
-__all__ = ["FLIGHT_STATE_BASE", "ORBIT_PACK", "WHEEL_PACK", "flight_derivative", "flight_rk4"]
+__all__ = [
+    "FLIGHT_STATE_BASE",
+    "ORBIT_PACK",
+    "WHEEL_PACK",
+    "FlightConfig",
+    "flight_derivative",
+    "flight_rk4",
+]
 
 FLIGHT_STATE_BASE: int = 7
 """Length of ``[q, w]``; the wheel momenta follow."""
@@ -39,6 +52,71 @@ WHEEL_PACK: tuple[str, ...] = ("wheel_inertia", "viscous_friction", "coulomb_fri
 """Order of the packed wheel-friction vector."""
 
 _JIT = {"cache": True, "fastmath": False, "error_model": "numpy"}
+
+_COMPONENTS: dict[str, type] = {
+    "wheels": ReactionWheelConfig,
+    "orbit": OrbitConfig,
+    "aerodynamics": AerodynamicsConfig,
+    "sensors": SensorConfig,
+    "randomization": RandomizationConfig,
+}
+
+
+def _component(name: str, value: Any) -> Any:
+    """None, an instance of the field's class, or a dict of its keyword arguments."""
+    cls = _COMPONENTS[name]
+    if value is None or isinstance(value, cls):
+        return value
+    if isinstance(value, dict):
+        try:
+            return cls(**value)
+        except TypeError as exc:
+            raise ValueError(f"{name}: {exc}") from None
+    raise ValueError(f"{name} must be None, a dict or a {cls.__name__}, got {value!r}")
+
+
+@dataclass(frozen=True)
+class FlightConfig:
+    """The flight tier's components (each None or False = off; all on by default).
+
+    Parameters
+    ----------
+    wheels : ReactionWheelConfig or None
+        Reaction wheels (None: the ideal tier's torque box).
+    orbit : OrbitConfig or None
+        Circular orbit: the flow direction turns at the orbital rate (None: fixed v^i).
+    aerodynamics : AerodynamicsConfig or None
+        Drag torque through the silhouette centroid (needs ``orbit``).
+    gravity_gradient : bool
+        Gravity-gradient torque (needs ``orbit``).
+    eclipse : bool
+        Cylindrical Earth shadow masks the Sun term and ``e_s`` (needs ``orbit``).
+    sensors : SensorConfig or None
+        Star tracker and gyro noise on the observation (None: the true state).
+    randomization : RandomizationConfig or None
+        Per-episode randomisation of the plant (None: the nominal plant).
+    """
+
+    wheels: Any = field(default_factory=ReactionWheelConfig)
+    orbit: Any = field(default_factory=OrbitConfig)
+    aerodynamics: Any = field(default_factory=AerodynamicsConfig)
+    gravity_gradient: bool = True
+    eclipse: bool = True
+    sensors: Any = field(default_factory=SensorConfig)
+    randomization: Any = field(default_factory=RandomizationConfig)
+
+    def __post_init__(self) -> None:
+        for name in _COMPONENTS:
+            object.__setattr__(self, name, _component(name, getattr(self, name)))
+        for name in ("gravity_gradient", "eclipse"):
+            v = getattr(self, name)
+            if not isinstance(v, (bool, np.bool_)):
+                raise ValueError(f"{name} must be a bool, got {v!r}")
+            object.__setattr__(self, name, bool(v))
+            if v and self.orbit is None:
+                raise ValueError(f"{name} needs an orbit (orbit is None)")
+        if self.aerodynamics is not None and self.orbit is None:
+            raise ValueError("aerodynamics needs an orbit (orbit is None)")
 
 
 @nb.njit(inline="always", **_JIT)

@@ -101,3 +101,24 @@ def test_gravity_gradient_pitch_libration():
     tz = tp[idx, 0] + h * s[idx] / (s[idx] - s[idx + 1])
     period = np.mean(np.diff(tz))
     assert period == pytest.approx(expected * (1 + theta0**2 / 4), rel=2e-6)
+
+
+def test_flight_config_components_and_dependencies():
+    from seff_gym.flight import FlightConfig
+
+    cfg = FlightConfig()
+    assert cfg.wheels == ReactionWheelConfig() and cfg.orbit == OrbitConfig()
+    d = FlightConfig(wheels={"max_momentum": 5e-3}, sensors=None)
+    assert d.wheels.max_momentum == 5e-3 and d.sensors is None
+    for kwargs, field in [
+        ({"wheels": {"capacity": 1.0}}, "wheels"),
+        ({"wheels": {"max_momentum": -1.0}}, "max_momentum"),
+        ({"orbit": None}, "orbit"),  # gravity gradient, eclipse and drag need it
+        ({"orbit": None, "gravity_gradient": False, "eclipse": False}, "aerodynamics"),
+        ({"sensors": 3}, "sensors"),
+        ({"eclipse": 1}, "eclipse"),
+    ]:
+        with pytest.raises(ValueError, match=field):
+            FlightConfig(**kwargs)
+    off = FlightConfig(orbit=None, aerodynamics=None, gravity_gradient=False, eclipse=False)
+    assert off.orbit is None
