@@ -17,10 +17,12 @@ integral is an angle random walk (``sigma_v`` [rad/s^(1/2)]). Sampled every ``dt
 so the integrated rate error grows like ``sigma_v sqrt(t)`` and the bias like
 ``sigma_u sqrt(t)``. The initial bias is drawn per episode, ``N(0, initial_bias^2)``.
 
-The noise is drawn outside the kernels from the environment's seeded generator
-(``np_random``) as standard normals (:data:`NOISE_SIZE` per measurement, laid out as
-:data:`NOISE_LAYOUT`) and passed in: runs are reproducible from the seed and the compiled
-kernels need no random state of their own.
+The kernels take standard normals as inputs (:data:`NOISE_SIZE` per measurement, laid out
+as :data:`NOISE_LAYOUT`). :func:`measure_sequence` draws them from a NumPy generator; the
+environments' compiled step derives them from an episode seed drawn from ``np_random`` at
+reset with :func:`counter_normals` (SplitMix64 on ``(seed, step)`` and Box-Muller), so
+that every row of a parallel batch is reproducible from its seed and no random state
+lives in the compiled code.
 
 Default figures (hardware class, per axis, 1 sigma): a CubeSat star tracker of the
 arcsecond class (10 arcsec cross-boresight; the roll about the boresight is typically
@@ -54,6 +56,8 @@ __all__ = [
     "star_tracker_sample",
     "gyro_sample",
     "measure_sequence",
+    "counter_normals",
+    "MAX_COUNTER_SEED",
 ]
 
 ARCSEC: float = math.pi / (180.0 * 3600.0)
@@ -82,6 +86,9 @@ NOISE_SIZE: int = 9
 """Standard normals per measurement (star tracker 3, gyro white 3, gyro bias walk 3)."""
 
 _JIT = {"cache": True, "fastmath": False, "error_model": "numpy"}
+
+MAX_COUNTER_SEED: int = 2**53
+"""Episode seeds of :func:`counter_normals` are integers below this (exact in a float64)."""
 
 
 @dataclass(frozen=True)
@@ -201,3 +208,33 @@ def measure_sequence(
             w_m[..., i, a] = wm
             b[..., a] = bn
     return q_m, w_m, beta
+
+
+@nb.njit(inline="always", **_JIT)
+def _splitmix64(x):
+    """SplitMix64 finaliser (Steele, Lea and Flood 2014) of a uint64."""
+    z = x + np.uint64(0x9E3779B97F4A7C15)
+    z = (z ^ (z >> np.uint64(30))) * np.uint64(0xBF58476D1CE4E5B9)
+    z = (z ^ (z >> np.uint64(27))) * np.uint64(0x94D049BB133111EB)
+    return z ^ (z >> np.uint64(31))
+
+
+@nb.njit(inline="always", **_JIT)
+def counter_normals(seed, counter, out):
+    """Fill ``out`` with standard normals that depend only on ``(seed, counter)``.
+
+    ``seed`` is an integer-valued float in ``[0, 2^53)`` and ``counter`` a non-negative
+    integer (the step). Uniforms in (0, 1) are the top 53 bits of SplitMix64 hashes of
+    ``(seed, counter, index)``; pairs become normals by Box-Muller.
+    """
+    key = _splitmix64(np.uint64(seed)) ^ _splitmix64(np.uint64(counter) + np.uint64(1 << 40))
+    n = out.shape[0]
+    for k in range(0, n, 2):
+        a = _splitmix64(key + np.uint64(2 * k))
+        b = _splitmix64(key + np.uint64(2 * k + 1))
+        u1 = (np.float64(a >> np.uint64(11)) + 0.5) * (1.0 / 9007199254740992.0)
+        u2 = (np.float64(b >> np.uint64(11)) + 0.5) * (1.0 / 9007199254740992.0)
+        r = math.sqrt(-2.0 * math.log(u1))
+        out[k] = r * math.cos(2.0 * math.pi * u2)
+        if k + 1 < n:
+            out[k + 1] = r * math.sin(2.0 * math.pi * u2)

@@ -123,3 +123,24 @@ def test_seeded_reproducibility_and_zero_noise():
 def test_bad_input_names_the_field(kwargs, field):
     with pytest.raises(ValueError, match=field):
         SensorConfig(**kwargs)
+
+
+def test_counter_normals_are_standard_and_reproducible():
+    from seff_gym.sensors import counter_normals
+
+    n_seeds, n_steps = 200, 100
+    x = np.zeros((n_seeds, n_steps, NOISE_SIZE))
+    for s in range(n_seeds):
+        for k in range(n_steps):
+            counter_normals(float(12345 + 7919 * s), k, x[s, k])
+    flat = x.reshape(-1)
+    n = flat.size
+    assert abs(flat.mean()) < 4 / math.sqrt(n)
+    assert abs(flat.std() - 1.0) < _rel_tol(n)
+    assert abs(np.mean(flat**4) - 3.0) < 0.1  # Gaussian kurtosis
+    # no correlation across components, steps or neighbouring seeds
+    for a, b in [(x[..., 0], x[..., 1]), (x[:, 1:, 2], x[:, :-1, 2]), (x[1:, :, 5], x[:-1, :, 5])]:
+        assert abs(np.corrcoef(a.ravel(), b.ravel())[0, 1]) < 4 / math.sqrt(a.size)
+    y = np.zeros(NOISE_SIZE)
+    counter_normals(float(12345), 3, y)
+    np.testing.assert_array_equal(y, x[0, 3])
