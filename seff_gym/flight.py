@@ -21,16 +21,18 @@ torque it reduces to the ideal tier's equations.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Any
 
 import numba as nb
 import numpy as np
 
+from ._validate import positive
 from .disturbances import AerodynamicsConfig
 from .orbit import OrbitConfig, gravity_gradient_torque, orbit_directions
 from .randomization import RandomizationConfig
-from .sensors import SensorConfig
+from .sensors import MAX_COUNTER_SEED, SensorConfig
 from .wheels import ReactionWheelConfig, wheel_momentum_body, wheel_momentum_rates
 
 __all__ = [
@@ -38,6 +40,8 @@ __all__ = [
     "ORBIT_PACK",
     "WHEEL_PACK",
     "FlightConfig",
+    "draw_plant",
+    "nominal_density",
     "flight_derivative",
     "flight_rk4",
 ]
@@ -52,6 +56,25 @@ WHEEL_PACK: tuple[str, ...] = ("wheel_inertia", "viscous_friction", "coulomb_fri
 """Order of the packed wheel-friction vector."""
 
 _JIT = {"cache": True, "fastmath": False, "error_model": "numpy"}
+
+# LOCAL STAND-IN, for the lead: seff_gym.atmosphere (Vallado's full exponential table and
+# NRLMSIS) is not on main yet. When it is, replace this band and nominal_density() by its
+# AtmosphereConfig().density(altitude) (one home for the table).
+_VALLADO_400_KM = (400e3, 450e3, 3.725e-12, 58.515e3)
+"""Vallado, Fundamentals of Astrodynamics and Applications (2013), Table 8-4, the band from
+400 km: base altitude [m], next base [m], base density [kg/m^3], scale height [m]."""
+
+
+def nominal_density(altitude: float) -> float:
+    """Exponential density [kg/m^3] at ``altitude`` [m] in the 400-450 km band (stand-in)."""
+    h0, h1, rho0, scale = _VALLADO_400_KM
+    if not h0 <= altitude < h1:
+        raise ValueError(
+            f"density: the embedded stand-in covers 400-450 km only; pass density= for an "
+            f"orbit at {altitude:.0f} m"
+        )
+    return rho0 * math.exp(-(altitude - h0) / scale)
+
 
 _COMPONENTS: dict[str, type] = {
     "wheels": ReactionWheelConfig,
@@ -95,6 +118,9 @@ class FlightConfig:
         Star tracker and gyro noise on the observation (None: the true state).
     randomization : RandomizationConfig or None
         Per-episode randomisation of the plant (None: the nominal plant).
+    density : float or None
+        Nominal atmospheric density [kg/m^3]; None: the exponential model at the orbit's
+        altitude (:func:`nominal_density`).
     """
 
     wheels: Any = field(default_factory=ReactionWheelConfig)
@@ -104,6 +130,7 @@ class FlightConfig:
     eclipse: bool = True
     sensors: Any = field(default_factory=SensorConfig)
     randomization: Any = field(default_factory=RandomizationConfig)
+    density: float | None = None
 
     def __post_init__(self) -> None:
         for name in _COMPONENTS:
@@ -117,6 +144,72 @@ class FlightConfig:
                 raise ValueError(f"{name} needs an orbit (orbit is None)")
         if self.aerodynamics is not None and self.orbit is None:
             raise ValueError("aerodynamics needs an orbit (orbit is None)")
+        if self.density is not None:
+            object.__setattr__(self, "density", positive("density", self.density))
+        elif self.aerodynamics is not None:
+            nominal_density(self.orbit.altitude)  # ValueError where the stand-in has no band
+
+    @property
+    def nominal_density(self) -> float:
+        """The density the drag model uses before randomisation [kg/m^3]."""
+        if self.density is not None:
+            return self.density
+        return nominal_density(self.orbit.altitude)
+
+
+def draw_plant(
+    flight: FlightConfig,
+    inertia: np.ndarray,
+    center_of_mass: np.ndarray,
+    rng: np.random.Generator | None,
+) -> dict[str, Any]:
+    """One episode's plant: the nominal one randomised by ``flight.randomization``.
+
+    ``inertia`` and ``center_of_mass`` are the satellite's nominal ones. Without ``rng``
+    (or without randomisation) the nominal plant. Returns plain values: ``inertia``
+    (3, 3), ``center_of_mass`` (3,), ``drag_coefficient``, ``density`` [kg/m^3],
+    ``wheel_max_torque``, ``wheel_max_momentum``, ``noise_scale``, the initial
+    ``gyro_bias`` (3,), the episode's ``noise_seed`` and, when drawn, the
+    ``randomization`` values themselves.
+    """
+    aero = flight.aerodynamics
+    com = np.asarray(center_of_mass, float).copy()
+    cd = 0.0
+    density = 0.0
+    if aero is not None:
+        com += np.asarray(aero.center_of_mass_offset)
+        cd = aero.drag_coefficient
+        density = flight.nominal_density
+    wheels = flight.wheels
+    plant: dict[str, Any] = {
+        "inertia": np.array(inertia, float),
+        "center_of_mass": com,
+        "drag_coefficient": cd,
+        "density": density,
+        "wheel_max_torque": 0.0 if wheels is None else wheels.max_torque,
+        "wheel_max_momentum": 0.0 if wheels is None else wheels.max_momentum,
+        "noise_scale": 1.0,
+        "gyro_bias": np.zeros(3),
+        "noise_seed": 0.0,
+    }
+    if rng is None:
+        return plant
+    if flight.randomization is not None:
+        drawn = flight.randomization.draw(rng, inertia)
+        plant["randomization"] = drawn
+        plant["inertia"] = drawn["inertia"]
+        plant["center_of_mass"] = com + drawn["center_of_mass_offset"]
+        if aero is not None:
+            plant["drag_coefficient"] = drawn["drag_coefficient"]
+            plant["density"] = density * drawn["density_scale"]
+        plant["wheel_max_torque"] *= drawn["wheel_torque_scale"]
+        plant["wheel_max_momentum"] *= drawn["wheel_momentum_scale"]
+        plant["noise_scale"] = drawn["sensor_noise_scale"]
+    if flight.sensors is not None:
+        bias = flight.sensors.gyro_initial_bias * plant["noise_scale"]
+        plant["gyro_bias"] = bias * rng.standard_normal(3)
+        plant["noise_seed"] = float(rng.integers(0, MAX_COUNTER_SEED))
+    return plant
 
 
 @nb.njit(inline="always", **_JIT)

@@ -22,7 +22,8 @@ from .area import packed
 from .envs import kernel
 from .envs.config import EnvConfig, achievable_area_range
 from .envs.episode import draw_reference, sample_initial_state
-from .envs.layout import OBSERVATION, OUTPUTS, PARAMS, STATE
+from .envs.layout import MAX_WHEELS, OBSERVATION, OUTPUTS, PARAMS, STATE
+from .flight import draw_plant
 from .geometry import Satellite
 from .references import Reference
 
@@ -111,13 +112,44 @@ class Model:
         states[:, STATE.t] = t
         return states
 
-    @staticmethod
-    def write_start(state: NDArray[np.float64], q0: ArrayLike, w0: ArrayLike) -> None:
-        """Put one state row at the start of an episode."""
+    def write_start(
+        self,
+        state: NDArray[np.float64],
+        q0: ArrayLike,
+        w0: ArrayLike,
+        plant: dict[str, Any] | None = None,
+    ) -> None:
+        """Put one state row at the start of an episode; in the flight tier also the
+        episode's ``plant`` (:meth:`draw_plant`; None: the nominal one)."""
         state[STATE.q : STATE.q + 4] = q0
         state[STATE.w : STATE.w + 3] = w0
         state[STATE.t] = 0.0
         state[STATE.step] = 0.0
+        if self.config.flight is None:
+            return
+        p = self.draw_plant(None) if plant is None else plant
+        s = STATE
+        state[s.wheel_momentum : s.wheel_momentum + MAX_WHEELS] = 0.0
+        state[s.pending_action : s.pending_action + 3] = 0.0
+        state[s.aero_torque : s.aero_torque + 3] = 0.0
+        state[s.gyro_bias : s.gyro_bias + 3] = p["gyro_bias"]
+        state[s.noise_seed] = p["noise_seed"]
+        state[s.inertia : s.inertia + 9] = p["inertia"].reshape(9)
+        state[s.inertia_inv : s.inertia_inv + 9] = np.linalg.inv(p["inertia"]).reshape(9)
+        state[s.center_of_mass : s.center_of_mass + 3] = p["center_of_mass"]
+        state[s.drag_coefficient] = p["drag_coefficient"]
+        state[s.density] = p["density"]
+        state[s.wheel_max_torque] = p["wheel_max_torque"]
+        state[s.wheel_max_momentum] = p["wheel_max_momentum"]
+        state[s.noise_scale] = p["noise_scale"]
+
+    def draw_plant(self, rng: np.random.Generator | None) -> dict[str, Any] | None:
+        """The flight tier's plant of a new episode (drawn after :meth:`draw_episode`
+        from the same ``rng``); None in the ideal tier, which draws nothing."""
+        if self.config.flight is None:
+            return None
+        sat = self.satellite
+        return draw_plant(self.config.flight, sat.require_inertia(), sat.center_of_mass, rng)
 
     def draw_episode(
         self, rng: np.random.Generator | None, options: dict[str, Any]
@@ -171,6 +203,38 @@ class Model:
             self.n_fwork, self.n_iwork, obs, out, n_chunks)  # fmt: skip
 
     # ------------------------------------------------------------------ outputs
+    def flight_info(self, out: NDArray[np.float64]) -> dict[str, Any]:
+        """The flight tier's ``info`` keys from outputs ``(OUTPUTS.size,)`` or ``(N, .)``:
+        wheel momenta [N m s] and clip/saturation counts, density, eclipse, drag force,
+        drag and gravity-gradient torques, and the true state (empty in the ideal tier)."""
+        if self.config.flight is None:
+            return {}
+        wheels = self.config.flight.wheels
+        n = 0 if wheels is None else wheels.n_wheels
+        o = np.asarray(out)
+
+        def cols(name: str, width: int) -> NDArray[np.float64]:
+            start = getattr(OUT, name)
+            return o[..., start : start + width].copy()
+
+        def scalar(name: str, kind: type) -> Any:
+            x = o[..., getattr(OUT, name)]
+            x = x > 0.0 if kind is bool else x.astype(kind)
+            return x[()] if x.ndim == 0 else x  # numpy scalars for one row
+
+        return {
+            "wheel_momentum": cols("wheel_momentum", n),
+            "wheel_clipped": scalar("wheel_clipped", np.int64),
+            "wheel_saturated": scalar("wheel_saturated", np.int64),
+            "density": scalar("density", np.float64),
+            "eclipse": scalar("eclipse", bool),
+            "drag_force": cols("drag_force", 3),
+            "aero_torque": cols("aero_torque", 3),
+            "gravity_torque": cols("gravity_torque", 3),
+            "q_true": cols("q_true", 4),
+            "w_true": cols("w_true", 3),
+        }
+
     @staticmethod
     def info(out: NDArray[np.float64]) -> dict[str, Any]:
         """``info`` of one row of outputs: numpy scalars of stable dtypes (float64,

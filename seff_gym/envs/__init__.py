@@ -15,8 +15,12 @@ no ``TimeLimit`` wrapper can disagree with it. ``max_episode_steps`` passed to
 
 from __future__ import annotations
 
+from typing import Any
+
 import gymnasium as gym
 
+from ..flight import FlightConfig
+from ..wheels import DEFAULT_WHEEL_MAX_TORQUE
 from .config import EnvConfig, RewardConfig
 from .seff_env import SeffEnv
 from .vector import SeffVectorEnv
@@ -29,15 +33,24 @@ __all__ = [
     "ENV_IDS",
     "TRACKING_ID",
     "SUN_TRACKING_ID",
+    "TRACKING_FLIGHT_ID",
+    "SUN_TRACKING_FLIGHT_ID",
     "register_envs",
 ]
 
 TRACKING_ID = "seff_gym/SeffTracking-v0"
 SUN_TRACKING_ID = "seff_gym/SeffSunTracking-v0"
+TRACKING_FLIGHT_ID = "seff_gym/SeffTrackingFlight-v0"
+SUN_TRACKING_FLIGHT_ID = "seff_gym/SeffSunTrackingFlight-v0"
 
-ENV_IDS: dict[str, dict[str, bool]] = {
+_FLIGHT: dict[str, Any] = {"flight": FlightConfig(), "torque_limit": DEFAULT_WHEEL_MAX_TORQUE}
+"""The flight tier: every component on, a full action = the wheels' torque limit."""
+
+ENV_IDS: dict[str, dict[str, Any]] = {
     TRACKING_ID: {"sun_pointing": False},
     SUN_TRACKING_ID: {"sun_pointing": True},
+    TRACKING_FLIGHT_ID: {"sun_pointing": False, **_FLIGHT},
+    SUN_TRACKING_FLIGHT_ID: {"sun_pointing": True, **_FLIGHT},
 }
 """Registered ids and their keyword arguments (the one home of the ids)."""
 

@@ -44,10 +44,11 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..area import _eval_one, packed
+from ..flight import FlightConfig
 from ..geometry import Satellite, paper_cubesat
 from ..paper import DURATION_S, PAPER_Q0, STEP_S, SUN_INERTIAL, VELOCITY_INERTIAL
 from ..references import Reference, SmoothStepReference, SumOfSinusoidsReference
-from .layout import OBSERVATION, widths
+from .layout import MAX_WHEELS, OBSERVATION, widths
 
 __all__ = [
     "DEFAULT_TORQUE_LIMIT",
@@ -98,12 +99,6 @@ AREA_ACC_SCALE: float = 5e-3
 REFERENCE_DERIVATIVE_BOUND: float = 10.0
 """Box bound of the scaled ``S_d'`` and ``S_d''`` features (values beyond are clipped)."""
 
-OBS_INDEX: dict[str, slice | int] = {
-    name: (slice(OBSERVATION[i], OBSERVATION[i] + width) if width > 1 else OBSERVATION[i])
-    for i, (name, width) in enumerate(widths(OBSERVATION).items())
-}
-"""Where each feature sits in the observation vector (from ``layout.OBSERVATION``)."""
-
 OBS_SCALES: dict[str, float] = {
     "q": 1.0,
     "w": W_SCALE,
@@ -114,6 +109,15 @@ OBS_SCALES: dict[str, float] = {
     "S_d_ddot": AREA_ACC_SCALE,
 }
 """SI value = observation feature * scale."""
+
+OBS_INDEX: dict[str, slice | int] = {
+    name: (slice(OBSERVATION[i], OBSERVATION[i] + width) if width > 1 else OBSERVATION[i])
+    for i, (name, width) in enumerate(widths(OBSERVATION).items())
+    if name in OBS_SCALES
+}
+"""Where each feature sits in the observation vector (from ``layout.OBSERVATION``). The
+flight tier's features (eclipse flag, wheel momenta / capacity) follow these, at
+positions that depend on ``include_reference`` and the number of wheels."""
 
 MAX_TORQUE_LIMIT: float = 1.0
 """Upper bound of ``torque_limit`` [N m]: two orders of magnitude above any CubeSat
@@ -270,6 +274,31 @@ _EPISODE = {"distribution": True}
 states, length), not the plant or the task; policies may be compared across it."""
 
 
+def _check_flight(name: str, value: Any, velocity_inertial: tuple[float, ...]) -> Any:
+    """None or a FlightConfig (from a dict) that the environments support."""
+    if value is None:
+        return None
+    if isinstance(value, dict):
+        try:
+            value = FlightConfig(**value)
+        except TypeError as exc:
+            raise ValueError(f"{name}: {exc}") from None
+    if not isinstance(value, FlightConfig):
+        raise ValueError(f"{name} must be None, a dict or a FlightConfig, got {value!r}")
+    if value.wheels is not None and value.wheels.n_wheels > MAX_WHEELS:
+        raise ValueError(
+            f"{name}.wheels: at most {MAX_WHEELS} wheels are supported, got {value.wheels.n_wheels}"
+        )
+    if value.orbit is not None:
+        v0 = value.orbit.directions(0.0)[1]
+        if not np.allclose(v0, velocity_inertial, atol=1e-9):
+            raise ValueError(
+                f"velocity_inertial must be the orbit's flow direction at t = 0, "
+                f"{np.round(v0, 12).tolist()}, got {list(velocity_inertial)}"
+            )
+    return value
+
+
 @dataclass(frozen=True)
 class EnvConfig:
     """Everything that defines a :class:`~seff_gym.envs.seff_env.SeffEnv`.
@@ -329,6 +358,12 @@ class EnvConfig:
     reward : RewardConfig, dict or None
         Reward weights; None: :meth:`RewardConfig.tracking` or
         :meth:`RewardConfig.sun_tracking` according to ``sun_pointing``.
+    flight : FlightConfig, dict or None
+        The flight-grade plant (:class:`~seff_gym.flight.FlightConfig`: reaction wheels,
+        orbit, eclipse, drag and gravity-gradient torques, sensors, randomisation); None
+        (default): the ideal tier. With wheels, ``torque_limit`` is the body torque of a
+        full action, which the wheels then clip; with an orbit, ``velocity_inertial`` must
+        be the orbit's flow direction at ``t = 0``.
     """
 
     sun_pointing: bool = False
@@ -353,6 +388,7 @@ class EnvConfig:
     include_reference: bool = True
     max_rate: float = DEFAULT_MAX_RATE
     reward: RewardConfig | None = None
+    flight: FlightConfig | None = None
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
@@ -445,6 +481,7 @@ class EnvConfig:
         if rew is not None and not self.sun_pointing and rew.sun_weight > 0:
             raise ValueError("reward.sun_weight must be 0 when sun_pointing is False")
         set_(self, "reward", rew)
+        set_(self, "flight", _check_flight("flight", self.flight, self.velocity_inertial))
 
     # ------------------------------------------------------------------ derived values
     @property
@@ -459,8 +496,13 @@ class EnvConfig:
 
     @property
     def obs_dim(self) -> int:
-        """Length of the observation: 12 with reference features, else 9."""
-        return 12 if self.include_reference else 9
+        """Length of the observation: 12 with reference features, else 9; the flight tier
+        adds the eclipse flag and one momentum per wheel."""
+        n = 12 if self.include_reference else 9
+        if self.flight is not None:
+            wheels = self.flight.wheels
+            n += 1 + (0 if wheels is None else wheels.n_wheels)
+        return n
 
     @property
     def reward_config(self) -> RewardConfig:

@@ -28,9 +28,14 @@ from numpy.typing import NDArray
 
 from ..area import _eval_one
 from ..attitude import rk4_hold, rotate_to_body
+from ..disturbances import aerodynamic_force_torque
+from ..flight import flight_rk4
+from ..orbit import EARTH_RADIUS, in_shadow, orbit_directions
 from ..references import SmoothStepReference, SumOfSinusoidsReference, eval_sinusoids
 from ..references import eval_smooth_steps as _eval_steps
+from ..sensors import NOISE_SIZE, counter_normals, gyro_sample, star_tracker_sample
 from ..sun import sun_error_scalar
+from ..wheels import wheel_command
 from .config import (
     AREA_ACC_SCALE,
     AREA_RATE_SCALE,
@@ -39,7 +44,7 @@ from .config import (
     W_SCALE,
     EnvConfig,
 )
-from .layout import OBSERVATION, OUTPUTS, PARAMS, STATE
+from .layout import MAX_WHEELS, OBSERVATION, OUTPUTS, PARAMS, STATE, make_layout
 
 __all__ = [
     "FEATURE_BUFFER",
@@ -56,8 +61,23 @@ __all__ = [
 
 P, S, OUT, F = PARAMS, STATE, OUTPUTS, OBSERVATION
 
-FEATURE_BUFFER: int = 6 + OBSERVATION.size
-"""Length of the per-thread scratch vector (3 body directions + the raw features)."""
+FLIGHT_SCRATCH = make_layout(
+    "FlightScratch",
+    (
+        ("noise", NOISE_SIZE + 1),  # one measurement's standard normals (pairs)
+        ("motor", MAX_WHEELS),  # held wheel motor torques [N m]
+        ("hold", 3),  # held external body torque [N m]
+        ("x", 7 + MAX_WHEELS),  # [q, w, h] being integrated
+        ("work", 5 * (7 + MAX_WHEELS)),  # RK4 stages
+    ),
+)
+"""Scratch of the flight tier's step, after the features in the per-thread buffer."""
+
+FLIGHT_SCRATCH_START: int = 6 + OBSERVATION.size
+
+FEATURE_BUFFER: int = FLIGHT_SCRATCH_START + FLIGHT_SCRATCH.size
+"""Length of the per-thread scratch vector (3 body directions, the raw features and the
+flight tier's scratch)."""
 
 # reference kinds of a packed reference
 R_SINUSOIDS, R_STEPS = 0.0, 1.0
@@ -83,7 +103,59 @@ def observation_bounds(
     if config.include_reference:
         low += [0.95 * s_min / AREA_SCALE, -r, -r]
         high += [1.05 * s_max / AREA_SCALE, r, r]
+    if config.flight is not None:  # eclipse flag, then h / capacity per wheel
+        n = 0 if config.flight.wheels is None else config.flight.wheels.n_wheels
+        low += [0.0] + [-1.0] * n
+        high += [1.0] + [1.0] * n
     return np.array(low), np.array(high)
+
+
+def observation_index(config: EnvConfig) -> NDArray[np.float64]:
+    """The feature (``OBSERVATION`` offset) of each observation entry, in order."""
+    idx = list(range(F.S_d))
+    if config.include_reference:
+        idx += [F.S_d, F.S_d_dot, F.S_d_ddot]
+    if config.flight is not None:
+        n = 0 if config.flight.wheels is None else config.flight.wheels.n_wheels
+        idx += [F.eclipse] + [F.wheel_momentum + i for i in range(n)]
+    return np.array(idx, dtype=np.float64)
+
+
+def _pack_flight(par: NDArray[np.float64], config: EnvConfig) -> None:
+    """The flight tier's parameters (:class:`~seff_gym.flight.FlightConfig`)."""
+    fl = config.flight
+    if fl is None:
+        return
+    par[P.flight] = 1.0
+    if fl.wheels is not None:
+        wh = fl.wheels
+        n = wh.n_wheels
+        axes = np.zeros((3, MAX_WHEELS))
+        axes[:, :n] = wh.axis_matrix
+        cmd = np.zeros((MAX_WHEELS, 3))
+        cmd[:n] = wh.command_matrix
+        par[P.n_wheels] = n
+        par[P.wheel_axes : P.wheel_axes + 3 * MAX_WHEELS] = axes.reshape(-1)
+        par[P.wheel_command : P.wheel_command + 3 * MAX_WHEELS] = cmd.reshape(-1)
+        par[P.wheel_friction : P.wheel_friction + 3] = (
+            wh.wheel_inertia, wh.viscous_friction, wh.coulomb_friction,
+        )  # fmt: skip
+    if fl.orbit is not None:
+        orb = fl.orbit
+        p, q = orb.plane_basis()
+        par[P.orbit_on] = 1.0
+        par[P.orbit : P.orbit + 8] = [orb.initial_argument_of_latitude, orb.mean_motion, *p, *q]
+        par[P.shadow_ratio] = EARTH_RADIUS / orb.radius
+        par[P.orbit_speed] = orb.speed
+    par[P.gravity_gradient] = float(fl.gravity_gradient)
+    par[P.eclipse] = float(fl.eclipse)
+    par[P.aero] = float(fl.aerodynamics is not None)
+    if fl.sensors is not None:
+        par[P.sensors] = 1.0
+        par[P.star_sigma : P.star_sigma + 3] = fl.sensors.star_tracker_sigma
+        par[P.gyro_arw] = fl.sensors.gyro_arw
+        par[P.gyro_rrw] = fl.sensors.gyro_rrw
+        par[P.delay] = float(fl.sensors.actuation_delay)
 
 
 def pack_parameters(
@@ -111,6 +183,9 @@ def pack_parameters(
     par[P.obs_low : P.obs_low + low.size] = low
     par[P.obs_high : P.obs_high + high.size] = high
     par[P.area_tol] = tol
+    index = observation_index(config)
+    par[P.obs_index : P.obs_index + index.size] = index
+    _pack_flight(par, config)
     return par
 
 
@@ -177,6 +252,9 @@ def observe(state, par, ref, fgeo, igeo, fwork, iwork, buf, obs, out):
     if not _state_is_finite(state):
         _mark_non_finite(par, state, obs, out)
         return
+    if par[P.flight] > 0.0:
+        _observe_flight(state, par, ref, fgeo, igeo, fwork, iwork, buf, obs, out)
+        return
     q0, q1, q2, q3 = state[S.q], state[S.q + 1], state[S.q + 2], state[S.q + 3]
     w0, w1, w2 = state[S.w], state[S.w + 1], state[S.w + 2]
     t = state[S.t]
@@ -215,8 +293,15 @@ def observe(state, par, ref, fgeo, igeo, fwork, iwork, buf, obs, out):
     feats[F.S_d] = s_d / AREA_SCALE
     feats[F.S_d_dot] = s_d_dot / AREA_RATE_SCALE
     feats[F.S_d_ddot] = s_d_ddot / AREA_ACC_SCALE
+    _write_observation(par, feats, obs)
+
+
+@nb.njit(inline="always", **_JIT)
+def _write_observation(par, feats, obs):
+    """``obs[i]`` = feature ``obs_index[i]`` clipped into the Box."""
     for i in range(int(par[P.obs_dim])):
-        obs[i] = min(max(feats[i], par[P.obs_low + i]), par[P.obs_high + i])
+        x = feats[int(par[P.obs_index + i])]
+        obs[i] = min(max(x, par[P.obs_low + i]), par[P.obs_high + i])
 
 
 @nb.njit(inline="always", **_JIT)
@@ -252,10 +337,215 @@ def _reward(par, out, effort):
     out[OUT.reward_effort] = rest
 
 
+# --------------------------------------------------------------------------- flight tier
+FS = FLIGHT_SCRATCH
+
+
+@nb.njit(inline="always", **_JIT)
+def _flow_direction(par, t):
+    """``(r_hat^i, v^i)`` at time ``t``: the orbit's, or (0, fixed v^i) without one."""
+    if par[P.orbit_on] > 0.0:
+        o = P.orbit
+        return orbit_directions(t, par[o], par[o + 1], par[o + 2], par[o + 3], par[o + 4],
+                                par[o + 5], par[o + 6], par[o + 7])  # fmt: skip
+    return 0.0, 0.0, 0.0, par[P.velocity], par[P.velocity + 1], par[P.velocity + 2]
+
+
+@nb.njit(inline="always", **_JIT)
+def _area(par, fgeo, igeo, fwork, iwork, buf, v0, v1, v2):
+    """``(S_eff, mode)`` along body direction ``v`` (the area engine, rates not needed)."""
+    buf[0], buf[1], buf[2] = v0, v1, v2
+    buf[3], buf[4], buf[5] = 0.0, 0.0, 0.0
+    _eval_one(buf[0:3], buf[3:6], 0, fgeo, igeo, par[P.area_tol], fwork, iwork)
+    result = fwork.shape[0] - 8
+    return fwork[result], fwork[result + 7]
+
+
+@nb.njit(inline="always", **_JIT)
+def _centre_of_pressure(state, par, fgeo, igeo, fwork, iwork, buf, v0, v1, v2):
+    """The silhouette centroid along ``v`` (body axes).
+
+    PENDING the area engine's silhouette-centroid entry: until it lands this returns the
+    centre of mass, i.e. the drag force is applied but its torque is zero.
+    """
+    m = S.center_of_mass
+    return state[m], state[m + 1], state[m + 2]
+
+
+@nb.njit(**_JIT)
+def _observe_flight(state, par, ref, fgeo, igeo, fwork, iwork, buf, obs, out):
+    """:func:`observe` in the flight tier: flow direction from the orbit, eclipse, the
+    drag torque to hold over the next period (from this S_eff), the sensors' measurement
+    (which advances the gyro bias) and the observation built from it."""
+    q0, q1, q2, q3 = state[S.q], state[S.q + 1], state[S.q + 2], state[S.q + 3]
+    w0, w1, w2 = state[S.w], state[S.w + 1], state[S.w + 2]
+    t = state[S.t]
+    r0, r1, r2, vi0, vi1, vi2 = _flow_direction(par, t)
+    ki0, ki1, ki2 = par[P.sun], par[P.sun + 1], par[P.sun + 2]
+    v0, v1, v2 = rotate_to_body(q0, q1, q2, q3, vi0, vi1, vi2)
+    k0, k1, k2 = rotate_to_body(q0, q1, q2, q3, ki0, ki1, ki2)
+    n0, n1, n2 = par[P.panel_normal], par[P.panel_normal + 1], par[P.panel_normal + 2]
+    s_eff, mode = _area(par, fgeo, igeo, fwork, iwork, buf, v0, v1, v2)
+    eclipse = par[P.eclipse] > 0.0 and in_shadow(r0, r1, r2, ki0, ki1, ki2, par[P.shadow_ratio])
+    # in the shadow there is no Sun to point at: e_s = 1, as where it is undefined
+    e_s = 1.0 if eclipse else sun_error_scalar(v0, v1, v2, k0, k1, k2, n0, n1, n2)
+    s_d, s_d_dot, s_d_ddot = _reference(ref, t)
+    e_e = s_d - s_eff
+    # drag through the centre of pressure, held over the next period
+    f0 = f1 = f2 = a0 = a1 = a2 = 0.0
+    if par[P.aero] > 0.0:
+        c0, c1, c2 = _centre_of_pressure(state, par, fgeo, igeo, fwork, iwork, buf, v0, v1, v2)
+        m = S.center_of_mass
+        f0, f1, f2, a0, a1, a2 = aerodynamic_force_torque(
+            state[S.density], state[S.drag_coefficient], s_eff, par[P.orbit_speed],
+            v0, v1, v2, c0, c1, c2, state[m], state[m + 1], state[m + 2],
+        )  # fmt: skip
+    state[S.aero_torque], state[S.aero_torque + 1], state[S.aero_torque + 2] = a0, a1, a2
+    out[OUT.S_eff] = s_eff
+    out[OUT.S_d] = s_d
+    out[OUT.S_d_dot] = s_d_dot
+    out[OUT.S_d_ddot] = s_d_ddot
+    out[OUT.e_e] = e_e
+    out[OUT.e_s] = e_s
+    out[OUT.sun_projection] = n0 * k0 + n1 * k1 + n2 * k2
+    out[OUT.mode] = mode
+    out[OUT.t] = t
+    out[OUT.non_finite] = 0.0
+    out[OUT.tumbled] = 1.0 if math.sqrt(w0 * w0 + w1 * w1 + w2 * w2) > par[P.max_rate] else 0.0
+    out[OUT.truncated] = 1.0 if state[S.step] >= par[P.max_steps] else 0.0
+    out[OUT.eclipse] = 1.0 if eclipse else 0.0
+    out[OUT.density] = state[S.density] if par[P.aero] > 0.0 else 0.0
+    out[OUT.drag_force], out[OUT.drag_force + 1], out[OUT.drag_force + 2] = f0, f1, f2
+    out[OUT.aero_torque], out[OUT.aero_torque + 1], out[OUT.aero_torque + 2] = a0, a1, a2
+    out[OUT.q_true], out[OUT.q_true + 1], out[OUT.q_true + 2], out[OUT.q_true + 3] = q0, q1, q2, q3
+    out[OUT.w_true], out[OUT.w_true + 1], out[OUT.w_true + 2] = w0, w1, w2
+    n_wheels = int(par[P.n_wheels])
+    for i in range(MAX_WHEELS):
+        out[OUT.wheel_momentum + i] = state[S.wheel_momentum + i] if i < n_wheels else 0.0
+    # what the sensors see
+    mq0, mq1, mq2, mq3 = q0, q1, q2, q3
+    mw0, mw1, mw2 = w0, w1, w2
+    me_e, me_s = e_e, e_s
+    if par[P.sensors] > 0.0:
+        fs = buf[FLIGHT_SCRATCH_START:]
+        noise = fs[FS.noise : FS.noise + NOISE_SIZE + 1]
+        counter_normals(state[S.noise_seed], state[S.step], noise)
+        k = state[S.noise_scale]
+        sg = P.star_sigma
+        mq0, mq1, mq2, mq3 = star_tracker_sample(
+            q0, q1, q2, q3, k * par[sg], k * par[sg + 1], k * par[sg + 2],
+            noise[0], noise[1], noise[2],
+        )  # fmt: skip
+        period = par[P.dt] * par[P.substeps]
+        b = S.gyro_bias
+        arw, rrw = k * par[P.gyro_arw], k * par[P.gyro_rrw]
+        mw0, state[b] = gyro_sample(w0, state[b], noise[3], noise[6], arw, rrw, period)
+        mw1, state[b + 1] = gyro_sample(w1, state[b + 1], noise[4], noise[7], arw, rrw, period)
+        mw2, state[b + 2] = gyro_sample(w2, state[b + 2], noise[5], noise[8], arw, rrw, period)
+        mv0, mv1, mv2 = rotate_to_body(mq0, mq1, mq2, mq3, vi0, vi1, vi2)
+        mk0, mk1, mk2 = rotate_to_body(mq0, mq1, mq2, mq3, ki0, ki1, ki2)
+        ms_eff, _ = _area(par, fgeo, igeo, fwork, iwork, buf, mv0, mv1, mv2)
+        me_e = s_d - ms_eff
+        if not eclipse:
+            me_s = sun_error_scalar(mv0, mv1, mv2, mk0, mk1, mk2, n0, n1, n2)
+    sign = 1.0 if mq0 >= 0.0 else -1.0  # canonical sign: eta >= 0
+    feats = buf[6 : 6 + F.size]
+    feats[F.q], feats[F.q + 1], feats[F.q + 2], feats[F.q + 3] = (
+        sign * mq0, sign * mq1, sign * mq2, sign * mq3,
+    )  # fmt: skip
+    feats[F.w], feats[F.w + 1], feats[F.w + 2] = mw0 / W_SCALE, mw1 / W_SCALE, mw2 / W_SCALE
+    feats[F.e_e] = me_e / AREA_SCALE
+    feats[F.e_s] = me_s
+    feats[F.S_d] = s_d / AREA_SCALE
+    feats[F.S_d_dot] = s_d_dot / AREA_RATE_SCALE
+    feats[F.S_d_ddot] = s_d_ddot / AREA_ACC_SCALE
+    feats[F.eclipse] = 1.0 if eclipse else 0.0
+    for i in range(n_wheels):
+        feats[F.wheel_momentum + i] = state[S.wheel_momentum + i] / state[S.wheel_max_momentum]
+    _write_observation(par, feats, obs)
+
+
+@nb.njit(**_JIT)
+def _step_flight(state, action, par, ref, fgeo, igeo, fwork, iwork, buf, obs, out):
+    """:func:`step_one` in the flight tier: the (delayed) command through the wheels, the
+    body + wheels + drag + gravity-gradient equations (:func:`seff_gym.flight.flight_rk4`)
+    over one control period, then :func:`_observe_flight` and the reward."""
+    n_clipped, effort = _apply_action(par, action, out)
+    c0, c1, c2 = out[OUT.torque], out[OUT.torque + 1], out[OUT.torque + 2]
+    if par[P.delay] > 0.0:  # apply last period's command, keep this one for the next
+        pa = S.pending_action
+        c0, state[pa] = state[pa], c0
+        c1, state[pa + 1] = state[pa + 1], c1
+        c2, state[pa + 2] = state[pa + 2], c2
+    n = int(par[P.n_wheels])
+    substeps = int(par[P.substeps])
+    dt = par[P.dt]
+    fs = buf[FLIGHT_SCRATCH_START:]
+    motor = fs[FS.motor : FS.motor + n]
+    hold = fs[FS.hold : FS.hold + 3]
+    x = fs[FS.x : FS.x + 7 + n]
+    work = fs[FS.work : FS.work + 5 * (7 + n)].reshape((5, 7 + n))
+    axes = par[P.wheel_axes : P.wheel_axes + 3 * MAX_WHEELS].reshape((3, MAX_WHEELS))[:, :n]
+    hold[0] = state[S.aero_torque]
+    hold[1] = state[S.aero_torque + 1]
+    hold[2] = state[S.aero_torque + 2]
+    h = state[S.wheel_momentum : S.wheel_momentum + n]
+    n_wheel_clipped = 0
+    n_wheel_saturated = 0
+    if n > 0:
+        cmd = par[P.wheel_command : P.wheel_command + 3 * MAX_WHEELS].reshape((MAX_WHEELS, 3))
+        n_wheel_clipped, n_wheel_saturated = wheel_command(
+            c0, c1, c2, cmd[:n], h, state[S.wheel_max_torque], state[S.wheel_max_momentum],
+            substeps * dt, motor,
+        )  # fmt: skip
+        t0 = t1 = t2 = 0.0
+        for i in range(n):  # the body feels -A u
+            t0 -= axes[0, i] * motor[i]
+            t1 -= axes[1, i] * motor[i]
+            t2 -= axes[2, i] * motor[i]
+        out[OUT.torque], out[OUT.torque + 1], out[OUT.torque + 2] = t0, t1, t2
+    else:  # the ideal torque box
+        hold[0] += c0
+        hold[1] += c1
+        hold[2] += c2
+        out[OUT.torque], out[OUT.torque + 1], out[OUT.torque + 2] = c0, c1, c2
+    for i in range(7):
+        x[i] = state[S.q + i]  # q then w
+    for i in range(n):
+        x[7 + i] = h[i]
+    g0, g1, g2 = flight_rk4(
+        x, motor, state[S.t], dt, substeps, state[S.inertia : S.inertia + 9],
+        state[S.inertia_inv : S.inertia_inv + 9], axes,
+        par[P.wheel_friction : P.wheel_friction + 3], hold, par[P.orbit : P.orbit + 8],
+        par[P.gravity_gradient] > 0.0, work,
+    )  # fmt: skip
+    for i in range(7):
+        state[S.q + i] = x[i]
+    for i in range(n):
+        h[i] = x[7 + i]
+    state[S.step] += 1.0
+    state[S.t] = state[S.step] * substeps * dt
+    observe(state, par, ref, fgeo, igeo, fwork, iwork, buf, obs, out)
+    out[OUT.saturated] = n_clipped
+    out[OUT.wheel_clipped] = n_wheel_clipped
+    out[OUT.wheel_saturated] = n_wheel_saturated
+    out[OUT.gravity_torque], out[OUT.gravity_torque + 1], out[OUT.gravity_torque + 2] = g0, g1, g2
+    if out[OUT.non_finite] > 0.0:
+        out[OUT.reward] = 0.0
+        out[OUT.reward_track] = 0.0
+        out[OUT.reward_sun] = 0.0
+        out[OUT.reward_effort] = 0.0
+    else:
+        _reward(par, out, effort)
+
+
 @nb.njit(**_JIT)
 def step_one(state, action, par, ref, fgeo, igeo, fwork, iwork, buf, obs, out):
     """Advance one satellite by one control period with a finite ``action``, observe it
     and compute the reward (all outputs written)."""
+    if par[P.flight] > 0.0:
+        _step_flight(state, action, par, ref, fgeo, igeo, fwork, iwork, buf, obs, out)
+        return
     n_clipped, effort = _apply_action(par, action, out)
     i9 = par[P.inertia : P.inertia + 9]
     v9 = par[P.inertia_inv : P.inertia_inv + 9]

@@ -136,6 +136,7 @@ class SeffEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         self._state = np.zeros(self.model.state_size)
         self._obs = np.zeros(cfg.obs_dim, np.float32)
         self._out = np.zeros(OUTPUTS.size)
+        self.plant: dict[str, Any] | None = None  # the flight tier's plant of this episode
         self._scratch = self.model.scratch()
         self._hist = np.zeros((3, cfg.max_episode_steps + 1))
         self._renderer: Any = None
@@ -164,11 +165,13 @@ class SeffEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         w0: NDArray[np.float64],
         packed_ref: NDArray[np.float64],
         build_ref: Callable[[], Reference],
+        plant: dict[str, Any] | None = None,
     ) -> None:
         self._ref = packed_ref
         self._build_reference = build_ref
         self._reference: Reference | None = None
-        self.model.write_start(self._state, q0, w0)
+        self.plant = plant if plant is not None else self.model.draw_plant(None)
+        self.model.write_start(self._state, q0, w0, self.plant)
         self.model.observe_reset(self._state, self._ref, self._scratch, self._obs, self._out)
         self._hist[:, 0] = self._out[OUTPUTS.t], self._out[OUTPUTS.S_eff], self._out[OUTPUTS.S_d]
 
@@ -178,10 +181,19 @@ class SeffEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         """Start an episode; ``options`` may override ``initial_state`` and ``reference``."""
         super().reset(seed=seed)
         opts = check_reset_options(options)
-        self._begin(*self.model.draw_episode(self.np_random, opts))
+        episode = self.model.draw_episode(self.np_random, opts)
+        self._begin(*episode, self.model.draw_plant(self.np_random))
         if self.render_mode == "human":
             self.render()
-        return self._obs.copy(), self.model.info(self._out)
+        info = self._info()
+        if self.plant is not None:
+            info["plant"] = self.plant
+        return self._obs.copy(), info
+
+    def _info(self) -> dict[str, Any]:
+        info = self.model.info(self._out)
+        info.update(self.model.flight_info(self._out))
+        return info
 
     def step(
         self, action: NDArray[np.float32]
@@ -200,7 +212,7 @@ class SeffEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
                                       self._out, self._hist):  # fmt: skip
             raise ValueError(f"action must be finite, got {action!r}")
         out = self._out
-        info = self.model.info(out)
+        info = self._info()
         if self.render_mode == "human":
             self.render()
         return (

@@ -160,14 +160,16 @@ class SeffVectorEnv(VectorEnv):
         self._refs[i, : packed_ref.size] = packed_ref
         self._builders[i] = build
         self._references[i] = None
-        self.model.write_start(self._states[i], q0, w0)
+        self.model.write_start(self._states[i], q0, w0, self.model.draw_plant(self._rng(i)))
 
     def _run(self, reset_mask: NDArray[np.bool_], step_others: bool) -> None:
         self.model.step_rows(self._states, self._actions, self._refs, self._obs, self._out,
                              reset_mask, step_others)  # fmt: skip
 
     def _info(self, rows: NDArray[np.float64] | None = None) -> dict[str, Any]:
-        info = self.model.batch_info(self._out if rows is None else rows)
+        out = self._out if rows is None else rows
+        info = self.model.batch_info(out)
+        info.update(self.model.flight_info(out))
         for key in list(info):
             info["_" + key] = self._mask
         return info
@@ -252,6 +254,7 @@ class SeffVectorEnv(VectorEnv):
         for i in rows:
             final_obs[i] = self._obs[i].copy()
         final_info = self.model.batch_info(self._out)
+        final_info.update(self.model.flight_info(self._out))
         for key in list(final_info):
             final_info["_" + key] = ended.copy()
         for i in rows:
