@@ -147,19 +147,25 @@ def env_figures(quick: bool = False) -> list[dict[str, Any]]:
         env.close()
         return n_steps / t
 
+    from .envs import FLIGHT_OF
+
     pend = steps_per_second("Pendulum-v1")
     rows = []
-    for env_id in ENV_IDS:
-        sps = steps_per_second(env_id)
+    rates = {env_id: steps_per_second(env_id) for env_id in ENV_IDS}
+    ideal_of = {flight: ideal for ideal, flight in FLIGHT_OF.items()}
+    for env_id, sps in rates.items():
+        ideal = ideal_of.get(env_id)
+        ref_name = "Pendulum-v1" if ideal is None else ideal.split("/")[1]
+        ref = pend if ideal is None else rates[ideal]
         rows.append(
             _row(
                 f"{env_id.split('/')[1]} single-env step",
                 sps / 1e3,
                 "k steps/s",
-                "Pendulum-v1",
-                pend / 1e3,
-                sps / pend,
-                ">= 1.0x",
+                ref_name,
+                ref / 1e3,
+                sps / ref,
+                ">= 1.0x" if ideal is None else ">= 0.5x",
             )
         )
 
@@ -187,6 +193,25 @@ def env_figures(quick: bool = False) -> list[dict[str, Any]]:
                 ">= 500 k at 1,024",
             )
         )
+    flight_config = EnvConfig(**ENV_IDS[FLIGHT_OF[next(iter(FLIGHT_OF))]])
+    n = 1024
+    venv = SeffVectorEnv(n, flight_config)
+    venv.reset(seed=0)
+    actions = np.zeros((n, 3), np.float32)
+    reps = max(2, (200_000 if not quick else 20_000) // n // 10)
+    t = _best_time(lambda: venv.step(actions), reps, 3)
+    venv.close()
+    rows.append(
+        _row(
+            f"SeffVectorEnv flight tier, {n} envs",
+            n / t / 1e3,
+            "k env-steps/s",
+            f"ideal, {n} envs",
+            rate / 1e3,
+            n / t / rate,
+            ">= 300 k",
+        )
+    )
     return rows
 
 

@@ -137,4 +137,4 @@ def test_torchrl_gym_env_builds_and_passes_check_env_specs():
         env = torchrl_envs.GymEnv(env_id)
         check_env_specs(env)
         td = env.rollout(3)
-        assert td["next", "observation"].shape == (3, 12)
+        assert td["next", "observation"].shape == (3, *gym.make(env_id).observation_space.shape)

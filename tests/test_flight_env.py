@@ -59,10 +59,10 @@ def test_flight_observation_info_and_plant():
     v_b = rotation_matrix(info["q_true"]).T @ orbit.directions(info["t"])[1]
     f = -0.5 * plant["density"] * plant["drag_coefficient"] * info["S_eff"] * orbit.speed**2
     np.testing.assert_allclose(info["drag_force"], f * v_b, rtol=1e-9)
-    # gravity gradient 3 n^2 r x I r (at the start of the last RK4 step: close to now)
+    # gravity gradient 3 n^2 r x I r at the observed state
     r_b = rotation_matrix(info["q_true"]).T @ orbit.directions(info["t"])[0]
     gg = 3 * orbit.mean_motion**2 * np.cross(r_b, plant["inertia"] @ r_b)
-    np.testing.assert_allclose(info["gravity_torque"], gg, rtol=2e-2)
+    np.testing.assert_allclose(info["gravity_torque"], gg, rtol=1e-9, atol=1e-20)
     assert np.isscalar(info["density"]) and isinstance(info["eclipse"], np.bool_)
 
 

@@ -3,9 +3,13 @@
 ``import seff_gym`` registers:
 
 * ``seff_gym/SeffTracking-v0``: track the drag-area reference (paper case 1);
-* ``seff_gym/SeffSunTracking-v0``: track it and point the panels at the Sun (case 2).
+* ``seff_gym/SeffSunTracking-v0``: track it and point the panels at the Sun (case 2);
+* ``seff_gym/SeffTrackingFlight-v0``, ``seff_gym/SeffSunTrackingFlight-v0``: the same tasks
+  on the flight-grade plant (:class:`~seff_gym.flight.FlightConfig`: reaction wheels,
+  orbit and eclipse, drag and gravity-gradient torques, sensor noise, randomisation; a
+  full action commands the wheels' 1 mN m).
 
-Both use :class:`SeffEnv` (``entry_point``) and :class:`SeffVectorEnv`
+All use :class:`SeffEnv` (``entry_point``) and :class:`SeffVectorEnv`
 (``vector_entry_point``, ``gym.make_vec(id, n, vectorization_mode="vector_entry_point")``).
 The ids register no ``max_episode_steps``: the environment truncates by itself after
 ``episode_seconds`` (400 steps by default, whatever ``dt`` and ``control_substeps``), so
@@ -35,6 +39,7 @@ __all__ = [
     "SUN_TRACKING_ID",
     "TRACKING_FLIGHT_ID",
     "SUN_TRACKING_FLIGHT_ID",
+    "FLIGHT_OF",
     "register_envs",
 ]
 
@@ -45,6 +50,12 @@ SUN_TRACKING_FLIGHT_ID = "seff_gym/SeffSunTrackingFlight-v0"
 
 _FLIGHT: dict[str, Any] = {"flight": FlightConfig(), "torque_limit": DEFAULT_WHEEL_MAX_TORQUE}
 """The flight tier: every component on, a full action = the wheels' torque limit."""
+
+FLIGHT_OF: dict[str, str] = {
+    TRACKING_ID: TRACKING_FLIGHT_ID,
+    SUN_TRACKING_ID: SUN_TRACKING_FLIGHT_ID,
+}
+"""The flight-tier id of each ideal id."""
 
 ENV_IDS: dict[str, dict[str, Any]] = {
     TRACKING_ID: {"sun_pointing": False},

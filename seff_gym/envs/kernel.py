@@ -30,7 +30,7 @@ from ..area import _eval_one
 from ..attitude import rk4_hold, rotate_to_body
 from ..disturbances import aerodynamic_force_torque
 from ..flight import flight_rk4
-from ..orbit import EARTH_RADIUS, in_shadow, orbit_directions
+from ..orbit import EARTH_RADIUS, gravity_gradient_torque, in_shadow, orbit_directions
 from ..references import SmoothStepReference, SumOfSinusoidsReference, eval_sinusoids
 from ..references import eval_smooth_steps as _eval_steps
 from ..sensors import NOISE_SIZE, counter_normals, gyro_sample, star_tracker_sample
@@ -417,6 +417,12 @@ def _observe_flight(state, par, ref, fgeo, igeo, fwork, iwork, buf, obs, out):
     out[OUT.density] = state[S.density] if par[P.aero] > 0.0 else 0.0
     out[OUT.drag_force], out[OUT.drag_force + 1], out[OUT.drag_force + 2] = f0, f1, f2
     out[OUT.aero_torque], out[OUT.aero_torque + 1], out[OUT.aero_torque + 2] = a0, a1, a2
+    g0 = g1 = g2 = 0.0
+    if par[P.gravity_gradient] > 0.0:
+        rb0, rb1, rb2 = rotate_to_body(q0, q1, q2, q3, r0, r1, r2)
+        i9 = state[S.inertia : S.inertia + 9]
+        g0, g1, g2 = gravity_gradient_torque(rb0, rb1, rb2, i9, par[P.orbit + 1])
+    out[OUT.gravity_torque], out[OUT.gravity_torque + 1], out[OUT.gravity_torque + 2] = g0, g1, g2
     out[OUT.q_true], out[OUT.q_true + 1], out[OUT.q_true + 2], out[OUT.q_true + 3] = q0, q1, q2, q3
     out[OUT.w_true], out[OUT.w_true + 1], out[OUT.w_true + 2] = w0, w1, w2
     n_wheels = int(par[P.n_wheels])
@@ -513,7 +519,7 @@ def _step_flight(state, action, par, ref, fgeo, igeo, fwork, iwork, buf, obs, ou
         x[i] = state[S.q + i]  # q then w
     for i in range(n):
         x[7 + i] = h[i]
-    g0, g1, g2 = flight_rk4(
+    flight_rk4(
         x, motor, state[S.t], dt, substeps, state[S.inertia : S.inertia + 9],
         state[S.inertia_inv : S.inertia_inv + 9], axes,
         par[P.wheel_friction : P.wheel_friction + 3], hold, par[P.orbit : P.orbit + 8],
@@ -529,7 +535,6 @@ def _step_flight(state, action, par, ref, fgeo, igeo, fwork, iwork, buf, obs, ou
     out[OUT.saturated] = n_clipped
     out[OUT.wheel_clipped] = n_wheel_clipped
     out[OUT.wheel_saturated] = n_wheel_saturated
-    out[OUT.gravity_torque], out[OUT.gravity_torque + 1], out[OUT.gravity_torque + 2] = g0, g1, g2
     if out[OUT.non_finite] > 0.0:
         out[OUT.reward] = 0.0
         out[OUT.reward_track] = 0.0

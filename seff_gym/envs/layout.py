@@ -158,7 +158,7 @@ OUTPUTS = make_layout(
         ("density", 1),  # [kg/m^3]
         ("eclipse", 1),  # in the Earth's shadow
         ("aero_torque", 3),  # drag torque held over the period [N m]
-        ("gravity_torque", 3),  # gravity gradient at the last RK4 step's start [N m]
+        ("gravity_torque", 3),  # gravity gradient at the observed state [N m]
         ("drag_force", 3),  # [N], body axes
         ("q_true", 4),  # true attitude (the observation holds the measured one)
         ("w_true", 3),  # true body rate [rad/s]
