@@ -124,33 +124,76 @@ def area_figures(quick: bool = False) -> list[dict[str, Any]]:
     return rows
 
 
+def _steps_per_second(env: Any, n_steps: int) -> float:
+    """Single-env steps per second with zero actions (best of 3)."""
+    env.reset(seed=0)
+    action = np.zeros(env.action_space.shape, env.action_space.dtype)
+
+    def run_steps() -> None:
+        for _ in range(n_steps):
+            _, _, term, trunc, _ = env.step(action)
+            if term or trunc:
+                env.reset()
+
+    t = _best_time(run_steps, 1, 3)
+    env.close()
+    return n_steps / t
+
+
+def _vector_rate(config: Any, n: int, quick: bool) -> float:
+    """Env-steps per second of a :class:`SeffVectorEnv` of ``n`` rows (zero actions)."""
+    from .envs.vector import SeffVectorEnv
+
+    venv = SeffVectorEnv(n, config)
+    venv.reset(seed=0)
+    actions = np.zeros((n, 3), np.float32)
+    reps = max(2, (200_000 if not quick else 20_000) // n // 10)
+    t = _best_time(lambda: venv.step(actions), reps, 3)
+    venv.close()
+    return n / t
+
+
+def flight_figures(quick: bool = False) -> list[dict[str, Any]]:
+    """The flight tier's step against the ideal tier's, measured in the same process."""
+    import gymnasium as gym
+
+    from .envs import ENV_IDS, FLIGHT_OF
+    from .envs.config import EnvConfig
+
+    n_steps = 3_000 if quick else 30_000
+    rows = []
+    for ideal, flight in FLIGHT_OF.items():
+        ideal_rate = _steps_per_second(gym.make(ideal), n_steps)
+        flight_rate = _steps_per_second(gym.make(flight), n_steps)
+        ratio = flight_rate / ideal_rate
+        rows.append(
+            _row(f"{flight.split('/')[1]} single-env step", flight_rate / 1e3, "k steps/s",
+                 ideal.split("/")[1], ideal_rate / 1e3, ratio, ">= 0.5x", met=ratio >= 0.5)
+        )  # fmt: skip
+    n = 1024
+    ideal_config = EnvConfig(**ENV_IDS[next(iter(FLIGHT_OF))])
+    flight_config = EnvConfig(**ENV_IDS[FLIGHT_OF[next(iter(FLIGHT_OF))]])
+    ideal_rate = _vector_rate(ideal_config, n, quick)
+    flight_rate = _vector_rate(flight_config, n, quick)
+    rows.append(
+        _row(f"SeffVectorEnv flight tier, {n} envs", flight_rate / 1e3, "k env-steps/s",
+             f"ideal tier, {n} envs", ideal_rate / 1e3, flight_rate / ideal_rate, ">= 300 k",
+             met=flight_rate >= 3e5)
+    )  # fmt: skip
+    return rows
+
+
 def env_figures(quick: bool = False) -> list[dict[str, Any]]:
     """Step throughput of the environments, against Pendulum-v1 in the same process."""
     import gymnasium as gym
 
-    from .envs import ENV_IDS
+    from .envs import FLIGHT_OF
 
     n_steps = 3_000 if quick else 30_000
-
-    def steps_per_second(env_id: str) -> float:
-        env = gym.make(env_id)
-        env.reset(seed=0)
-        action = np.zeros(env.action_space.shape, env.action_space.dtype)
-
-        def run_steps() -> None:
-            for _ in range(n_steps):
-                _, _, term, trunc, _ = env.step(action)
-                if term or trunc:
-                    env.reset()
-
-        t = _best_time(run_steps, 1, 3)
-        env.close()
-        return n_steps / t
-
-    pend = steps_per_second("Pendulum-v1")
+    pend = _steps_per_second(gym.make("Pendulum-v1"), n_steps)
     rows = []
-    for env_id in ENV_IDS:
-        sps = steps_per_second(env_id)
+    for env_id in FLIGHT_OF:  # the ideal ids (the flight tier has its own part)
+        sps = _steps_per_second(gym.make(env_id), n_steps)
         rows.append(
             _row(
                 f"{env_id.split('/')[1]} single-env step",
@@ -260,6 +303,7 @@ CORE_PARTS: dict[str, str] = {
     "area": "seff_gym.bench:area_figures",
     "env": "seff_gym.bench:env_figures",
     "rollout": "seff_gym.bench:rollout_figures",
+    "flight": "seff_gym.bench:flight_figures",
 }
 """The core's benchmark parts: name -> ``module:function`` returning rows."""
 

@@ -66,6 +66,24 @@ class Model:
         )
         self.obs_low, self.obs_high = kernel.observation_bounds(config, *self.area_range)
         self.obs_dim = config.obs_dim
+        self._flight_vectors: dict[str, tuple[int, int]] = {}
+        self._flight_scalars: dict[str, tuple[int, type]] = {}
+        if config.flight is not None:
+            wheels = config.flight.wheels
+            self._flight_vectors = {
+                "wheel_momentum": (OUT.wheel_momentum, 0 if wheels is None else wheels.n_wheels),
+                "drag_force": (OUT.drag_force, 3),
+                "aero_torque": (OUT.aero_torque, 3),
+                "gravity_torque": (OUT.gravity_torque, 3),
+                "q_true": (OUT.q_true, 4),
+                "w_true": (OUT.w_true, 3),
+            }
+            self._flight_scalars = {
+                "wheel_clipped": (OUT.wheel_clipped, np.int64),
+                "wheel_saturated": (OUT.wheel_saturated, np.int64),
+                "density": (OUT.density, np.float64),
+                "eclipse": (OUT.eclipse, np.bool_),
+            }
 
     @classmethod
     def from_config(cls, config: EnvConfig | None = None) -> Model:
@@ -204,36 +222,24 @@ class Model:
 
     # ------------------------------------------------------------------ outputs
     def flight_info(self, out: NDArray[np.float64]) -> dict[str, Any]:
-        """The flight tier's ``info`` keys from outputs ``(OUTPUTS.size,)`` or ``(N, .)``:
-        wheel momenta [N m s] and clip/saturation counts, density, eclipse, drag force,
-        drag and gravity-gradient torques, and the true state (empty in the ideal tier)."""
-        if self.config.flight is None:
-            return {}
-        wheels = self.config.flight.wheels
-        n = 0 if wheels is None else wheels.n_wheels
-        o = np.asarray(out)
-
-        def cols(name: str, width: int) -> NDArray[np.float64]:
-            start = getattr(OUT, name)
-            return o[..., start : start + width].copy()
-
-        def scalar(name: str, kind: type) -> Any:
-            x = o[..., getattr(OUT, name)]
-            x = x > 0.0 if kind is bool else x.astype(kind)
-            return x[()] if x.ndim == 0 else x  # numpy scalars for one row
-
-        return {
-            "wheel_momentum": cols("wheel_momentum", n),
-            "wheel_clipped": scalar("wheel_clipped", np.int64),
-            "wheel_saturated": scalar("wheel_saturated", np.int64),
-            "density": scalar("density", np.float64),
-            "eclipse": scalar("eclipse", bool),
-            "drag_force": cols("drag_force", 3),
-            "aero_torque": cols("aero_torque", 3),
-            "gravity_torque": cols("gravity_torque", 3),
-            "q_true": cols("q_true", 4),
-            "w_true": cols("w_true", 3),
-        }
+        """The flight tier's ``info`` keys from outputs ``(OUTPUTS.size,)`` (numpy scalars
+        and arrays) or ``(N, OUTPUTS.size)`` (arrays with a leading N): wheel momenta
+        [N m s] and clip/saturation counts, density, eclipse, drag force, drag and
+        gravity-gradient torques, and the true state. Empty in the ideal tier."""
+        info: dict[str, Any] = {}
+        if out.ndim == 1:
+            block = out[OUT.wheel_momentum :].copy()  # one copy; the arrays are views of it
+            for key, (i, width) in self._flight_vectors.items():
+                j = i - OUT.wheel_momentum
+                info[key] = block[j : j + width]
+            for key, (i, kind) in self._flight_scalars.items():
+                info[key] = kind(out[i] > 0.0) if kind is np.bool_ else kind(out[i])
+            return info
+        for key, (i, width) in self._flight_vectors.items():
+            info[key] = out[:, i : i + width].copy()
+        for key, (i, kind) in self._flight_scalars.items():
+            info[key] = out[:, i] > 0.0 if kind is np.bool_ else out[:, i].astype(kind)
+        return info
 
     @staticmethod
     def info(out: NDArray[np.float64]) -> dict[str, Any]:
