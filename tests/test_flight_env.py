@@ -205,3 +205,13 @@ def test_ideal_ids_have_no_flight_keys():
 def test_bad_flight_configs_name_the_field(kwargs, match):
     with pytest.raises(ValueError, match=match):
         EnvConfig(**kwargs)
+
+
+def test_render_shows_wheel_momentum_and_eclipse():
+    env = SeffEnv(_eclipse_config(), render_mode="rgb_array")
+    env.reset(seed=0)
+    env.step(np.array([1.0, 0.0, 0.0]))
+    assert "ECLIPSE" in env._title() and "mN m s" in env._title()
+    frame = env.render()
+    assert frame.ndim == 3 and frame.shape[2] == 3
+    env.close()

@@ -239,18 +239,35 @@ class SeffEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         frame = self._renderer.render(
             self.satellite,
             self._state[STATE.q : STATE.q + 4].copy(),
-            np.asarray(self.config.velocity_inertial),
+            self._flow_direction(),
             np.asarray(self.config.sun_inertial),
             h[0].copy(),
             h[1].copy(),
             h[2].copy(),
             panel_normal=np.asarray(self.config.panel_normal_body()),
-            title=f"{'SeffSunTracking' if self.config.sun_pointing else 'SeffTracking'}-v0",
+            title=self._title(),
         )
         if self.render_mode == "human":
             self._renderer.show(frame)
             return None
         return frame
+
+    def _flow_direction(self) -> NDArray[np.float64]:
+        """``v^i`` now: the orbit's in the flight tier, else the constant one."""
+        flight = self.config.flight
+        if flight is not None and flight.orbit is not None:
+            return flight.orbit.directions(float(self._state[STATE.t]))[1]
+        return np.asarray(self.config.velocity_inertial)
+
+    def _title(self) -> str:
+        """The id, and in the flight tier the wheel momenta and the eclipse flag."""
+        name = "SeffSunTracking" if self.config.sun_pointing else "SeffTracking"
+        if self.config.flight is None:
+            return f"{name}-v0"
+        info = self.model.flight_info(self._out)
+        h = ", ".join(f"{1e3 * x:+.1f}" for x in info["wheel_momentum"])
+        shade = "  ECLIPSE" if info["eclipse"] else ""
+        return f"{name}Flight-v0  h = [{h}] mN m s{shade}"
 
     def close(self) -> None:
         """Release the renderer (if any)."""
