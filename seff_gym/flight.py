@@ -30,7 +30,7 @@ import numpy as np
 
 from ._validate import positive
 from .disturbances import AerodynamicsConfig
-from .orbit import OrbitConfig, gravity_gradient_torque, orbit_directions
+from .orbit import OrbitConfig, gravity_gradient_torque
 from .randomization import RandomizationConfig
 from .sensors import MAX_COUNTER_SEED, SensorConfig
 from .wheels import ReactionWheelConfig, wheel_momentum_body, wheel_momentum_rates
@@ -232,13 +232,13 @@ def _rotate_to_body(q0, q1, q2, q3, x0, x1, x2):
 
 
 @nb.njit(inline="always", **_JIT)
-def flight_derivative(x, u, t, inertia, inertia_inv, axes, wheel, tau_aero, orbit, gg, dx):
-    """Fill ``dx`` with ``x'`` (see the module docstring); returns the gravity-gradient
-    torque ``(g0, g1, g2)`` used.
+def flight_derivative(x, u, r0, r1, r2, inertia, inertia_inv, axes, wheel, tau_aero, n, gg, dx):
+    """Fill ``dx`` with ``x'`` (see the module docstring).
 
-    ``inertia``, ``inertia_inv``: flat (9,); ``axes`` (3, N); ``wheel`` packed as
-    :data:`WHEEL_PACK`; ``tau_aero`` (3,) held; ``orbit`` packed as :data:`ORBIT_PACK`;
-    ``gg``: include the gravity gradient.
+    ``r`` is the radial direction in {i} at the stage's time, ``n`` the orbital rate;
+    ``inertia``, ``inertia_inv``: flat (9,); ``axes`` (3, >= N) with the N momenta in
+    ``x``; ``wheel`` packed as :data:`WHEEL_PACK`; ``tau_aero`` (3,) held; ``gg``:
+    include the gravity gradient.
     """
     q0, q1, q2, q3 = x[0], x[1], x[2], x[3]
     w0, w1, w2 = x[4], x[5], x[6]
@@ -246,66 +246,70 @@ def flight_derivative(x, u, t, inertia, inertia_inv, axes, wheel, tau_aero, orbi
     t0, t1, t2 = wheel_momentum_rates(
         u, h, w0, w1, w2, axes, wheel[0], wheel[1], wheel[2], dx[FLIGHT_STATE_BASE:]
     )
-    g0 = 0.0
-    g1 = 0.0
-    g2 = 0.0
     if gg:
-        r0, r1, r2, _, _, _ = orbit_directions(
-            t, orbit[0], orbit[1], orbit[2], orbit[3], orbit[4], orbit[5], orbit[6], orbit[7]
-        )
         b0, b1, b2 = _rotate_to_body(q0, q1, q2, q3, r0, r1, r2)
-        g0, g1, g2 = gravity_gradient_torque(b0, b1, b2, inertia, orbit[1])
+        g0, g1, g2 = gravity_gradient_torque(b0, b1, b2, inertia, n)
+        t0 += g0
+        t1 += g1
+        t2 += g2
     hb0, hb1, hb2 = wheel_momentum_body(h, axes)
     m0 = inertia[0] * w0 + inertia[1] * w1 + inertia[2] * w2 + hb0
     m1 = inertia[3] * w0 + inertia[4] * w1 + inertia[5] * w2 + hb1
     m2 = inertia[6] * w0 + inertia[7] * w1 + inertia[8] * w2 + hb2
-    r0 = m1 * w2 - m2 * w1 + t0 + tau_aero[0] + g0
-    r1 = m2 * w0 - m0 * w2 + t1 + tau_aero[1] + g1
-    r2 = m0 * w1 - m1 * w0 + t2 + tau_aero[2] + g2
+    e0 = m1 * w2 - m2 * w1 + t0 + tau_aero[0]
+    e1 = m2 * w0 - m0 * w2 + t1 + tau_aero[1]
+    e2 = m0 * w1 - m1 * w0 + t2 + tau_aero[2]
     dx[0] = -0.5 * (q1 * w0 + q2 * w1 + q3 * w2)
     dx[1] = 0.5 * (q0 * w0 - q3 * w1 + q2 * w2)
     dx[2] = 0.5 * (q3 * w0 + q0 * w1 - q1 * w2)
     dx[3] = 0.5 * (-q2 * w0 + q1 * w1 + q0 * w2)
-    dx[4] = inertia_inv[0] * r0 + inertia_inv[1] * r1 + inertia_inv[2] * r2
-    dx[5] = inertia_inv[3] * r0 + inertia_inv[4] * r1 + inertia_inv[5] * r2
-    dx[6] = inertia_inv[6] * r0 + inertia_inv[7] * r1 + inertia_inv[8] * r2
-    return g0, g1, g2
+    dx[4] = inertia_inv[0] * e0 + inertia_inv[1] * e1 + inertia_inv[2] * e2
+    dx[5] = inertia_inv[3] * e0 + inertia_inv[4] * e1 + inertia_inv[5] * e2
+    dx[6] = inertia_inv[6] * e0 + inertia_inv[7] * e1 + inertia_inv[8] * e2
 
 
 @nb.njit(inline="always", **_JIT)
 def flight_rk4(x, u, t, h, n_steps, inertia, inertia_inv, axes, wheel, tau_aero, orbit, gg, work):
     """``n_steps`` RK4 steps of length ``h`` from time ``t``, in place on ``x``.
 
-    ``work`` is a caller-owned (5, len(x)) scratch array. Returns the gravity-gradient
-    torque at the start of the last step (for ``info``).
+    ``orbit`` is packed as :data:`ORBIT_PACK`; the radial direction at each stage's time
+    is ``cos u P + sin u Q``, ``u = u0 + n t``, turned by exact rotations of ``n h / 2``
+    from stage to stage (one sine and cosine per call). ``work`` is a caller-owned
+    (5, len(x)) scratch array.
     """
-    n = x.shape[0]
+    m = x.shape[0]
     k1, k2, k3, k4, xt = work[0], work[1], work[2], work[3], work[4]
     hh = 0.5 * h
-    g0 = 0.0
-    g1 = 0.0
-    g2 = 0.0
-    for s in range(n_steps):
-        ts = t + s * h
-        g0, g1, g2 = flight_derivative(
-            x, u, ts, inertia, inertia_inv, axes, wheel, tau_aero, orbit, gg, k1
-        )
-        for i in range(n):
+    n = orbit[1]
+    p0, p1, p2, qq0, qq1, qq2 = orbit[2], orbit[3], orbit[4], orbit[5], orbit[6], orbit[7]
+    lat = orbit[0] + n * t  # argument of latitude at the start
+    c, s = np.cos(lat), np.sin(lat)
+    ch, sh = np.cos(n * hh), np.sin(n * hh)  # half-step rotation
+    for _ in range(n_steps):
+        cm, sm = c * ch - s * sh, s * ch + c * sh  # mid-step
+        ce, se = cm * ch - sm * sh, sm * ch + cm * sh  # end of the step
+        flight_derivative(
+            x, u, c * p0 + s * qq0, c * p1 + s * qq1, c * p2 + s * qq2,
+            inertia, inertia_inv, axes, wheel, tau_aero, n, gg, k1,
+        )  # fmt: skip
+        for i in range(m):
             xt[i] = x[i] + hh * k1[i]
-        flight_derivative(
-            xt, u, ts + hh, inertia, inertia_inv, axes, wheel, tau_aero, orbit, gg, k2
-        )
-        for i in range(n):
+        rm0, rm1, rm2 = cm * p0 + sm * qq0, cm * p1 + sm * qq1, cm * p2 + sm * qq2
+        flight_derivative(xt, u, rm0, rm1, rm2, inertia, inertia_inv, axes, wheel, tau_aero,
+                          n, gg, k2)  # fmt: skip
+        for i in range(m):
             xt[i] = x[i] + hh * k2[i]
-        flight_derivative(
-            xt, u, ts + hh, inertia, inertia_inv, axes, wheel, tau_aero, orbit, gg, k3
-        )
-        for i in range(n):
+        flight_derivative(xt, u, rm0, rm1, rm2, inertia, inertia_inv, axes, wheel, tau_aero,
+                          n, gg, k3)  # fmt: skip
+        for i in range(m):
             xt[i] = x[i] + h * k3[i]
-        flight_derivative(xt, u, ts + h, inertia, inertia_inv, axes, wheel, tau_aero, orbit, gg, k4)
-        for i in range(n):
+        flight_derivative(
+            xt, u, ce * p0 + se * qq0, ce * p1 + se * qq1, ce * p2 + se * qq2,
+            inertia, inertia_inv, axes, wheel, tau_aero, n, gg, k4,
+        )  # fmt: skip
+        for i in range(m):
             x[i] += (h / 6.0) * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
         qn = np.sqrt(x[0] * x[0] + x[1] * x[1] + x[2] * x[2] + x[3] * x[3])
         for i in range(4):
             x[i] /= qn
-    return g0, g1, g2
+        c, s = ce, se

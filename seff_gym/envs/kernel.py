@@ -491,7 +491,8 @@ def _step_flight(state, action, par, ref, fgeo, igeo, fwork, iwork, buf, obs, ou
     hold = fs[FS.hold : FS.hold + 3]
     x = fs[FS.x : FS.x + 7 + n]
     work = fs[FS.work : FS.work + 5 * (7 + n)].reshape((5, 7 + n))
-    axes = par[P.wheel_axes : P.wheel_axes + 3 * MAX_WHEELS].reshape((3, MAX_WHEELS))[:, :n]
+    # (3, MAX_WHEELS), C-contiguous: the wheel loops run over the n momenta only
+    axes = par[P.wheel_axes : P.wheel_axes + 3 * MAX_WHEELS].reshape((3, MAX_WHEELS))
     hold[0] = state[S.aero_torque]
     hold[1] = state[S.aero_torque + 1]
     hold[2] = state[S.aero_torque + 2]
