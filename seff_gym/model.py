@@ -128,6 +128,10 @@ class Model:
         states[:, STATE.q : STATE.q + 4] = q / np.linalg.norm(q, axis=1, keepdims=True)
         states[:, STATE.w : STATE.w + 3] = w
         states[:, STATE.t] = t
+        if self.config.flight is not None:  # the nominal plant
+            plant = self.draw_plant(None)
+            for row in states:
+                self._write_plant(row, plant)
         return states
 
     def write_start(
@@ -143,9 +147,13 @@ class Model:
         state[STATE.w : STATE.w + 3] = w0
         state[STATE.t] = 0.0
         state[STATE.step] = 0.0
-        if self.config.flight is None:
-            return
-        p = self.draw_plant(None) if plant is None else plant
+        if self.config.flight is not None:
+            self._write_plant(state, self.draw_plant(None) if plant is None else plant)
+
+    @staticmethod
+    def _write_plant(state: NDArray[np.float64], p: dict[str, Any]) -> None:
+        """The flight tier's episode fields of one state row (zero wheels and bias walk
+        start, the plant of :meth:`draw_plant`)."""
         s = STATE
         state[s.wheel_momentum : s.wheel_momentum + MAX_WHEELS] = 0.0
         state[s.pending_action : s.pending_action + 3] = 0.0

@@ -215,3 +215,20 @@ def test_render_shows_wheel_momentum_and_eclipse():
     frame = env.render()
     assert frame.ndim == 3 and frame.shape[2] == 3
     env.close()
+
+
+def test_rollout_matches_the_flight_env_and_initial_states_carry_the_plant():
+    from seff_gym.envs.layout import STATE
+    from seff_gym.rollout import rollout
+
+    env = SeffEnv(EnvConfig(flight=FlightConfig(), torque_limit=1e-3, **RANDOM))
+    env.reset(seed=4)
+    actions = np.random.default_rng(1).uniform(-1, 1, (1, 10, 3))
+    r = rollout(env.model, env._state[None].copy(), env._ref[None].copy(), actions)
+    for k in range(10):
+        obs = env.step(actions[0, k])[0]
+        np.testing.assert_array_equal(r.obs[0, k], obs)
+    s = env.model.initial_states(np.array([[1.0, 0, 0, 0]]), np.zeros((1, 3)))
+    np.testing.assert_allclose(
+        s[0, STATE.inertia : STATE.inertia + 9], env.satellite.inertia.reshape(9)
+    )

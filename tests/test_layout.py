@@ -27,6 +27,7 @@ def test_zero_width_is_rejected():
 
 
 def test_the_state_and_observation_layouts_users_rely_on():
-    assert (STATE.q, STATE.w, STATE.t, STATE.step, STATE.size) == (0, 4, 7, 8, 9)
+    assert (STATE.q, STATE.w, STATE.t, STATE.step) == (0, 4, 7, 8)
+    assert STATE.wheel_momentum == 9  # the flight tier's fields follow the ideal ones
     assert (OBSERVATION.q, OBSERVATION.w, OBSERVATION.e_e, OBSERVATION.e_s) == (0, 4, 7, 8)
     assert (OBSERVATION.S_d, OBSERVATION.S_d_dot, OBSERVATION.S_d_ddot) == (9, 10, 11)
