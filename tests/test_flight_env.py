@@ -232,3 +232,12 @@ def test_rollout_matches_the_flight_env_and_initial_states_carry_the_plant():
     np.testing.assert_allclose(
         s[0, STATE.inertia : STATE.inertia + 9], env.satellite.inertia.reshape(9)
     )
+
+
+def test_flight_tier_without_wheels_keeps_the_torque_box():
+    env = SeffEnv(EnvConfig(flight=FlightConfig(wheels=None, randomization=None)))
+    obs, _ = env.reset(seed=0)
+    assert obs.shape == (13,)  # 12 + eclipse, no wheel momenta
+    _, _, _, _, info = env.step(np.array([2.0, -0.5, 0.25]))
+    np.testing.assert_allclose(info["torque"], np.array([1.0, -0.5, 0.25]) * 5e-3)
+    assert info["saturated"] == 1 and info["wheel_momentum"].shape == (0,)
