@@ -21,14 +21,14 @@ torque it reduces to the ideal tier's equations.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import Any
 
 import numba as nb
 import numpy as np
 
-from ._validate import positive
+from .atmosphere import AtmosphereConfig
 from .disturbances import AerodynamicsConfig
 from .orbit import OrbitConfig, gravity_gradient_torque
 from .randomization import RandomizationConfig
@@ -41,7 +41,6 @@ __all__ = [
     "WHEEL_PACK",
     "FlightConfig",
     "draw_plant",
-    "nominal_density",
     "flight_derivative",
     "flight_rk4",
 ]
@@ -57,31 +56,13 @@ WHEEL_PACK: tuple[str, ...] = ("wheel_inertia", "viscous_friction", "coulomb_fri
 
 _JIT = {"cache": True, "fastmath": False, "error_model": "numpy"}
 
-# LOCAL STAND-IN, for the lead: seff_gym.atmosphere (Vallado's full exponential table and
-# NRLMSIS) is not on main yet. When it is, replace this band and nominal_density() by its
-# AtmosphereConfig().density(altitude) (one home for the table).
-_VALLADO_400_KM = (400e3, 450e3, 3.725e-12, 58.515e3)
-"""Vallado, Fundamentals of Astrodynamics and Applications (2013), Table 8-4, the band from
-400 km: base altitude [m], next base [m], base density [kg/m^3], scale height [m]."""
-
-
-def nominal_density(altitude: float) -> float:
-    """Exponential density [kg/m^3] at ``altitude`` [m] in the 400-450 km band (stand-in)."""
-    h0, h1, rho0, scale = _VALLADO_400_KM
-    if not h0 <= altitude < h1:
-        raise ValueError(
-            f"density: the embedded stand-in covers 400-450 km only; pass density= for an "
-            f"orbit at {altitude:.0f} m"
-        )
-    return rho0 * math.exp(-(altitude - h0) / scale)
-
-
 _COMPONENTS: dict[str, type] = {
     "wheels": ReactionWheelConfig,
     "orbit": OrbitConfig,
     "aerodynamics": AerodynamicsConfig,
     "sensors": SensorConfig,
     "randomization": RandomizationConfig,
+    "atmosphere": AtmosphereConfig,
 }
 
 
@@ -118,9 +99,9 @@ class FlightConfig:
         Star tracker and gyro noise on the observation (None: the true state).
     randomization : RandomizationConfig or None
         Per-episode randomisation of the plant (None: the nominal plant).
-    density : float or None
-        Nominal atmospheric density [kg/m^3]; None: the exponential model at the orbit's
-        altitude (:func:`nominal_density`).
+    atmosphere : AtmosphereConfig or None
+        The density model (:mod:`seff_gym.atmosphere`), evaluated at the orbit's altitude;
+        needed by ``aerodynamics``.
     """
 
     wheels: Any = field(default_factory=ReactionWheelConfig)
@@ -130,7 +111,7 @@ class FlightConfig:
     eclipse: bool = True
     sensors: Any = field(default_factory=SensorConfig)
     randomization: Any = field(default_factory=RandomizationConfig)
-    density: float | None = None
+    atmosphere: Any = field(default_factory=AtmosphereConfig)
 
     def __post_init__(self) -> None:
         for name in _COMPONENTS:
@@ -144,17 +125,16 @@ class FlightConfig:
                 raise ValueError(f"{name} needs an orbit (orbit is None)")
         if self.aerodynamics is not None and self.orbit is None:
             raise ValueError("aerodynamics needs an orbit (orbit is None)")
-        if self.density is not None:
-            object.__setattr__(self, "density", positive("density", self.density))
-        elif self.aerodynamics is not None:
-            nominal_density(self.orbit.altitude)  # ValueError where the stand-in has no band
+        if self.aerodynamics is not None and self.atmosphere is None:
+            raise ValueError("aerodynamics needs an atmosphere (atmosphere is None)")
 
-    @property
+    @cached_property
     def nominal_density(self) -> float:
-        """The density the drag model uses before randomisation [kg/m^3]."""
-        if self.density is not None:
-            return self.density
-        return nominal_density(self.orbit.altitude)
+        """The density at the orbit's altitude before randomisation [kg/m^3] (0 without
+        drag); evaluated once (NRLMSIS is a library call)."""
+        if self.aerodynamics is None:
+            return 0.0
+        return float(self.atmosphere.density(self.orbit.altitude))
 
 
 def draw_plant(

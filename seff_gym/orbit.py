@@ -25,6 +25,9 @@ Eclipse: a cylindrical Earth shadow of radius ``R_E`` along the anti-Sun directi
 the arc ``|u - u_anti| < u_s`` about the anti-Sun point, ``cos u_s = sqrt(1 - (R_E/r)^2) /
 cos beta`` (:meth:`OrbitConfig.shadow_half_angle`).
 
+Earth's ``mu`` and ``R_E`` are :data:`seff_gym.relative_orbit.MU_EARTH` and ``R_EARTH``;
+the lowest altitude is :data:`seff_gym.atmosphere.MIN_ALTITUDE_M` (100 km).
+
 Gravity gradient (Schaub and Junkins; Markley and Crassidis): for a body of inertia ``I``
 about its centre of mass, with ``r_hat^b`` the body components of the radial direction,
 ``tau_gg = 3 n^2 r_hat^b x (I r_hat^b)`` (:func:`gravity_gradient_torque`).
@@ -40,26 +43,15 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ._validate import finite
+from .atmosphere import MIN_ALTITUDE_M
+from .relative_orbit import MU_EARTH, R_EARTH
 
 __all__ = [
-    "EARTH_MU",
-    "EARTH_RADIUS",
-    "MIN_ALTITUDE",
     "OrbitConfig",
     "orbit_directions",
     "in_shadow",
     "gravity_gradient_torque",
 ]
-
-EARTH_MU: float = 3.986004418e14
-"""Earth's gravitational parameter [m^3/s^2] (WGS 84)."""
-
-EARTH_RADIUS: float = 6378.137e3
-"""Earth's equatorial radius [m] (WGS 84): altitude reference and shadow-cylinder radius."""
-
-MIN_ALTITUDE: float = 100e3
-"""Lowest accepted altitude [m] (the Karman line; below it a circular orbit decays in
-minutes and the free-molecular drag model does not hold)."""
 
 _JIT = {"cache": True, "fastmath": False, "error_model": "numpy"}
 
@@ -71,7 +63,7 @@ class OrbitConfig:
     Parameters
     ----------
     altitude : float
-        Height above :data:`EARTH_RADIUS` [m], >= :data:`MIN_ALTITUDE` (default 400 km).
+        Height above :data:`R_EARTH` [m], >= :data:`MIN_ALTITUDE_M` (default 400 km).
     inclination : float
         Inclination ``i`` [rad] in [0, pi] (default 51.6 deg).
     raan : float
@@ -88,8 +80,8 @@ class OrbitConfig:
 
     def __post_init__(self) -> None:
         alt = finite("altitude", self.altitude)
-        if alt < MIN_ALTITUDE:
-            raise ValueError(f"altitude must be >= {MIN_ALTITUDE:.0f} m, got {self.altitude!r}")
+        if alt < MIN_ALTITUDE_M:
+            raise ValueError(f"altitude must be >= {MIN_ALTITUDE_M:.0f} m, got {self.altitude!r}")
         object.__setattr__(self, "altitude", alt)
         inc = finite("inclination", self.inclination)
         if not 0.0 <= inc <= math.pi:
@@ -102,12 +94,12 @@ class OrbitConfig:
     @property
     def radius(self) -> float:
         """Orbit radius ``r = R_E + altitude`` [m]."""
-        return EARTH_RADIUS + self.altitude
+        return R_EARTH + self.altitude
 
     @property
     def mean_motion(self) -> float:
         """Orbital rate ``n = sqrt(mu / r^3)`` [rad/s]."""
-        return math.sqrt(EARTH_MU / self.radius**3)
+        return math.sqrt(MU_EARTH / self.radius**3)
 
     @property
     def period(self) -> float:
@@ -117,7 +109,7 @@ class OrbitConfig:
     @property
     def speed(self) -> float:
         """Orbital speed ``sqrt(mu / r) = n r`` [m/s] (the flow speed of the drag model)."""
-        return math.sqrt(EARTH_MU / self.radius)
+        return math.sqrt(MU_EARTH / self.radius)
 
     def plane_basis(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """``(P, Q)``: unit vectors to the ascending node and 90 deg ahead of it."""
@@ -146,7 +138,7 @@ class OrbitConfig:
     def shadow_half_angle(self, sun_inertial: ArrayLike) -> float:
         """Half the shadowed arc ``u_s`` [rad] of the cylindrical model (0 if never shadowed)."""
         cb = math.cos(self.beta_angle(sun_inertial))
-        c = math.sqrt(1.0 - (EARTH_RADIUS / self.radius) ** 2) / cb if cb > 0 else 2.0
+        c = math.sqrt(1.0 - (R_EARTH / self.radius) ** 2) / cb if cb > 0 else 2.0
         return math.acos(c) if c < 1.0 else 0.0
 
 

@@ -199,7 +199,8 @@ def test_ideal_ids_have_no_flight_keys():
         ({"flight": FlightConfig(), "velocity_inertial": (0.0, 1.0, 0.0)}, "velocity_inertial"),
         ({"flight": {"wheels": {"axes": np.ones((3, 5)) + np.eye(3, 5)}}}, "wheels"),
         ({"flight": {"orbit": {"altitude": 50e3}}}, "altitude"),
-        ({"flight": {"orbit": {"altitude": 600e3}}}, "density"),
+        ({"flight": {"atmosphere": {"model": "jacchia"}}}, "model"),
+        ({"flight": {"atmosphere": None}}, "atmosphere"),
     ],
 )
 def test_bad_flight_configs_name_the_field(kwargs, match):

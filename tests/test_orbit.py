@@ -9,12 +9,12 @@ import pytest
 
 from seff_gym.attitude import body_vector, kinematics_matrix, quat_multiply, rotation_matrix
 from seff_gym.orbit import (
-    EARTH_RADIUS,
     OrbitConfig,
     gravity_gradient_torque,
     in_shadow,
     orbit_directions,
 )
+from seff_gym.relative_orbit import R_EARTH
 
 PAPER_SUN = np.array([0.0, 1.0, 1.0]) / math.sqrt(2.0)
 
@@ -43,7 +43,7 @@ def test_default_orbit_starts_on_the_ideal_flow_direction_and_turns_at_n():
 
 def _shadowed(orb, k, t):
     r = orb.directions(t)[0]
-    return bool(in_shadow(r[0], r[1], r[2], k[0], k[1], k[2], EARTH_RADIUS / orb.radius))
+    return bool(in_shadow(r[0], r[1], r[2], k[0], k[1], k[2], R_EARTH / orb.radius))
 
 
 def _crossing(orb, k, a, b):
@@ -71,14 +71,14 @@ def test_eclipse_entry_and_exit_match_the_geometry(inc_deg, raan_deg, sun):
     orb = OrbitConfig(inclination=math.radians(inc_deg), raan=math.radians(raan_deg))
     k = np.asarray(sun) / np.linalg.norm(sun)
     beta = orb.beta_angle(k)
-    assert abs(beta) < math.asin(EARTH_RADIUS / orb.radius)  # these orbits see a shadow
+    assert abs(beta) < math.asin(R_EARTH / orb.radius)  # these orbits see a shadow
     n, u0 = orb.mean_motion, orb.initial_argument_of_latitude
     p, q = orb.plane_basis()
     u_anti = math.atan2(-k @ q, -k @ p)  # the anti-Sun direction's angle in the plane
     u_s = orb.shadow_half_angle(k)
     # closed form: shadowed for |u - u_anti| < u_s, cos u_s = sqrt(1 - (R/r)^2) / cos beta
     assert math.cos(u_s) == pytest.approx(
-        math.sqrt(1 - (EARTH_RADIUS / orb.radius) ** 2) / math.cos(beta), rel=1e-12
+        math.sqrt(1 - (R_EARTH / orb.radius) ** 2) / math.cos(beta), rel=1e-12
     )
     t_mid = ((u_anti - u0) % (2 * math.pi)) / n
     assert _shadowed(orb, k, t_mid)
@@ -91,7 +91,7 @@ def test_eclipse_entry_and_exit_match_the_geometry(inc_deg, raan_deg, sun):
 def test_no_eclipse_beyond_the_critical_beta_angle():
     orb = OrbitConfig()
     beta = orb.beta_angle(PAPER_SUN)
-    assert abs(beta) > math.asin(EARTH_RADIUS / orb.radius)  # the default never sees shadow
+    assert abs(beta) > math.asin(R_EARTH / orb.radius)  # the default never sees shadow
     assert orb.shadow_half_angle(PAPER_SUN) == 0.0
     t = np.linspace(0.0, orb.period, 2000)
     assert not any(_shadowed(orb, PAPER_SUN, ti) for ti in t)

@@ -30,9 +30,10 @@ from ..area import _eval_one
 from ..attitude import rk4_hold, rotate_to_body
 from ..disturbances import aerodynamic_force_torque
 from ..flight import flight_rk4
-from ..orbit import EARTH_RADIUS, gravity_gradient_torque, in_shadow, orbit_directions
+from ..orbit import gravity_gradient_torque, in_shadow, orbit_directions
 from ..references import SmoothStepReference, SumOfSinusoidsReference, eval_sinusoids
 from ..references import eval_smooth_steps as _eval_steps
+from ..relative_orbit import R_EARTH
 from ..sensors import NOISE_SIZE, counter_normals, gyro_sample, star_tracker_sample
 from ..sun import sun_error_scalar
 from ..wheels import wheel_command
@@ -145,7 +146,7 @@ def _pack_flight(par: NDArray[np.float64], config: EnvConfig) -> None:
         p, q = orb.plane_basis()
         par[P.orbit_on] = 1.0
         par[P.orbit : P.orbit + 8] = [orb.initial_argument_of_latitude, orb.mean_motion, *p, *q]
-        par[P.shadow_ratio] = EARTH_RADIUS / orb.radius
+        par[P.shadow_ratio] = R_EARTH / orb.radius
         par[P.orbit_speed] = orb.speed
     par[P.gravity_gradient] = float(fl.gravity_gradient)
     par[P.eclipse] = float(fl.eclipse)
