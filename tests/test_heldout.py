@@ -58,7 +58,13 @@ def test_episodes_are_deterministic_and_distinct(env_id):
     assert len({a.tobytes() for a in first}) == len(first)  # no two episodes start alike
     # the named paper case is the paper's start, whatever the seed
     paper, _ = env.reset(options={"reference": "paper", "initial_state": "paper"})
-    assert np.array_equal(first[0], paper)
+    if env.unwrapped.config.flight is None:
+        assert np.array_equal(first[0], paper)
+    else:  # the flight tier observes through seeded sensor noise: compare the true start
+        q, w, _ = env.unwrapped.state
+        env.reset(**eps[0].reset_kwargs())
+        q0, w0, _ = env.unwrapped.state
+        assert np.array_equal(q, q0) and np.array_equal(w, w0)
     env.close()
 
 
