@@ -242,3 +242,22 @@ def test_flight_tier_without_wheels_keeps_the_torque_box():
     _, _, _, _, info = env.step(np.array([2.0, -0.5, 0.25]))
     np.testing.assert_allclose(info["torque"], np.array([1.0, -0.5, 0.25]) * 5e-3)
     assert info["saturated"] == 1 and info["wheel_momentum"].shape == (0,)
+
+
+def test_drag_torque_through_the_silhouette_centroid():
+    """tau = (c - r_cm) x F with the engine's centroid; skipped until the engine has it."""
+    from seff_gym.geometry import Satellite
+
+    if not hasattr(Satellite, "silhouette_centroid"):
+        pytest.skip("pending Satellite.silhouette_centroid (the area engine)")
+    env = gym.make(SUN_TRACKING_FLIGHT_ID)
+    _, info = env.reset(seed=2)
+    plant = info["plant"]
+    for _ in range(5):
+        _, _, _, _, info = env.step(np.array([0.5, -0.3, 0.8], np.float32))
+    orbit = env.unwrapped.config.flight.orbit
+    v_b = rotation_matrix(info["q_true"]).T @ orbit.directions(info["t"])[1]
+    c = np.asarray(env.unwrapped.satellite.silhouette_centroid(v_b))
+    expected = np.cross(c - plant["center_of_mass"], info["drag_force"])
+    np.testing.assert_allclose(info["aero_torque"], expected, rtol=1e-9, atol=1e-20)
+    assert np.linalg.norm(expected) > 0
