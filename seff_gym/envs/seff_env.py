@@ -95,6 +95,13 @@ class SeffEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     :func:`seff_gym.area.visibility_mode`); ``saturated`` (clipped components, 0-3);
     ``tumbled``; ``t`` [s].
 
+    **Flight tier** (``SeffTrackingFlight-v0``, ``SeffSunTrackingFlight-v0``,
+    ``EnvConfig.flight``, docs/flight_plant.md): reaction wheels, orbit and eclipse, drag
+    and gravity-gradient torques, sensor noise and per-episode randomisation. The
+    observation is built from the measurements and appends the eclipse flag and the wheel
+    momenta over their capacity; ``info`` adds the wheel momenta, density, eclipse flag,
+    disturbance torques and the true state, and at reset ``info['plant']``.
+
     **Reset options**: ``{'initial_state': 'paper' | 'random' | (q, w),
     'reference': 'paper' | 'random' | 'mixed' | 'steps' | Reference}`` override the config
     for that episode; other keys or values raise ``ValueError``.
