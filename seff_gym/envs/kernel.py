@@ -26,7 +26,7 @@ import numba as nb
 import numpy as np
 from numpy.typing import NDArray
 
-from ..area import _eval_one
+from ..area import NEED_AREA, NEED_CENTROID, RESULT_CENTROID, RESULT_MODE, RESULT_SEFF, _eval_one
 from ..attitude import rk4_hold, rotate_to_body
 from ..disturbances import aerodynamic_force_torque
 from ..flight import flight_rk4
@@ -353,24 +353,19 @@ def _flow_direction(par, t):
 
 
 @nb.njit(inline="always", **_JIT)
-def _area(par, fgeo, igeo, fwork, iwork, buf, v0, v1, v2):
-    """``(S_eff, mode)`` along body direction ``v`` (the area engine, rates not needed)."""
+def _area(par, fgeo, igeo, fwork, iwork, buf, v0, v1, v2, need):
+    """``(S_eff, mode, c0, c1, c2)`` along body direction ``v`` from one call of the area
+    engine; the silhouette centroid ``c`` (body axes) only with ``need`` including
+    :data:`~seff_gym.area.NEED_CENTROID` (else zeros)."""
     buf[0], buf[1], buf[2] = v0, v1, v2
     buf[3], buf[4], buf[5] = 0.0, 0.0, 0.0
-    _eval_one(buf[0:3], buf[3:6], 0, fgeo, igeo, par[P.area_tol], fwork, iwork)
-    result = fwork.shape[0] - 8
-    return fwork[result], fwork[result + 7]
-
-
-@nb.njit(inline="always", **_JIT)
-def _centre_of_pressure(state, par, fgeo, igeo, fwork, iwork, buf, v0, v1, v2):
-    """The silhouette centroid along ``v`` (body axes).
-
-    PENDING the area engine's silhouette-centroid entry: until it lands this returns the
-    centre of mass, i.e. the drag force is applied but its torque is zero.
-    """
-    m = S.center_of_mass
-    return state[m], state[m + 1], state[m + 2]
+    _eval_one(buf[0:3], buf[3:6], need, fgeo, igeo, par[P.area_tol], fwork, iwork)
+    end = fwork.shape[0]
+    c0 = c1 = c2 = 0.0
+    if need & NEED_CENTROID:
+        c = end - RESULT_CENTROID
+        c0, c1, c2 = fwork[c], fwork[c + 1], fwork[c + 2]
+    return fwork[end - RESULT_SEFF], fwork[end - RESULT_MODE], c0, c1, c2
 
 
 @nb.njit(**_JIT)
@@ -386,7 +381,10 @@ def _observe_flight(state, par, ref, fgeo, igeo, fwork, iwork, buf, obs, out):
     v0, v1, v2 = rotate_to_body(q0, q1, q2, q3, vi0, vi1, vi2)
     k0, k1, k2 = rotate_to_body(q0, q1, q2, q3, ki0, ki1, ki2)
     n0, n1, n2 = par[P.panel_normal], par[P.panel_normal + 1], par[P.panel_normal + 2]
-    s_eff, mode = _area(par, fgeo, igeo, fwork, iwork, buf, v0, v1, v2)
+    aero = par[P.aero] > 0.0
+    # S_eff and, for the drag torque, the centre of pressure (the silhouette centroid)
+    need = NEED_AREA | NEED_CENTROID if aero else NEED_AREA
+    s_eff, mode, c0, c1, c2 = _area(par, fgeo, igeo, fwork, iwork, buf, v0, v1, v2, need)
     eclipse = par[P.eclipse] > 0.0 and in_shadow(r0, r1, r2, ki0, ki1, ki2, par[P.shadow_ratio])
     # in the shadow there is no Sun to point at: e_s = 1, as where it is undefined
     e_s = 1.0 if eclipse else sun_error_scalar(v0, v1, v2, k0, k1, k2, n0, n1, n2)
@@ -394,8 +392,7 @@ def _observe_flight(state, par, ref, fgeo, igeo, fwork, iwork, buf, obs, out):
     e_e = s_d - s_eff
     # drag through the centre of pressure, held over the next period
     f0 = f1 = f2 = a0 = a1 = a2 = 0.0
-    if par[P.aero] > 0.0:
-        c0, c1, c2 = _centre_of_pressure(state, par, fgeo, igeo, fwork, iwork, buf, v0, v1, v2)
+    if aero:
         m = S.center_of_mass
         f0, f1, f2, a0, a1, a2 = aerodynamic_force_torque(
             state[S.density], state[S.drag_coefficient], s_eff, par[P.orbit_speed],
@@ -451,7 +448,7 @@ def _observe_flight(state, par, ref, fgeo, igeo, fwork, iwork, buf, obs, out):
         mw2, state[b + 2] = gyro_sample(w2, state[b + 2], noise[5], noise[8], arw, rrw, period)
         mv0, mv1, mv2 = rotate_to_body(mq0, mq1, mq2, mq3, vi0, vi1, vi2)
         mk0, mk1, mk2 = rotate_to_body(mq0, mq1, mq2, mq3, ki0, ki1, ki2)
-        ms_eff, _ = _area(par, fgeo, igeo, fwork, iwork, buf, mv0, mv1, mv2)
+        ms_eff = _area(par, fgeo, igeo, fwork, iwork, buf, mv0, mv1, mv2, NEED_AREA)[0]
         me_e = s_d - ms_eff
         if not eclipse:
             me_s = sun_error_scalar(mv0, mv1, mv2, mk0, mk1, mk2, n0, n1, n2)
