@@ -22,7 +22,8 @@ from .area import packed
 from .envs import kernel
 from .envs.config import EnvConfig, achievable_area_range
 from .envs.episode import draw_reference, sample_initial_state
-from .envs.layout import OBSERVATION, OUTPUTS, PARAMS, STATE
+from .envs.layout import MAX_WHEELS, OBSERVATION, OUTPUTS, PARAMS, STATE
+from .flight import draw_plant
 from .geometry import Satellite
 from .references import Reference
 
@@ -65,6 +66,24 @@ class Model:
         )
         self.obs_low, self.obs_high = kernel.observation_bounds(config, *self.area_range)
         self.obs_dim = config.obs_dim
+        self._flight_vectors: dict[str, tuple[int, int]] = {}
+        self._flight_scalars: dict[str, tuple[int, type]] = {}
+        if config.flight is not None:
+            wheels = config.flight.wheels
+            self._flight_vectors = {
+                "wheel_momentum": (OUT.wheel_momentum, 0 if wheels is None else wheels.n_wheels),
+                "drag_force": (OUT.drag_force, 3),
+                "aero_torque": (OUT.aero_torque, 3),
+                "gravity_torque": (OUT.gravity_torque, 3),
+                "q_true": (OUT.q_true, 4),
+                "w_true": (OUT.w_true, 3),
+            }
+            self._flight_scalars = {
+                "wheel_clipped": (OUT.wheel_clipped, np.int64),
+                "wheel_saturated": (OUT.wheel_saturated, np.int64),
+                "density": (OUT.density, np.float64),
+                "eclipse": (OUT.eclipse, np.bool_),
+            }
 
     @classmethod
     def from_config(cls, config: EnvConfig | None = None) -> Model:
@@ -109,15 +128,54 @@ class Model:
         states[:, STATE.q : STATE.q + 4] = q / np.linalg.norm(q, axis=1, keepdims=True)
         states[:, STATE.w : STATE.w + 3] = w
         states[:, STATE.t] = t
+        if self.config.flight is not None:  # the nominal plant
+            plant = self.draw_plant(None)
+            for row in states:
+                self._write_plant(row, plant)
         return states
 
-    @staticmethod
-    def write_start(state: NDArray[np.float64], q0: ArrayLike, w0: ArrayLike) -> None:
-        """Put one state row at the start of an episode."""
+    def write_start(
+        self,
+        state: NDArray[np.float64],
+        q0: ArrayLike,
+        w0: ArrayLike,
+        plant: dict[str, Any] | None = None,
+    ) -> None:
+        """Put one state row at the start of an episode; in the flight tier also the
+        episode's ``plant`` (:meth:`draw_plant`; None: the nominal one)."""
         state[STATE.q : STATE.q + 4] = q0
         state[STATE.w : STATE.w + 3] = w0
         state[STATE.t] = 0.0
         state[STATE.step] = 0.0
+        if self.config.flight is not None:
+            self._write_plant(state, self.draw_plant(None) if plant is None else plant)
+
+    @staticmethod
+    def _write_plant(state: NDArray[np.float64], p: dict[str, Any]) -> None:
+        """The flight tier's episode fields of one state row (zero wheels and bias walk
+        start, the plant of :meth:`draw_plant`)."""
+        s = STATE
+        state[s.wheel_momentum : s.wheel_momentum + MAX_WHEELS] = 0.0
+        state[s.pending_action : s.pending_action + 3] = 0.0
+        state[s.aero_torque : s.aero_torque + 3] = 0.0
+        state[s.gyro_bias : s.gyro_bias + 3] = p["gyro_bias"]
+        state[s.noise_seed] = p["noise_seed"]
+        state[s.inertia : s.inertia + 9] = p["inertia"].reshape(9)
+        state[s.inertia_inv : s.inertia_inv + 9] = np.linalg.inv(p["inertia"]).reshape(9)
+        state[s.center_of_mass : s.center_of_mass + 3] = p["center_of_mass"]
+        state[s.drag_coefficient] = p["drag_coefficient"]
+        state[s.density] = p["density"]
+        state[s.wheel_max_torque] = p["wheel_max_torque"]
+        state[s.wheel_max_momentum] = p["wheel_max_momentum"]
+        state[s.noise_scale] = p["noise_scale"]
+
+    def draw_plant(self, rng: np.random.Generator | None) -> dict[str, Any] | None:
+        """The flight tier's plant of a new episode (drawn after :meth:`draw_episode`
+        from the same ``rng``); None in the ideal tier, which draws nothing."""
+        if self.config.flight is None:
+            return None
+        sat = self.satellite
+        return draw_plant(self.config.flight, sat.require_inertia(), sat.center_of_mass, rng)
 
     def draw_episode(
         self, rng: np.random.Generator | None, options: dict[str, Any]
@@ -171,6 +229,26 @@ class Model:
             self.n_fwork, self.n_iwork, obs, out, n_chunks)  # fmt: skip
 
     # ------------------------------------------------------------------ outputs
+    def flight_info(self, out: NDArray[np.float64]) -> dict[str, Any]:
+        """The flight tier's ``info`` keys from outputs ``(OUTPUTS.size,)`` (numpy scalars
+        and arrays) or ``(N, OUTPUTS.size)`` (arrays with a leading N): wheel momenta
+        [N m s] and clip/saturation counts, density, eclipse, drag force, drag and
+        gravity-gradient torques, and the true state. Empty in the ideal tier."""
+        info: dict[str, Any] = {}
+        if out.ndim == 1:
+            block = out[OUT.wheel_momentum :].copy()  # one copy; the arrays are views of it
+            for key, (i, width) in self._flight_vectors.items():
+                j = i - OUT.wheel_momentum
+                info[key] = block[j : j + width]
+            for key, (i, kind) in self._flight_scalars.items():
+                info[key] = kind(out[i] > 0.0) if kind is np.bool_ else kind(out[i])
+            return info
+        for key, (i, width) in self._flight_vectors.items():
+            info[key] = out[:, i : i + width].copy()
+        for key, (i, kind) in self._flight_scalars.items():
+            info[key] = out[:, i] > 0.0 if kind is np.bool_ else out[:, i].astype(kind)
+        return info
+
     @staticmethod
     def info(out: NDArray[np.float64]) -> dict[str, Any]:
         """``info`` of one row of outputs: numpy scalars of stable dtypes (float64,

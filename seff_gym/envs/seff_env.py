@@ -95,6 +95,13 @@ class SeffEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     :func:`seff_gym.area.visibility_mode`); ``saturated`` (clipped components, 0-3);
     ``tumbled``; ``t`` [s].
 
+    **Flight tier** (``SeffTrackingFlight-v0``, ``SeffSunTrackingFlight-v0``,
+    ``EnvConfig.flight``, docs/flight_plant.md): reaction wheels, orbit and eclipse, drag
+    and gravity-gradient torques, sensor noise and per-episode randomisation. The
+    observation is built from the measurements and appends the eclipse flag and the wheel
+    momenta over their capacity; ``info`` adds the wheel momenta, density, eclipse flag,
+    disturbance torques and the true state, and at reset ``info['plant']``.
+
     **Reset options**: ``{'initial_state': 'paper' | 'random' | (q, w),
     'reference': 'paper' | 'random' | 'mixed' | 'steps' | Reference}`` override the config
     for that episode; other keys or values raise ``ValueError``.
@@ -136,6 +143,7 @@ class SeffEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         self._state = np.zeros(self.model.state_size)
         self._obs = np.zeros(cfg.obs_dim, np.float32)
         self._out = np.zeros(OUTPUTS.size)
+        self.plant: dict[str, Any] | None = None  # the flight tier's plant of this episode
         self._scratch = self.model.scratch()
         self._hist = np.zeros((3, cfg.max_episode_steps + 1))
         self._renderer: Any = None
@@ -164,11 +172,13 @@ class SeffEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         w0: NDArray[np.float64],
         packed_ref: NDArray[np.float64],
         build_ref: Callable[[], Reference],
+        plant: dict[str, Any] | None = None,
     ) -> None:
         self._ref = packed_ref
         self._build_reference = build_ref
         self._reference: Reference | None = None
-        self.model.write_start(self._state, q0, w0)
+        self.plant = plant if plant is not None else self.model.draw_plant(None)
+        self.model.write_start(self._state, q0, w0, self.plant)
         self.model.observe_reset(self._state, self._ref, self._scratch, self._obs, self._out)
         self._hist[:, 0] = self._out[OUTPUTS.t], self._out[OUTPUTS.S_eff], self._out[OUTPUTS.S_d]
 
@@ -178,10 +188,19 @@ class SeffEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         """Start an episode; ``options`` may override ``initial_state`` and ``reference``."""
         super().reset(seed=seed)
         opts = check_reset_options(options)
-        self._begin(*self.model.draw_episode(self.np_random, opts))
+        episode = self.model.draw_episode(self.np_random, opts)
+        self._begin(*episode, self.model.draw_plant(self.np_random))
         if self.render_mode == "human":
             self.render()
-        return self._obs.copy(), self.model.info(self._out)
+        info = self._info()
+        if self.plant is not None:
+            info["plant"] = self.plant
+        return self._obs.copy(), info
+
+    def _info(self) -> dict[str, Any]:
+        info = self.model.info(self._out)
+        info.update(self.model.flight_info(self._out))
+        return info
 
     def step(
         self, action: NDArray[np.float32]
@@ -200,7 +219,7 @@ class SeffEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
                                       self._out, self._hist):  # fmt: skip
             raise ValueError(f"action must be finite, got {action!r}")
         out = self._out
-        info = self.model.info(out)
+        info = self._info()
         if self.render_mode == "human":
             self.render()
         return (
@@ -227,18 +246,35 @@ class SeffEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         frame = self._renderer.render(
             self.satellite,
             self._state[STATE.q : STATE.q + 4].copy(),
-            np.asarray(self.config.velocity_inertial),
+            self._flow_direction(),
             np.asarray(self.config.sun_inertial),
             h[0].copy(),
             h[1].copy(),
             h[2].copy(),
             panel_normal=np.asarray(self.config.panel_normal_body()),
-            title=f"{'SeffSunTracking' if self.config.sun_pointing else 'SeffTracking'}-v0",
+            title=self._title(),
         )
         if self.render_mode == "human":
             self._renderer.show(frame)
             return None
         return frame
+
+    def _flow_direction(self) -> NDArray[np.float64]:
+        """``v^i`` now: the orbit's in the flight tier, else the constant one."""
+        flight = self.config.flight
+        if flight is not None and flight.orbit is not None:
+            return flight.orbit.directions(float(self._state[STATE.t]))[1]
+        return np.asarray(self.config.velocity_inertial)
+
+    def _title(self) -> str:
+        """The id, and in the flight tier the wheel momenta and the eclipse flag."""
+        name = "SeffSunTracking" if self.config.sun_pointing else "SeffTracking"
+        if self.config.flight is None:
+            return f"{name}-v0"
+        info = self.model.flight_info(self._out)
+        h = ", ".join(f"{1e3 * x:+.1f}" for x in info["wheel_momentum"])
+        shade = "  ECLIPSE" if info["eclipse"] else ""
+        return f"{name}Flight-v0  h = [{h}] mN m s{shade}"
 
     def close(self) -> None:
         """Release the renderer (if any)."""
