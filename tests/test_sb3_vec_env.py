@@ -196,7 +196,7 @@ def test_train_native_and_dummy_give_the_same_agent(tmp_path):
     ``--vec-env dummy`` trains: same trajectories, same updates, same evaluations."""
     import torch
 
-    from training.artifacts import load_algo
+    from training.serialization import load_algo
     from training.train import TrainConfig, train
 
     outs = {}
@@ -211,8 +211,12 @@ def test_train_native_and_dummy_give_the_same_agent(tmp_path):
     with np.load(outs["native"] / "evaluations.npz") as a, \
          np.load(outs["dummy"] / "evaluations.npz") as b:  # fmt: skip
         assert np.array_equal(a["results"], b["results"])
-    pa = load_algo("ppo", outs["native"] / "model.zip").policy.state_dict()
-    pb = load_algo("ppo", outs["dummy"] / "model.zip").policy.state_dict()
+    from seff_gym.envs import SeffEnv
+
+    env = SeffEnv(episode_seconds=3.0, reference_rise_time=0.5)
+    spaces = (env.observation_space, env.action_space)
+    pa = load_algo("ppo", outs["native"] / "model.zip", spaces=spaces).policy.state_dict()
+    pb = load_algo("ppo", outs["dummy"] / "model.zip", spaces=spaces).policy.state_dict()
     assert all(torch.equal(pa[k], pb[k]) for k in pa)
     with pytest.raises(ValueError, match="vec_env"):
         TrainConfig(vec_env="subproc").validate()

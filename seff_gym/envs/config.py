@@ -464,8 +464,9 @@ class EnvConfig:
             raise ValueError("episode_seconds must be at least one control period")
         if self.max_episode_steps > MAX_EPISODE_STEPS:
             raise ValueError(
-                f"episode_seconds / (dt * control_substeps) must be <= {MAX_EPISODE_STEPS} "
-                f"steps, got {self.max_episode_steps} (episode_seconds={self.episode_seconds!r})"
+                f"episode_seconds={self.episode_seconds!r} at a control period of "
+                f"{self.control_period} s is {self.max_episode_steps} steps per episode; "
+                f"at most {MAX_EPISODE_STEPS}"
             )
         rew = self.reward
         if isinstance(rew, dict):
