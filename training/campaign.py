@@ -21,13 +21,14 @@ import time
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
-from seff_gym.envs import ENV_IDS
+from seff_gym.envs import FLIGHT_OF
 
 from .artifacts import env_short, holds_run, latest_checkpoint, run_dir
 
 __all__ = ["plan", "main"]
 
-ENVS: tuple[str, ...] = tuple(ENV_IDS)
+ENVS: tuple[str, ...] = tuple(FLIGHT_OF)
+"""The ideal-tier ids (the flight-tier ids have no shipped agents yet)."""
 
 AGENTS_DIR: Path = Path(__file__).resolve().parent / "agents"
 """The shipped agents' folder (the default ``--agents``)."""
