@@ -395,7 +395,7 @@ def test_ship_to_does_not_replace_a_shipped_agent_without_force(tmp_path: Path) 
         ({"hyperparams": {"n_steps": 6.5}}, "n_steps=6.5: expected an integer"),
         ({"hyperparams": {"learnin_rate": 1e-3}}, "unknown PPO hyperparameter 'learnin_rate'"),
         ({"env_kwargs": {"episode_seconds": 1e9}}, "steps per episode"),
-        ({"env_kwargs": {**SHORT, "dt": 1e-9}}, "steps per episode"),
+        ({"env_kwargs": {**SHORT, "dt": 1e-9}}, "dt must be in"),
         ({"env_kwargs": {"frameskip": 2}}, "frameskip"),
     ],
 )
