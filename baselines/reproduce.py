@@ -150,6 +150,52 @@ def simulate_variant(
     )  # fmt: skip
 
 
+POLICY_RUNS: tuple[str, ...] = ("backstepping-smooth", "mppi")
+"""Policies run in the environment on the paper's cases beside the paper's laws (5 mN m,
+the environments' 0.1 s control period, case 2 with its headline panel normal)."""
+
+
+def simulate_policy(case: int, name: str, t_final: float = 40.0) -> ClosedLoopTrajectory:
+    """One of :data:`POLICY_RUNS` in ``SeffEnv`` on the paper's ``case``, recorded at every
+    control step as a :class:`ClosedLoopTrajectory` (the torque is the applied one)."""
+    from seff_gym.attitude import body_vector
+    from seff_gym.envs import EnvConfig, SeffEnv
+    from seff_gym.envs.layout import STATE
+
+    from . import POLICY_REGISTRY
+
+    normal = CASE2_PANEL_NORMAL if case == 2 else OTHER_PANEL_NORMAL
+    env = SeffEnv(EnvConfig(sun_pointing=case == 2, panel_normal=normal, episode_seconds=t_final))
+    policy = POLICY_REGISTRY[name](env)
+    obs, info = env.reset(seed=0, options={"initial_state": "paper", "reference": "paper"})
+    if hasattr(policy, "reset"):
+        policy.reset()
+    rows, start = [], True
+    while True:
+        q = env._state[STATE.q : STATE.q + 4].copy()
+        w = env._state[STATE.w : STATE.w + 3].copy()
+        rows.append((info, q, w))
+        action, _ = policy.predict(obs, episode_start=np.array([start]), deterministic=True)
+        start = False
+        obs, _, terminated, truncated, info = env.step(action)
+        if terminated or truncated:
+            rows.append((info, env._state[STATE.q : STATE.q + 4].copy(),
+                         env._state[STATE.w : STATE.w + 3].copy()))  # fmt: skip
+            break
+    infos = [r[0] for r in rows]
+    tau = np.array([i["torque"] for i in infos[1:]] + [np.zeros(3)])
+    q = np.array([r[1] for r in rows])
+    col = lambda key: np.array([float(i[key]) for i in infos])  # noqa: E731
+    return ClosedLoopTrajectory(
+        t=col("t"), q=q, w=np.array([r[2] for r in rows]), tau_cmd=tau, tau=tau,
+        s_eff=col("S_eff"), s_d=col("S_d"), e_e=col("e_e"), e_s=col("e_s"),
+        sun_projection=col("sun_projection"), v2=np.full(len(rows), np.nan),
+        mode=np.array([int(i["mode"]) for i in infos], dtype=np.int64),
+        v_body=np.array([body_vector(qk, np.array(V_INERTIAL)) for qk in q]),
+        torque_limit=DEFAULT_TORQUE_LIMIT,
+    )  # fmt: skip
+
+
 def run_metrics(tr: ClosedLoopTrajectory, case: int) -> dict[str, float]:
     """Metrics of one run.
 
@@ -194,8 +240,10 @@ def run(
     t_final: float = 40.0,
     h: float = 0.01,
     log: Callable[[str], None] | None = None,
+    policies: tuple[str, ...] = POLICY_RUNS,
 ) -> tuple[dict[str, Any], dict[int, dict[str, ClosedLoopTrajectory]]]:
-    """Simulate all variants; return ``(metrics, {case: {variant: trajectory}})``."""
+    """Simulate all variants (and ``policies`` in the env); return
+    ``(metrics, {case: {variant: trajectory}})``."""
     metrics: dict[str, Any] = {}
     trajs: dict[int, dict[str, ClosedLoopTrajectory]] = {}
     for case in cases:
@@ -219,6 +267,19 @@ def run(
                     f"{m['max_abs_torque_Nm']:.3g} N m applied, "
                     f"{m['max_abs_torque_cmd_Nm']:.3g} commanded ({m['wall_s']:.1f} s)"
                 )
+        for name in policies:
+            t0 = time.perf_counter()
+            tr = simulate_policy(case, name, t_final)
+            m = run_metrics(tr, case)
+            m.update(policy=name, torque_limit_Nm=DEFAULT_TORQUE_LIMIT, control_period_s=0.1,
+                     panel_normal_body=list(CASE2_PANEL_NORMAL if case == 2 else
+                                            OTHER_PANEL_NORMAL),
+                     wall_s=round(time.perf_counter() - t0, 3))  # fmt: skip
+            entry[name] = m
+            trajs[case][name] = tr
+            if log is not None:
+                log(f"case {case} {name:28s} rms e_e {m['rms_e_e_cm2']:8.2f} cm^2 "
+                    f"(env, 0.1 s period, {m['wall_s']:.1f} s)")  # fmt: skip
         head = HEADLINE if HEADLINE in entry else next(iter(entry))
         law = "tracking (Proposition)" if case == 1 else "tracking + Sun (Theorem, paper H)"
         metrics[f"case{case}"] = {
@@ -317,6 +378,10 @@ def _traces(case: int, tag: str, runs: dict[str, ClosedLoopTrajectory]):
     other = runs.get(f"exact-{tag}-n+x")
     if other is not None:
         out.append((r"exact $G$, $n^b=+x_b$", "C4", 0.7, other))
+    if tag == "limited":
+        for name, colour in zip(POLICY_RUNS, ("C5", "C6"), strict=True):
+            if name in runs:
+                out.append((f"{name} (env, 0.1 s)", colour, 1.1, runs[name]))
     return out
 
 
@@ -392,6 +457,8 @@ def _parser() -> argparse.ArgumentParser:
                    default=["exact", "finite_difference"],
                    help="derivative routes to run")  # fmt: skip
     p.add_argument("--no-figures", action="store_true", help="write metrics.json only")
+    p.add_argument("--no-policies", action="store_true",
+                   help=f"skip the env runs of {', '.join(POLICY_RUNS)}")  # fmt: skip
     p.add_argument("--fig2-resolution", type=int, default=361,
                    help="theta samples of the Figure-2 map (psi gets half)")  # fmt: skip
     p.add_argument("--threads", type=int, default=1,
@@ -427,7 +494,8 @@ def main(argv: list[str] | None = None) -> int:
         parser.error(f"cannot write to --out {out}: {exc.strerror or exc}")
     log = None if args.quiet else print
     t0 = time.perf_counter()
-    metrics, trajs = run(cases, tuple(args.routes), args.t_final, args.dt, log)
+    policies = () if args.no_policies else POLICY_RUNS
+    metrics, trajs = run(cases, tuple(args.routes), args.t_final, args.dt, log, policies)
     if not args.no_figures:
         sat = paper_cubesat()
         tr2 = trajs.get(2, {}).get(HEADLINE)

@@ -39,6 +39,10 @@ _INT_INFO = ("mode", "saturated")
 _BOOL_INFO = ("tumbled", "non_finite")
 
 OUT = OUTPUTS
+_FLOAT_INDEX = tuple((key, getattr(OUT, key)) for key in _FLOAT_INFO)
+_REWARD_INDEX = tuple((key, getattr(OUT, key)) for key in _REWARD_INFO)
+_INT_INDEX = tuple((key, getattr(OUT, key)) for key in _INT_INFO)
+_BOOL_INDEX = tuple((key, getattr(OUT, key)) for key in _BOOL_INFO)
 
 
 class Model:
@@ -253,16 +257,14 @@ class Model:
     def info(out: NDArray[np.float64]) -> dict[str, Any]:
         """``info`` of one row of outputs: numpy scalars of stable dtypes (float64,
         int64, bool) and the applied torque as a (3,) array."""
-        info: dict[str, Any] = {}
-        for key in _FLOAT_INFO:
-            info[key] = np.float64(out[getattr(OUT, key)])
+        info: dict[str, Any] = {key: out[k] for key, k in _FLOAT_INDEX}  # np.float64
         info["torque"] = out[OUT.torque : OUT.torque + 3].copy()
-        for key in _INT_INFO:
-            info[key] = np.int64(out[getattr(OUT, key)])
-        for key in _BOOL_INFO:
-            info[key] = np.bool_(out[getattr(OUT, key)] > 0.0)
-        for key in _REWARD_INFO:
-            info[key] = np.float64(out[getattr(OUT, key)])
+        for key, k in _INT_INDEX:
+            info[key] = np.int64(int(out[k]))
+        for key, k in _BOOL_INDEX:
+            info[key] = out[k] > 0.0  # np.bool_
+        for key, k in _REWARD_INDEX:
+            info[key] = out[k]
         return info
 
     @staticmethod
