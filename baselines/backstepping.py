@@ -91,8 +91,9 @@ class _Backstepping:
         if not (np.isfinite(self.torque_limit) and self.torque_limit > 0):
             raise ValueError(f"torque_limit must be > 0, got {self.torque_limit!r}")
         if self.derivatives not in ("exact", "finite_difference"):
-            raise ValueError(f"derivatives must be 'exact' or 'finite_difference', "
-                             f"got {self.derivatives!r}")  # fmt: skip
+            raise ValueError(
+                f"derivatives must be 'exact' or 'finite_difference', got {self.derivatives!r}"
+            )
 
     # ------------------------------------------------------------------ law
     def terms(

@@ -34,8 +34,9 @@ def cell_indices(v: NDArray[np.float64], n: int) -> NDArray[np.int64]:
     """Cube-map cells of directions ``v`` (N, 3) (not necessarily unit)."""
     v = np.atleast_2d(np.asarray(v, dtype=np.float64))
     a = np.abs(v)
-    axis = np.where((a[:, 0] >= a[:, 1]) & (a[:, 0] >= a[:, 2]), 0,
-                    np.where(a[:, 1] >= a[:, 2], 1, 2))  # fmt: skip
+    axis = np.where(
+        (a[:, 0] >= a[:, 1]) & (a[:, 0] >= a[:, 2]), 0, np.where(a[:, 1] >= a[:, 2], 1, 2)
+    )
     rows = np.arange(v.shape[0])
     major = v[rows, axis]
     o1 = np.array([1, 0, 0])[axis]

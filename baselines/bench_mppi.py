@@ -36,14 +36,32 @@ def mppi_figures(quick: bool = False) -> list[dict[str, Any]]:
         mppi = MPPI.from_config(env.config)
         cfg = mppi.config
         t_mppi = best_time(lambda m=mppi, o=obs: m.predict(o), max(5, n // 5))
-        rows.append(figure_row(f"MPPI predict, {name} (K={cfg.samples}, H={cfg.horizon})",
-                         t_mppi * 1e3, "ms/step", "paper's law predict", t_ref * 1e3,
-                         t_mppi / t_ref, "<= 20 ms", t_mppi <= 0.02))  # fmt: skip
+        rows.append(
+            figure_row(
+                f"MPPI predict, {name} (K={cfg.samples}, H={cfg.horizon})",
+                t_mppi * 1e3,
+                "ms/step",
+                "paper's law predict",
+                t_ref * 1e3,
+                t_mppi / t_ref,
+                "<= 20 ms",
+                t_mppi <= 0.02,
+            )
+        )
         smooth = BacksteppingSmooth.from_config(env.config)
         t_s = best_time(lambda s=smooth, o=obs: s.predict(o), n)
-        rows.append(figure_row(f"backstepping-smooth predict, {name}", t_s * 1e3, "ms/step",
-                         "paper's law predict", t_ref * 1e3, t_s / t_ref, "<= 20 ms",
-                         t_s <= 0.02))  # fmt: skip
+        rows.append(
+            figure_row(
+                f"backstepping-smooth predict, {name}",
+                t_s * 1e3,
+                "ms/step",
+                "paper's law predict",
+                t_ref * 1e3,
+                t_s / t_ref,
+                "<= 20 ms",
+                t_s <= 0.02,
+            )
+        )
     return rows
 
 

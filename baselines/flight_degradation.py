@@ -29,9 +29,13 @@ def plants(sun_pointing: bool) -> dict[str, EnvConfig]:
     limit = DEFAULT_WHEEL_MAX_TORQUE
     full = FlightConfig()
     wheels_only = FlightConfig(
-        orbit=None, aerodynamics=None, gravity_gradient=False, eclipse=False, sensors=None,
+        orbit=None,
+        aerodynamics=None,
+        gravity_gradient=False,
+        eclipse=False,
+        sensors=None,
         randomization=None,
-    )  # fmt: skip
+    )
     flight_id = SUN_TRACKING_FLIGHT_ID if sun_pointing else TRACKING_FLIGHT_ID
     return {
         "ideal, 5 mN m box": EnvConfig(sun_pointing=sun_pointing),
@@ -43,12 +47,12 @@ def plants(sun_pointing: bool) -> dict[str, EnvConfig]:
             sun_pointing=sun_pointing,
             torque_limit=limit,
             flight=dataclasses.replace(full, sensors=None, randomization=None),
-        ),  # fmt: skip
+        ),
         "+ sensors": EnvConfig(
             sun_pointing=sun_pointing,
             torque_limit=limit,
             flight=dataclasses.replace(full, randomization=None),
-        ),  # fmt: skip
+        ),
         "+ randomisation (= the flight id)": EnvConfig(**ENV_IDS[flight_id]),
     }
 
@@ -85,13 +89,17 @@ def main(argv: list[str] | None = None) -> int:
         parser.error("--seeds must be >= 1")
     for sun in (False, True):
         print(f"\n{'Sun tracking' if sun else 'Tracking'} (backstepping, {args.seeds} seeds)")
-        print(f"{'plant':44s} {'return':>7s} {'|e_e| 20-40 s':>14s} {'e_s 20-40 s':>12s} "
-              f"{'max |h|':>9s} {'tumbled':>8s}")  # fmt: skip
+        print(
+            f"{'plant':44s} {'return':>7s} {'|e_e| 20-40 s':>14s} {'e_s 20-40 s':>12s} "
+            f"{'max |h|':>9s} {'tumbled':>8s}"
+        )
         for name, cfg in plants(sun).items():
             runs: list[dict[str, Any]] = [run_episode(cfg, s) for s in range(args.seeds)]
             m = {k: float(np.mean([r[k] for r in runs])) for k in runs[0]}
-            print(f"{name:44s} {m['return']:7.1f} {m['e_e_cm2']:10.1f} cm2 {m['e_s']:12.3f} "
-                  f"{m['h_max_mNms']:5.2f} mNms {m['tumbled']:8.2f}")  # fmt: skip
+            print(
+                f"{name:44s} {m['return']:7.1f} {m['e_e_cm2']:10.1f} cm2 {m['e_s']:12.3f} "
+                f"{m['h_max_mNms']:5.2f} mNms {m['tumbled']:8.2f}"
+            )
     return 0
 
 

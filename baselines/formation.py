@@ -66,8 +66,15 @@ class FormationModel:
         k_d = -0.5 * config.nominal_density * config.orbital_speed**2 * config.drag_coefficient
         k_d /= config.follower_mass_kg
         s_eq = config.leader_area_m2 * config.follower_mass_kg / config.leader_mass
-        return cls(config.mean_motion, k_d, s_eq, s_min, s_max, config.control_period,
-                   config.lag_time_constant)  # fmt: skip
+        return cls(
+            config.mean_motion,
+            k_d,
+            s_eq,
+            s_min,
+            s_max,
+            config.control_period,
+            config.lag_time_constant,
+        )
 
     @property
     def u_range(self) -> tuple[float, float]:

@@ -64,8 +64,16 @@ def run_episode(
     """One episode; returns its series (``t, x, y, S_eff, S_cmd, position_error,
     drift_rate``), final info, and the return."""
     obs, info = env.reset(seed=seed, options={"task": task})
-    rows = [(0.0, *env.state[:2], info["S_eff"], info["S_cmd"], info["position_error"],
-             info["drift_rate"])]  # fmt: skip
+    rows = [
+        (
+            0.0,
+            *env.state[:2],
+            info["S_eff"],
+            info["S_cmd"],
+            info["position_error"],
+            info["drift_rate"],
+        )
+    ]
     ret = 0.0
     k = 0
     while True:
@@ -73,8 +81,16 @@ def run_episode(
         obs, r, term, trunc, info = env.step(action)
         ret += r
         k += 1
-        rows.append((info["t"], *env.state[:2], info["S_eff"], info["S_cmd"],
-                     info["position_error"], info["drift_rate"]))  # fmt: skip
+        rows.append(
+            (
+                info["t"],
+                *env.state[:2],
+                info["S_eff"],
+                info["S_cmd"],
+                info["position_error"],
+                info["drift_rate"],
+            )
+        )
         if term or trunc or (max_steps is not None and k >= max_steps):
             break
     return {"series": np.array(rows), "info": info, "return": ret, "target": env.target}
@@ -83,8 +99,14 @@ def run_episode(
 def _metrics(ep: dict[str, Any]) -> dict[str, float]:
     s, info = ep["series"], ep["info"]
     # command series from the first issued command (row 0 holds the initial area)
-    m = formation_metrics(s[1:, 0], s[1:, 5], s[1:, 6], s[1:, 4], info["altitude_loss_leader"],
-                          info["altitude_loss_follower"])  # fmt: skip
+    m = formation_metrics(
+        s[1:, 0],
+        s[1:, 5],
+        s[1:, 6],
+        s[1:, 4],
+        info["altitude_loss_leader"],
+        info["altitude_loss_follower"],
+    )
     m["return"] = ep["return"]
     m["lost"] = float(info["lost"])
     return m
@@ -117,8 +139,9 @@ def _figure(path: Path, name: str, ep: dict[str, Any], area_range) -> None:
 
     s = ep["series"]
     fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(11, 4.2))
-    plot_formation(ax1, ax2, s[:, 0], s[:, 1], s[:, 2], s[:, 3], s[:, 4], ep["target"],
-                   area_range, label=name)  # fmt: skip
+    plot_formation(
+        ax1, ax2, s[:, 0], s[:, 1], s[:, 2], s[:, 3], s[:, 4], ep["target"], area_range, label=name
+    )
     fig.suptitle(f"DragFormation-v0 rendezvous, {name} (ideal inner loop, seed 0)")
     fig.tight_layout()
     buf = io.BytesIO()
@@ -177,8 +200,10 @@ def evaluate_formation(
         per_task = {}
         for task in tasks:
             eps = [run_episode(env, ctl, seed, task) for seed in range(int(seeds))]
-            per_task[task] = {"summary": _summary([_metrics(e) for e in eps]),
-                              "episodes": [_metrics(e) for e in eps]}  # fmt: skip
+            per_task[task] = {
+                "summary": _summary([_metrics(e) for e in eps]),
+                "episodes": [_metrics(e) for e in eps],
+            }
             if task == "rendezvous" and figures:
                 _figure(out / f"formation_rendezvous_{name}.png", name, eps[0], env.command_range)
         results["results"][name] = per_task
@@ -199,8 +224,9 @@ def _attitude_check(baselines, hours: float, env_kwargs) -> dict[str, Any]:
     out = {}
     for name in baselines:
         ideal = FormationEnv(**env_kwargs)
-        att = FormationEnv(inner_loop="attitude", inner_controller=BacksteppingTracking,
-                           **env_kwargs)  # fmt: skip
+        att = FormationEnv(
+            inner_loop="attitude", inner_controller=BacksteppingTracking, **env_kwargs
+        )
         ctl = BASELINES[name].from_env(ideal)
         e_i = run_episode(ideal, ctl, 0, "station_keeping", steps)
         t0 = time.perf_counter()
@@ -209,12 +235,13 @@ def _attitude_check(baselines, hours: float, env_kwargs) -> dict[str, Any]:
         si, sa = e_i["series"], e_a["series"]
         out[name] = {
             "hours": hours,
-            "max_position_difference_m": float(np.max(np.hypot(si[:, 1] - sa[:, 1],
-                                                               si[:, 2] - sa[:, 2]))),
+            "max_position_difference_m": float(
+                np.max(np.hypot(si[:, 1] - sa[:, 1], si[:, 2] - sa[:, 2]))
+            ),
             "max_area_difference_cm2": float(np.max(np.abs(si[:, 3] - sa[:, 3])) * 1e4),
             "attitude_step_wall_s": wall / steps,
             "torque_saturations": int(e_a["info"].get("saturated", 0)),
-        }  # fmt: skip
+        }
     return out
 
 
@@ -224,9 +251,11 @@ def _fmt(v: float | None, spec: str) -> str:
 
 def results_table(results: dict[str, Any]) -> str:
     """Markdown table of the summaries (means over seeds; worst case in brackets)."""
-    lines = ["| baseline | task | converged | time to converge [h] | final error [m] | "
-             "final drift [mm/s] | command TV [cm^2] | altitude loss L / F [m] |",
-             "|---|---|---|---|---|---|---|---|"]  # fmt: skip
+    lines = [
+        "| baseline | task | converged | time to converge [h] | final error [m] | "
+        "final drift [mm/s] | command TV [cm^2] | altitude loss L / F [m] |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
     for name, per_task in results["results"].items():
         for task, res in per_task.items():
             s = res["summary"]
@@ -254,8 +283,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--out", required=True, help="output folder")
     parser.add_argument("--seeds", type=int, default=5, help="episodes per task (seeds 0..n-1)")
     parser.add_argument("--baselines", nargs="+", default=list(BASELINES), choices=list(BASELINES))
-    parser.add_argument("--tasks", nargs="+", default=["rendezvous", "station_keeping"],
-                        choices=["rendezvous", "station_keeping"])  # fmt: skip
+    parser.add_argument(
+        "--tasks",
+        nargs="+",
+        default=["rendezvous", "station_keeping"],
+        choices=["rendezvous", "station_keeping"],
+    )
     parser.add_argument(
         "--attitude-hours",
         type=float,
@@ -264,8 +297,14 @@ def main(argv: list[str] | None = None) -> int:
     )
     parser.add_argument("--no-figures", action="store_true")
     args = parser.parse_args(argv)
-    res = evaluate_formation(args.out, args.seeds, tuple(args.tasks), tuple(args.baselines),
-                             args.attitude_hours, not args.no_figures)  # fmt: skip
+    res = evaluate_formation(
+        args.out,
+        args.seeds,
+        tuple(args.tasks),
+        tuple(args.baselines),
+        args.attitude_hours,
+        not args.no_figures,
+    )
     print(results_table(res))
     if "attitude_check" in res:
         print("\nattitude inner loop vs ideal (seed 0 station keeping):")

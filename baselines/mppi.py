@@ -62,8 +62,15 @@ from .basins import basin_map, cell_indices
 __all__ = ["MPPIConfig", "MPPI", "mppi_weights", "predict_reference"]
 
 
-def _check(name: str, value: Any, *, low: float, high: float = math.inf, integer: bool = False,
-           strict_low: bool = False) -> Any:  # fmt: skip
+def _check(
+    name: str,
+    value: Any,
+    *,
+    low: float,
+    high: float = math.inf,
+    integer: bool = False,
+    strict_low: bool = False,
+) -> Any:
     if isinstance(value, bool):
         raise ValueError(f"{name} must be a number, got {value!r}")
     try:
@@ -180,9 +187,14 @@ def mppi_weights(costs: ArrayLike, temperature: float) -> NDArray[np.float64]:
 
 
 def predict_reference(
-    s_d: float, s_d_dot: float, s_d_ddot: float, jerk: float, times: ArrayLike,
-    s_min: float, s_max: float,
-) -> NDArray[np.float64]:  # fmt: skip
+    s_d: float,
+    s_d_dot: float,
+    s_d_ddot: float,
+    jerk: float,
+    times: ArrayLike,
+    s_min: float,
+    s_max: float,
+) -> NDArray[np.float64]:
     """Taylor prediction ``S_d + S_d' t + S_d'' t^2 / 2 + jerk t^3 / 6``, clipped to the range."""
     t = np.asarray(times, dtype=np.float64)
     pred = s_d + t * (s_d_dot + t * (0.5 * s_d_ddot + t * jerk / 6.0))
@@ -303,17 +315,27 @@ class MPPI:
         :data:`seff_gym.model.PARALLEL_MIN_ROWS` rows (a controller runs on one core; the
         thread pool slowed it 2-3x on a loaded machine), concatenated."""
         step = PARALLEL_MIN_ROWS - 1
-        parts = [rollout(self.model, x0[i : i + step], self._ref, seqs[i : i + step])
-                 for i in range(0, seqs.shape[0], step)]  # fmt: skip
+        parts = [
+            rollout(self.model, x0[i : i + step], self._ref, seqs[i : i + step])
+            for i in range(0, seqs.shape[0], step)
+        ]
         if len(parts) == 1:
             return parts[0]
-        return type(parts[0])(**{f: np.concatenate([getattr(p, f) for p in parts])
-                                 for f in parts[0].__dataclass_fields__})  # fmt: skip
+        return type(parts[0])(
+            **{
+                f: np.concatenate([getattr(p, f) for p in parts])
+                for f in parts[0].__dataclass_fields__
+            }
+        )
 
     def costs(
-        self, q: NDArray[np.float64], w: NDArray[np.float64], s_ref: NDArray[np.float64],
-        u_prev: NDArray[np.float64], seqs: NDArray[np.float64],
-    ) -> NDArray[np.float64]:  # fmt: skip
+        self,
+        q: NDArray[np.float64],
+        w: NDArray[np.float64],
+        s_ref: NDArray[np.float64],
+        u_prev: NDArray[np.float64],
+        seqs: NDArray[np.float64],
+    ) -> NDArray[np.float64]:
         """Cost of every sequence (K, H, 3) from state ``(q, w)`` against ``s_ref`` (H,)."""
         c = self.config
         n = seqs.shape[0]
@@ -330,10 +352,15 @@ class MPPI:
         return cost
 
     def plan_step(
-        self, rng: np.random.Generator, plan: NDArray[np.float64], q: NDArray[np.float64],
-        w: NDArray[np.float64], s_ref: NDArray[np.float64], u_prev: NDArray[np.float64],
+        self,
+        rng: np.random.Generator,
+        plan: NDArray[np.float64],
+        q: NDArray[np.float64],
+        w: NDArray[np.float64],
+        s_ref: NDArray[np.float64],
+        u_prev: NDArray[np.float64],
         samples: NDArray[np.float64] | None = None,
-    ) -> NDArray[np.float64]:  # fmt: skip
+    ) -> NDArray[np.float64]:
         """One MPPI update of ``plan`` (H, 3); ``samples`` (K, H, 3) replaces the draw."""
         seqs = self.sample(rng, plan) if samples is None else np.asarray(samples, np.float64)
         if seqs.ndim != 3 or seqs.shape[1:] != plan.shape:
@@ -390,8 +417,9 @@ class MPPI:
             if c.reference_order == 3 and np.isfinite(self._prev_sdd[i]):
                 jerk = (sdd - self._prev_sdd[i]) / self.period
             self._prev_sdd[i] = sdd
-            s_ref = predict_reference(float(d["S_d"][i]), float(d["S_d_dot"][i]), sdd, jerk,
-                                      self._times, s_min, s_max)  # fmt: skip
+            s_ref = predict_reference(
+                float(d["S_d"][i]), float(d["S_d_dot"][i]), sdd, jerk, self._times, s_min, s_max
+            )
             plan = self._plans[i]
             for _ in range(c.start_iterations if start[i] else 1):
                 plan = self.plan_step(self._rngs[i], plan, q, d["w"][i], s_ref, self._last[i])

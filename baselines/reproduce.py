@@ -133,9 +133,12 @@ def _controller(case: int, v: Variant, sat: Satellite) -> Any:
             satellite=sat, velocity_inertial=V_INERTIAL, derivatives=v.derivatives
         )
     return BacksteppingSunTracking(
-        satellite=sat, velocity_inertial=V_INERTIAL, sun_inertial=K_INERTIAL,
-        derivatives=v.derivatives, sun_jacobian=v.sun_jacobian,
-    )  # fmt: skip
+        satellite=sat,
+        velocity_inertial=V_INERTIAL,
+        sun_inertial=K_INERTIAL,
+        derivatives=v.derivatives,
+        sun_jacobian=v.sun_jacobian,
+    )
 
 
 def simulate_variant(
@@ -145,9 +148,17 @@ def simulate_variant(
     sat = paper_cubesat(panel_normal=v.panel_normal)
     ctl = _controller(case, v, sat)
     return simulate_closed_loop(
-        ctl.law, sat, paper_reference(case), PAPER_Q0, PAPER_W0, t_final=t_final, h=h,
-        torque_limit=v.torque_limit, v_inertial=V_INERTIAL, k_inertial=K_INERTIAL,
-    )  # fmt: skip
+        ctl.law,
+        sat,
+        paper_reference(case),
+        PAPER_Q0,
+        PAPER_W0,
+        t_final=t_final,
+        h=h,
+        torque_limit=v.torque_limit,
+        v_inertial=V_INERTIAL,
+        k_inertial=K_INERTIAL,
+    )
 
 
 POLICY_RUNS: tuple[str, ...] = ("backstepping-smooth", "mppi")
@@ -179,21 +190,34 @@ def simulate_policy(case: int, name: str, t_final: float = 40.0) -> ClosedLoopTr
         start = False
         obs, _, terminated, truncated, info = env.step(action)
         if terminated or truncated:
-            rows.append((info, env._state[STATE.q : STATE.q + 4].copy(),
-                         env._state[STATE.w : STATE.w + 3].copy()))  # fmt: skip
+            rows.append(
+                (
+                    info,
+                    env._state[STATE.q : STATE.q + 4].copy(),
+                    env._state[STATE.w : STATE.w + 3].copy(),
+                )
+            )
             break
     infos = [r[0] for r in rows]
     tau = np.array([i["torque"] for i in infos[1:]] + [np.zeros(3)])
     q = np.array([r[1] for r in rows])
     col = lambda key: np.array([float(i[key]) for i in infos])  # noqa: E731
     return ClosedLoopTrajectory(
-        t=col("t"), q=q, w=np.array([r[2] for r in rows]), tau_cmd=tau, tau=tau,
-        s_eff=col("S_eff"), s_d=col("S_d"), e_e=col("e_e"), e_s=col("e_s"),
-        sun_projection=col("sun_projection"), v2=np.full(len(rows), np.nan),
+        t=col("t"),
+        q=q,
+        w=np.array([r[2] for r in rows]),
+        tau_cmd=tau,
+        tau=tau,
+        s_eff=col("S_eff"),
+        s_d=col("S_d"),
+        e_e=col("e_e"),
+        e_s=col("e_s"),
+        sun_projection=col("sun_projection"),
+        v2=np.full(len(rows), np.nan),
         mode=np.array([int(i["mode"]) for i in infos], dtype=np.int64),
         v_body=np.array([body_vector(qk, np.array(V_INERTIAL)) for qk in q]),
         torque_limit=DEFAULT_TORQUE_LIMIT,
-    )  # fmt: skip
+    )
 
 
 def run_metrics(tr: ClosedLoopTrajectory, case: int) -> dict[str, float]:
@@ -211,9 +235,14 @@ def run_metrics(tr: ClosedLoopTrajectory, case: int) -> dict[str, float]:
     * ``final_abs_e_e_cm2``.
     """
     m = trajectory_metrics(
-        tr.t, tr.e_e, tr.tau, e_s=tr.e_s, sun_projection=tr.sun_projection, mode=tr.mode,
+        tr.t,
+        tr.e_e,
+        tr.tau,
+        e_s=tr.e_s,
+        sun_projection=tr.sun_projection,
+        mode=tr.mode,
         torque_limit=DEFAULT_TORQUE_LIMIT,
-    )  # fmt: skip
+    )
     if tr.torque_limit is None:
         m["saturation_fraction"] = float(
             np.mean(np.any(np.abs(tr.tau_cmd) >= DEFAULT_TORQUE_LIMIT, axis=1))
@@ -254,11 +283,12 @@ def run(
             tr = simulate_variant(case, v, t_final, h)
             m = run_metrics(tr, case)
             m.update(
-                derivatives=v.derivatives, torque_limit_Nm=v.torque_limit,
+                derivatives=v.derivatives,
+                torque_limit_Nm=v.torque_limit,
                 sun_jacobian=v.sun_jacobian if case == 2 else None,
                 panel_normal_body=list(v.panel_normal),
                 wall_s=round(time.perf_counter() - t0, 3),
-            )  # fmt: skip
+            )
             entry[v.name] = m
             trajs[case][v.name] = tr
             if log is not None:
@@ -271,15 +301,20 @@ def run(
             t0 = time.perf_counter()
             tr = simulate_policy(case, name, t_final)
             m = run_metrics(tr, case)
-            m.update(policy=name, torque_limit_Nm=DEFAULT_TORQUE_LIMIT, control_period_s=0.1,
-                     panel_normal_body=list(CASE2_PANEL_NORMAL if case == 2 else
-                                            OTHER_PANEL_NORMAL),
-                     wall_s=round(time.perf_counter() - t0, 3))  # fmt: skip
+            m.update(
+                policy=name,
+                torque_limit_Nm=DEFAULT_TORQUE_LIMIT,
+                control_period_s=0.1,
+                panel_normal_body=list(CASE2_PANEL_NORMAL if case == 2 else OTHER_PANEL_NORMAL),
+                wall_s=round(time.perf_counter() - t0, 3),
+            )
             entry[name] = m
             trajs[case][name] = tr
             if log is not None:
-                log(f"case {case} {name:28s} rms e_e {m['rms_e_e_cm2']:8.2f} cm^2 "
-                    f"(env, 0.1 s period, {m['wall_s']:.1f} s)")  # fmt: skip
+                log(
+                    f"case {case} {name:28s} rms e_e {m['rms_e_e_cm2']:8.2f} cm^2 "
+                    f"(env, 0.1 s period, {m['wall_s']:.1f} s)"
+                )
         head = HEADLINE if HEADLINE in entry else next(iter(entry))
         law = "tracking (Proposition)" if case == 1 else "tracking + Sun (Theorem, paper H)"
         metrics[f"case{case}"] = {
@@ -290,10 +325,13 @@ def run(
             "variants": entry,
         }
     metrics["setup"] = {
-        "q0": PAPER_Q0.tolist(), "w0": [0.0, 0.0, 0.0], "h_s": h, "t_final_s": t_final,
-        "v_inertial": list(V_INERTIAL), "k_inertial": list(K_INERTIAL),
-        "panel_normal_body": {"case1": list(OTHER_PANEL_NORMAL),
-                              "case2": list(CASE2_PANEL_NORMAL)},
+        "q0": PAPER_Q0.tolist(),
+        "w0": [0.0, 0.0, 0.0],
+        "h_s": h,
+        "t_final_s": t_final,
+        "v_inertial": list(V_INERTIAL),
+        "k_inertial": list(K_INERTIAL),
+        "panel_normal_body": {"case1": list(OTHER_PANEL_NORMAL), "case2": list(CASE2_PANEL_NORMAL)},
         "inertia_kgm2": np.diag(paper_cubesat().require_inertia()).tolist(),
         "gains": {
             f"case{c.case}": {"k_e": c.k_e, "K_z": c.k_z, **({"k_s": c.k_s} if c.k_s else {})}
@@ -301,7 +339,7 @@ def run(
         },
         "torque_limit_Nm": DEFAULT_TORQUE_LIMIT,
         "integrator": "RK4, zero-order-hold torque recomputed every step",
-    }  # fmt: skip
+    }
     return metrics, trajs
 
 
@@ -336,8 +374,15 @@ def figure2(sat: Satellite, tr: ClosedLoopTrajectory | None, n_theta: int = 361)
     fig = Figure(figsize=(8.0, 4.6))
     ax = fig.add_subplot(1, 1, 1)
     mesh = ax.pcolormesh(np.degrees(th), np.degrees(ps), s, cmap="cividis", shading="auto")
-    cs = ax.contour(np.degrees(th), np.degrees(ps), s, levels=np.arange(100, 650, 100),
-                    colors="w", linewidths=0.5, alpha=0.7)  # fmt: skip
+    cs = ax.contour(
+        np.degrees(th),
+        np.degrees(ps),
+        s,
+        levels=np.arange(100, 650, 100),
+        colors="w",
+        linewidths=0.5,
+        alpha=0.7,
+    )
     ax.clabel(cs, fmt="%d", fontsize=6)
     fig.colorbar(mesh, ax=ax, label=r"$S_\mathrm{eff}$ [cm$^2$]")
     if tr is not None:
@@ -349,8 +394,14 @@ def figure2(sat: Satellite, tr: ClosedLoopTrajectory | None, n_theta: int = 361)
         ax.plot(x[-1], y[-1], "s", ms=7, mfc="none", mec="red", mew=1.5, label="end", zorder=4)
         for t_mark in (10.0, 20.0, 30.0):
             k = int(np.argmin(np.abs(tr.t - t_mark)))
-            ax.annotate(f"{t_mark:g} s", (x[k], y[k]), xytext=(6, -10), textcoords="offset points",
-                        fontsize=7, color="w")  # fmt: skip
+            ax.annotate(
+                f"{t_mark:g} s",
+                (x[k], y[k]),
+                xytext=(6, -10),
+                textcoords="offset points",
+                fontsize=7,
+                color="w",
+            )
             ax.plot(x[k], y[k], "^", ms=5, color="w", zorder=4)
         ax.legend(fontsize=7, loc="lower left")
         fig.colorbar(sc, ax=ax, label="t [s] (the path is retraced each half-period)")
@@ -390,8 +441,10 @@ def figure_case(case: int, runs: dict[str, ClosedLoopTrajectory]) -> Figure:
     projection). The torque, rate and Sun rows show the headline route (exact G)."""
     rows = 4 if case == 1 else 5
     fig = Figure(figsize=(12.0, 2.5 * rows))
-    cols = [("unlimited", "paper's unlimited torque"),
-            ("limited", f"torque limit {DEFAULT_TORQUE_LIMIT * 1e3:g} mN m")]  # fmt: skip
+    cols = [
+        ("unlimited", "paper's unlimited torque"),
+        ("limited", f"torque limit {DEFAULT_TORQUE_LIMIT * 1e3:g} mN m"),
+    ]
     normal = "" if case == 1 else r", $n^b = -x_b$"
     for c, (tag, title) in enumerate(cols):
         main_tr = runs.get(f"exact-{tag}")
@@ -451,18 +504,34 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--out", type=Path, default=Path("out/reproduce"), help="output directory")
     p.add_argument("--t-final", type=float, default=40.0, help="horizon [s] (paper: 40)")
     p.add_argument("--dt", type=float, default=0.01, help="RK4 step [s] (paper: 0.01)")
-    p.add_argument("--case", type=int, choices=(1, 2), action="append", dest="cases",
-                   help="run only this case (repeatable; default both)")  # fmt: skip
-    p.add_argument("--routes", nargs="+", choices=("exact", "finite_difference"),
-                   default=["exact", "finite_difference"],
-                   help="derivative routes to run")  # fmt: skip
+    p.add_argument(
+        "--case",
+        type=int,
+        choices=(1, 2),
+        action="append",
+        dest="cases",
+        help="run only this case (repeatable; default both)",
+    )
+    p.add_argument(
+        "--routes",
+        nargs="+",
+        choices=("exact", "finite_difference"),
+        default=["exact", "finite_difference"],
+        help="derivative routes to run",
+    )
     p.add_argument("--no-figures", action="store_true", help="write metrics.json only")
-    p.add_argument("--no-policies", action="store_true",
-                   help=f"skip the env runs of {', '.join(POLICY_RUNS)}")  # fmt: skip
-    p.add_argument("--fig2-resolution", type=int, default=361,
-                   help="theta samples of the Figure-2 map (psi gets half)")  # fmt: skip
-    p.add_argument("--threads", type=int, default=1,
-                   help="numba threads (1: tiny batched calls are fastest)")  # fmt: skip
+    p.add_argument(
+        "--no-policies", action="store_true", help=f"skip the env runs of {', '.join(POLICY_RUNS)}"
+    )
+    p.add_argument(
+        "--fig2-resolution",
+        type=int,
+        default=361,
+        help="theta samples of the Figure-2 map (psi gets half)",
+    )
+    p.add_argument(
+        "--threads", type=int, default=1, help="numba threads (1: tiny batched calls are fastest)"
+    )
     p.add_argument("--quiet", action="store_true", help="no progress output")
     return p
 

@@ -55,8 +55,10 @@ policy), which no controller removes at once with 5 mN m."""
 def episode_set(episodes: int = 8, seed: int = 2024) -> list[tuple[int, dict[str, Any]]]:
     """``[(reset seed, options)]``: the paper case, then ``episodes`` random ones."""
     out = [(int(seed), {"initial_state": "paper", "reference": "paper"})]
-    out += [(int(seed) + i, {"initial_state": "random", "reference": "random"})
-            for i in range(1, int(episodes) + 1)]  # fmt: skip
+    out += [
+        (int(seed) + i, {"initial_state": "random", "reference": "random"})
+        for i in range(1, int(episodes) + 1)
+    ]
     return out
 
 
@@ -78,8 +80,9 @@ def _plant_bounds(env: Any) -> tuple[float, float, float]:
     from seff_gym.envs.config import _fibonacci_hemisphere
 
     sat = env.satellite
-    g_max = 1.02 * float(np.max(np.linalg.norm(sat.area_jacobian(_fibonacci_hemisphere(20000)),
-                                               axis=1)))  # fmt: skip
+    g_max = 1.02 * float(
+        np.max(np.linalg.norm(sat.area_jacobian(_fibonacci_hemisphere(20000)), axis=1))
+    )
     inertia = sat.require_inertia()
     inv = np.linalg.inv(inertia)
     lim = float(env.config.torque_limit)
@@ -90,9 +93,14 @@ def _plant_bounds(env: Any) -> tuple[float, float, float]:
 
 
 def error_lower_bound(
-    t: np.ndarray, e0: float, w0: float, s_d_dot_abs_integral: np.ndarray,
-    g_max: float, a_max: float, gamma: float,
-) -> np.ndarray:  # fmt: skip
+    t: np.ndarray,
+    e0: float,
+    w0: float,
+    s_d_dot_abs_integral: np.ndarray,
+    g_max: float,
+    a_max: float,
+    gamma: float,
+) -> np.ndarray:
     """A lower bound of ``|e_e(t)|`` for any admissible torque (SI).
 
     ``|w'| <= a_max + gamma |w|^2`` gives ``|w(t)| <= u(t) = sqrt(a/gamma) tan(sqrt(a gamma) t
@@ -105,16 +113,21 @@ def error_lower_bound(
     arg = c * t + phase
     # int_0^t u = -(1/gamma) ln(cos(arg) / cos(phase)), infinite beyond pi/2
     with np.errstate(invalid="ignore", divide="ignore"):
-        integral = np.where(arg < 0.5 * math.pi,
-                            -np.log(np.cos(np.minimum(arg, 0.5 * math.pi)) / math.cos(phase)) / g,
-                            np.inf)  # fmt: skip
+        integral = np.where(
+            arg < 0.5 * math.pi,
+            -np.log(np.cos(np.minimum(arg, 0.5 * math.pi)) / math.cos(phase)) / g,
+            np.inf,
+        )
     return np.maximum(0.0, abs(e0) - s_d_dot_abs_integral - g_max * integral)
 
 
 def run_episode(
-    policy: Any, env: Any, seed: int, options: dict[str, Any],
+    policy: Any,
+    env: Any,
+    seed: int,
+    options: dict[str, Any],
     bounds: tuple[float, float, float] | None = None,
-) -> dict[str, Any]:  # fmt: skip
+) -> dict[str, Any]:
     """One episode; returns the trajectory arrays (SI), the per-step compute time and the
     lower bound of ``|e_e|`` (``bounds``: :func:`_plant_bounds` of ``env``, computed if None)."""
     obs, info = env.reset(seed=seed, options=dict(options))
@@ -146,16 +159,26 @@ def run_episode(
     fine = np.linspace(0.0, float(out["t"][-1]), 100 * len(torque) + 1)
     rate = np.abs(np.asarray(reference.evaluate(fine)[1], dtype=np.float64))
     cum = np.concatenate([[0.0], np.cumsum(0.5 * (rate[1:] + rate[:-1]) * np.diff(fine))])
-    out["bound"] = error_lower_bound(out["t"], float(out["e_e"][0]), w0,
-                                     np.interp(out["t"], fine, cum),
-                                     *(bounds or _plant_bounds(env)))  # fmt: skip
+    out["bound"] = error_lower_bound(
+        out["t"],
+        float(out["e_e"][0]),
+        w0,
+        np.interp(out["t"], fine, cum),
+        *(bounds or _plant_bounds(env)),
+    )
     return out
 
 
 def _figures(tr: dict[str, Any], limit: float) -> dict[str, float]:
-    m = trajectory_metrics(tr["t"], tr["e_e"], tr["torque"], e_s=tr["e_s"],
-                           sun_projection=tr["sun_projection"], mode=tr["mode"],
-                           torque_limit=limit)  # fmt: skip
+    m = trajectory_metrics(
+        tr["t"],
+        tr["e_e"],
+        tr["torque"],
+        e_s=tr["e_s"],
+        sun_projection=tr["sun_projection"],
+        mode=tr["mode"],
+        torque_limit=limit,
+    )
     m["mode_reversals_per_s"] = mode_reversals_per_s(tr["t"], tr["mode"])
     late = tr["t"] >= SETTLE_S
     m["rms_e_e_after_settle_cm2"] = 1e4 * float(np.sqrt(np.mean(tr["e_e"][late] ** 2)))
@@ -259,16 +282,31 @@ def score(
 _TABLE = (
     ("RMS e_e, paper case [cm^2]", "paper_case", "rms_e_e_cm2", "{:.1f}"),
     ("RMS e_e, episode set [cm^2]", "episode_set_mean", "rms_e_e_cm2", "{:.1f}"),
-    ("  lower bound under 5 mN m [cm^2]", "episode_set_mean", "rms_e_e_lower_bound_cm2",
-     "{:.1f}"),
-    ("RMS e_e after 5 s, episode set [cm^2]", "episode_set_mean", "rms_e_e_after_settle_cm2",
-     "{:.1f}"),
-    ("max e_e, episode set (mean of episodes) [cm^2]", "episode_set_mean", "max_abs_e_e_cm2",
-     "{:.0f}"),
-    ("  initial error e_e(0), set mean [cm^2]", "episode_set_mean", "abs_e_e_initial_cm2",
-     "{:.0f}"),
-    ("max e_e after 5 s, set mean [cm^2]", "episode_set_mean", "max_abs_e_e_after_settle_cm2",
-     "{:.0f}"),
+    ("  lower bound under 5 mN m [cm^2]", "episode_set_mean", "rms_e_e_lower_bound_cm2", "{:.1f}"),
+    (
+        "RMS e_e after 5 s, episode set [cm^2]",
+        "episode_set_mean",
+        "rms_e_e_after_settle_cm2",
+        "{:.1f}",
+    ),
+    (
+        "max e_e, episode set (mean of episodes) [cm^2]",
+        "episode_set_mean",
+        "max_abs_e_e_cm2",
+        "{:.0f}",
+    ),
+    (
+        "  initial error e_e(0), set mean [cm^2]",
+        "episode_set_mean",
+        "abs_e_e_initial_cm2",
+        "{:.0f}",
+    ),
+    (
+        "max e_e after 5 s, set mean [cm^2]",
+        "episode_set_mean",
+        "max_abs_e_e_after_settle_cm2",
+        "{:.0f}",
+    ),
     ("torque TV, episode set [N m/s]", "episode_set_mean", "torque_tv_per_s", "{:.2e}"),
     ("torque TV, paper case [N m/s]", "paper_case", "torque_tv_per_s", "{:.2e}"),
     ("mode switches, paper case [1/s]", "paper_case", "mode_switches_per_s", "{:.3f}"),
@@ -278,7 +316,7 @@ _TABLE = (
     ("RMS e_s, episode set", "episode_set_mean", "rms_e_s", "{:.3f}"),
     ("tumble rate, episode set", "episode_set_mean", "tumbled", "{:.2f}"),
     ("compute per step (this run) [ms]", "episode_set_mean", "compute_ms_per_step", "{:.2f}"),
-)  # fmt: skip
+)
 
 
 def markdown(result: dict[str, Any]) -> str:
@@ -286,8 +324,12 @@ def markdown(result: dict[str, Any]) -> str:
     lines = []
     for env_id, per in result["envs"].items():
         names = list(per)
-        lines += [f"### {env_id.split('/')[1]}", "", "| figure | " + " | ".join(names) + " |",
-                  "|---|" + "---|" * len(names)]  # fmt: skip
+        lines += [
+            f"### {env_id.split('/')[1]}",
+            "",
+            "| figure | " + " | ".join(names) + " |",
+            "|---|" + "---|" * len(names),
+        ]
         for label, part, key, fmt in _TABLE:
             vals = [per[n][part].get(key) for n in names]
             cells = ["" if v is None else fmt.format(v) for v in vals]
@@ -347,11 +389,22 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--episodes", type=int, default=8)
     parser.add_argument("--seed", type=int, default=2024)
     parser.add_argument("--out", type=Path, default=Path("results/baselines"))
-    parser.add_argument("--mppi", nargs="*", default=[], metavar="FIELD=VALUE",
-                        help="MPPIConfig overrides, e.g. basin_weight=0.2 horizon=15")  # fmt: skip
+    parser.add_argument(
+        "--mppi",
+        nargs="*",
+        default=[],
+        metavar="FIELD=VALUE",
+        help="MPPIConfig overrides, e.g. basin_weight=0.2 horizon=15",
+    )
     args = parser.parse_args(argv)
-    score(None if args.policies is None else tuple(args.policies), tuple(args.envs),
-          args.episodes, args.seed, args.out, mppi=_overrides(args.mppi))  # fmt: skip
+    score(
+        None if args.policies is None else tuple(args.policies),
+        tuple(args.envs),
+        args.episodes,
+        args.seed,
+        args.out,
+        mppi=_overrides(args.mppi),
+    )
     return 0
 
 

@@ -134,7 +134,18 @@ def simulate_closed_loop(
     proj = np.array([sun_projection(nb, kb) for kb in k_body])
     mode = np.array([satellite.visibility_mode(vb) for vb in v_body], dtype=np.int64)
     return ClosedLoopTrajectory(
-        t=t, q=out_q, w=out_w, tau_cmd=tau_cmd, tau=tau_app, s_eff=s_eff, s_d=s_d,
-        e_e=s_d - s_eff, e_s=e_s, sun_projection=proj, v2=v2, mode=mode, v_body=v_body,
+        t=t,
+        q=out_q,
+        w=out_w,
+        tau_cmd=tau_cmd,
+        tau=tau_app,
+        s_eff=s_eff,
+        s_d=s_d,
+        e_e=s_d - s_eff,
+        e_s=e_s,
+        sun_projection=proj,
+        v2=v2,
+        mode=mode,
+        v_body=v_body,
         torque_limit=torque_limit,
     )

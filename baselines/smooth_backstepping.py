@@ -385,14 +385,27 @@ class BacksteppingSmooth(BacksteppingTracking):
         xi_dot = c * xi0_dot + c_dot * xi0
         area = _AreaPart(s, g, g_dot, e_r, e_r_dot, a, a_dot, gp, gp_dot)
         base_terms = _law_terms(
-            inertia, ww, xi, xi_dot, gn.k_z_matrix, feedback, area,
-            e_s=float(e_s), e_s_dot=e_s_dot, sun_jac=np.asarray(sj, float), v1=v1,
-        )  # fmt: skip
+            inertia,
+            ww,
+            xi,
+            xi_dot,
+            gn.k_z_matrix,
+            feedback,
+            area,
+            e_s=float(e_s),
+            e_s_dot=e_s_dot,
+            sun_jac=np.asarray(sj, float),
+            v1=v1,
+        )
         return SmoothTerms(
             **{f: getattr(base_terms, f) for f in LawTerms.__dataclass_fields__},
-            s_r=s_r, s_r_dot=s_r_dot, s_r_ddot=s_r_ddot, g_smooth=gs, c=float(c),
+            s_r=s_r,
+            s_r_dot=s_r_dot,
+            s_r_ddot=s_r_ddot,
+            g_smooth=gs,
+            c=float(c),
             rho=float(rho),
-        )  # fmt: skip
+        )
 
     @classmethod
     def _config_kwargs(cls, config: Any) -> dict[str, Any]:

@@ -1,7 +1,7 @@
 """Exact effective surface area S_eff of a polyhedral satellite and its derivatives.
 
 S_eff(v^b) is the area of the union of the projections of all polygons onto the plane
-normal to v^b (SPEC "S_eff and its derivatives"; the paper's Section 3).  It is
+normal to v^b (docs/physics.md "S_eff and its derivatives"; the paper's Section 3).  It is
 computed exactly, with no rasterising or sampling:
 
 1. Project the vertices onto a plane normal to ``u = v^b/|v^b|`` and form regions,
@@ -1057,7 +1057,7 @@ def effective_area(sat: Satellite, v_body) -> float | np.ndarray:
 
 
 def area_jacobian(sat: Satellite, v_body) -> np.ndarray:
-    """G [m^2/rad], with S' = G w for body rate w and inertially fixed v (SPEC).
+    """G [m^2/rad], with S' = G w for body rate w and inertially fixed v (docs/physics.md).
 
     Returns (3,) or (N, 3). G is orthogonal to v_body (paper's Proposition 1) and
     independent of |v_body|.

@@ -246,7 +246,12 @@ class AtmosphereConfig:
             rho = exponential_density_array(h)
         else:
             rho = msis_density(
-                h, self.f107, self.f107a, self.ap, epoch=self.epoch,
-                latitude_deg=self.latitude_deg, longitude_deg=self.longitude_deg,
-            )  # fmt: skip
+                h,
+                self.f107,
+                self.f107a,
+                self.ap,
+                epoch=self.epoch,
+                latitude_deg=self.latitude_deg,
+                longitude_deg=self.longitude_deg,
+            )
         return rho * self.density_scale

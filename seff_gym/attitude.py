@@ -206,20 +206,47 @@ def rk4_hold(inertia, inertia_inv, q0, q1, q2, q3, w0, w1, w2, tau0, tau1, tau2,
             inertia, inertia_inv, q0, q1, q2, q3, w0, w1, w2, tau0, tau1, tau2
         )
         c0, c1, c2, c3, d0, d1, d2 = _rates(
-            inertia, inertia_inv,
-            q0 + hh * a0, q1 + hh * a1, q2 + hh * a2, q3 + hh * a3,
-            w0 + hh * b0, w1 + hh * b1, w2 + hh * b2, tau0, tau1, tau2,
-        )  # fmt: skip
+            inertia,
+            inertia_inv,
+            q0 + hh * a0,
+            q1 + hh * a1,
+            q2 + hh * a2,
+            q3 + hh * a3,
+            w0 + hh * b0,
+            w1 + hh * b1,
+            w2 + hh * b2,
+            tau0,
+            tau1,
+            tau2,
+        )
         e0, e1, e2, e3, f0, f1, f2 = _rates(
-            inertia, inertia_inv,
-            q0 + hh * c0, q1 + hh * c1, q2 + hh * c2, q3 + hh * c3,
-            w0 + hh * d0, w1 + hh * d1, w2 + hh * d2, tau0, tau1, tau2,
-        )  # fmt: skip
+            inertia,
+            inertia_inv,
+            q0 + hh * c0,
+            q1 + hh * c1,
+            q2 + hh * c2,
+            q3 + hh * c3,
+            w0 + hh * d0,
+            w1 + hh * d1,
+            w2 + hh * d2,
+            tau0,
+            tau1,
+            tau2,
+        )
         g0, g1, g2, g3, k0, k1, k2 = _rates(
-            inertia, inertia_inv,
-            q0 + h * e0, q1 + h * e1, q2 + h * e2, q3 + h * e3,
-            w0 + h * f0, w1 + h * f1, w2 + h * f2, tau0, tau1, tau2,
-        )  # fmt: skip
+            inertia,
+            inertia_inv,
+            q0 + h * e0,
+            q1 + h * e1,
+            q2 + h * e2,
+            q3 + h * e3,
+            w0 + h * f0,
+            w1 + h * f1,
+            w2 + h * f2,
+            tau0,
+            tau1,
+            tau2,
+        )
         q0 = q0 + h6 * (a0 + 2.0 * c0 + 2.0 * e0 + g0)
         q1 = q1 + h6 * (a1 + 2.0 * c1 + 2.0 * e1 + g1)
         q2 = q2 + h6 * (a2 + 2.0 * c2 + 2.0 * e2 + g2)

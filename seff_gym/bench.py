@@ -102,6 +102,7 @@ def area_figures(quick: bool = False) -> list[dict[str, Any]]:
             t_ref * 1e6,
             t_ref / t_one,
             ">= 200x",
+            met=t_ref / t_one >= 200,
         )
     )
     rate = n_batch / t_batch
@@ -114,6 +115,7 @@ def area_figures(quick: bool = False) -> list[dict[str, Any]]:
             1e-6 / t_one,
             rate * t_one,
             ">= 2 M/s",
+            met=rate >= 2e6,
         )
     )
 
@@ -128,6 +130,7 @@ def area_figures(quick: bool = False) -> list[dict[str, Any]]:
             t_fd * 1e6,
             t_fd / t_der,
             "< 10 us",
+            met=t_der < 10e-6,
         )
     )
     return rows
@@ -176,19 +179,34 @@ def flight_figures(quick: bool = False) -> list[dict[str, Any]]:
         flight_rate = _steps_per_second(gym.make(flight), n_steps)
         ratio = flight_rate / ideal_rate
         rows.append(
-            figure_row(f"{flight.split('/')[1]} single-env step", flight_rate / 1e3, "k steps/s",
-                 ideal.split("/")[1], ideal_rate / 1e3, ratio, ">= 0.5x", met=ratio >= 0.5)
-        )  # fmt: skip
+            figure_row(
+                f"{flight.split('/')[1]} single-env step",
+                flight_rate / 1e3,
+                "k steps/s",
+                ideal.split("/")[1],
+                ideal_rate / 1e3,
+                ratio,
+                ">= 0.5x",
+                met=ratio >= 0.5,
+            )
+        )
     n = 1024
     ideal_config = EnvConfig(**ENV_IDS[next(iter(FLIGHT_OF))])
     flight_config = EnvConfig(**ENV_IDS[FLIGHT_OF[next(iter(FLIGHT_OF))]])
     ideal_rate = _vector_rate(ideal_config, n, quick)
     flight_rate = _vector_rate(flight_config, n, quick)
     rows.append(
-        figure_row(f"SeffVectorEnv flight tier, {n} envs", flight_rate / 1e3, "k env-steps/s",
-             f"ideal tier, {n} envs", ideal_rate / 1e3, flight_rate / ideal_rate, ">= 300 k",
-             met=flight_rate >= 3e5)
-    )  # fmt: skip
+        figure_row(
+            f"SeffVectorEnv flight tier, {n} envs",
+            flight_rate / 1e3,
+            "k env-steps/s",
+            f"ideal tier, {n} envs",
+            ideal_rate / 1e3,
+            flight_rate / ideal_rate,
+            ">= 300 k",
+            met=flight_rate >= 3e5,
+        )
+    )
     return rows
 
 
@@ -343,8 +361,16 @@ def run(parts: dict[str, str] | None = None, quick: bool = False) -> list[dict[s
     for target in parts.values():
         with tempfile.TemporaryDirectory() as tmp:
             out = f"{tmp}/rows.json"
-            cmd = [sys.executable, "-m", "seff_gym.bench", "--target", target, "--json", out,
-                   "--silent"] + (["--quick"] if quick else [])  # fmt: skip
+            cmd = [
+                sys.executable,
+                "-m",
+                "seff_gym.bench",
+                "--target",
+                target,
+                "--json",
+                out,
+                "--silent",
+            ] + (["--quick"] if quick else [])
             subprocess.run(cmd, check=True)
             with open(out) as fh:
                 rows += json.load(fh)
@@ -355,8 +381,9 @@ def main(argv: list[str] | None = None, parts: dict[str, str] | None = None) -> 
     """``seff-gym bench``: print the figures (``parts`` default :data:`CORE_PARTS`)."""
     parts = dict(CORE_PARTS if parts is None else parts)
     parser = argparse.ArgumentParser(prog="seff-gym bench", description=__doc__.splitlines()[0])
-    parser.add_argument("--only", choices=sorted(parts), action="append",
-                        help="run only this part (repeatable)")  # fmt: skip
+    parser.add_argument(
+        "--only", choices=sorted(parts), action="append", help="run only this part (repeatable)"
+    )
     parser.add_argument("--quick", action="store_true", help="fewer repeats (noisier)")
     parser.add_argument("--json", metavar="FILE", help="also write the figures as JSON")
     parser.add_argument("--target", help=argparse.SUPPRESS)  # one part, in this process

@@ -61,9 +61,18 @@ def formation_figures(
 
     pend = steps_per_second(lambda: gym.make("Pendulum-v1"))
     ideal = steps_per_second(lambda: gym.make(FORMATION_ID))
-    rows = [figure_row("DragFormation-v0 'ideal' single-env step", ideal / 1e3, "k steps/s",
-                 "Pendulum-v1", pend / 1e3, ideal / pend, ">= 50 k steps/s",
-                 met=ideal >= 5e4)]  # fmt: skip
+    rows = [
+        figure_row(
+            "DragFormation-v0 'ideal' single-env step",
+            ideal / 1e3,
+            "k steps/s",
+            "Pendulum-v1",
+            pend / 1e3,
+            ideal / pend,
+            ">= 50 k steps/s",
+            met=ideal >= 5e4,
+        )
+    ]
 
     n = 1024
     venv = FormationVectorEnv(n)
@@ -71,34 +80,61 @@ def formation_figures(
     actions = np.zeros((n, 1), np.float32)
     reps = 20 if quick else 200
     rate = n / best_time(lambda: venv.step(actions), reps)
-    rows.append(figure_row(f"FormationVectorEnv, {n} envs", rate / 1e3, "k env-steps/s",
-                     "single env (gym.make)", ideal / 1e3, rate / ideal, "-"))  # fmt: skip
+    rows.append(
+        figure_row(
+            f"FormationVectorEnv, {n} envs",
+            rate / 1e3,
+            "k env-steps/s",
+            "single env (gym.make)",
+            ideal / 1e3,
+            rate / ideal,
+            "-",
+        )
+    )
 
     name = inner_controller if isinstance(inner_controller, str) else "zero torque"
     att = FormationEnv(inner_loop="attitude", inner_controller=inner_controller or _ZeroTorque())
     att.reset(seed=0)
     a = np.zeros(1, np.float32)
     cost = best_time(lambda: att.step(a), max(1, attitude_steps), repeat=1 if quick else 2)
-    rows.append(figure_row(f"'attitude' outer step ({name})", cost * 1e3, "ms/step",
-                     "'ideal' step", 1e3 / ideal, cost * ideal, "-"))  # fmt: skip
+    rows.append(
+        figure_row(
+            f"'attitude' outer step ({name})",
+            cost * 1e3,
+            "ms/step",
+            "'ideal' step",
+            1e3 / ideal,
+            cost * ideal,
+            "-",
+        )
+    )
     return rows
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m seff_gym.bench_formation",
-                                     description=__doc__.splitlines()[0])  # fmt: skip
+    parser = argparse.ArgumentParser(
+        prog="python -m seff_gym.bench_formation", description=__doc__.splitlines()[0]
+    )
     parser.add_argument("--quick", action="store_true", help="fewer repeats (noisier)")
-    parser.add_argument("--inner-controller", metavar="MODULE:ATTR", default=None,
-                        help="inner controller of the 'attitude' figure, e.g. "
-                        "baselines:BacksteppingTracking (default: zero torque)")  # fmt: skip
+    parser.add_argument(
+        "--inner-controller",
+        metavar="MODULE:ATTR",
+        default=None,
+        help="inner controller of the 'attitude' figure, e.g. "
+        "baselines:BacksteppingTracking (default: zero torque)",
+    )
     parser.add_argument("--json", metavar="FILE", help="also write the figures as JSON")
     args = parser.parse_args(argv)
     rows = formation_figures(args.quick, args.inner_controller)
-    print(f"{'figure':58s} {'value':>10s} {'unit':14s} {'reference':22s} "
-          f"{'ref value':>10s} {'ratio':>9s}  target")  # fmt: skip
+    print(
+        f"{'figure':58s} {'value':>10s} {'unit':14s} {'reference':22s} "
+        f"{'ref value':>10s} {'ratio':>9s}  target"
+    )
     for r in rows:
-        print(f"{r['figure']:58s} {r['value']:10.3f} {r['unit']:14s} {r['reference']:22s} "
-              f"{r['reference_value']:10.3f} {r['ratio']:9.2f}  {r['target']}")  # fmt: skip
+        print(
+            f"{r['figure']:58s} {r['value']:10.3f} {r['unit']:14s} {r['reference']:22s} "
+            f"{r['reference_value']:10.3f} {r['ratio']:9.2f}  {r['target']}"
+        )
     if args.json:
         from .io import atomic_write_text
 

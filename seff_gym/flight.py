@@ -269,24 +269,48 @@ def flight_rk4(x, u, t, h, n_steps, inertia, inertia_inv, axes, wheel, tau_aero,
         cm, sm = c * ch - s * sh, s * ch + c * sh  # mid-step
         ce, se = cm * ch - sm * sh, sm * ch + cm * sh  # end of the step
         flight_derivative(
-            x, u, c * p0 + s * qq0, c * p1 + s * qq1, c * p2 + s * qq2,
-            inertia, inertia_inv, axes, wheel, tau_aero, n, gg, k1,
-        )  # fmt: skip
+            x,
+            u,
+            c * p0 + s * qq0,
+            c * p1 + s * qq1,
+            c * p2 + s * qq2,
+            inertia,
+            inertia_inv,
+            axes,
+            wheel,
+            tau_aero,
+            n,
+            gg,
+            k1,
+        )
         for i in range(m):
             xt[i] = x[i] + hh * k1[i]
         rm0, rm1, rm2 = cm * p0 + sm * qq0, cm * p1 + sm * qq1, cm * p2 + sm * qq2
-        flight_derivative(xt, u, rm0, rm1, rm2, inertia, inertia_inv, axes, wheel, tau_aero,
-                          n, gg, k2)  # fmt: skip
+        flight_derivative(
+            xt, u, rm0, rm1, rm2, inertia, inertia_inv, axes, wheel, tau_aero, n, gg, k2
+        )
         for i in range(m):
             xt[i] = x[i] + hh * k2[i]
-        flight_derivative(xt, u, rm0, rm1, rm2, inertia, inertia_inv, axes, wheel, tau_aero,
-                          n, gg, k3)  # fmt: skip
+        flight_derivative(
+            xt, u, rm0, rm1, rm2, inertia, inertia_inv, axes, wheel, tau_aero, n, gg, k3
+        )
         for i in range(m):
             xt[i] = x[i] + h * k3[i]
         flight_derivative(
-            xt, u, ce * p0 + se * qq0, ce * p1 + se * qq1, ce * p2 + se * qq2,
-            inertia, inertia_inv, axes, wheel, tau_aero, n, gg, k4,
-        )  # fmt: skip
+            xt,
+            u,
+            ce * p0 + se * qq0,
+            ce * p1 + se * qq1,
+            ce * p2 + se * qq2,
+            inertia,
+            inertia_inv,
+            axes,
+            wheel,
+            tau_aero,
+            n,
+            gg,
+            k4,
+        )
         for i in range(m):
             x[i] += (h / 6.0) * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
         qn = np.sqrt(x[0] * x[0] + x[1] * x[1] + x[2] * x[2] + x[3] * x[3])

@@ -36,9 +36,12 @@ FORMATION_METRIC_KEYS: tuple[str, ...] = (
 
 
 def time_to_converge(
-    t: ArrayLike, position_error: ArrayLike, drift_rate: ArrayLike, tol_position: float,
+    t: ArrayLike,
+    position_error: ArrayLike,
+    drift_rate: ArrayLike,
+    tol_position: float,
     tol_drift: float,
-) -> float:  # fmt: skip
+) -> float:
     """First time [s] from which both errors stay within tolerance to the end; nan if never."""
     t = np.asarray(t, dtype=np.float64)
     ok = (np.abs(np.asarray(position_error)) < tol_position) & (

@@ -11,10 +11,10 @@ flavours:
   produces these.
 * **thin plates** (``body[p] = -1``): seen from both sides (solar panels, drag
   sails).  :class:`Plate` produces these, and :meth:`Satellite.from_polygons` treats
-  every polygon as a plate by default, which is always exact (SPEC "S_eff and its
+  every polygon as a plate by default, which is always exact (docs/physics.md "S_eff and its
   derivatives": the silhouette is the union of all faces' projections).
 
-The paper's CubeSat (SPEC "The paper's CubeSat") is :func:`paper_cubesat`: a
+The paper's CubeSat (docs/physics.md "The CubeSat") is :func:`paper_cubesat`: a
 10 x 10 x 15 cm hull of 2 kg with two 15 x 15 cm panels of 0.5 kg in the plane of the
 hull's +x face.  Its inertia about the centre of mass reproduces the paper's Table 1,
 diag(2.48, 0.90, 2.25)e-2 kg m^2.
@@ -265,7 +265,7 @@ class Satellite:
     inertia : (3, 3) inertia about the centre of mass [kg m^2], or None if unknown.
     mass : total mass [kg] (0 when the inertia was given directly).
     center_of_mass : (3,) [m].
-    panel_normal : (3,) unit solar-panel normal in body axes (SPEC: default +x_b).
+    panel_normal : (3,) unit solar-panel normal in body axes (docs/physics.md: default +x_b).
     """
 
     polygons: tuple[np.ndarray, ...]
@@ -317,7 +317,7 @@ class Satellite:
         return _area.effective_area(self, v_body)
 
     def area_jacobian(self, v_body: Any) -> np.ndarray:
-        """G with S' = G w (SPEC); see :func:`seff_gym.area.area_jacobian`."""
+        """G with S' = G w (docs/physics.md); see :func:`seff_gym.area.area_jacobian`."""
         return _area.area_jacobian(self, v_body)
 
     def area_jacobian_rate(self, v_body: Any, w: Any) -> np.ndarray:
@@ -574,7 +574,7 @@ def _check_inertia(inertia: Any) -> np.ndarray:
 
 
 def paper_cubesat(panel_normal: Sequence[float] = (1.0, 0.0, 0.0)) -> Satellite:
-    """The paper's CubeSat as derived in SPEC.md ("The paper's CubeSat").
+    """The paper's CubeSat as derived in docs/physics.md ("The CubeSat").
 
     Hull 10 x 10 x 15 cm (long axis body z), 2 kg; two 15 x 15 cm panels of 0.5 kg in
     the plane x = +5 cm, spanning y in [5, 20] cm and [-20, -5] cm, z in [-7.5, 7.5] cm.

@@ -117,8 +117,11 @@ class Model:
 
     def scratch(self) -> tuple[NDArray[np.float64], NDArray[np.int64], NDArray[np.float64]]:
         """Per-thread scratch ``(fwork, iwork, buf)`` for the single-row kernels."""
-        return (np.zeros(self.n_fwork), np.zeros(self.n_iwork, np.int64),
-                np.zeros(kernel.FEATURE_BUFFER))  # fmt: skip
+        return (
+            np.zeros(self.n_fwork),
+            np.zeros(self.n_iwork, np.int64),
+            np.zeros(kernel.FEATURE_BUFFER),
+        )
 
     # ------------------------------------------------------------------ states
     def initial_states(
@@ -200,15 +203,17 @@ class Model:
     def observe_reset(self, state, ref, scratch, obs, out) -> None:
         """Observe one row at the start of an episode (no reward, torque or flags)."""
         fwork, iwork, buf = scratch
-        kernel.observe_reset(state, self.params, ref, self.fgeo, self.igeo, fwork, iwork, buf,
-                             obs, out)  # fmt: skip
+        kernel.observe_reset(
+            state, self.params, ref, self.fgeo, self.igeo, fwork, iwork, buf, obs, out
+        )
 
     def step_single(self, state, action, ref, scratch, obs, out, hist) -> bool:
         """One control period of one row (False, nothing changed, for a non-finite
         action); ``hist`` records ``[t, S_eff, S_d]``."""
         fwork, iwork, buf = scratch
-        return kernel.step_single(state, action, self.params, ref, self.fgeo, self.igeo, fwork,
-                                  iwork, buf, obs, out, hist)  # fmt: skip
+        return kernel.step_single(
+            state, action, self.params, ref, self.fgeo, self.igeo, fwork, iwork, buf, obs, out, hist
+        )
 
     def step_rows(
         self,
@@ -229,8 +234,21 @@ class Model:
             run, n_chunks = kernel.step_rows, 1
         else:
             run, n_chunks = kernel.step_rows_parallel, min(n, 4 * numba.get_num_threads())
-        run(states, actions, reset_mask, step_others, self.params, refs, self.fgeo, self.igeo,
-            self.n_fwork, self.n_iwork, obs, out, n_chunks)  # fmt: skip
+        run(
+            states,
+            actions,
+            reset_mask,
+            step_others,
+            self.params,
+            refs,
+            self.fgeo,
+            self.igeo,
+            self.n_fwork,
+            self.n_iwork,
+            obs,
+            out,
+            n_chunks,
+        )
 
     # ------------------------------------------------------------------ outputs
     def flight_info(self, out: NDArray[np.float64]) -> dict[str, Any]:

@@ -98,7 +98,7 @@ def silhouette_polygons(
     Returns ``(polys, depth)``: (k, 2) arrays of image coordinates [m] (right, up as
     seen from +v looking back at the satellite, up = inertial z projected) and each
     polygon's centroid height along v (larger is nearer the oncoming flow).  The union
-    of the polygons has area S_eff (SPEC "S_eff and its derivatives").
+    of the polygons has area S_eff (docs/physics.md "S_eff and its derivatives").
     """
     qv = np.asarray(q, dtype=np.float64).reshape(4)
     rot = rotation_matrix(np.ascontiguousarray(qv / np.linalg.norm(qv)))
@@ -106,9 +106,7 @@ def silhouette_polygons(
     return _project(sat.polygons, rot, v)
 
 
-def _project(
-    polys: Any, rot: np.ndarray, v: np.ndarray
-) -> tuple[list[np.ndarray], np.ndarray]:
+def _project(polys: Any, rot: np.ndarray, v: np.ndarray) -> tuple[list[np.ndarray], np.ndarray]:
     """Projection behind :func:`silhouette_polygons` (``rot`` = R(q))."""
     e1, e2 = _view_basis(v)
     basis = np.column_stack([e1, e2])
@@ -397,8 +395,14 @@ class Renderer:
         fig.patch.set_facecolor("white")
         self._title = fig.suptitle("", fontsize=11, y=0.975, animated=True)
         gs = fig.add_gridspec(
-            1, 3, width_ratios=[1.2, 0.85, 1.2], left=0.0, right=0.985, bottom=0.11,
-            top=0.85, wspace=0.22,
+            1,
+            3,
+            width_ratios=[1.2, 0.85, 1.2],
+            left=0.0,
+            right=0.985,
+            bottom=0.11,
+            top=0.85,
+            wspace=0.22,
         )
 
         # -- left: 3D view in the inertial frame (no panes: the inertial axes are drawn)
@@ -416,8 +420,13 @@ class Renderer:
         self._eye = np.array([math.cos(e) * math.cos(a), math.cos(e) * math.sin(a), math.sin(e)])
         ax3.set_axis_off()
         ax3.text2D(
-            0.5, 1.02, "attitude (inertial frame)", transform=ax3.transAxes, fontsize=9,
-            ha="center", va="bottom",
+            0.5,
+            1.02,
+            "attitude (inertial frame)",
+            transform=ax3.transAxes,
+            fontsize=9,
+            ha="center",
+            va="bottom",
         )
         axes_segs = []
         for k, name in enumerate("xyz"):
@@ -430,23 +439,31 @@ class Renderer:
             autolim=False,
         )
         fig.text(
-            0.005, 0.01,
+            0.005,
+            0.01,
             "3D: hull gold, panels blue, orange arrows on the solar-cell side (panel normal), "
             "body axes $x_b$ $y_b$ $z_b$ red/green/blue, inertial axes dashed.   "
             "Silhouette: view from +v.",
-            fontsize=6.5, color="0.3", va="bottom",
+            fontsize=6.5,
+            color="0.3",
+            va="bottom",
         )
         # The faces are painted by _paint_order (mplot3d's mean-depth sort gets flush
         # panels wrong): a 2D collection in the 3D axes' projected data coordinates,
         # attached to the figure (not the 3D axes, which would try to project it).
         self._faces3d = PolyCollection(
-            [np.zeros((3, 2))], edgecolors="k", linewidths=0.5, animated=True,
+            [np.zeros((3, 2))],
+            edgecolors="k",
+            linewidths=0.5,
+            animated=True,
             transform=ax3.transData,
         )
         fig.add_artist(self._faces3d)
         self._body_axes = Line3DCollection(
-            [np.zeros((2, 3))] * 3, colors=["tab:red", "tab:green", "tab:blue"],
-            linewidths=1.3, animated=True,
+            [np.zeros((2, 3))] * 3,
+            colors=["tab:red", "tab:green", "tab:blue"],
+            linewidths=1.3,
+            animated=True,
         )
         self._cells = Line3DCollection([], colors=_CELL_RGB, linewidths=1.3, animated=True)
         self._v_arrow = Line3DCollection([], colors=_V_RGB, linewidths=2.0, animated=True)
@@ -460,8 +477,15 @@ class Renderer:
             0, 0, 0, "Sun", color=_SUN_RGB, fontsize=9, weight="bold", animated=True
         )
         self._info3d = ax3.text2D(
-            0.03, 0.0, "", transform=ax3.transAxes, fontsize=7, va="bottom", color="0.2",
-            family="monospace", animated=True,
+            0.03,
+            0.0,
+            "",
+            transform=ax3.transAxes,
+            fontsize=7,
+            va="bottom",
+            color="0.2",
+            family="monospace",
+            animated=True,
         )
 
         # -- middle: silhouette seen by the flow
@@ -480,8 +504,15 @@ class Renderer:
         )
         ax2.add_collection(self._sil, autolim=False)
         self._sil_text = ax2.text(
-            0.5, 0.03, "", transform=ax2.transAxes, ha="center", va="bottom", fontsize=10,
-            weight="bold", animated=True,
+            0.5,
+            0.03,
+            "",
+            transform=ax2.transAxes,
+            ha="center",
+            va="bottom",
+            fontsize=10,
+            weight="bold",
+            animated=True,
             bbox={"boxstyle": "round", "fc": "white", "ec": "0.7", "alpha": 0.85},
         )
 
@@ -501,12 +532,22 @@ class Renderer:
         self._t_line = ax1.axvline(0.0, color="0.5", lw=0.8, ls=":", animated=True)
         (self._dot,) = ax1.plot([], [], "o", color="tab:blue", ms=4, animated=True)
         ax1.legend(
-            loc="lower center", bbox_to_anchor=(0.5, 1.0), ncols=2, fontsize=8, frameon=False,
+            loc="lower center",
+            bbox_to_anchor=(0.5, 1.0),
+            ncols=2,
+            fontsize=8,
+            frameon=False,
             borderaxespad=0.1,
         )
         self._err_text = ax1.text(
-            0.02, 0.02, "", transform=ax1.transAxes, fontsize=7.5, va="bottom",
-            family="monospace", animated=True,
+            0.02,
+            0.02,
+            "",
+            transform=ax1.transAxes,
+            fontsize=7.5,
+            va="bottom",
+            family="monospace",
+            animated=True,
             bbox={"boxstyle": "round", "fc": "white", "ec": "0.7", "alpha": 0.85},
         )
         ax1.set_xlim(0.0, _MIN_T_SPAN)
@@ -515,10 +556,21 @@ class Renderer:
         # drawing order of the per-frame artists
         self._animated: list[Any] = [
             self._title,
-            self._faces3d, self._body_axes, self._cells, self._v_arrow, self._sun_arrow,
-            self._v_label, self._sun_label, self._info3d,
-            self._sil, self._sil_text,
-            self._l_sd, self._l_seff, self._t_line, self._dot, self._err_text,
+            self._faces3d,
+            self._body_axes,
+            self._cells,
+            self._v_arrow,
+            self._sun_arrow,
+            self._v_label,
+            self._sun_label,
+            self._info3d,
+            self._sil,
+            self._sil_text,
+            self._l_sd,
+            self._l_seff,
+            self._t_line,
+            self._dot,
+            self._err_text,
         ]
 
     # ------------------------------------------------------------------ per-frame updates

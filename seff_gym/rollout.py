@@ -57,8 +57,7 @@ class Rollout:
 
 
 @nb.njit(**_JIT)
-def _rows(lo, hi, states, refs, actions, par, fgeo, igeo, n_fwork, n_iwork, traj, obs, out,
-          done):  # fmt: skip
+def _rows(lo, hi, states, refs, actions, par, fgeo, igeo, n_fwork, n_iwork, traj, obs, out, done):
     """Rows ``lo:hi`` of :func:`rollout`, with their own scratch arrays."""
     fwork = np.zeros(n_fwork)
     iwork = np.zeros(n_iwork, np.int64)
@@ -71,8 +70,19 @@ def _rows(lo, hi, states, refs, actions, par, fgeo, igeo, n_fwork, n_iwork, traj
         ended = False
         for k in range(n_steps):
             if not ended:
-                kernel.step_one(state, actions[b, k], par, refs[b], fgeo, igeo, fwork, iwork,
-                                buf, obs[b, k], out[b, k])  # fmt: skip
+                kernel.step_one(
+                    state,
+                    actions[b, k],
+                    par,
+                    refs[b],
+                    fgeo,
+                    igeo,
+                    fwork,
+                    iwork,
+                    buf,
+                    obs[b, k],
+                    out[b, k],
+                )
                 ended = out[b, k, OUT.tumbled] > 0.0
             else:
                 obs[b, k] = obs[b, k - 1]
@@ -85,12 +95,27 @@ def _rows(lo, hi, states, refs, actions, par, fgeo, igeo, n_fwork, n_iwork, traj
 
 
 @nb.njit(cache=True, fastmath=False, error_model="numpy", parallel=True)
-def _rows_parallel(states, refs, actions, par, fgeo, igeo, n_fwork, n_iwork, traj, obs, out,
-                   done, n_chunks):  # fmt: skip
+def _rows_parallel(
+    states, refs, actions, par, fgeo, igeo, n_fwork, n_iwork, traj, obs, out, done, n_chunks
+):
     n = states.shape[0]
     for ch in nb.prange(n_chunks):
-        _rows((ch * n) // n_chunks, ((ch + 1) * n) // n_chunks, states, refs, actions, par,
-              fgeo, igeo, n_fwork, n_iwork, traj, obs, out, done)  # fmt: skip
+        _rows(
+            (ch * n) // n_chunks,
+            ((ch + 1) * n) // n_chunks,
+            states,
+            refs,
+            actions,
+            par,
+            fgeo,
+            igeo,
+            n_fwork,
+            n_iwork,
+            traj,
+            obs,
+            out,
+            done,
+        )
 
 
 def rollout(
@@ -145,8 +170,20 @@ def rollout(
     obs = np.zeros((n_rows, n_steps, model.obs_dim), np.float32)
     out = np.zeros((n_rows, n_steps, OUT.size))
     done = np.zeros((n_rows, n_steps), bool)
-    args = (s, r, a, model.params, model.fgeo, model.igeo, model.n_fwork, model.n_iwork, traj,
-            obs, out, done)  # fmt: skip
+    args = (
+        s,
+        r,
+        a,
+        model.params,
+        model.fgeo,
+        model.igeo,
+        model.n_fwork,
+        model.n_iwork,
+        traj,
+        obs,
+        out,
+        done,
+    )
     if n_rows < PARALLEL_MIN_ROWS:
         _rows(0, n_rows, *args)
     else:

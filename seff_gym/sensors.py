@@ -194,16 +194,29 @@ def measure_sequence(
         qi, ni = q[..., i, :], st[i]
         q_m[..., i, :] = np.stack(
             star_tracker_sample(
-                qi[..., 0], qi[..., 1], qi[..., 2], qi[..., 3], s[0], s[1], s[2],
-                ni[..., 0], ni[..., 1], ni[..., 2],
+                qi[..., 0],
+                qi[..., 1],
+                qi[..., 2],
+                qi[..., 3],
+                s[0],
+                s[1],
+                s[2],
+                ni[..., 0],
+                ni[..., 1],
+                ni[..., 2],
             ),
             axis=-1,
-        )  # fmt: skip
+        )
         for a in range(3):
             wm, bn = gyro_sample(
-                w[..., i, a], b[..., a], white[i][..., a], walk[i][..., a],
-                config.gyro_arw, config.gyro_rrw, dt,
-            )  # fmt: skip
+                w[..., i, a],
+                b[..., a],
+                white[i][..., a],
+                walk[i][..., a],
+                config.gyro_arw,
+                config.gyro_rrw,
+                dt,
+            )
             beta[..., i, a] = b[..., a]
             w_m[..., i, a] = wm
             b[..., a] = bn

@@ -429,8 +429,9 @@ def test_centroid_moves_with_the_satellite():
     b = Satellite.from_polygons([sq + t, sq + [0.05, 0.05, 0.02] + t])
     u = _unit(np.random.default_rng(16).normal(size=(20, 3)))
     proj_t = t - (u @ t)[:, None] * u
-    np.testing.assert_allclose(b.silhouette_centroid(u), a.silhouette_centroid(u) + proj_t,
-                               atol=1e-12)  # fmt: skip
+    np.testing.assert_allclose(
+        b.silhouette_centroid(u), a.silhouette_centroid(u) + proj_t, atol=1e-12
+    )
     # a single square seen face-on: its centre; edge-on (no area): the projected centre
     one = Satellite.from_polygons([sq])
     np.testing.assert_allclose(one.silhouette_centroid(np.array([0, 0, 1.0])), [0.05, 0.05, 0])
@@ -471,8 +472,9 @@ def _many_part_satellite(rng, n_plates=120, n_boxes=4):
         frame = np.linalg.qr(rng.normal(size=(3, 3)))[0]
         pts = np.array([[0, 0], [1, 0], [1, 1], [0, 1]]) * rng.uniform(0.01, 0.08, 2)
         polys.append(rng.normal(size=3) * 0.15 + pts[:, :1] * frame[0] + pts[:, 1:] * frame[1])
-    boxes = [Box(size=rng.uniform(0.05, 0.2, 3), center=rng.normal(size=3) * 0.1)
-             for _ in range(n_boxes)]  # fmt: skip
+    boxes = [
+        Box(size=rng.uniform(0.05, 0.2, 3), center=rng.normal(size=3) * 0.1) for _ in range(n_boxes)
+    ]
     return Satellite.from_parts(boxes, extra_polygons=polys)
 
 

@@ -61,8 +61,9 @@ def test_search_does_not_start_the_thread_pool():
         "from seff_gym.rendering import Renderer\n"
         "print(par._is_initialized)\n"
     )
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                         check=True, cwd=PACKAGE.parent)  # fmt: skip
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd=PACKAGE.parent
+    )
     assert out.stdout.strip() == "False"
 
 

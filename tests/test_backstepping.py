@@ -145,8 +145,9 @@ def test_xi_dot_matches_finite_difference(ctl) -> None:
     h = 1e-3
     tr = simulate_closed_loop(ctl.law, SAT, ref, Q0, (0.01, 0.02, -0.01), t_final=0.3, h=h)
     s_d, s_dd, s_ddd = ref.evaluate(tr.t)
-    terms = [ctl.terms(q, w, a, b, c) for q, w, a, b, c in zip(tr.q, tr.w, s_d, s_dd, s_ddd,
-                                                                strict=True)]  # fmt: skip
+    terms = [
+        ctl.terms(q, w, a, b, c) for q, w, a, b, c in zip(tr.q, tr.w, s_d, s_dd, s_ddd, strict=True)
+    ]
     xi = np.array([t.xi for t in terms])
     xi_dot = np.array([t.xi_dot for t in terms])
     fd = (xi[2:] - xi[:-2]) / (2 * h)
@@ -158,8 +159,9 @@ def test_xi_dot_matches_finite_difference(ctl) -> None:
 
 def test_finite_difference_route_agrees_in_smooth_region() -> None:
     a = tracking_terms(Q0, [0.01, 0.02, 0.03], 0.06, 1e-3, 0.0, SAT, VI)
-    b = tracking_terms(Q0, [0.01, 0.02, 0.03], 0.06, 1e-3, 0.0, SAT, VI,
-                       derivatives="finite_difference")  # fmt: skip
+    b = tracking_terms(
+        Q0, [0.01, 0.02, 0.03], 0.06, 1e-3, 0.0, SAT, VI, derivatives="finite_difference"
+    )
     np.testing.assert_allclose(b.g, a.g, rtol=1e-5)
     np.testing.assert_allclose(b.tau, a.tau, rtol=1e-3, atol=1e-9)
 
@@ -193,9 +195,18 @@ def test_finite_output_at_maximum_and_kinks(where: str, derivatives: str) -> Non
 def _obs(q, w, s_d, s_dd, s_ddd, e_s=0.5) -> np.ndarray:
     from seff_gym.envs.config import OBS_SCALES
 
-    return np.array([*q, *(np.asarray(w) / OBS_SCALES["w"]), 0.0, e_s,
-                     s_d / OBS_SCALES["S_d"], s_dd / OBS_SCALES["S_d_dot"],
-                     s_ddd / OBS_SCALES["S_d_ddot"]], dtype=np.float32)  # fmt: skip
+    return np.array(
+        [
+            *q,
+            *(np.asarray(w) / OBS_SCALES["w"]),
+            0.0,
+            e_s,
+            s_d / OBS_SCALES["S_d"],
+            s_dd / OBS_SCALES["S_d_dot"],
+            s_ddd / OBS_SCALES["S_d_ddot"],
+        ],
+        dtype=np.float32,
+    )
 
 
 @pytest.mark.parametrize("cls", [BacksteppingTracking, BacksteppingSunTracking])

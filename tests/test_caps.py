@@ -21,8 +21,17 @@ NET = {"net_arch": [32, 32]}
 def _ppo(cls, lam, n_envs=2):
     venv = make_sb3_vec_env("seff_gym/SeffTracking-v0", n_envs, seed=0, env_kwargs=KW)
     extra = {} if cls is PPO else {"caps_temporal": lam, "caps_spatial": lam}
-    model = cls("MlpPolicy", venv, n_steps=64, batch_size=64, n_epochs=10, seed=0,
-                learning_rate=1e-3, policy_kwargs=NET, **extra)  # fmt: skip
+    model = cls(
+        "MlpPolicy",
+        venv,
+        n_steps=64,
+        batch_size=64,
+        n_epochs=10,
+        seed=0,
+        learning_rate=1e-3,
+        policy_kwargs=NET,
+        **extra,
+    )
     model.learn(128)
     return model
 
@@ -51,8 +60,17 @@ def test_ppo_caps_smooths_the_policy_and_is_inert_at_zero():
 def test_sac_caps_smooths_the_actor():
     def sac(lam):
         venv = make_sb3_vec_env("seff_gym/SeffTracking-v0", 1, seed=0, env_kwargs=KW)
-        m = CapsSAC("MlpPolicy", venv, learning_starts=50, batch_size=32, seed=0, buffer_size=500,
-                    caps_temporal=lam, caps_spatial=lam, policy_kwargs=NET)  # fmt: skip
+        m = CapsSAC(
+            "MlpPolicy",
+            venv,
+            learning_starts=50,
+            batch_size=32,
+            seed=0,
+            buffer_size=500,
+            caps_temporal=lam,
+            caps_spatial=lam,
+            policy_kwargs=NET,
+        )
         m.learn(120)
         return m
 

@@ -33,8 +33,9 @@ def test_defaults_follow_the_paper():
     assert cfg.torque_limit == 5e-3
     assert cfg.obs_dim == 12 and dataclasses.replace(cfg, include_reference=False).obs_dim == 9
     assert np.isclose(np.linalg.norm(PAPER_Q0), 1.0)
-    assert np.allclose(np.array(PAPER_Q0) * np.linalg.norm([0.96, 0.14, 0.2, 0.14]),
-                       [0.96, 0.14, 0.2, 0.14])  # fmt: skip
+    assert np.allclose(
+        np.array(PAPER_Q0) * np.linalg.norm([0.96, 0.14, 0.2, 0.14]), [0.96, 0.14, 0.2, 0.14]
+    )
     assert cfg.paper_case == 1 and EnvConfig(sun_pointing=True).paper_case == 2
     assert EnvConfig(control_substeps=1).max_episode_steps == 4000
 
@@ -139,7 +140,7 @@ def test_satellite_from_file(tmp_path):
                     "vertices": [[x, y0, -z], [x, y1, -z], [x, y1, z], [x, y0, z]],
                     "mass": 0.5,
                 }
-            }  # fmt: skip
+            }
             for y0, y1 in ((0.05, 0.2), (-0.2, -0.05))
         ],
         "panel_normal": [1, 0, 0],
@@ -158,8 +159,12 @@ def test_satellite_from_file(tmp_path):
 def test_observation_layout_constants_and_decoding():
     assert OBS_INDEX["q"] == slice(0, 4) and OBS_INDEX["w"] == slice(4, 7)
     assert [OBS_INDEX[k] for k in ("e_e", "e_s", "S_d", "S_d_dot", "S_d_ddot")] == [
-        7, 8, 9, 10, 11,
-    ]  # fmt: skip
+        7,
+        8,
+        9,
+        10,
+        11,
+    ]
     assert OBS_SCALES["e_e"] == AREA_SCALE == 1e-2 and OBS_SCALES["w"] == 0.1
     obs = np.arange(12, dtype=np.float32)
     d = decode_observation(obs)

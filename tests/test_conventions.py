@@ -23,8 +23,9 @@ def _compare_infos(a, b):
         elif key == "final_info":
             _compare_infos(a[key], b[key])
         else:
-            np.testing.assert_array_equal(np.asarray(a[key], dtype=np.asarray(b[key]).dtype),
-                                          b[key], err_msg=key)  # fmt: skip
+            np.testing.assert_array_equal(
+                np.asarray(a[key], dtype=np.asarray(b[key]).dtype), b[key], err_msg=key
+            )
 
 
 @pytest.mark.parametrize(
@@ -32,10 +33,16 @@ def _compare_infos(a, b):
 )
 def test_autoreset_modes_match_sync_vector_env_bit_for_bit(mode):
     n, steps = 3, 40
-    native = gym.make_vec(IDS[1], num_envs=n, vectorization_mode="vector_entry_point",
-                          autoreset_mode=mode, **SHORT)  # fmt: skip
-    sync = gym.make_vec(IDS[1], num_envs=n, vectorization_mode="sync",
-                        vector_kwargs={"autoreset_mode": mode}, **SHORT)  # fmt: skip
+    native = gym.make_vec(
+        IDS[1], num_envs=n, vectorization_mode="vector_entry_point", autoreset_mode=mode, **SHORT
+    )
+    sync = gym.make_vec(
+        IDS[1],
+        num_envs=n,
+        vectorization_mode="sync",
+        vector_kwargs={"autoreset_mode": mode},
+        **SHORT,
+    )
     assert native.metadata["autoreset_mode"] == mode == native.unwrapped.autoreset_mode
     o1, i1 = native.reset(seed=7)
     o2, i2 = sync.reset(seed=7)
@@ -71,8 +78,17 @@ def test_info_values_are_numpy_scalars_of_stable_dtypes():
     _, info0 = env.reset(seed=0)
     _, _, _, _, info1 = env.step(np.zeros(3, np.float32))
     for info in (info0, info1):
-        for key in ("S_eff", "S_d", "e_e", "e_s", "sun_projection", "t", "reward_track",
-                    "reward_sun", "reward_effort"):  # fmt: skip
+        for key in (
+            "S_eff",
+            "S_d",
+            "e_e",
+            "e_s",
+            "sun_projection",
+            "t",
+            "reward_track",
+            "reward_sun",
+            "reward_effort",
+        ):
             assert type(info[key]) is np.float64, key
         assert type(info["mode"]) is np.int64 and type(info["saturated"]) is np.int64
         assert type(info["tumbled"]) is np.bool_ and type(info["non_finite"]) is np.bool_
@@ -104,9 +120,15 @@ def test_unknown_keyword_is_a_type_error_naming_it():
 
 @pytest.mark.parametrize(
     ("field", "value"),
-    [("torque_limit", 100.0), ("dt", 0.0), ("dt", 2.0), ("episode_seconds", 1e9),
-     ("control_substeps", 10**6), ("max_rate", 1e4)],
-)  # fmt: skip
+    [
+        ("torque_limit", 100.0),
+        ("dt", 0.0),
+        ("dt", 2.0),
+        ("episode_seconds", 1e9),
+        ("control_substeps", 10**6),
+        ("max_rate", 1e4),
+    ],
+)
 def test_config_bounds_name_the_field(field, value):
     with pytest.raises(ValueError, match=field if field != "episode_seconds" else "steps"):
         EnvConfig(**{field: value})

@@ -78,9 +78,13 @@ def test_gravity_gradient_pitch_libration():
     lvlh = np.column_stack([v0, -np.cross(r0, v0), -r0])
     eta = 0.5 * math.sqrt(1.0 + np.trace(lvlh))
     q_lvlh = np.array(
-        [eta, (lvlh[2, 1] - lvlh[1, 2]) / (4 * eta), (lvlh[0, 2] - lvlh[2, 0]) / (4 * eta),
-         (lvlh[1, 0] - lvlh[0, 1]) / (4 * eta)]
-    )  # fmt: skip
+        [
+            eta,
+            (lvlh[2, 1] - lvlh[1, 2]) / (4 * eta),
+            (lvlh[0, 2] - lvlh[2, 0]) / (4 * eta),
+            (lvlh[1, 0] - lvlh[0, 1]) / (4 * eta),
+        ]
+    )
     np.testing.assert_allclose(rotation_matrix(q_lvlh), lvlh, atol=1e-12)
     theta0 = 0.01
     q = quat_multiply(q_lvlh, np.array([math.cos(theta0 / 2), 0.0, math.sin(theta0 / 2), 0.0]))

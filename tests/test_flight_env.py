@@ -24,9 +24,13 @@ FLIGHT_IDS = (TRACKING_FLIGHT_ID, SUN_TRACKING_FLIGHT_ID)
 RANDOM = {"reference": "random", "initial_state": "random"}
 #: wheels only: no orbit, no disturbance, perfect sensors, nominal plant
 WHEELS_ONLY = FlightConfig(
-    orbit=None, aerodynamics=None, gravity_gradient=False, eclipse=False, sensors=None,
+    orbit=None,
+    aerodynamics=None,
+    gravity_gradient=False,
+    eclipse=False,
+    sensors=None,
     randomization=None,
-)  # fmt: skip
+)
 
 
 @pytest.mark.parametrize("env_id", FLIGHT_IDS)
@@ -109,8 +113,9 @@ def _eclipse_config(**kw):
     orbit = OrbitConfig(raan=0.0, initial_argument_of_latitude=u_anti)
     flight = FlightConfig(orbit=orbit, randomization=None, sensors=None, **kw)
     v0 = orbit.directions(0.0)[1]
-    return EnvConfig(sun_pointing=True, flight=flight, velocity_inertial=tuple(v0),
-                     torque_limit=1e-3)  # fmt: skip
+    return EnvConfig(
+        sun_pointing=True, flight=flight, velocity_inertial=tuple(v0), torque_limit=1e-3
+    )
 
 
 def test_eclipse_masks_the_sun_term():
@@ -149,12 +154,21 @@ def test_sensors_measure_around_the_truth_and_are_seeded():
 
 def test_actuation_delay_applies_the_previous_command():
     def first_rates(delay):
-        sensors = SensorConfig(star_tracker_sigma=0.0, gyro_arw=0.0, gyro_rrw=0.0,
-                               gyro_initial_bias=0.0, actuation_delay=delay)  # fmt: skip
+        sensors = SensorConfig(
+            star_tracker_sigma=0.0,
+            gyro_arw=0.0,
+            gyro_rrw=0.0,
+            gyro_initial_bias=0.0,
+            actuation_delay=delay,
+        )
         flight = FlightConfig(
-            orbit=None, aerodynamics=None, gravity_gradient=False, eclipse=False,
-            sensors=sensors, randomization=None,
-        )  # fmt: skip
+            orbit=None,
+            aerodynamics=None,
+            gravity_gradient=False,
+            eclipse=False,
+            sensors=sensors,
+            randomization=None,
+        )
         env = SeffEnv(EnvConfig(flight=flight, torque_limit=1e-3))
         env.reset(seed=0)
         a = np.array([1.0, 0.0, 0.0])
@@ -169,8 +183,9 @@ def test_vector_env_rows_equal_single_envs():
     n = 3
     venv = SeffVectorEnv(n, config=EnvConfig(flight=FlightConfig(), torque_limit=1e-3, **RANDOM))
     obs_v, _ = venv.reset(seed=10)
-    singles = [SeffEnv(EnvConfig(flight=FlightConfig(), torque_limit=1e-3, **RANDOM))
-               for _ in range(n)]  # fmt: skip
+    singles = [
+        SeffEnv(EnvConfig(flight=FlightConfig(), torque_limit=1e-3, **RANDOM)) for _ in range(n)
+    ]
     obs_s = [e.reset(seed=10 + i)[0] for i, e in enumerate(singles)]
     np.testing.assert_array_equal(obs_v, np.array(obs_s))
     rng = np.random.default_rng(0)

@@ -77,8 +77,9 @@ def test_ideal_loop_figures_are_measured():
 def test_ideal_and_attitude_loops_agree_on_a_slow_command():
     kw = {"episode_seconds": 3600.0}
     ideal = FormationEnv(**kw)
-    att = FormationEnv(inner_loop="attitude", inner_controller="baselines:BacksteppingTracking",
-                       **kw)  # fmt: skip
+    att = FormationEnv(
+        inner_loop="attitude", inner_controller="baselines:BacksteppingTracking", **kw
+    )
     ideal.reset(seed=0)
     att.reset(seed=0)
     for k in range(6):
@@ -108,9 +109,13 @@ def test_evaluate_formation_writes_results(tmp_path):
 
     from baselines.formation_eval import evaluate_formation, results_table
 
-    res = evaluate_formation(tmp_path, seeds=1, tasks=("station_keeping",),
-                             baselines=("backstepping", "passive"),
-                             episode_seconds=6 * 3600.0)  # fmt: skip
+    res = evaluate_formation(
+        tmp_path,
+        seeds=1,
+        tasks=("station_keeping",),
+        baselines=("backstepping", "passive"),
+        episode_seconds=6 * 3600.0,
+    )
     data = json.loads((tmp_path / "formation_results.json").read_text())
     assert data["results"].keys() == {"backstepping", "passive"}
     sk = data["results"]["backstepping"]["station_keeping"]["summary"]

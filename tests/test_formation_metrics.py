@@ -23,8 +23,9 @@ def test_time_to_converge():
 
 def test_formation_metrics_values():
     t = np.arange(4.0) * 3600.0
-    m = formation_metrics(t, [100.0, 30, 20, 10], [0.0, -2e-4, 1e-4, -5e-5],
-                          [0.01, 0.03, 0.03, 0.02], 12.0, 13.5)  # fmt: skip
+    m = formation_metrics(
+        t, [100.0, 30, 20, 10], [0.0, -2e-4, 1e-4, -5e-5], [0.01, 0.03, 0.03, 0.02], 12.0, 13.5
+    )
     assert tuple(m) == FORMATION_METRIC_KEYS
     assert m["final_position_error_m"] == 10.0
     assert m["final_drift_rate_m_s"] == 5e-5

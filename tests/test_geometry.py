@@ -162,10 +162,20 @@ def test_non_simple_polygons_are_refused(polygon):
 
 
 def test_simple_non_convex_polygons_pass():
-    star = [[np.cos(a) * r, np.sin(a) * r, 0.0] for a, r in
-            zip(np.arange(10) * np.pi / 5, [0.15, 0.06] * 5, strict=True)]  # fmt: skip
-    comb = [[0, 0, 0], [3, 0, 0], [3, 1, 0], [2, 1, 0], [2, 0.2, 0], [1, 0.2, 0], [1, 1, 0],
-            [0, 1, 0]]  # fmt: skip
+    star = [
+        [np.cos(a) * r, np.sin(a) * r, 0.0]
+        for a, r in zip(np.arange(10) * np.pi / 5, [0.15, 0.06] * 5, strict=True)
+    ]
+    comb = [
+        [0, 0, 0],
+        [3, 0, 0],
+        [3, 1, 0],
+        [2, 1, 0],
+        [2, 0.2, 0],
+        [1, 0.2, 0],
+        [1, 1, 0],
+        [0, 1, 0],
+    ]
     sat = Satellite.from_polygons([star, comb])
     assert sat.n_polygons == 2
 

@@ -30,8 +30,15 @@ def test_toy_cost_returns_the_optimal_constant_torque() -> None:
     ctl = _Toy(EnvConfig(), MPPIConfig(temperature=1e-6, **SMALL))
     grid = np.array(np.meshgrid(*[np.linspace(-1, 1, 5)] * 3)).reshape(3, -1).T
     seqs = np.repeat(grid[:, None, :], 5, axis=1)  # constant sequences, no noise
-    plan = ctl.plan_step(np.random.default_rng(0), np.zeros((5, 3)), np.array([1.0, 0, 0, 0]),
-                         np.zeros(3), np.zeros(5), np.zeros(3), samples=seqs)  # fmt: skip
+    plan = ctl.plan_step(
+        np.random.default_rng(0),
+        np.zeros((5, 3)),
+        np.array([1.0, 0, 0, 0]),
+        np.zeros(3),
+        np.zeros(5),
+        np.zeros(3),
+        samples=seqs,
+    )
     np.testing.assert_allclose(plan, np.tile(_Toy.target, (5, 1)), atol=1e-9)
 
 
@@ -40,8 +47,14 @@ def test_zero_noise_keeps_the_plan() -> None:
     plan = np.tile([0.2, 0.1, -0.3], (5, 1))
     seqs = ctl.sample(np.random.default_rng(1), plan)
     assert np.array_equal(seqs, np.broadcast_to(plan, seqs.shape))
-    out = ctl.plan_step(np.random.default_rng(1), plan, np.array([1.0, 0, 0, 0]), np.zeros(3),
-                        np.zeros(5), np.zeros(3))  # fmt: skip
+    out = ctl.plan_step(
+        np.random.default_rng(1),
+        plan,
+        np.array([1.0, 0, 0, 0]),
+        np.zeros(3),
+        np.zeros(5),
+        np.zeros(3),
+    )
     np.testing.assert_allclose(out, plan)
 
 
@@ -111,8 +124,10 @@ def test_bad_input() -> None:
 def test_exact_nominal_model_predicts_the_env() -> None:
     """With the env's own substeps the nominal rollout's e_e is the env's (same kernel)."""
     env = _env()
-    ctl = MPPI(env.config, MPPIConfig(model_substeps=None, area_scale=1.0, rate_weight=0.0,
-                                       basin_weight=0.0, **SMALL))  # fmt: skip
+    ctl = MPPI(
+        env.config,
+        MPPIConfig(model_substeps=None, area_scale=1.0, rate_weight=0.0, basin_weight=0.0, **SMALL),
+    )
     obs, _ = env.reset(seed=0)
     q, w, _ = env.state
     seq = np.random.default_rng(0).uniform(-1, 1, size=(1, 5, 3))

@@ -83,8 +83,9 @@ def test_constant_differential_drag_drift_and_radial_offset():
     h = 1e-2
     xp, x0, xm = (hcw_along_track_response(N400, a, ts + d) for d in (h, 0.0, -h))
     acc = (xp - 2 * x0 + xm) / h**2
-    np.testing.assert_allclose(acc[:, 0] - 2 * N400 * x0[:, 4] - 3 * N400**2 * x0[:, 0], 0,
-                               atol=1e-9)  # fmt: skip
+    np.testing.assert_allclose(
+        acc[:, 0] - 2 * N400 * x0[:, 4] - 3 * N400**2 * x0[:, 0], 0, atol=1e-9
+    )
     np.testing.assert_allclose(acc[:, 1] + 2 * N400 * x0[:, 3], a, atol=1e-9)
 
 
@@ -105,8 +106,9 @@ def test_schweighart_sedwick_reduces_to_hcw():
     x0 = np.array([100.0, -2000.0, 30.0, 0.01, 0.2, -0.01])
     ad, bd = discretize(N400, 600.0, c)
     u = np.array([1e-7, -3e-6, 0.0])
-    np.testing.assert_allclose(ad @ x0 + bd @ u, rk4_linear(a, b, x0, u, 1.0, 600), rtol=1e-9,
-                               atol=1e-8)  # fmt: skip
+    np.testing.assert_allclose(
+        ad @ x0 + bd @ u, rk4_linear(a, b, x0, u, 1.0, 600), rtol=1e-9, atol=1e-8
+    )
 
 
 @nb.njit

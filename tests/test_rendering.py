@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-
 import numpy as np
 import pytest
 from matplotlib.path import Path
@@ -153,8 +152,9 @@ def test_successive_frames_reuse_the_figure(sat, renderer):
     fig = renderer._fig if hasattr(renderer, "_fig") else None
     for k in range(3):
         q = Q0 + 0.02 * k * np.array([0.0, 1.0, 0.0, 0.0])
-        frame = renderer.render(sat, q / np.linalg.norm(q), V, SUN, t[: 100 + k],
-                                s_eff[: 100 + k], s_d[: 100 + k])  # fmt: skip
+        frame = renderer.render(
+            sat, q / np.linalg.norm(q), V, SUN, t[: 100 + k], s_eff[: 100 + k], s_d[: 100 + k]
+        )
         assert frame.shape == first.shape and frame.dtype == np.uint8
     if fig is not None:
         assert renderer._fig is fig

@@ -9,8 +9,14 @@ import numpy as np
 
 from baselines.reproduce import main
 
-REQUIRED = ("rms_e_e_cm2", "max_abs_e_e_cm2", "max_abs_torque_Nm", "torque_tv_per_s",
-            "torque_hf_ratio", "mode_switches_per_s")  # fmt: skip
+REQUIRED = (
+    "rms_e_e_cm2",
+    "max_abs_e_e_cm2",
+    "max_abs_torque_Nm",
+    "torque_tv_per_s",
+    "torque_hf_ratio",
+    "mode_switches_per_s",
+)
 
 
 def test_short_reproduce_writes_metrics_and_figures(tmp_path: Path) -> None:
@@ -25,9 +31,11 @@ def test_short_reproduce_writes_metrics_and_figures(tmp_path: Path) -> None:
         for key in REQUIRED:
             assert np.isfinite(m[case][key]), (case, key)
         assert set(m[case]["variants"]) >= {
-            "exact-unlimited", "exact-limited", "finite_difference-unlimited",
+            "exact-unlimited",
+            "exact-limited",
+            "finite_difference-unlimited",
             "finite_difference-limited",
-        }  # fmt: skip
+        }
         assert m[case]["variants"]["exact-limited"]["max_abs_torque_Nm"] <= 5e-3 * (1 + 1e-12)
     assert 0 <= m["case2"]["rms_e_s"] <= 2
     assert -1 <= m["case2"]["mean_sun_projection"] <= 1

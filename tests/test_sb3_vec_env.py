@@ -182,8 +182,16 @@ def test_ppo_learns_through_vec_check_nan_and_vec_normalize(tmp_path):
 
     venv = make_sb3_vec_env(TRACK, 4, seed=0, env_kwargs=SHORT, monitor_dir=tmp_path)
     venv = VecNormalize(VecCheckNan(venv, raise_exception=True), norm_reward=False)
-    model = PPO("MlpPolicy", venv, n_steps=16, batch_size=32, n_epochs=1, seed=0,
-                device="cpu", policy_kwargs={"net_arch": [8]})  # fmt: skip
+    model = PPO(
+        "MlpPolicy",
+        venv,
+        n_steps=16,
+        batch_size=32,
+        n_epochs=1,
+        seed=0,
+        device="cpu",
+        policy_kwargs={"net_arch": [8]},
+    )
     model.learn(128)
     assert model.num_timesteps == 128
     assert len(model.ep_info_buffer) >= 4  # the adapter's episode statistics reach SB3
@@ -201,15 +209,27 @@ def test_train_native_and_dummy_give_the_same_agent(tmp_path):
 
     outs = {}
     for vec in ("native", "dummy"):
-        cfg = TrainConfig(algo="ppo", seed=2, total_timesteps=128, out_dir=tmp_path / vec,
-                          n_envs=2, eval_freq=64, eval_episodes=1, checkpoint_freq=0,
-                          progress_bar=False, tensorboard=False, vec_env=vec,
-                          env_kwargs={"episode_seconds": 3.0, "reference_rise_time": 0.5},
-                          hyperparams={"n_steps": 32, "batch_size": 32, "n_epochs": 1})  # fmt: skip
+        cfg = TrainConfig(
+            algo="ppo",
+            seed=2,
+            total_timesteps=128,
+            out_dir=tmp_path / vec,
+            n_envs=2,
+            eval_freq=64,
+            eval_episodes=1,
+            checkpoint_freq=0,
+            progress_bar=False,
+            tensorboard=False,
+            vec_env=vec,
+            env_kwargs={"episode_seconds": 3.0, "reference_rise_time": 0.5},
+            hyperparams={"n_steps": 32, "batch_size": 32, "n_epochs": 1},
+        )
         outs[vec] = train(cfg)
     assert TrainConfig().vec_env == "native"
-    with np.load(outs["native"] / "evaluations.npz") as a, \
-         np.load(outs["dummy"] / "evaluations.npz") as b:  # fmt: skip
+    with (
+        np.load(outs["native"] / "evaluations.npz") as a,
+        np.load(outs["dummy"] / "evaluations.npz") as b,
+    ):
         assert np.array_equal(a["results"], b["results"])
     from seff_gym.envs import SeffEnv
 

@@ -126,8 +126,9 @@ def test_integration_matches_the_attitude_module():
     for _ in range(20):
         env.step(action)
     inertia = sat.inertia
-    qs, ws = rk4_propagate(q0, w0, action * env.config.torque_limit, inertia,
-                           np.linalg.inv(inertia), 0.01, 200)  # fmt: skip
+    qs, ws = rk4_propagate(
+        q0, w0, action * env.config.torque_limit, inertia, np.linalg.inv(inertia), 0.01, 200
+    )
     q, w, t = env.state
     assert t == pytest.approx(2.0)
     assert np.allclose(q, qs[-1], atol=1e-12) and np.allclose(w, ws[-1], atol=1e-12)
@@ -218,8 +219,13 @@ def test_bad_constructor_arguments_raise():
 
 
 def test_overrides_through_gym_make():
-    env = gym.make(IDS[1], torque_limit=1e-3, include_reference=False, max_episode_steps=40,
-                   episode_seconds=4.0)  # fmt: skip
+    env = gym.make(
+        IDS[1],
+        torque_limit=1e-3,
+        include_reference=False,
+        max_episode_steps=40,
+        episode_seconds=4.0,
+    )
     cfg = env.unwrapped.config
     assert cfg.sun_pointing and cfg.torque_limit == 1e-3
     assert env.observation_space.shape == (9,)
@@ -295,9 +301,14 @@ def test_fast_random_reference_draws_equal_the_reference_sampler():
     s_range = (0.01, 0.06)
     packed, build = draw_reference(np.random.default_rng(7), cfg, s_range)
     margin = cfg.reference_margin * (s_range[1] - s_range[0])
-    expect = RandomSmoothReference.sample(np.random.default_rng(7), *s_range, margin=margin,
-                                          n_components=3, max_frequency=0.1,
-                                          min_frequency=0.01)  # fmt: skip
+    expect = RandomSmoothReference.sample(
+        np.random.default_rng(7),
+        *s_range,
+        margin=margin,
+        n_components=3,
+        max_frequency=0.1,
+        min_frequency=0.01,
+    )
     assert build() == expect
     env = SeffEnv(reference=expect)
     env.reset(seed=0)

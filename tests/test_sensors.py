@@ -70,9 +70,10 @@ def test_gyro_bias_random_walk_grows_like_sqrt_t():
     )
     for steps in (100, 400):
         np.testing.assert_allclose(
-            beta[:, steps].std(axis=0), DEFAULT_GYRO_RRW * math.sqrt(steps * dt),
+            beta[:, steps].std(axis=0),
+            DEFAULT_GYRO_RRW * math.sqrt(steps * dt),
             rtol=_rel_tol(n),
-        )  # fmt: skip
+        )
     # the rate error is the bias averaged over the sample plus white sigma_u sqrt(dt/12) noise
     white = w_m[:, :-1] - 0.5 * (beta[:, :-1] + beta[:, 1:])
     np.testing.assert_allclose(

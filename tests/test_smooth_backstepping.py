@@ -38,8 +38,10 @@ def test_governor_band_and_derivatives() -> None:
     # S_r', S_r'' by the chain rule = time derivatives along S_d(t) = c + A sin(t)
     c, amp, h = 0.035, 0.026, 1e-5
     for t in np.linspace(0.0, 6.0, 13):
-        f = [governed_reference(c + amp * np.sin(x), amp * np.cos(x), -amp * np.sin(x), lo, hi, b)
-             for x in (t - h, t, t + h)]  # fmt: skip
+        f = [
+            governed_reference(c + amp * np.sin(x), amp * np.cos(x), -amp * np.sin(x), lo, hi, b)
+            for x in (t - h, t, t + h)
+        ]
         assert f[1][1] == pytest.approx((f[2][0] - f[0][0]) / (2 * h), rel=1e-5, abs=1e-9)
         assert f[1][2] == pytest.approx((f[2][1] - f[0][1]) / (2 * h), rel=1e-4, abs=1e-7)
     with pytest.raises(ValueError):
@@ -56,8 +58,9 @@ def test_mollified_gradient_is_g_in_smooth_region_and_its_rate_exact() -> None:
     h = 1e-5
     gp = mollified_gradient(SAT, v + h * np.cross(v, w), w, 0.15)[0]
     gm = mollified_gradient(SAT, v - h * np.cross(v, w), w, 0.15)[0]
-    np.testing.assert_allclose(mollified_gradient(SAT, v, w, 0.15)[1], (gp - gm) / (2 * h),
-                               rtol=1e-4, atol=1e-9)  # fmt: skip
+    np.testing.assert_allclose(
+        mollified_gradient(SAT, v, w, 0.15)[1], (gp - gm) / (2 * h), rtol=1e-4, atol=1e-9
+    )
 
 
 def test_lyapunov_decreases_outside_its_bound() -> None:

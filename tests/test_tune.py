@@ -31,13 +31,37 @@ from training.zoo_config import load_section, parse_value  # noqa: E402
 ROOT = Path(__file__).resolve().parents[1]
 ENV = "seff_gym/SeffTracking-v0"
 # smoke-sized trials: 2 envs, 96 steps, 1-s episodes (10 actions), one eval episode
-SMOKE = ["--algo", "ppo", "--timesteps", "96", "--n-evaluations", "2", "--eval-episodes", "1",
-         "--n-envs", "2", "--n-startup-trials", "1",
-         "--fix", "n_steps=16", "batch_size=32", "n_epochs=1",
-         "--env-kwargs", "episode_seconds=1.0", "reference_rise_time=0.2"]  # fmt: skip
-SMOKE_KW = dict(algo="ppo", timesteps=96, n_evaluations=2, eval_episodes=1, n_envs=2,
-                n_startup_trials=1, fixed={"n_steps": 16, "batch_size": 32, "n_epochs": 1},
-                env_kwargs={"episode_seconds": 1.0, "reference_rise_time": 0.2})  # fmt: skip
+SMOKE = [
+    "--algo",
+    "ppo",
+    "--timesteps",
+    "96",
+    "--n-evaluations",
+    "2",
+    "--eval-episodes",
+    "1",
+    "--n-envs",
+    "2",
+    "--n-startup-trials",
+    "1",
+    "--fix",
+    "n_steps=16",
+    "batch_size=32",
+    "n_epochs=1",
+    "--env-kwargs",
+    "episode_seconds=1.0",
+    "reference_rise_time=0.2",
+]
+SMOKE_KW = dict(
+    algo="ppo",
+    timesteps=96,
+    n_evaluations=2,
+    eval_episodes=1,
+    n_envs=2,
+    n_startup_trials=1,
+    fixed={"n_steps": 16, "batch_size": 32, "n_epochs": 1},
+    env_kwargs={"episode_seconds": 1.0, "reference_rise_time": 0.2},
+)
 
 
 def test_sampled_hyperparams_are_zoo_values_in_the_space():
@@ -73,11 +97,32 @@ def test_config_validation():
 
 def _workers(storage: str, study: str, out: Path, n_trials: int = 2) -> None:
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
-    cmd = [sys.executable, "-m", "training.cli", "tune", *SMOKE, "--storage", storage,
-           "--study-name", study, "--n-trials", str(n_trials), "--out", str(out)]  # fmt: skip
-    procs = [subprocess.Popen([*cmd, "--worker", str(w)], cwd=ROOT, env=env,
-                              stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-             for w in (0, 1)]  # fmt: skip
+    cmd = [
+        sys.executable,
+        "-m",
+        "training.cli",
+        "tune",
+        *SMOKE,
+        "--storage",
+        storage,
+        "--study-name",
+        study,
+        "--n-trials",
+        str(n_trials),
+        "--out",
+        str(out),
+    ]
+    procs = [
+        subprocess.Popen(
+            [*cmd, "--worker", str(w)],
+            cwd=ROOT,
+            env=env,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.STDOUT,
+            text=True,
+        )
+        for w in (0, 1)
+    ]
     for p in procs:
         log, _ = p.communicate(timeout=300)
         assert p.returncode == 0, log[-3000:]
@@ -100,8 +145,9 @@ def _check_study(storage: str, name: str, n_expected: int, out: Path) -> None:
     assert section.algo_kwargs["learning_rate"] == best["learning_rate"]
     assert section.algo_kwargs["n_steps"] == 16 and section.n_envs == 2
     assert section.env_kwargs["episode_seconds"] == 1.0
-    assert section.n_timesteps == load_section(ROOT / "training/hyperparams/ppo.yml",
-                                               ENV).n_timesteps  # fmt: skip
+    assert (
+        section.n_timesteps == load_section(ROOT / "training/hyperparams/ppo.yml", ENV).n_timesteps
+    )
     assert "password" not in out.read_text().lower()
 
 
@@ -111,8 +157,7 @@ def test_two_workers_share_one_sqlite_study_and_resume(tmp_path):
     _workers(url, "smoke", out)
     _check_study(url, "smoke", 4, out)
     # resumable: the same command adds trials to the same study; the YAML follows the best
-    config = TuneConfig(**SMOKE_KW, storage=url, study_name="smoke", n_trials=1, out=out,
-                        worker=2)  # fmt: skip
+    config = TuneConfig(**SMOKE_KW, storage=url, study_name="smoke", n_trials=1, out=out, worker=2)
     study = run_study(config)
     assert len(study.trials) == 5
     assert (
@@ -128,9 +173,18 @@ def test_best_yaml_trains(tmp_path):
     url = f"sqlite:///{tmp_path / 's.db'}"
     out = tmp_path / "best.yml"
     run_study(TuneConfig(**SMOKE_KW, storage=url, n_trials=1, out=out))
-    run = train(TrainConfig(algo="ppo", conf_file=out, total_timesteps=64, out_dir=tmp_path,
-                            eval_freq=0, checkpoint_freq=0, progress_bar=False,
-                            tensorboard=False))  # fmt: skip
+    run = train(
+        TrainConfig(
+            algo="ppo",
+            conf_file=out,
+            total_timesteps=64,
+            out_dir=tmp_path,
+            eval_freq=0,
+            checkpoint_freq=0,
+            progress_bar=False,
+            tensorboard=False,
+        )
+    )
     assert (run / "model.zip").is_file()
     with pytest.raises(ValueError, match="no completed trial"):
         run_study(TuneConfig(**SMOKE_KW, storage=url, study_name="empty", n_trials=0, out=out))
@@ -160,8 +214,9 @@ def postgres_url() -> Iterator[str]:
     pytest.importorskip("psycopg2", reason="psycopg2-binary (the [tune] extra) not installed")
     bindir = _pg_bin()
     if bindir is None:
-        pytest.skip("PostgreSQL server binaries (initdb, pg_ctl) not found: "
-                    "apt-get install postgresql")  # fmt: skip
+        pytest.skip(
+            "PostgreSQL server binaries (initdb, pg_ctl) not found: apt-get install postgresql"
+        )
     base = Path(tempfile.mkdtemp(prefix="seff-pg-"))
     data = base / "data"
     prefix: list[str] = []
@@ -182,8 +237,7 @@ def postgres_url() -> Iterator[str]:
 
     run(str(bindir / "initdb"), "-D", str(data), "-A", "trust", "-U", "tuner", "-E", "UTF8")
     opts = f"-p {port} -k {base} -c listen_addresses=127.0.0.1 -c fsync=off"
-    run(str(bindir / "pg_ctl"), "-D", str(data), "-o", opts, "-l", str(base / "log"), "-w",
-        "start")  # fmt: skip
+    run(str(bindir / "pg_ctl"), "-D", str(data), "-o", opts, "-l", str(base / "log"), "-w", "start")
     try:
         yield f"postgresql+psycopg2://tuner@127.0.0.1:{port}/postgres"
     finally:

@@ -17,8 +17,18 @@ from seff_gym.envs import SeffEnv, SeffVectorEnv
 from seff_gym.envs.config import EnvConfig
 
 IDS = ("seff_gym/SeffTracking-v0", "seff_gym/SeffSunTracking-v0")
-INFO_KEYS = ("S_eff", "S_d", "e_e", "e_s", "sun_projection", "torque", "mode", "saturated",
-             "tumbled", "t")  # fmt: skip
+INFO_KEYS = (
+    "S_eff",
+    "S_d",
+    "e_e",
+    "e_s",
+    "sun_projection",
+    "torque",
+    "mode",
+    "saturated",
+    "tumbled",
+    "t",
+)
 
 
 @pytest.mark.parametrize("env_id", IDS)
@@ -45,8 +55,7 @@ def test_make_vec_sync_and_async(mode, cls):
     # which fork()ed workers cannot inherit: use spawned workers here; plain fork in a
     # fresh process is checked by test_async_with_fork_in_a_fresh_process.
     kwargs = {"vector_kwargs": {"context": "spawn"}} if mode == "async" else {}
-    venv = gym.make_vec(IDS[0], num_envs=2, vectorization_mode=mode, reference="random",
-                        **kwargs)  # fmt: skip
+    venv = gym.make_vec(IDS[0], num_envs=2, vectorization_mode=mode, reference="random", **kwargs)
     try:
         assert isinstance(venv, cls)
         obs, _ = venv.reset(seed=1)
@@ -73,8 +82,9 @@ def test_async_with_fork_in_a_fresh_process():
     )
     root = Path(__file__).resolve().parents[1]
     env = {**os.environ, "PYTHONPATH": str(root) + os.pathsep + os.environ.get("PYTHONPATH", "")}
-    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                         timeout=120, env=env, cwd=root)  # fmt: skip
+    res = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, timeout=120, env=env, cwd=root
+    )
     assert res.returncode == 0 and "ok" in res.stdout, res.stderr[-2000:]
 
 
@@ -105,14 +115,14 @@ def _single_rollouts(config, seeds, actions):
         EnvConfig(),  # the paper's case
         EnvConfig(
             sun_pointing=True, reference="random", initial_state="random", episode_seconds=1.5
-        ),  # fmt: skip
+        ),
         EnvConfig(
             reference="mixed",
             initial_state="random",
             episode_seconds=1.0,
             max_rate=0.3,
             control_substeps=3,
-        ),  # fmt: skip
+        ),
     ],
 )
 def test_vector_env_matches_single_envs_step_for_step(config):
@@ -185,8 +195,9 @@ def test_bad_inputs_raise():
 
 
 def test_max_episode_steps_from_make_vec_caps_the_episode():
-    venv = gym.make_vec(IDS[0], num_envs=2, vectorization_mode="vector_entry_point",
-                        max_episode_steps=5)  # fmt: skip
+    venv = gym.make_vec(
+        IDS[0], num_envs=2, vectorization_mode="vector_entry_point", max_episode_steps=5
+    )
     venv.reset(seed=0)
     for k in range(5):
         _, _, _, trunc, _ = venv.step(np.zeros((2, 3)))

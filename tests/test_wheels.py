@@ -39,9 +39,19 @@ class Plant:
         q, w, h = x[:4], x[4:7], x[7 : 7 + self.n]
         c = self.cfg
         tau = np.array(
-            wheel_momentum_rates(u, h, w[0], w[1], w[2], self.a, c.wheel_inertia,
-                                 c.viscous_friction, c.coulomb_friction, self.h_dot)
-        )  # fmt: skip
+            wheel_momentum_rates(
+                u,
+                h,
+                w[0],
+                w[1],
+                w[2],
+                self.a,
+                c.wheel_inertia,
+                c.viscous_friction,
+                c.coulomb_friction,
+                self.h_dot,
+            )
+        )
         hb = np.array(wheel_momentum_body(h, self.a))
         dw = self.i_inv @ (np.cross(self.i @ w + hb, w) + tau)
         dq = kinematics_matrix(q) @ w
@@ -78,8 +88,17 @@ def _run(cfg, n_steps, dt, seed=0):
     u = np.zeros(cfg.n_wheels)
     cmd = rng.uniform(-0.5, 0.5, size=(n_steps, 3)) * cfg.max_torque
     for k in range(n_steps):
-        wheel_command(cmd[k, 0], cmd[k, 1], cmd[k, 2], cfg.command_matrix, x[7:-1],
-                      cfg.max_torque, cfg.max_momentum, dt, u)  # fmt: skip
+        wheel_command(
+            cmd[k, 0],
+            cmd[k, 1],
+            cmd[k, 2],
+            cfg.command_matrix,
+            x[7:-1],
+            cfg.max_torque,
+            cfg.max_momentum,
+            dt,
+            u,
+        )
         x = plant.step(x, u, dt)
     return plant, x0, x
 
@@ -119,16 +138,18 @@ def test_saturation_holds_and_is_counted():
     u = np.zeros(3)
     sat_counts = []
     for _ in range(200):  # 1 mN m for 20 s would store 20 mN m s: twice the capacity
-        _, n_sat = wheel_command(-1.0, 1.0, -1.0, cfg.command_matrix, x[7:10], cfg.max_torque,
-                                 cfg.max_momentum, dt, u)  # fmt: skip
+        _, n_sat = wheel_command(
+            -1.0, 1.0, -1.0, cfg.command_matrix, x[7:10], cfg.max_torque, cfg.max_momentum, dt, u
+        )
         sat_counts.append(n_sat)
         x = plant.step(x, u, dt)
         assert np.all(np.abs(x[7:10]) <= cfg.max_momentum * (1 + 1e-12))
     np.testing.assert_allclose(x[7:10], [1, -1, 1] * np.array(cfg.max_momentum), rtol=1e-12)
     assert sat_counts[0] == 0 and sat_counts[-1] == 3
     # a wheel at capacity may still decelerate
-    n_clip, n_sat = wheel_command(1e-4, 0, 0, cfg.command_matrix, x[7:10], cfg.max_torque,
-                                  cfg.max_momentum, dt, u)  # fmt: skip
+    n_clip, n_sat = wheel_command(
+        1e-4, 0, 0, cfg.command_matrix, x[7:10], cfg.max_torque, cfg.max_momentum, dt, u
+    )
     assert (n_clip, n_sat) == (0, 0) and u[0] == pytest.approx(-1e-4)
 
 
@@ -138,13 +159,15 @@ def test_command_mapping_and_clipping():
     a = cfg.axis_matrix
     np.testing.assert_allclose(a @ a.T, 4.0 / 3.0 * np.eye(3), atol=1e-12)
     tau = np.array([1e-4, -2e-4, 3e-4])
-    n = wheel_command(*tau, cfg.command_matrix, np.zeros(4), cfg.max_torque, cfg.max_momentum,
-                      0.1, u)  # fmt: skip
+    n = wheel_command(
+        *tau, cfg.command_matrix, np.zeros(4), cfg.max_torque, cfg.max_momentum, 0.1, u
+    )
     assert n == (0, 0)
     np.testing.assert_allclose(-a @ u, tau, atol=1e-18)  # the body feels the command
     u3 = np.zeros(3)
-    n = wheel_command(5e-3, -2e-3, 0.5e-3, ReactionWheelConfig().command_matrix, np.zeros(3),
-                      1e-3, 1e-2, 0.1, u3)  # fmt: skip
+    n = wheel_command(
+        5e-3, -2e-3, 0.5e-3, ReactionWheelConfig().command_matrix, np.zeros(3), 1e-3, 1e-2, 0.1, u3
+    )
     assert n == (2, 0)
     np.testing.assert_allclose(u3, [-1e-3, 1e-3, -0.5e-3])
 
@@ -153,9 +176,18 @@ def test_friction_opposes_relative_speed():
     cfg = ReactionWheelConfig()
     h = np.array([5e-3, -5e-3, 0.0])
     hd = np.zeros(3)
-    tau = wheel_momentum_rates(np.zeros(3), h, 0.0, 0.0, 0.0, cfg.axis_matrix,
-                               cfg.wheel_inertia, cfg.viscous_friction, cfg.coulomb_friction,
-                               hd)  # fmt: skip
+    tau = wheel_momentum_rates(
+        np.zeros(3),
+        h,
+        0.0,
+        0.0,
+        0.0,
+        cfg.axis_matrix,
+        cfg.wheel_inertia,
+        cfg.viscous_friction,
+        cfg.coulomb_friction,
+        hd,
+    )
     om = h / cfg.wheel_inertia
     expected = -cfg.viscous_friction * om - cfg.coulomb_friction * np.sign(om)
     np.testing.assert_allclose(hd, expected, rtol=1e-14)

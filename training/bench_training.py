@@ -131,8 +131,16 @@ def training_figures(n_envs: int = 64, quick: bool = False) -> list[dict[str, An
     n_steps = 100 if quick else 400
     best = _interleaved(_step_seconds(n_envs, env_kwargs, n_steps), repeat)
     rate = {k: n_steps * n_envs / best[k][0] / 1e3 for k in KINDS}
-    rows = [_row(f"SB3 VecEnv step, {n_envs} envs", rate["native"], "k env-steps/s",
-                 "DummyVecEnv", rate["dummy"], "")]  # fmt: skip
+    rows = [
+        _row(
+            f"SB3 VecEnv step, {n_envs} envs",
+            rate["native"],
+            "k env-steps/s",
+            "DummyVecEnv",
+            rate["dummy"],
+            "",
+        )
+    ]
     iterations = 1 if quick else 2
     for label, overrides in (
         ("ppo.yml", {}),
@@ -143,20 +151,40 @@ def training_figures(n_envs: int = 64, quick: bool = False) -> list[dict[str, An
         best = _interleaved(_ppo_seconds(n_envs, steps, overrides), repeat)
         train = {k: steps / best[k][0] / 1e3 for k in KINDS}
         roll = {k: steps / best[k][1] / 1e3 for k in KINDS}
-        rows.append(_row(f"PPO training ({label}), {n_envs} envs", train["native"],
-                         "k env-steps/s", "DummyVecEnv", train["dummy"], ">= 1.5x",
-                         min_ratio=1.5))  # fmt: skip
-        rows.append(_row(f"PPO rollout collection ({label})", roll["native"],
-                         "k env-steps/s", "DummyVecEnv", roll["dummy"], ""))  # fmt: skip
+        rows.append(
+            _row(
+                f"PPO training ({label}), {n_envs} envs",
+                train["native"],
+                "k env-steps/s",
+                "DummyVecEnv",
+                train["dummy"],
+                ">= 1.5x",
+                min_ratio=1.5,
+            )
+        )
+        rows.append(
+            _row(
+                f"PPO rollout collection ({label})",
+                roll["native"],
+                "k env-steps/s",
+                "DummyVecEnv",
+                roll["dummy"],
+                "",
+            )
+        )
     return rows
 
 
 def _print(rows: list[dict[str, Any]]) -> None:
-    print(f"{'figure':42s} {'value':>10s} {'unit':14s} {'reference':14s} "
-          f"{'ref value':>10s} {'ratio':>7s}  target")  # fmt: skip
+    print(
+        f"{'figure':42s} {'value':>10s} {'unit':14s} {'reference':14s} "
+        f"{'ref value':>10s} {'ratio':>7s}  target"
+    )
     for r in rows:
-        print(f"{r['figure']:42s} {r['value']:10.3f} {r['unit']:14s} {r['reference']:14s} "
-              f"{r['reference_value']:10.3f} {r['ratio']:7.2f}  {r['target']}")  # fmt: skip
+        print(
+            f"{r['figure']:42s} {r['value']:10.3f} {r['unit']:14s} {r['reference']:14s} "
+            f"{r['reference_value']:10.3f} {r['ratio']:7.2f}  {r['target']}"
+        )
 
 
 def main(argv: list[str] | None = None) -> int:

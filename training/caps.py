@@ -41,8 +41,7 @@ CAPS_KEYS: tuple[str, ...] = ("caps_temporal", "caps_spatial", "caps_sigma")
 
 
 def _check(temporal: float, spatial: float, sigma: float) -> tuple[float, float, float]:
-    for name, v in (("caps_temporal", temporal), ("caps_spatial", spatial),
-                    ("caps_sigma", sigma)):  # fmt: skip
+    for name, v in (("caps_temporal", temporal), ("caps_spatial", spatial), ("caps_sigma", sigma)):
         if isinstance(v, bool) or not np.isfinite(float(v)) or float(v) < 0:
             raise ValueError(f"{name} must be a finite number >= 0, got {v!r}")
     if float(spatial) > 0 and float(sigma) == 0:
@@ -111,8 +110,14 @@ class _CapsMixin:
 class CapsPPO(_CapsMixin, PPO):
     """PPO with the CAPS penalties (module docstring); other arguments as ``PPO``."""
 
-    def __init__(self, *args: Any, caps_temporal: float = 0.0, caps_spatial: float = 0.0,
-                 caps_sigma: float = 0.05, **kwargs: Any) -> None:  # fmt: skip
+    def __init__(
+        self,
+        *args: Any,
+        caps_temporal: float = 0.0,
+        caps_spatial: float = 0.0,
+        caps_sigma: float = 0.05,
+        **kwargs: Any,
+    ) -> None:
         self.caps_temporal, self.caps_spatial, self.caps_sigma = _check(
             caps_temporal, caps_spatial, caps_sigma
         )
@@ -148,8 +153,14 @@ class CapsPPO(_CapsMixin, PPO):
 class CapsSAC(_CapsMixin, SAC):
     """SAC with the CAPS penalties on the actor (module docstring); others as ``SAC``."""
 
-    def __init__(self, *args: Any, caps_temporal: float = 0.0, caps_spatial: float = 0.0,
-                 caps_sigma: float = 0.05, **kwargs: Any) -> None:  # fmt: skip
+    def __init__(
+        self,
+        *args: Any,
+        caps_temporal: float = 0.0,
+        caps_spatial: float = 0.0,
+        caps_sigma: float = 0.05,
+        **kwargs: Any,
+    ) -> None:
         self.caps_temporal, self.caps_spatial, self.caps_sigma = _check(
             caps_temporal, caps_spatial, caps_sigma
         )

@@ -72,8 +72,13 @@ class Episode:
 
 
 def _episodes(n_per_env: int, base_seed: int) -> list[dict[str, Any]]:
-    out = [{"name": PAPER_EPISODE, "seed": base_seed,
-            "options": {"reference": "paper", "initial_state": "paper"}}]  # fmt: skip
+    out = [
+        {
+            "name": PAPER_EPISODE,
+            "seed": base_seed,
+            "options": {"reference": "paper", "initial_state": "paper"},
+        }
+    ]
     for k in range(1, n_per_env):
         kind, options = _CYCLE[(k - 1) % len(_CYCLE)]
         out.append({"name": f"{kind}-{k:03d}", "seed": base_seed + k, "options": dict(options)})
@@ -124,7 +129,7 @@ def load_heldout_set(path: str | Path = HELDOUT_FILE) -> dict[str, list[Episode]
         out = {
             env_id: [
                 Episode(str(e["name"]), int(e["seed"]), dict(e.get("options", {}))) for e in eps
-            ]  # fmt: skip
+            ]
             for env_id, eps in raw.items()
         }
     except (json.JSONDecodeError, KeyError, TypeError, AttributeError) as exc:
@@ -142,8 +147,9 @@ def heldout_episodes(env_id: str, path: str | Path = HELDOUT_FILE) -> list[Episo
     """The held-out episodes of one env id (ValueError when the file has none for it)."""
     episodes = load_heldout_set(path)
     if env_id not in episodes:
-        raise ValueError(f"no held-out episodes for {env_id!r} in {path}; "
-                         f"ids: {', '.join(sorted(episodes))}")  # fmt: skip
+        raise ValueError(
+            f"no held-out episodes for {env_id!r} in {path}; ids: {', '.join(sorted(episodes))}"
+        )
     return episodes[env_id]
 
 

@@ -38,12 +38,13 @@ _COLORS = {
     "zero": "tab:gray",
     "random": "tab:red",
 }
+
+
 def _baseline_of(env_id: str) -> str:
     """The paper's law of an env's task: the Sun law where the task points at the Sun."""
     from seff_gym.envs import ENV_IDS
 
     return "backstepping-sun" if ENV_IDS[env_id].get("sun_pointing") else "backstepping-tracking"
-
 
 
 def _save(fig: Any, path: Path) -> Path:

@@ -46,6 +46,7 @@ from seff_gym.envs import SeffVectorEnv
 
 __all__ = ["SeffSb3VecEnv", "make_sb3_vec_env"]
 
+
 class SeffSb3VecEnv(VecEnv):
     """SB3 ``VecEnv`` adapter over one :class:`SeffVectorEnv` (see the module docstring).
 
@@ -90,8 +91,9 @@ class SeffSb3VecEnv(VecEnv):
                 or int(num_threads) != num_threads
                 or not (1 <= num_threads <= limit)
             ):
-                raise ValueError(f"num_threads must be an integer in [1, {limit}] or None, "
-                                 f"got {num_threads!r}")  # fmt: skip
+                raise ValueError(
+                    f"num_threads must be an integer in [1, {limit}] or None, got {num_threads!r}"
+                )
         self.num_threads = None if num_threads is None else int(num_threads)
         self.venv = venv
         self.env_info = bool(env_info)
@@ -167,8 +169,9 @@ class SeffSb3VecEnv(VecEnv):
         """Store the actions ``(num_envs, 3)`` for :meth:`step_wait`."""
         self._actions = np.asarray(actions)
 
-    def step_wait(self) -> tuple[NDArray[np.float32], NDArray[np.float32], NDArray[np.bool_],
-                                 list[dict[str, Any]]]:  # fmt: skip
+    def step_wait(
+        self,
+    ) -> tuple[NDArray[np.float32], NDArray[np.float32], NDArray[np.bool_], list[dict[str, Any]]]:
         """Step all sub-envs, reset those that ended in the same call (SB3 convention)."""
         if self._actions is None:
             raise ValueError("step_wait called before step_async")
@@ -177,9 +180,9 @@ class SeffSb3VecEnv(VecEnv):
         with self._threads():
             return self._step(actions)
 
-    def _step(self, actions: NDArray[np.float32]) -> tuple[
-        NDArray[np.float32], NDArray[np.float32], NDArray[np.bool_], list[dict[str, Any]]
-    ]:  # fmt: skip
+    def _step(
+        self, actions: NDArray[np.float32]
+    ) -> tuple[NDArray[np.float32], NDArray[np.float32], NDArray[np.bool_], list[dict[str, Any]]]:
         obs, rewards, terminated, truncated, info = self.venv.step(actions)
         dones = terminated | truncated
         infos = self._split_info(info)
@@ -193,8 +196,11 @@ class SeffSb3VecEnv(VecEnv):
             elapsed = round(time.time() - self.t_start, 6)
             for i in ended:
                 infos[i]["terminal_observation"] = obs[i].copy()
-                episode = {"r": round(float(self.episode_returns[i]), 6),
-                           "l": int(self.episode_lengths[i]), "t": elapsed}  # fmt: skip
+                episode = {
+                    "r": round(float(self.episode_returns[i]), 6),
+                    "l": int(self.episode_lengths[i]),
+                    "t": elapsed,
+                }
                 infos[i]["episode"] = episode
                 if self.results_writer is not None:
                     self.results_writer.write_row(episode)
@@ -236,9 +242,12 @@ class SeffSb3VecEnv(VecEnv):
         setattr(self.venv, attr_name, value)
 
     def env_method(
-        self, method_name: str, *method_args: Any, indices: VecEnvIndices = None,
+        self,
+        method_name: str,
+        *method_args: Any,
+        indices: VecEnvIndices = None,
         **method_kwargs: Any,
-    ) -> list[Any]:  # fmt: skip
+    ) -> list[Any]:
         """Call the shared native env's method once; its result once per requested index."""
         result = getattr(self.venv, method_name)(*method_args, **method_kwargs)
         return [result for _ in self._get_indices(indices)]
@@ -291,8 +300,13 @@ def make_sb3_vec_env(
     max_steps = kwargs.pop("max_episode_steps", spec.max_episode_steps)
     native = SeffVectorEnv(int(n_envs), max_episode_steps=max_steps, **kwargs)
     filename = None if monitor_dir is None else Path(monitor_dir) / "vec.monitor.csv"
-    venv = SeffSb3VecEnv(native, env_info=env_info, monitor_file=filename,
-                         num_threads=num_threads, append_monitor=append_monitor)  # fmt: skip
+    venv = SeffSb3VecEnv(
+        native,
+        env_info=env_info,
+        monitor_file=filename,
+        num_threads=num_threads,
+        append_monitor=append_monitor,
+    )
     if seed is not None:
         venv.seed(int(seed))
     return venv

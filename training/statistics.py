@@ -209,12 +209,15 @@ def probability_of_improvement(
     rng = np.random.default_rng(seed)
     reps = np.mean(
         [
-            _poi_one(a[rng.integers(0, a.size, size=(int(n_boot), a.size))],
-                     b[rng.integers(0, b.size, size=(int(n_boot), b.size))], lower_is_better)
+            _poi_one(
+                a[rng.integers(0, a.size, size=(int(n_boot), a.size))],
+                b[rng.integers(0, b.size, size=(int(n_boot), b.size))],
+                lower_is_better,
+            )
             for a, b in zip(cx, cy, strict=True)
         ],
         axis=0,
-    )  # fmt: skip
+    )
     alpha = (1.0 - confidence) / 2.0
     lo, hi = np.quantile(reps, [alpha, 1.0 - alpha])
     return point, float(lo), float(hi)

@@ -45,10 +45,12 @@ def _targets(env_id: str, env_kwargs: dict[str, Any], seed: int, n_eval: int) ->
     evals = SeffVectorEnv(n_eval, max_episode_steps=steps, **kw)
     first = seed + EVAL_SEED_OFFSET
     return {
-        "paper case": (paper, {"seed": [first],
-                               "options": {"reference": "paper", "initial_state": "paper"}}),
+        "paper case": (
+            paper,
+            {"seed": [first], "options": {"reference": "paper", "initial_state": "paper"}},
+        ),
         "eval set": (evals, {"seed": [first + k for k in range(n_eval)]}),
-    }  # fmt: skip
+    }
 
 
 def episode_returns(venv: Any, reset: dict[str, Any], act: Any) -> NDArray[np.float64]:
@@ -78,8 +80,9 @@ def law_returns(env_id: str, venv: Any, reset: dict[str, Any]) -> NDArray[np.flo
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point (see the module docstring); prints the log, optionally writes JSON."""
-    p = argparse.ArgumentParser(prog="python -m training.time_to_law",
-                                description=__doc__.splitlines()[0])  # fmt: skip
+    p = argparse.ArgumentParser(
+        prog="python -m training.time_to_law", description=__doc__.splitlines()[0]
+    )
     p.add_argument("--env", dest="env_id", default="seff_gym/SeffTracking-v0")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--n-envs", type=int, default=None, help="default: ppo.yml's n_envs")
@@ -103,19 +106,23 @@ def main(argv: list[str] | None = None) -> int:
     from .train import TrainConfig, _kv, make_env, resolve_section
 
     hp = dict(_kv(t) for t in args.hyperparams)
-    config = TrainConfig(algo="ppo", env_id=args.env_id, seed=args.seed, n_envs=args.n_envs,
-                         hyperparams=hp)  # fmt: skip
+    config = TrainConfig(
+        algo="ppo", env_id=args.env_id, seed=args.seed, n_envs=args.n_envs, hyperparams=hp
+    )
     config.validate()
     section = resolve_section(config)
     targets = _targets(args.env_id, section.env_kwargs, args.seed, args.eval_episodes)
     law = {name: float(law_returns(args.env_id, v, r).mean()) for name, (v, r) in targets.items()}
-    print(f"paper's law: paper case {law['paper case']:.2f}, eval set {law['eval set']:.2f} "
-          f"(mean of {args.eval_episodes})")  # fmt: skip
+    print(
+        f"paper's law: paper case {law['paper case']:.2f}, eval set {law['eval set']:.2f} "
+        f"(mean of {args.eval_episodes})"
+    )
 
     torch.set_num_threads(1)
     set_random_seed(args.seed)
-    venv = make_env(args.env_id, section.n_envs, args.seed, section.env_kwargs,
-                    vec_env=args.vec_env)  # fmt: skip
+    venv = make_env(
+        args.env_id, section.n_envs, args.seed, section.env_kwargs, vec_env=args.vec_env
+    )
     if section.normalize is not None:
         venv = VecNormalize(venv, **section.normalize)
     model = PPO(section.policy, venv, seed=args.seed, device="cpu", **section.algo_kwargs)
@@ -140,8 +147,11 @@ def main(argv: list[str] | None = None) -> int:
                     o = vn.normalize_obs(obs) if vn is not None else obs
                     return model.predict(o, deterministic=True)[0]
 
-                row = {"steps": int(self.num_timesteps), "wall_s": round(wall, 2),
-                       "train_s": round(wall - self.eval_seconds, 2)}  # fmt: skip
+                row = {
+                    "steps": int(self.num_timesteps),
+                    "wall_s": round(wall, 2),
+                    "train_s": round(wall - self.eval_seconds, 2),
+                }
                 for name, (v, r) in targets.items():
                     row[name] = float(episode_returns(v, r, act).mean())
                     if name not in reached and row[name] >= law[name]:
@@ -175,8 +185,10 @@ def main(argv: list[str] | None = None) -> int:
     if args.json:
         from seff_gym.io import atomic_write_text
 
-        atomic_write_text(args.json, json.dumps({"law": law, "reached": reached, "log": log,
-                                                 "args": vars(args)}, indent=1))  # fmt: skip
+        atomic_write_text(
+            args.json,
+            json.dumps({"law": law, "reached": reached, "log": log, "args": vars(args)}, indent=1),
+        )
     return 0
 
 

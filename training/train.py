@@ -976,8 +976,12 @@ def build_parser() -> argparse.ArgumentParser:
         "--force", action="store_true", help="let --ship-to replace an agent already shipped there"
     )
     p.add_argument("--verbose", type=int, default=d.verbose, help="SB3 verbosity (default 0)")
-    p.add_argument("--vec-env", choices=VEC_ENVS, default=d.vec_env,
-                   help="training envs: the native batched env (default) or SB3's DummyVecEnv")
+    p.add_argument(
+        "--vec-env",
+        choices=VEC_ENVS,
+        default=d.vec_env,
+        help="training envs: the native batched env (default) or SB3's DummyVecEnv",
+    )
     return p
 
 

@@ -162,9 +162,16 @@ class TuneConfig:
 
         if self.algo not in ALGOS:
             raise ValueError(f"algo must be one of {ALGOS}, got {self.algo!r}")
-        for name, low in (("n_trials", 0), ("timesteps", 1), ("n_evaluations", 1),
-                          ("eval_episodes", 1), ("seed", 0), ("worker", 0),
-                          ("n_startup_trials", 0), ("torch_threads", 1)):  # fmt: skip
+        for name, low in (
+            ("n_trials", 0),
+            ("timesteps", 1),
+            ("n_evaluations", 1),
+            ("eval_episodes", 1),
+            ("seed", 0),
+            ("worker", 0),
+            ("n_startup_trials", 0),
+            ("torch_threads", 1),
+        ):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < low:
                 raise ValueError(f"{name} must be an integer >= {low}, got {v!r}")
@@ -176,8 +183,10 @@ class TuneConfig:
             raise ValueError(f"vec_env must be one of {VEC_ENVS}, got {self.vec_env!r}")
         unknown = set(self.fixed) - set(_SAMPLED_KEYS[self.algo])
         if unknown:
-            raise ValueError(f"fixed: {sorted(unknown)} are not sampled for {self.algo} "
-                             f"(sampled: {sorted(_SAMPLED_KEYS[self.algo])})")  # fmt: skip
+            raise ValueError(
+                f"fixed: {sorted(unknown)} are not sampled for {self.algo} "
+                f"(sampled: {sorted(_SAMPLED_KEYS[self.algo])})"
+            )
         ensure_registered(self.env_id)
 
     @property
@@ -197,11 +206,28 @@ class TuneConfig:
 
 
 _SAMPLED_KEYS: dict[str, tuple[str, ...]] = {
-    "ppo": ("learning_rate", "n_steps", "batch_size", "n_epochs", "gamma", "gae_lambda",
-            "clip_range", "ent_coef", "policy_kwargs"),
-    "sac": ("learning_rate", "batch_size", "gamma", "tau", "train_freq", "gradient_steps",
-            "learning_starts", "policy_kwargs"),
-}  # fmt: skip
+    "ppo": (
+        "learning_rate",
+        "n_steps",
+        "batch_size",
+        "n_epochs",
+        "gamma",
+        "gae_lambda",
+        "clip_range",
+        "ent_coef",
+        "policy_kwargs",
+    ),
+    "sac": (
+        "learning_rate",
+        "batch_size",
+        "gamma",
+        "tau",
+        "train_freq",
+        "gradient_steps",
+        "learning_starts",
+        "policy_kwargs",
+    ),
+}
 
 
 def default_storage(study_name: str) -> str:
@@ -243,8 +269,9 @@ def _storage(url: str) -> Any:
         engine_kwargs = {"connect_args": {"timeout": 60}}  # several local workers
     with warnings.catch_warnings():  # heartbeats are "experimental" in Optuna 4-5
         warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
-        return optuna.storages.RDBStorage(url, engine_kwargs=engine_kwargs,
-                                          heartbeat_interval=30, grace_period=120)  # fmt: skip
+        return optuna.storages.RDBStorage(
+            url, engine_kwargs=engine_kwargs, heartbeat_interval=30, grace_period=120
+        )
 
 
 def open_study(config: TuneConfig, attempts: int = 10) -> Any:
@@ -263,14 +290,17 @@ def open_study(config: TuneConfig, attempts: int = 10) -> Any:
     sampler = optuna.samplers.TPESampler(
         seed=int(config.seed) + int(config.worker), n_startup_trials=config.n_startup_trials
     )
-    pruner = optuna.pruners.MedianPruner(n_startup_trials=config.n_startup_trials,
-                                         n_warmup_steps=0)  # fmt: skip
+    pruner = optuna.pruners.MedianPruner(n_startup_trials=config.n_startup_trials, n_warmup_steps=0)
     for attempt in range(attempts):
         try:
-            return optuna.create_study(storage=_storage(config.storage_url),
-                                       study_name=config.name, sampler=sampler,
-                                       pruner=pruner, direction="maximize",
-                                       load_if_exists=True)  # fmt: skip
+            return optuna.create_study(
+                storage=_storage(config.storage_url),
+                study_name=config.name,
+                sampler=sampler,
+                pruner=pruner,
+                direction="maximize",
+                load_if_exists=True,
+            )
         except (IntegrityError, OperationalError):
             if attempt == attempts - 1:
                 raise
@@ -291,28 +321,42 @@ def _objective(config: TuneConfig) -> Any:
         from .caps import algo_class
         from .train import EVAL_SEED_OFFSET, TrainConfig, make_env, resolve_section
 
-        base = resolve_section(TrainConfig(algo=config.algo, env_id=config.env_id,
-                                           conf_file=config.conf_file, n_envs=config.n_envs,
-                                           env_kwargs=dict(config.env_kwargs)))  # fmt: skip
+        base = resolve_section(
+            TrainConfig(
+                algo=config.algo,
+                env_id=config.env_id,
+                conf_file=config.conf_file,
+                n_envs=config.n_envs,
+                env_kwargs=dict(config.env_kwargs),
+            )
+        )
         params = sample_hyperparams(trial, config.algo, base.n_envs)
         params.update(config.fixed)
         trial.set_user_attr("hyperparams", params)
         trial.set_user_attr("worker", int(config.worker))
-        section = resolve_section(TrainConfig(algo=config.algo, env_id=config.env_id,
-                                              conf_file=config.conf_file, n_envs=config.n_envs,
-                                              env_kwargs=dict(config.env_kwargs),
-                                              hyperparams=params))  # fmt: skip
+        section = resolve_section(
+            TrainConfig(
+                algo=config.algo,
+                env_id=config.env_id,
+                conf_file=config.conf_file,
+                n_envs=config.n_envs,
+                env_kwargs=dict(config.env_kwargs),
+                hyperparams=params,
+            )
+        )
         seed = int(config.seed) + trial.number
         torch.set_num_threads(config.torch_threads)
         set_random_seed(seed)
-        venv = make_env(config.env_id, section.n_envs, seed, section.env_kwargs,
-                        vec_env=config.vec_env)  # fmt: skip
+        venv = make_env(
+            config.env_id, section.n_envs, seed, section.env_kwargs, vec_env=config.vec_env
+        )
         eval_seed = seed + EVAL_SEED_OFFSET
         eval_env = make_env(config.env_id, 1, eval_seed, section.env_kwargs)
         if section.normalize is not None:
             venv = VecNormalize(venv, **section.normalize)
-            eval_env = VecNormalize(eval_env, training=False, norm_reward=False,
-                                    clip_obs=venv.clip_obs)  # fmt: skip
+            eval_env = VecNormalize(
+                eval_env, training=False, norm_reward=False, clip_obs=venv.clip_obs
+            )
         algo_cls = algo_class(config.algo, section.algo_kwargs)
         model = algo_cls(section.policy, venv, seed=seed, device="cpu", **section.algo_kwargs)
         every = max(config.timesteps // config.n_evaluations, 1)
@@ -330,8 +374,9 @@ def _objective(config: TuneConfig) -> Any:
             def evaluate(self) -> None:
                 sync_envs_normalization(model.get_env(), eval_env)
                 eval_env.seed(eval_seed)  # the same episodes every time
-                mean, _ = evaluate_policy(model, eval_env, config.eval_episodes,
-                                          deterministic=True, warn=False)  # fmt: skip
+                mean, _ = evaluate_policy(
+                    model, eval_env, config.eval_episodes, deterministic=True, warn=False
+                )
                 self.value = float(mean)
                 self.last_step = int(model.num_timesteps)
                 trial.report(self.value, self.last_step)
@@ -442,13 +487,19 @@ def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="seff-gym tune", description=__doc__.splitlines()[0])
     p.add_argument("--algo", required=True, help="ppo or sac")
     p.add_argument("--env", dest="env_id", default=d["env_id"].default)
-    p.add_argument("--storage", default=None,
-                   help="database URL (default sqlite:///runs/tune/<study>.db)")  # fmt: skip
+    p.add_argument(
+        "--storage", default=None, help="database URL (default sqlite:///runs/tune/<study>.db)"
+    )
     p.add_argument("--study-name", default=None)
-    p.add_argument("--n-trials", type=int, default=d["n_trials"].default,
-                   help="trials this worker runs (0: only export the best)")  # fmt: skip
-    p.add_argument("--timesteps", type=int, default=d["timesteps"].default,
-                   help="env steps per trial")  # fmt: skip
+    p.add_argument(
+        "--n-trials",
+        type=int,
+        default=d["n_trials"].default,
+        help="trials this worker runs (0: only export the best)",
+    )
+    p.add_argument(
+        "--timesteps", type=int, default=d["timesteps"].default, help="env steps per trial"
+    )
     p.add_argument("--n-evaluations", type=int, default=d["n_evaluations"].default)
     p.add_argument("--eval-episodes", type=int, default=d["eval_episodes"].default)
     p.add_argument("--seed", type=int, default=0)
@@ -456,8 +507,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--n-envs", type=int, default=None)
     p.add_argument("--conf-file", type=Path, default=None)
     p.add_argument("--env-kwargs", nargs="*", type=_kv, default=[], metavar="KEY=VALUE")
-    p.add_argument("--fix", dest="fixed", nargs="*", type=_kv, default=[], metavar="KEY=VALUE",
-                   help="hyperparameters held fixed, e.g. n_epochs=10")  # fmt: skip
+    p.add_argument(
+        "--fix",
+        dest="fixed",
+        nargs="*",
+        type=_kv,
+        default=[],
+        metavar="KEY=VALUE",
+        help="hyperparameters held fixed, e.g. n_epochs=10",
+    )
     p.add_argument("--n-startup-trials", type=int, default=d["n_startup_trials"].default)
     p.add_argument("--out", type=Path, default=None, help="best-trial YAML")
     p.add_argument("--vec-env", default="native", choices=("native", "dummy"))
@@ -473,8 +531,10 @@ def main(argv: list[str] | None = None) -> int:
     config = TuneConfig(**args)
     study = run_study(config)
     best = study.best_trial
-    print(f"study {study.study_name!r}: {len(study.trials)} trials; best #{best.number} "
-          f"value {best.value:.6g}: {best.user_attrs['hyperparams']}")  # fmt: skip
+    print(
+        f"study {study.study_name!r}: {len(study.trials)} trials; best #{best.number} "
+        f"value {best.value:.6g}: {best.user_attrs['hyperparams']}"
+    )
     print(f"best trial written to {config.out_path}", file=sys.stderr)
     return 0
 

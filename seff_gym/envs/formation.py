@@ -303,22 +303,46 @@ class FormationEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
             raise ValueError(f"action must be finite and in [-1, 1], got {action!r}")
         cmd = min(max(cmd, -1.0), 1.0)
         if self._inner is None:
-            K.ideal_step(self._state, cmd, self._par, self._ad, self._bd, self._noise, self._obs,
-                         self._out, self._hist)  # fmt: skip
+            K.ideal_step(
+                self._state,
+                cmd,
+                self._par,
+                self._ad,
+                self._bd,
+                self._noise,
+                self._obs,
+                self._out,
+                self._hist,
+            )
         else:
             k = int(self._state[K.S_K])
             noise = self._noise[min(k, self._noise.shape[0] - 1)]
             s_end, s_mean, _ = self._inner.advance(
                 self.command_area(cmd), self.config.control_period
             )
-            K.orbit_step(self._state, cmd, s_end, s_mean, self._par, self._ad, self._bd, noise,
-                         self._obs, self._out)  # fmt: skip
+            K.orbit_step(
+                self._state,
+                cmd,
+                s_end,
+                s_mean,
+                self._par,
+                self._ad,
+                self._bd,
+                noise,
+                self._obs,
+                self._out,
+            )
             s = self._state
             row = min(k + 1, self._hist.shape[0] - 1)
             self._hist[row] = s[K.S_T], s[K.S_X], s[K.S_X + 1], s[K.S_AREA], self.command_area(cmd)
         o = self._out
-        return (self._obs.copy(), float(o[K.O_REWARD]), bool(o[K.O_TERM] > 0.0),
-                bool(o[K.O_TRUNC] > 0.0), self._info())  # fmt: skip
+        return (
+            self._obs.copy(),
+            float(o[K.O_REWARD]),
+            bool(o[K.O_TERM] > 0.0),
+            bool(o[K.O_TRUNC] > 0.0),
+            self._info(),
+        )
 
     def history(self) -> NDArray[np.float64]:
         """Rows ``(t, x, y, S_eff, S_cmd)`` of the episode so far."""

@@ -313,9 +313,18 @@ class FormationConfig:
         if not isinstance(inner, EnvConfig):
             raise ValueError(f"inner must be an EnvConfig or None, got {inner!r}")
         set_(self, "inner", inner)
-        for name in ("drag_coefficient", "leader_mass", "control_period", "episode_seconds",
-                     "lag_time_constant", "slew_rate", "rise_time", "density_tau",
-                     "position_scale", "lost_distance"):  # fmt: skip
+        for name in (
+            "drag_coefficient",
+            "leader_mass",
+            "control_period",
+            "episode_seconds",
+            "lag_time_constant",
+            "slew_rate",
+            "rise_time",
+            "density_tau",
+            "position_scale",
+            "lost_distance",
+        ):
             set_(self, name, _positive(name, getattr(self, name)))
         for name in ("follower_mass", "leader_area"):
             if getattr(self, name) is not None:
@@ -439,8 +448,13 @@ class FormationConfig:
 
         lo, hi = self.drag_authority()
         u = min(abs(lo), abs(hi))
-        decay = decay_rate(self.nominal_density, self.altitude_m, self.drag_coefficient,
-                           self.leader_area_m2, self.leader_mass)  # fmt: skip
+        decay = decay_rate(
+            self.nominal_density,
+            self.altitude_m,
+            self.drag_coefficient,
+            self.leader_area_m2,
+            self.leader_mass,
+        )
         return {
             "orbital_period_min": 2.0 * math.pi / self.mean_motion / 60.0,
             "orbital_speed": self.orbital_speed,

@@ -175,8 +175,17 @@ class FormationVectorEnv(VectorEnv):
         for i in np.flatnonzero(reset):
             self._begin(int(i), {})
         active = ~reset
-        K.ideal_batch(self._states, cmds, active, self._par, self._ad, self._bd, self._noise,
-                      self._obs, self._out)  # fmt: skip
+        K.ideal_batch(
+            self._states,
+            cmds,
+            active,
+            self._par,
+            self._ad,
+            self._bd,
+            self._noise,
+            self._obs,
+            self._out,
+        )
         o = self._out
         reward = np.where(active, o[:, K.O_REWARD], 0.0)
         terminated = active & (o[:, K.O_TERM] > 0.0)

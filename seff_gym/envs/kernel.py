@@ -139,8 +139,10 @@ def _pack_flight(par: NDArray[np.float64], config: EnvConfig) -> None:
         par[P.wheel_axes : P.wheel_axes + 3 * MAX_WHEELS] = axes.reshape(-1)
         par[P.wheel_command : P.wheel_command + 3 * MAX_WHEELS] = cmd.reshape(-1)
         par[P.wheel_friction : P.wheel_friction + 3] = (
-            wh.wheel_inertia, wh.viscous_friction, wh.coulomb_friction,
-        )  # fmt: skip
+            wh.wheel_inertia,
+            wh.viscous_friction,
+            wh.coulomb_friction,
+        )
     if fl.orbit is not None:
         orb = fl.orbit
         p, q = orb.plane_basis()
@@ -259,8 +261,9 @@ def observe(state, par, ref, fgeo, igeo, fwork, iwork, buf, obs, out):
     q0, q1, q2, q3 = state[S.q], state[S.q + 1], state[S.q + 2], state[S.q + 3]
     w0, w1, w2 = state[S.w], state[S.w + 1], state[S.w + 2]
     t = state[S.t]
-    v0, v1, v2 = rotate_to_body(q0, q1, q2, q3, par[P.velocity], par[P.velocity + 1],
-                                par[P.velocity + 2])  # fmt: skip
+    v0, v1, v2 = rotate_to_body(
+        q0, q1, q2, q3, par[P.velocity], par[P.velocity + 1], par[P.velocity + 2]
+    )
     k0, k1, k2 = rotate_to_body(q0, q1, q2, q3, par[P.sun], par[P.sun + 1], par[P.sun + 2])
     n0, n1, n2 = par[P.panel_normal], par[P.panel_normal + 1], par[P.panel_normal + 2]
     buf[0], buf[1], buf[2] = v0, v1, v2
@@ -286,8 +289,11 @@ def observe(state, par, ref, fgeo, igeo, fwork, iwork, buf, obs, out):
     sign = 1.0 if q0 >= 0.0 else -1.0  # canonical sign: eta >= 0
     feats = buf[6 : 6 + F.size]
     feats[F.q], feats[F.q + 1], feats[F.q + 2], feats[F.q + 3] = (
-        sign * q0, sign * q1, sign * q2, sign * q3,
-    )  # fmt: skip
+        sign * q0,
+        sign * q1,
+        sign * q2,
+        sign * q3,
+    )
     feats[F.w], feats[F.w + 1], feats[F.w + 2] = w0 / W_SCALE, w1 / W_SCALE, w2 / W_SCALE
     feats[F.e_e] = e_e / AREA_SCALE
     feats[F.e_s] = e_s
@@ -347,8 +353,17 @@ def _flow_direction(par, t):
     """``(r_hat^i, v^i)`` at time ``t``: the orbit's, or (0, fixed v^i) without one."""
     if par[P.orbit_on] > 0.0:
         o = P.orbit
-        return orbit_directions(t, par[o], par[o + 1], par[o + 2], par[o + 3], par[o + 4],
-                                par[o + 5], par[o + 6], par[o + 7])  # fmt: skip
+        return orbit_directions(
+            t,
+            par[o],
+            par[o + 1],
+            par[o + 2],
+            par[o + 3],
+            par[o + 4],
+            par[o + 5],
+            par[o + 6],
+            par[o + 7],
+        )
     return 0.0, 0.0, 0.0, par[P.velocity], par[P.velocity + 1], par[P.velocity + 2]
 
 
@@ -395,9 +410,20 @@ def _observe_flight(state, par, ref, fgeo, igeo, fwork, iwork, buf, obs, out):
     if aero:
         m = S.center_of_mass
         f0, f1, f2, a0, a1, a2 = aerodynamic_force_torque(
-            state[S.density], state[S.drag_coefficient], s_eff, par[P.orbit_speed],
-            v0, v1, v2, c0, c1, c2, state[m], state[m + 1], state[m + 2],
-        )  # fmt: skip
+            state[S.density],
+            state[S.drag_coefficient],
+            s_eff,
+            par[P.orbit_speed],
+            v0,
+            v1,
+            v2,
+            c0,
+            c1,
+            c2,
+            state[m],
+            state[m + 1],
+            state[m + 2],
+        )
     state[S.aero_torque], state[S.aero_torque + 1], state[S.aero_torque + 2] = a0, a1, a2
     out[OUT.S_eff] = s_eff
     out[OUT.S_d] = s_d
@@ -437,9 +463,17 @@ def _observe_flight(state, par, ref, fgeo, igeo, fwork, iwork, buf, obs, out):
         k = state[S.noise_scale]
         sg = P.star_sigma
         mq0, mq1, mq2, mq3 = star_tracker_sample(
-            q0, q1, q2, q3, k * par[sg], k * par[sg + 1], k * par[sg + 2],
-            noise[0], noise[1], noise[2],
-        )  # fmt: skip
+            q0,
+            q1,
+            q2,
+            q3,
+            k * par[sg],
+            k * par[sg + 1],
+            k * par[sg + 2],
+            noise[0],
+            noise[1],
+            noise[2],
+        )
         period = par[P.dt] * par[P.substeps]
         b = S.gyro_bias
         arw, rrw = k * par[P.gyro_arw], k * par[P.gyro_rrw]
@@ -455,8 +489,11 @@ def _observe_flight(state, par, ref, fgeo, igeo, fwork, iwork, buf, obs, out):
     sign = 1.0 if mq0 >= 0.0 else -1.0  # canonical sign: eta >= 0
     feats = buf[6 : 6 + F.size]
     feats[F.q], feats[F.q + 1], feats[F.q + 2], feats[F.q + 3] = (
-        sign * mq0, sign * mq1, sign * mq2, sign * mq3,
-    )  # fmt: skip
+        sign * mq0,
+        sign * mq1,
+        sign * mq2,
+        sign * mq3,
+    )
     feats[F.w], feats[F.w + 1], feats[F.w + 2] = mw0 / W_SCALE, mw1 / W_SCALE, mw2 / W_SCALE
     feats[F.e_e] = me_e / AREA_SCALE
     feats[F.e_s] = me_s
@@ -500,9 +537,16 @@ def _step_flight(state, action, par, ref, fgeo, igeo, fwork, iwork, buf, obs, ou
     if n > 0:
         cmd = par[P.wheel_command : P.wheel_command + 3 * MAX_WHEELS].reshape((MAX_WHEELS, 3))
         n_wheel_clipped, n_wheel_saturated = wheel_command(
-            c0, c1, c2, cmd[:n], h, state[S.wheel_max_torque], state[S.wheel_max_momentum],
-            substeps * dt, motor,
-        )  # fmt: skip
+            c0,
+            c1,
+            c2,
+            cmd[:n],
+            h,
+            state[S.wheel_max_torque],
+            state[S.wheel_max_momentum],
+            substeps * dt,
+            motor,
+        )
         t0 = t1 = t2 = 0.0
         for i in range(n):  # the body feels -A u
             t0 -= axes[0, i] * motor[i]
@@ -519,11 +563,20 @@ def _step_flight(state, action, par, ref, fgeo, igeo, fwork, iwork, buf, obs, ou
     for i in range(n):
         x[7 + i] = h[i]
     flight_rk4(
-        x, motor, state[S.t], dt, substeps, state[S.inertia : S.inertia + 9],
-        state[S.inertia_inv : S.inertia_inv + 9], axes,
-        par[P.wheel_friction : P.wheel_friction + 3], hold, par[P.orbit : P.orbit + 8],
-        par[P.gravity_gradient] > 0.0, work,
-    )  # fmt: skip
+        x,
+        motor,
+        state[S.t],
+        dt,
+        substeps,
+        state[S.inertia : S.inertia + 9],
+        state[S.inertia_inv : S.inertia_inv + 9],
+        axes,
+        par[P.wheel_friction : P.wheel_friction + 3],
+        hold,
+        par[P.orbit : P.orbit + 8],
+        par[P.gravity_gradient] > 0.0,
+        work,
+    )
     for i in range(7):
         state[S.q + i] = x[i]
     for i in range(n):
@@ -554,12 +607,21 @@ def step_one(state, action, par, ref, fgeo, igeo, fwork, iwork, buf, obs, out):
     i9 = par[P.inertia : P.inertia + 9]
     v9 = par[P.inertia_inv : P.inertia_inv + 9]
     q0, q1, q2, q3, w0, w1, w2 = rk4_hold(
-        i9, v9,
-        state[S.q], state[S.q + 1], state[S.q + 2], state[S.q + 3],
-        state[S.w], state[S.w + 1], state[S.w + 2],
-        out[OUT.torque], out[OUT.torque + 1], out[OUT.torque + 2],
-        par[P.dt], int(par[P.substeps]),
-    )  # fmt: skip
+        i9,
+        v9,
+        state[S.q],
+        state[S.q + 1],
+        state[S.q + 2],
+        state[S.q + 3],
+        state[S.w],
+        state[S.w + 1],
+        state[S.w + 2],
+        out[OUT.torque],
+        out[OUT.torque + 1],
+        out[OUT.torque + 2],
+        par[P.dt],
+        int(par[P.substeps]),
+    )
     state[S.q], state[S.q + 1], state[S.q + 2], state[S.q + 3] = q0, q1, q2, q3
     state[S.w], state[S.w + 1], state[S.w + 2] = w0, w1, w2
     state[S.step] += 1.0
@@ -603,24 +665,51 @@ def observe_reset(state, par, ref, fgeo, igeo, fwork, iwork, buf, obs, out):
 
 
 @nb.njit(**_JIT)
-def _rows(lo, hi, states, actions, reset_mask, step_others, par, refs, fgeo, igeo,
-          n_fwork, n_iwork, obs, out):  # fmt: skip
+def _rows(
+    lo,
+    hi,
+    states,
+    actions,
+    reset_mask,
+    step_others,
+    par,
+    refs,
+    fgeo,
+    igeo,
+    n_fwork,
+    n_iwork,
+    obs,
+    out,
+):
     """Rows ``lo:hi`` of :func:`step_rows`, with their own scratch arrays."""
     fwork = np.zeros(n_fwork)
     iwork = np.zeros(n_iwork, np.int64)
     buf = np.zeros(FEATURE_BUFFER)
     for i in range(lo, hi):
         if reset_mask[i]:
-            observe_reset(states[i], par, refs[i], fgeo, igeo, fwork, iwork, buf, obs[i],
-                           out[i])  # fmt: skip
+            observe_reset(states[i], par, refs[i], fgeo, igeo, fwork, iwork, buf, obs[i], out[i])
         elif step_others:
-            step_one(states[i], actions[i], par, refs[i], fgeo, igeo, fwork, iwork, buf,
-                     obs[i], out[i])  # fmt: skip
+            step_one(
+                states[i], actions[i], par, refs[i], fgeo, igeo, fwork, iwork, buf, obs[i], out[i]
+            )
 
 
 @nb.njit(**_JIT)
-def step_rows(states, actions, reset_mask, step_others, par, refs, fgeo, igeo, n_fwork,
-              n_iwork, obs, out, n_chunks):  # fmt: skip
+def step_rows(
+    states,
+    actions,
+    reset_mask,
+    step_others,
+    par,
+    refs,
+    fgeo,
+    igeo,
+    n_fwork,
+    n_iwork,
+    obs,
+    out,
+    n_chunks,
+):
     """Step ``N`` satellites on the calling thread.
 
     Rows with ``reset_mask`` are only observed (the caller has written the new episode's
@@ -628,15 +717,56 @@ def step_rows(states, actions, reset_mask, step_others, par, refs, fgeo, igeo, n
     ``step_others`` False the other rows are left untouched (a partial reset). Actions
     must be finite. ``n_chunks`` is unused (same signature as the parallel kernel).
     """
-    _rows(0, states.shape[0], states, actions, reset_mask, step_others, par, refs, fgeo,
-          igeo, n_fwork, n_iwork, obs, out)  # fmt: skip
+    _rows(
+        0,
+        states.shape[0],
+        states,
+        actions,
+        reset_mask,
+        step_others,
+        par,
+        refs,
+        fgeo,
+        igeo,
+        n_fwork,
+        n_iwork,
+        obs,
+        out,
+    )
 
 
 @nb.njit(cache=True, fastmath=False, error_model="numpy", parallel=True)
-def step_rows_parallel(states, actions, reset_mask, step_others, par, refs, fgeo, igeo,
-                       n_fwork, n_iwork, obs, out, n_chunks):  # fmt: skip
+def step_rows_parallel(
+    states,
+    actions,
+    reset_mask,
+    step_others,
+    par,
+    refs,
+    fgeo,
+    igeo,
+    n_fwork,
+    n_iwork,
+    obs,
+    out,
+    n_chunks,
+):
     """:func:`step_rows` in parallel over ``n_chunks`` chunks (``numba.prange``)."""
     n = states.shape[0]
     for ch in nb.prange(n_chunks):
-        _rows((ch * n) // n_chunks, ((ch + 1) * n) // n_chunks, states, actions, reset_mask,
-              step_others, par, refs, fgeo, igeo, n_fwork, n_iwork, obs, out)  # fmt: skip
+        _rows(
+            (ch * n) // n_chunks,
+            ((ch + 1) * n) // n_chunks,
+            states,
+            actions,
+            reset_mask,
+            step_others,
+            par,
+            refs,
+            fgeo,
+            igeo,
+            n_fwork,
+            n_iwork,
+            obs,
+            out,
+        )

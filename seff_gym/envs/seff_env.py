@@ -148,8 +148,9 @@ class SeffEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         self._hist = np.zeros((3, cfg.max_episode_steps + 1))
         self._renderer: Any = None
         # a valid state before the first reset: the paper's start, no randomness drawn
-        self._begin(*self.model.draw_episode(None, {"initial_state": "paper",
-                                                    "reference": "paper"}))  # fmt: skip
+        self._begin(
+            *self.model.draw_episode(None, {"initial_state": "paper", "reference": "paper"})
+        )
 
     # ------------------------------------------------------------------ properties
     @property
@@ -215,8 +216,9 @@ class SeffEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
             if a.size != 3:
                 raise ValueError(f"action must have shape (3,), got {a.shape}")
             a = a.reshape(3)
-        if not self.model.step_single(self._state, a, self._ref, self._scratch, self._obs,
-                                      self._out, self._hist):  # fmt: skip
+        if not self.model.step_single(
+            self._state, a, self._ref, self._scratch, self._obs, self._out, self._hist
+        ):
             raise ValueError(f"action must be finite, got {action!r}")
         out = self._out
         info = self._info()

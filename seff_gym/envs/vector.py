@@ -163,8 +163,9 @@ class SeffVectorEnv(VectorEnv):
         self.model.write_start(self._states[i], q0, w0, self.model.draw_plant(self._rng(i)))
 
     def _run(self, reset_mask: NDArray[np.bool_], step_others: bool) -> None:
-        self.model.step_rows(self._states, self._actions, self._refs, self._obs, self._out,
-                             reset_mask, step_others)  # fmt: skip
+        self.model.step_rows(
+            self._states, self._actions, self._refs, self._obs, self._out, reset_mask, step_others
+        )
 
     def _info(self, rows: NDArray[np.float64] | None = None) -> dict[str, Any]:
         out = self._out if rows is None else rows
