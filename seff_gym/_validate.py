@@ -1,4 +1,4 @@
-"""Field validators shared by the flight-tier configurations (ValueError naming the field)."""
+"""Field validators shared by the configurations (ValueError naming the field)."""
 
 from __future__ import annotations
 

@@ -40,6 +40,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
+from .._validate import finite as _finite
+from .._validate import positive as _positive
 from ..area_range import achievable_area_range
 from ..flight import FlightConfig
 from ..geometry import Satellite, paper_cubesat
@@ -129,23 +131,6 @@ REFERENCE_MODES: tuple[str, ...] = ("paper", "random", "mixed", "steps")
 
 INITIAL_STATE_MODES: tuple[str, ...] = ("paper", "random")
 """Accepted string values of ``initial_state`` (see :class:`EnvConfig`)."""
-
-
-def _finite(name: str, value: Any) -> float:
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a real number, got {value!r}") from None
-    if not math.isfinite(v):
-        raise ValueError(f"{name} must be finite, got {value!r}")
-    return v
-
-
-def _positive(name: str, value: Any) -> float:
-    v = _finite(name, value)
-    if v <= 0:
-        raise ValueError(f"{name} must be > 0, got {value!r}")
-    return v
 
 
 def _unit3(name: str, value: Any) -> tuple[float, float, float]:

@@ -32,6 +32,8 @@ from typing import Any
 
 import numpy as np
 
+from .._validate import finite as _finite
+from .._validate import positive as _positive
 from ..atmosphere import MIN_ALTITUDE_M, AtmosphereConfig
 from ..geometry import Satellite
 from ..relative_orbit import circular_speed, mean_motion, ss_c
@@ -86,23 +88,6 @@ IDEAL_SLEW_RATE: float = 6.3e-3
 """Slew-rate limit [m^2/s] of the ``'ideal'`` inner loop, measured like :data:`IDEAL_LAG_S`:
 6.30e-3 m^2/s, the mean rate between the 10 % and 90 % crossings of a step from 10 % to
 90 % of the range."""
-
-
-def _finite(name: str, value: Any) -> float:
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a real number, got {value!r}") from None
-    if not math.isfinite(v):
-        raise ValueError(f"{name} must be finite, got {value!r}")
-    return v
-
-
-def _positive(name: str, value: Any) -> float:
-    v = _finite(name, value)
-    if v <= 0:
-        raise ValueError(f"{name} must be > 0, got {value!r}")
-    return v
 
 
 def _range(name: str, value: Any, lower: float = 0.0) -> tuple[float, float]:
