@@ -29,6 +29,7 @@ import numba as nb
 import numpy as np
 
 from .atmosphere import AtmosphereConfig
+from .attitude import rotate_to_body as _rotate_to_body
 from .disturbances import AerodynamicsConfig
 from .orbit import OrbitConfig, gravity_gradient_torque
 from .randomization import RandomizationConfig
@@ -190,25 +191,6 @@ def draw_plant(
         plant["gyro_bias"] = bias * rng.standard_normal(3)
         plant["noise_seed"] = float(rng.integers(0, MAX_COUNTER_SEED))
     return plant
-
-
-@nb.njit(inline="always", **_JIT)
-def _rotate_to_body(q0, q1, q2, q3, x0, x1, x2):
-    """``R(q)^T x`` (inertial to body)."""
-    r00 = 1.0 - 2.0 * (q2 * q2 + q3 * q3)
-    r01 = 2.0 * (q1 * q2 - q0 * q3)
-    r02 = 2.0 * (q1 * q3 + q0 * q2)
-    r10 = 2.0 * (q1 * q2 + q0 * q3)
-    r11 = 1.0 - 2.0 * (q1 * q1 + q3 * q3)
-    r12 = 2.0 * (q2 * q3 - q0 * q1)
-    r20 = 2.0 * (q1 * q3 - q0 * q2)
-    r21 = 2.0 * (q2 * q3 + q0 * q1)
-    r22 = 1.0 - 2.0 * (q1 * q1 + q2 * q2)
-    return (
-        r00 * x0 + r10 * x1 + r20 * x2,
-        r01 * x0 + r11 * x1 + r21 * x2,
-        r02 * x0 + r12 * x1 + r22 * x2,
-    )
 
 
 @nb.njit(inline="always", **_JIT)
