@@ -405,3 +405,12 @@ def test_bad_settings_are_named_before_anything_is_built(
     with pytest.raises(ValueError, match=message.replace("(", r"\(")):
         train(_config(tmp_path, "ppo", **override))
     assert not any(tmp_path.iterdir())
+
+
+def test_caps_hyperparameters_pass_beside_the_algorithms_own() -> None:
+    """CAPS keys do not hide PPO's own parameters from the name and type check."""
+    from training.train import _check_hyperparams
+
+    _check_hyperparams("ppo", {"caps_temporal": 1.0, "learning_rate": 1e-3, "n_steps": 64})
+    with pytest.raises(ValueError, match="unknown PPO hyperparameter 'learnin_rate'"):
+        _check_hyperparams("ppo", {"caps_temporal": 1.0, "learnin_rate": 1e-3})

@@ -307,11 +307,14 @@ def resolve_section(config: TrainConfig) -> ZooSection:
 
 def _check_hyperparams(algo: str, kwargs: dict[str, Any]) -> None:
     """Names and value types against the algorithm's constructor (``ValueError``)."""
-    from .caps import algo_class  # PPO/SAC, or their CAPS variants (caps_* hyperparameters)
+    from stable_baselines3 import PPO, SAC
 
-    cls = algo_class(algo, kwargs)
-    params = inspect.signature(cls.__init__).parameters
+    from .caps import CAPS_KEYS  # checked by the CAPS classes themselves
+
+    params = inspect.signature({"ppo": PPO, "sac": SAC}[algo].__init__).parameters
     for key, value in kwargs.items():
+        if key in CAPS_KEYS:
+            continue
         if key not in params or key in _SET_BY_TRAINER:
             allowed = sorted(set(params) - _SET_BY_TRAINER)
             raise ValueError(
