@@ -249,6 +249,25 @@ def _mark_non_finite(par, state, obs, out):
         obs[i] = 0.0
 
 
+@nb.njit(inline="always", **_JIT)
+def _scaled_features(feats, q0, q1, q2, q3, w0, w1, w2, e_e, e_s, s_d, s_d_dot, s_d_ddot):
+    """The ideal tier's observation features, scaled (layout ``OBSERVATION``; q with the
+    canonical sign eta >= 0). Both tiers call it, with true or measured values."""
+    sign = 1.0 if q0 >= 0.0 else -1.0
+    feats[F.q], feats[F.q + 1], feats[F.q + 2], feats[F.q + 3] = (
+        sign * q0,
+        sign * q1,
+        sign * q2,
+        sign * q3,
+    )
+    feats[F.w], feats[F.w + 1], feats[F.w + 2] = w0 / W_SCALE, w1 / W_SCALE, w2 / W_SCALE
+    feats[F.e_e] = e_e / AREA_SCALE
+    feats[F.e_s] = e_s
+    feats[F.S_d] = s_d / AREA_SCALE
+    feats[F.S_d_dot] = s_d_dot / AREA_RATE_SCALE
+    feats[F.S_d_ddot] = s_d_ddot / AREA_ACC_SCALE
+
+
 @nb.njit(**_JIT)
 def observe(state, par, ref, fgeo, igeo, fwork, iwork, buf, obs, out):
     """Fill ``obs`` and the state-dependent ``out`` fields for the current state."""
@@ -286,20 +305,8 @@ def observe(state, par, ref, fgeo, igeo, fwork, iwork, buf, obs, out):
     out[OUT.non_finite] = 0.0
     out[OUT.tumbled] = 1.0 if math.sqrt(w0 * w0 + w1 * w1 + w2 * w2) > par[P.max_rate] else 0.0
     out[OUT.truncated] = 1.0 if state[S.step] >= par[P.max_steps] else 0.0
-    sign = 1.0 if q0 >= 0.0 else -1.0  # canonical sign: eta >= 0
     feats = buf[6 : 6 + F.size]
-    feats[F.q], feats[F.q + 1], feats[F.q + 2], feats[F.q + 3] = (
-        sign * q0,
-        sign * q1,
-        sign * q2,
-        sign * q3,
-    )
-    feats[F.w], feats[F.w + 1], feats[F.w + 2] = w0 / W_SCALE, w1 / W_SCALE, w2 / W_SCALE
-    feats[F.e_e] = e_e / AREA_SCALE
-    feats[F.e_s] = e_s
-    feats[F.S_d] = s_d / AREA_SCALE
-    feats[F.S_d_dot] = s_d_dot / AREA_RATE_SCALE
-    feats[F.S_d_ddot] = s_d_ddot / AREA_ACC_SCALE
+    _scaled_features(feats, q0, q1, q2, q3, w0, w1, w2, e_e, e_s, s_d, s_d_dot, s_d_ddot)
     _write_observation(par, feats, obs)
 
 
@@ -486,20 +493,8 @@ def _observe_flight(state, par, ref, fgeo, igeo, fwork, iwork, buf, obs, out):
         me_e = s_d - ms_eff
         if not eclipse:
             me_s = sun_error_scalar(mv0, mv1, mv2, mk0, mk1, mk2, n0, n1, n2)
-    sign = 1.0 if mq0 >= 0.0 else -1.0  # canonical sign: eta >= 0
     feats = buf[6 : 6 + F.size]
-    feats[F.q], feats[F.q + 1], feats[F.q + 2], feats[F.q + 3] = (
-        sign * mq0,
-        sign * mq1,
-        sign * mq2,
-        sign * mq3,
-    )
-    feats[F.w], feats[F.w + 1], feats[F.w + 2] = mw0 / W_SCALE, mw1 / W_SCALE, mw2 / W_SCALE
-    feats[F.e_e] = me_e / AREA_SCALE
-    feats[F.e_s] = me_s
-    feats[F.S_d] = s_d / AREA_SCALE
-    feats[F.S_d_dot] = s_d_dot / AREA_RATE_SCALE
-    feats[F.S_d_ddot] = s_d_ddot / AREA_ACC_SCALE
+    _scaled_features(feats, mq0, mq1, mq2, mq3, mw0, mw1, mw2, me_e, me_s, s_d, s_d_dot, s_d_ddot)
     feats[F.eclipse] = 1.0 if eclipse else 0.0
     for i in range(n_wheels):
         feats[F.wheel_momentum + i] = state[S.wheel_momentum + i] / state[S.wheel_max_momentum]
