@@ -31,7 +31,14 @@ from seff_gym.io import atomic_write_bytes, atomic_write_text
 
 from .formation import BacksteppingFormation, FormationModel, LeonardSwitching, SaturatedLQR
 
-__all__ = ["BASELINES", "PassiveDragFree", "run_episode", "evaluate_formation", "main"]
+__all__ = [
+    "BASELINES",
+    "PassiveDragFree",
+    "decision_steps",
+    "run_episode",
+    "evaluate_formation",
+    "main",
+]
 
 
 class PassiveDragFree:
@@ -58,11 +65,39 @@ BASELINES: dict[str, Any] = {
 """Name -> class with ``from_env``."""
 
 
+def decision_steps(controller: Any, env_period: float) -> int:
+    """Env steps per decision of ``controller``: ``controller.control_period / env_period``
+    (1 without the attribute).
+
+    Raises
+    ------
+    ValueError
+        If the controller's period is not a positive whole multiple of the env's.
+    """
+    period = getattr(controller, "control_period", None)
+    if period is None:
+        return 1
+    ratio = float(period) / float(env_period)
+    hold = int(round(ratio))
+    if hold < 1 or abs(ratio - hold) > 1e-9 * max(1.0, ratio):
+        raise ValueError(
+            f"control_period: the controller's {period!r} s is not a whole multiple of the "
+            f"env's {env_period!r} s"
+        )
+    return hold
+
+
 def run_episode(
     env: FormationEnv, controller: Any, seed: int, task: str, max_steps: int | None = None
 ) -> dict[str, Any]:
     """One episode; returns its series (``t, x, y, S_eff, S_cmd, position_error,
-    drift_rate``), final info, and the return."""
+    drift_rate``), final info, and the return.
+
+    A controller with a ``control_period`` attribute (seconds, a multiple of the env's)
+    decides every ``control_period / env.config.control_period`` steps and its command is
+    held in between (an agent trained at a coarser period, scored on the same episodes).
+    """
+    hold = decision_steps(controller, env.config.control_period)
     obs, info = env.reset(seed=seed, options={"task": task})
     rows = [
         (
@@ -77,7 +112,8 @@ def run_episode(
     ret = 0.0
     k = 0
     while True:
-        action, _ = controller.predict(obs)
+        if k % hold == 0:
+            action, _ = controller.predict(obs)
         obs, r, term, trunc, info = env.step(action)
         ret += r
         k += 1
@@ -112,7 +148,8 @@ def _metrics(ep: dict[str, Any]) -> dict[str, float]:
     return m
 
 
-def _summary(rows: list[dict[str, float]]) -> dict[str, Any]:
+def summarize_episodes(rows: list[dict[str, float]]) -> dict[str, Any]:
+    """Mean and worst case of each metric over episodes, and the converged count."""
     out: dict[str, Any] = {}
     for key in (*FORMATION_METRIC_KEYS, "return", "lost"):
         vals = np.array([r[key] for r in rows], dtype=np.float64)
@@ -158,10 +195,12 @@ def evaluate_formation(
     attitude_hours: float = 0.0,
     figures: bool = True,
     policies: dict[str, Any] | None = None,
+    write: bool = True,
     **env_kwargs: Any,
 ) -> dict[str, Any]:
     """Score every baseline on every task over ``seeds`` seeded episodes; write the JSON
-    (and the rendezvous figures) into ``out_dir``; return the results.
+    (unless ``write`` is False) and the rendezvous figures into ``out_dir``; return the
+    results.
 
     ``policies`` adds named objects with the SB3 ``predict`` (for example a trained agent,
     ``training.policies.AgentPolicy``), scored the same way; ``env_kwargs`` are
@@ -201,7 +240,7 @@ def evaluate_formation(
         for task in tasks:
             eps = [run_episode(env, ctl, seed, task) for seed in range(int(seeds))]
             per_task[task] = {
-                "summary": _summary([_metrics(e) for e in eps]),
+                "summary": summarize_episodes([_metrics(e) for e in eps]),
                 "episodes": [_metrics(e) for e in eps],
             }
             if task == "rendezvous" and figures:
@@ -209,8 +248,15 @@ def evaluate_formation(
         results["results"][name] = per_task
     if attitude_hours > 0:
         results["attitude_check"] = _attitude_check(baselines, attitude_hours, env_kwargs)
-    atomic_write_text(out / "formation_results.json", json.dumps(results, indent=2) + "\n")
+    if write:
+        write_formation_results(out, results)
     return results
+
+
+def write_formation_results(out_dir: str | Path, results: dict[str, Any]) -> None:
+    """``formation_results.json`` in ``out_dir`` (atomic)."""
+    path = Path(out_dir) / "formation_results.json"
+    atomic_write_text(path, json.dumps(results, indent=2) + "\n")
 
 
 def _attitude_check(baselines, hours: float, env_kwargs) -> dict[str, Any]:

@@ -1,15 +1,20 @@
-"""The real training runs behind the shipped agents: PPO and SAC x both envs x 3 seeds.
+"""The real training runs behind the shipped agents: PPO and SAC x the env ids x seeds.
 
-    python -m training.campaign [--jobs 2] [--ppo-steps 1500000] [--sac-steps 150000]
+    python -m training.campaign [--jobs 2] [--envs ...] [--seeds 0 1 2 3 4]
+                                [--formation-seeds 0 1 2] [--algos sac ppo]
+                                [--ppo-steps N] [--sac-steps N]
                                 [--agents training/agents] [--dry-run]
+
+Budgets are the hyperparameter files' ``n_timesteps`` per env id (``training/hyperparams``)
+unless ``--ppo-steps`` / ``--sac-steps`` override them.
 
 Runs ``seff-gym train ... --ship-to training/agents`` for each (algo, env, seed) in
 ``--jobs`` parallel worker processes (one torch thread each), longest first, with one
 log per run in ``runs/logs/``. A run that already has a shipped model is skipped, and
 an interrupted run resumes from its newest checkpoint, so the campaign can simply be
 started again after a crash. It first prints its plan: how many agents are already shipped
-(in a fresh clone: all 12, so it trains nothing and says so) and which runs it starts
-(``--dry-run``: only the plan). Budgeted for a 2-core machine (about an hour).
+(in a fresh clone: all of them, so it trains nothing and says so) and which runs it starts
+(``--dry-run``: only the plan).
 """
 
 from __future__ import annotations
@@ -21,14 +26,15 @@ import time
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
-from seff_gym.envs import FLIGHT_OF
+from seff_gym.envs import ENV_IDS
+from seff_gym.envs.formation_registration import FORMATION_ID
 
 from .artifacts import env_short, holds_run, latest_checkpoint, run_dir
 
 __all__ = ["plan", "main"]
 
-ENVS: tuple[str, ...] = tuple(FLIGHT_OF)
-"""The ideal-tier ids (the flight-tier ids have no shipped agents yet)."""
+ENVS: tuple[str, ...] = (*ENV_IDS, FORMATION_ID)
+"""Every benchmark id: both tiers of the attitude task, then the formation env."""
 
 AGENTS_DIR: Path = Path(__file__).resolve().parent / "agents"
 """The shipped agents' folder (the default ``--agents``)."""
@@ -47,8 +53,9 @@ def plan(args: argparse.Namespace) -> tuple[list[tuple[list[str], Path]], list[s
     jobs, shipped = [], []
     for algo in args.algos:  # SAC first: the longest runs start first
         steps = args.sac_steps if algo == "sac" else args.ppo_steps
-        for env_id in ENVS:
-            for seed in args.seeds:
+        for env_id in args.envs:
+            seeds = args.formation_seeds if env_id == FORMATION_ID else args.seeds
+            for seed in seeds:
                 short = env_short(env_id)
                 if (args.agents / short / algo / f"seed{seed}" / "model.zip").exists():
                     shipped.append(f"{short}/{algo}/seed{seed}")
@@ -65,14 +72,14 @@ def plan(args: argparse.Namespace) -> tuple[list[tuple[list[str], Path]], list[s
                     env_id,
                     "--seed",
                     str(seed),
-                    "--timesteps",
-                    str(steps),
                     "--out-dir",
                     str(args.out_dir),
                     "--ship-to",
                     str(args.agents),
                     "--no-progress-bar",
                 ]
+                if steps is not None:
+                    cmd += ["--timesteps", str(steps)]
                 if latest_checkpoint(folder) is not None:
                     cmd += ["--resume", str(folder)]
                 elif holds_run(folder):  # a start that wrote no checkpoint: begin again
@@ -89,9 +96,23 @@ def main(argv: list[str] | None = None) -> int:
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     p.add_argument("--jobs", type=int, default=2, help="parallel training processes")
-    p.add_argument("--ppo-steps", type=int, default=1_500_000, help="PPO budget per run")
-    p.add_argument("--sac-steps", type=int, default=150_000, help="SAC budget per run")
-    p.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2], help="training seeds")
+    p.add_argument(
+        "--ppo-steps", type=int, default=None, help="PPO budget per run (default: the file's)"
+    )
+    p.add_argument(
+        "--sac-steps", type=int, default=None, help="SAC budget per run (default: the file's)"
+    )
+    p.add_argument(
+        "--envs", nargs="+", default=list(ENVS), choices=list(ENVS), help="env ids (default all)"
+    )
+    p.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2, 3, 4], help="training seeds")
+    p.add_argument(
+        "--formation-seeds",
+        type=int,
+        nargs="+",
+        default=[0, 1, 2],
+        help="training seeds on the formation env",
+    )
     p.add_argument("--algos", nargs="+", default=["sac", "ppo"], help="algorithms, in order")
     p.add_argument("--out-dir", type=Path, default=Path("runs"), help="root of the run folders")
     p.add_argument(
@@ -105,8 +126,8 @@ def main(argv: list[str] | None = None) -> int:
     jobs, shipped = plan(args)
     total = len(jobs) + len(shipped)
     print(
-        f"campaign: {total} agents ({', '.join(args.algos)} x {len(ENVS)} envs x "
-        f"{len(args.seeds)} seeds); {len(shipped)} already shipped under {args.agents} "
+        f"campaign: {total} agents ({', '.join(args.algos)} x {len(args.envs)} envs); "
+        f"{len(shipped)} already shipped under {args.agents} "
         f"(skipped), {len(jobs)} to train into {args.out_dir}/"
     )
     for cmd, log in jobs:

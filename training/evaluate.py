@@ -41,6 +41,7 @@ import numpy as np
 
 from seff_gym.envs import ENV_IDS as _REGISTERED
 from seff_gym.envs import EnvConfig
+from seff_gym.envs.formation_registration import FORMATION_ID
 
 from .artifacts import ALGOS, ShippedAgent, companion_paths, discover_agents, env_short
 from .artifacts import verify_manifest as _verify_manifest
@@ -51,6 +52,8 @@ from .scoring import ROW_METRICS, clean, score_rows, summarize
 
 __all__ = [
     "ENV_IDS",
+    "EVAL_IDS",
+    "PROTOCOLS",
     "POLICY_NAMES",
     "ROW_METRICS",
     "DISTRIBUTION_KEYS",
@@ -65,7 +68,11 @@ __all__ = [
 ]
 
 ENV_IDS: tuple[str, ...] = tuple(_REGISTERED)
-"""The environments scored, in table order."""
+"""The attitude environments scored, in table order."""
+
+EVAL_IDS: tuple[str, ...] = (*ENV_IDS, FORMATION_ID)
+"""Everything ``seff-gym evaluate`` scores by default: the attitude ids, then the
+formation env (:mod:`training.formation_scoring`)."""
 
 POLICY_NAMES: tuple[str, ...] = (
     *BASELINE_POLICIES,
@@ -81,6 +88,15 @@ DISTRIBUTION_KEYS: frozenset[str] = frozenset(
 )
 """EnvConfig fields that only change which episodes are drawn (or how long they last); an
 agent trained with other values is still scored on the common episode set."""
+
+PROTOCOLS: tuple[str, ...] = ("quick", "full")
+"""``quick``: the paper's case + ``episodes`` seeded episodes per attitude id, 5 episodes
+per formation task (the default, a few minutes); ``full`` (protocol v2, the committed
+results): the 50 held-out episodes per id of :mod:`training.heldout`, 50 per formation
+task, and the protocol-v2 statistics (:mod:`training.protocol`)."""
+
+FULL_FORMATION_SEEDS: int = 50
+"""Episodes per formation task under the full protocol."""
 
 DEFAULT_AGENTS_DIR: Path = Path(__file__).resolve().parent / "agents"
 """Where the shipped agents live."""
@@ -100,7 +116,9 @@ class EvalConfig:
     agents_dir: Path = DEFAULT_AGENTS_DIR
     episodes: int = 8
     seed: int = 2024
-    envs: tuple[str, ...] = ENV_IDS
+    envs: tuple[str, ...] = EVAL_IDS
+    formation_seeds: int = 5
+    protocol: str = "quick"
     policies: tuple[str, ...] = POLICY_NAMES
     reference: str = "random"
     episode_seconds: float | None = None
@@ -119,10 +137,10 @@ def resolve_env_id(env_id: str) -> str:
     ValueError
         For any other id.
     """
-    for full in ENV_IDS:
+    for full in EVAL_IDS:
         if env_id in (full, env_short(full)):
             return full
-    raise ValueError(f"unknown env id {env_id!r}; choose from {', '.join(ENV_IDS)}")
+    raise ValueError(f"unknown env id {env_id!r}; choose from {', '.join(EVAL_IDS)}")
 
 
 def _same(a: Any, b: Any) -> bool:
@@ -193,12 +211,19 @@ def _check_user_models(config: EvalConfig) -> None:
 def _check(config: EvalConfig) -> list[EpisodeSpec]:
     """Validate the options; return the episode set (ValueError naming the option)."""
     for env_id in config.envs:
-        if env_id not in ENV_IDS:
-            raise ValueError(f"unknown env id {env_id!r}; choose from {', '.join(ENV_IDS)}")
+        if env_id not in EVAL_IDS:
+            raise ValueError(f"unknown env id {env_id!r}; choose from {', '.join(EVAL_IDS)}")
+    n = config.formation_seeds
+    if isinstance(n, bool) or int(n) != n or n < 1:
+        raise ValueError(f"formation_seeds must be a positive integer, got {n!r}")
     for name in config.policies:
         if name not in POLICY_NAMES:
             raise ValueError(f"unknown policy {name!r}; choose from {', '.join(POLICY_NAMES)}")
+    if config.protocol not in PROTOCOLS:
+        raise ValueError(f"protocol must be one of {PROTOCOLS}, got {config.protocol!r}")
     _check_user_models(config)
+    if config.protocol == "full":
+        return _heldout_specs(tuple(e for e in config.envs if e != FORMATION_ID))
     specs = episode_specs(config.episodes, config.seed, config.reference)
     if config.episode_indices is not None:  # a subset (reproduction checks)
         bad = sorted(set(config.episode_indices) - {s.index for s in specs})
@@ -206,6 +231,19 @@ def _check(config: EvalConfig) -> list[EpisodeSpec]:
             raise ValueError(f"episode indices {bad} not in 0..{len(specs) - 1}")
         specs = [s for s in specs if s.index in set(config.episode_indices)]
     return specs
+
+
+def _heldout_specs(env_ids: tuple[str, ...]) -> list[EpisodeSpec]:
+    """The held-out set as episode specs (the same seeds and options for every id)."""
+    from .heldout import PAPER_EPISODE, heldout_episodes
+
+    sets = [heldout_episodes(env_id) for env_id in env_ids] or [heldout_episodes(ENV_IDS[0])]
+    if any(s != sets[0] for s in sets[1:]):
+        raise ValueError("the held-out file holds different episodes for different ids")
+    return [
+        EpisodeSpec(k, e.seed, dict(e.options), e.name == PAPER_EPISODE)
+        for k, e in enumerate(sets[0])
+    ]
 
 
 def _select_agents(config: EvalConfig, notes: list[str]) -> list[ShippedAgent]:
@@ -272,6 +310,7 @@ def _meta(
         "torque_limit_Nm": float(cfg.torque_limit),
         "notes": notes,
         "control_period_s": float(cfg.control_period),
+        "protocol": config.protocol,
     }
 
 
@@ -303,7 +342,7 @@ def evaluate(config: EvalConfig) -> dict[str, Any]:
     episodes: list[dict[str, Any]] = []
     traces: dict[str, dict[str, list[tuple[Any, Trajectory]]]] = {}
     t0 = time.perf_counter()
-    for env_id in config.envs:
+    for env_id in (e for e in config.envs if e != FORMATION_ID):
         envs = make_envs(env_id, len(specs), env_kwargs)
         limit = float(envs[0].config.torque_limit)
         traces[env_id] = {}
@@ -322,9 +361,31 @@ def evaluate(config: EvalConfig) -> dict[str, Any]:
             )
         for env in envs:
             env.close()
+    formation = None
+    if FORMATION_ID in config.envs:
+        t1 = time.perf_counter()
+        formation = _formation(config, agents, notes)
+        formation["protocol"] = config.protocol
+        _progress(
+            config,
+            f"  {env_short(FORMATION_ID)}: {len(formation['results'])} rows "
+            f"({config.formation_seeds} episodes per task, {time.perf_counter() - t1:.1f} s)",
+        )
     summary = summarize(rows, episodes, n_boot=config.n_boot, seed=config.seed)
     summary["meta"] = _meta(config, specs, env_kwargs, notes)
-    md = markdown_table(rows, summary, notes)
+    md = markdown_table(rows, summary, notes) if rows else ""
+    protocol = None
+    if config.protocol == "full" and rows:
+        from .protocol import protocol_summary, verdict_lines
+
+        protocol = protocol_summary(
+            episodes, BASELINE_POLICIES, n_boot=config.n_boot, seed=config.seed
+        )
+        md += "\n" + "\n".join(verdict_lines(protocol))
+    if formation is not None:
+        from baselines.formation_eval import results_table
+
+        md += f"\n### {env_short(FORMATION_ID)}\n\n{results_table(formation)}\n"
     result = {
         "rows": clean(rows),
         "summary": clean(summary),
@@ -332,6 +393,8 @@ def evaluate(config: EvalConfig) -> dict[str, Any]:
         "notes": notes,
         "markdown": md,
         "traces": traces,
+        "formation": formation,
+        "protocol_v2": protocol,
         "elapsed_s": time.perf_counter() - t0,
     }
     if config.out is not None:
@@ -340,8 +403,22 @@ def evaluate(config: EvalConfig) -> dict[str, Any]:
             from .plots import write_plots
 
             limit = summary["meta"]["torque_limit_Nm"]
-            write_plots(Path(config.out) / "plots", rows, traces, agents, config.envs, limit)
+            write_plots(
+                Path(config.out) / "plots", rows, traces, agents, config.envs, limit, protocol
+            )
     return result
+
+
+def _formation(config: EvalConfig, agents: list[ShippedAgent], notes: list[str]) -> dict[str, Any]:
+    """The formation rows (baselines, then the formation agents) on seeded episodes."""
+    from .formation_scoring import score_formation
+
+    mine = [a for a in agents if a.env_id == FORMATION_ID]
+    if _sb3_missing() is not None:
+        mine = []
+    out = None if config.out is None else Path(config.out) / "formation"
+    seeds = FULL_FORMATION_SEEDS if config.protocol == "full" else config.formation_seeds
+    return score_formation(out, mine, seeds, notes, figures=config.plots)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -394,7 +471,24 @@ def build_parser() -> argparse.ArgumentParser:
         "--seed", type=int, default=d.seed, help=f"seed of the episode set (default {d.seed})"
     )
     p.add_argument(
-        "--envs", nargs="+", default=list(d.envs), help="env ids, full or short (default both)"
+        "--envs",
+        nargs="+",
+        default=list(d.envs),
+        help=f"env ids, full or short (default all: {' '.join(env_short(e) for e in d.envs)})",
+    )
+    p.add_argument(
+        "--protocol",
+        choices=PROTOCOLS,
+        default=d.protocol,
+        help="quick (default: the paper's case + --episodes per id, a few minutes) or full "
+        "(protocol v2: 50 held-out episodes per id, IQM, profiles, P(improvement); the "
+        "committed results)",
+    )
+    p.add_argument(
+        "--formation-seeds",
+        type=int,
+        default=d.formation_seeds,
+        help=f"episodes per formation task (default {d.formation_seeds})",
     )
     p.add_argument(
         "--policies",
@@ -476,6 +570,8 @@ def main(argv: list[str] | None = None) -> int:
         episodes=args.episodes,
         seed=args.seed,
         envs=tuple(resolve_env_id(e) for e in args.envs),
+        formation_seeds=args.formation_seeds,
+        protocol=args.protocol,
         policies=tuple(args.policies),
         reference=args.reference,
         episode_seconds=args.episode_seconds,

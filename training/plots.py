@@ -245,6 +245,26 @@ def chattering_scatter(path: Path, rows: list[dict[str, Any]], envs: tuple[str, 
     return _save(fig, path)
 
 
+def performance_profiles(path: Path, protocol: dict[str, Any]) -> Path:
+    """Protocol v2's performance profiles of RMS e_e, one panel per env id: the fraction
+    of held-out episode runs with RMS e_e <= tau (higher and further left is better)."""
+    envs = list(protocol["envs"])
+    taus = np.asarray(protocol["taus_cm2"])
+    fig, axes = _figure(1, len(envs), (4.6 * len(envs), 3.8), sharey=True)
+    for ax, env_id in zip(axes[0], envs, strict=True):
+        for name, p in protocol["envs"][env_id]["policies"].items():
+            style = "-" if p["learned"] else "--"
+            ax.plot(taus, p["profile"], style, color=_COLORS.get(name), label=name)
+        ax.set_xscale("log")
+        ax.set_xlabel("tau: RMS e_e [cm²]")
+        ax.set_title(env_short(env_id), fontsize=10)
+        ax.grid(alpha=0.3, which="both")
+    axes[0][0].set_ylabel("fraction of runs with RMS e_e <= tau")
+    axes[0][-1].legend(fontsize=7)
+    fig.tight_layout()
+    return _save(fig, path)
+
+
 def write_plots(
     folder: Path,
     rows: list[dict[str, Any]],
@@ -252,10 +272,17 @@ def write_plots(
     agents: list[ShippedAgent],
     envs: tuple[str, ...],
     torque_limit: float | None = None,
+    protocol: dict[str, Any] | None = None,
 ) -> list[Path]:
-    """All figures into ``folder``; returns the paths written."""
+    """All figures of the attitude ids in ``envs`` into ``folder`` (and, with protocol
+    v2's summary, the performance profiles); returns the paths written."""
+    from seff_gym.envs import ENV_IDS
+
     folder = Path(folder)
+    envs = tuple(e for e in envs if e in ENV_IDS)
     out = []
+    if protocol is not None and protocol["envs"]:
+        out.append(performance_profiles(folder / "performance_profiles.png", protocol))
     lc = learning_curves(folder / "learning_curves.png", rows, agents, envs)
     if lc is not None:
         out.append(lc)

@@ -73,18 +73,23 @@ def check_output_dir(folder: str | Path, min_free: int = MIN_FREE_BYTES) -> Path
 
 
 def write_results(folder: str | Path, result: dict[str, Any]) -> list[Path]:
-    """Write ``results.json``, ``summary.json``, ``episodes.json`` and ``results.md``.
+    """Write ``results.json``, ``summary.json``, ``episodes.json``, ``results.md`` and,
+    under the full protocol, ``protocol_v2.json``.
 
     ``result`` is what :func:`training.evaluate.evaluate` returns (strict-JSON values).
     """
     folder = Path(folder)
     dump: dict[str, Any] = {"allow_nan": False, "indent": 1}
-    return [
+    written = [
         atomic_write_text(folder / "results.json", json.dumps(result["rows"], **dump) + "\n"),
         atomic_write_text(folder / "summary.json", json.dumps(result["summary"], **dump) + "\n"),
         atomic_write_text(folder / "episodes.json", json.dumps(result["episodes"], **dump) + "\n"),
         atomic_write_text(folder / "results.md", result["markdown"]),
     ]
+    if result.get("protocol_v2") is not None:
+        text = json.dumps(result["protocol_v2"], **dump) + "\n"
+        written.append(atomic_write_text(folder / "protocol_v2.json", text))
+    return written
 
 
 def _fmt(fmt: str, v: Any) -> str:

@@ -1,4 +1,5 @@
-"""Stable-Baselines3 ``VecEnv`` over the native batched :class:`~seff_gym.envs.SeffVectorEnv`.
+"""Stable-Baselines3 ``VecEnv`` over the native batched :class:`~seff_gym.envs.SeffVectorEnv`
+(and the formation env's :class:`~seff_gym.envs.formation_vector.FormationVectorEnv`).
 
 SB3 does not accept a Gymnasium ``VectorEnv``: it has its own ``VecEnv`` interface with
 another end-of-episode convention. :class:`SeffSb3VecEnv` translates:
@@ -43,6 +44,10 @@ from numpy.typing import NDArray
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices
 
 from seff_gym.envs import SeffVectorEnv
+from seff_gym.envs.formation_vector import FormationVectorEnv
+
+NATIVE_VECTOR_ENVS: tuple[type, ...] = (SeffVectorEnv, FormationVectorEnv)
+"""The native batched envs the adapter wraps (NEXT_STEP autoreset with ``reset_mask``)."""
 
 __all__ = ["SeffSb3VecEnv", "make_sb3_vec_env"]
 
@@ -82,8 +87,9 @@ class SeffSb3VecEnv(VecEnv):
         num_threads: int | None = None,
         append_monitor: bool = False,
     ) -> None:
-        if not isinstance(venv, SeffVectorEnv):
-            raise ValueError(f"venv must be a SeffVectorEnv, got {type(venv).__name__}")
+        if not isinstance(venv, NATIVE_VECTOR_ENVS):
+            names = " or ".join(c.__name__ for c in NATIVE_VECTOR_ENVS)
+            raise ValueError(f"venv must be a {names}, got {type(venv).__name__}")
         if num_threads is not None:
             limit = numba.config.NUMBA_NUM_THREADS
             if (
@@ -294,11 +300,14 @@ def make_sb3_vec_env(
     if env_id not in gym.registry:
         raise ValueError(f"unknown env id {env_id!r}")
     spec = gym.registry[env_id]
-    if spec.vector_entry_point != "seff_gym.envs.vector:SeffVectorEnv":
-        raise ValueError(f"{env_id!r} has no SeffVectorEnv vector entry point")
+    native_cls = {f"{c.__module__}:{c.__name__}": c for c in NATIVE_VECTOR_ENVS}.get(
+        str(spec.vector_entry_point)
+    )
+    if native_cls is None:
+        raise ValueError(f"{env_id!r} has no native (seff-gym) vector entry point")
     kwargs = {**(spec.kwargs or {}), **(env_kwargs or {})}
     max_steps = kwargs.pop("max_episode_steps", spec.max_episode_steps)
-    native = SeffVectorEnv(int(n_envs), max_episode_steps=max_steps, **kwargs)
+    native = native_cls(int(n_envs), max_episode_steps=max_steps, **kwargs)
     filename = None if monitor_dir is None else Path(monitor_dir) / "vec.monitor.csv"
     venv = SeffSb3VecEnv(
         native,

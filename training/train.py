@@ -133,7 +133,8 @@ def ensure_registered(env_id: str) -> None:
 
 
 def check_env_kwargs(env_id: str, env_kwargs: dict[str, Any]) -> Any:
-    """The ``EnvConfig`` ``gym.make(env_id, **env_kwargs)`` builds, validated up front.
+    """The config (``EnvConfig``, or ``FormationConfig`` for the formation id) that
+    ``gym.make(env_id, **env_kwargs)`` builds, validated up front.
 
     Raises
     ------
@@ -142,9 +143,13 @@ def check_env_kwargs(env_id: str, env_kwargs: dict[str, Any]) -> Any:
         (``seff_gym.envs.config.MAX_EPISODE_STEPS`` steps).
     """
     from seff_gym.envs import ENV_IDS, EnvConfig
+    from seff_gym.envs.formation import make_formation_config
+    from seff_gym.envs.formation_registration import FORMATION_ID
 
     ensure_registered(env_id)
     try:
+        if env_id == FORMATION_ID:
+            return make_formation_config(None, dict(env_kwargs))
         cfg = EnvConfig(**{**ENV_IDS.get(env_id, {}), **env_kwargs})
     except TypeError as exc:
         raise ValueError(f"env_kwargs: {exc}") from None

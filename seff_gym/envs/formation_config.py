@@ -151,10 +151,12 @@ TASKS: dict[str, FormationTask] = {
     "station_keeping": FormationTask(
         "station_keeping", (500.0, 2000.0), (0.0, 100.0), density_uncertainty=True
     ),
+    "mixed": FormationTask("mixed", (0.0, 2000.0), (0.0, 8000.0), density_uncertainty=True),
 }
 """The shipped tasks: along-track rendezvous from 2-8 km to the leader, and
 station-keeping at a 0.5-2 km offset (started within 100 m of it) under density
-uncertainty."""
+uncertainty; ``mixed`` (for training) spans both: a 0-2 km target, a 0-8 km start error,
+density uncertainty."""
 
 
 def _check_task(name: str, value: Any) -> FormationTask:

@@ -11,7 +11,7 @@
 # (the reward is already well scaled), and its statistics ship with the model.
 
 seff_gym/SeffTracking-v0: &ppo_defaults
-  n_timesteps: !!float 2e6
+  n_timesteps: !!float 1.5e6
   policy: 'MlpPolicy'
   n_envs: 8
   normalize: "dict(norm_obs=True, norm_reward=False)"
@@ -32,3 +32,38 @@ seff_gym/SeffTracking-v0: &ppo_defaults
 
 seff_gym/SeffSunTracking-v0:
   <<: *ppo_defaults
+
+# The flight tier: the same settings (its observation appends the eclipse flag and the
+# wheel momenta; VecNormalize scales them).
+seff_gym/SeffTrackingFlight-v0:
+  <<: *ppo_defaults
+
+seff_gym/SeffSunTrackingFlight-v0:
+  <<: *ppo_defaults
+
+# The formation env. An episode is 2 days; manoeuvres take about a day. Training acts
+# every 600 s (288 decisions per episode; gamma = 0.99 is a 100-decision, 17 h horizon),
+# on the 'mixed' task (0-2 km target, 0-8 km start error, density uncertainty: both
+# evaluated tasks are inside it), with a 1 km reward width (the default 100 m gives almost
+# no gradient kilometres away). `seff-gym evaluate` scores the agent on the default 60 s
+# env, on the baselines' episodes, holding each command for 10 steps. Chosen from four
+# 0.4-1 M-step trials (60 s / 300 s / 600 s periods, rendezvous-only or mixed task; see
+# docs/formation.md); not tuned further.
+seff_gym/DragFormation-v0:
+  n_timesteps: !!float 1e6
+  policy: 'MlpPolicy'
+  n_envs: 16
+  normalize: "dict(norm_obs=True, norm_reward=False)"
+  env_kwargs:
+    control_period: 600.0
+    position_scale: 1000.0
+    task: mixed
+  n_steps: 288
+  batch_size: 512
+  n_epochs: 10
+  gamma: 0.99
+  gae_lambda: 0.98
+  learning_rate: !!float 3e-4
+  clip_range: 0.2
+  ent_coef: 0.0
+  policy_kwargs: "dict(net_arch=dict(pi=[64, 64], vf=[64, 64]), log_std_init=-0.5)"

@@ -28,3 +28,31 @@ seff_gym/SeffTracking-v0: &sac_defaults
 
 seff_gym/SeffSunTracking-v0:
   <<: *sac_defaults
+
+seff_gym/SeffTrackingFlight-v0:
+  <<: *sac_defaults
+
+seff_gym/SeffSunTrackingFlight-v0:
+  <<: *sac_defaults
+
+# The formation env, with PPO's env settings (600 s decisions, 'mixed' task, 1 km reward
+# width; see ppo.yml): 100 k steps are about 350 two-day episodes.
+seff_gym/DragFormation-v0:
+  n_timesteps: !!float 1e5
+  policy: 'MlpPolicy'
+  n_envs: 1
+  normalize: "dict(norm_obs=True, norm_reward=False)"
+  env_kwargs:
+    control_period: 600.0
+    position_scale: 1000.0
+    task: mixed
+  learning_rate: !!float 3e-4
+  buffer_size: 100000
+  batch_size: 256
+  learning_starts: 2000
+  train_freq: 1
+  gradient_steps: 1
+  tau: 0.01
+  gamma: 0.99
+  ent_coef: 'auto'
+  policy_kwargs: "dict(net_arch=[64, 64])"
