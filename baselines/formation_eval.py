@@ -298,7 +298,7 @@ def _fmt(v: float | None, spec: str) -> str:
 def results_table(results: dict[str, Any]) -> str:
     """Markdown table of the summaries (means over seeds; worst case in brackets)."""
     lines = [
-        "| baseline | task | converged | time to converge [h] | final error [m] | "
+        "| policy | task | converged | time to converge [h] | final error [m] | "
         "final drift [mm/s] | command TV [cm^2] | altitude loss L / F [m] |",
         "|---|---|---|---|---|---|---|---|",
     ]

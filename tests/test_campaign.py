@@ -2,13 +2,14 @@
 
 from __future__ import annotations
 
-from training.campaign import main
+from training.campaign import PLAN, main
 
 
 def test_fresh_clone_says_everything_is_shipped(capsys) -> None:
+    n = sum(len(seeds) for algos in PLAN.values() for seeds in algos.values())
     assert main(["--dry-run"]) == 0
     out = capsys.readouterr().out
-    assert "12 already shipped" in out and "0 to train" in out and "nothing to train" in out
+    assert f"{n} already shipped" in out and "0 to train" in out and "nothing to train" in out
 
 
 def test_plan_lists_runs_to_start_and_resume(tmp_path, capsys) -> None:
@@ -28,6 +29,9 @@ def test_plan_lists_runs_to_start_and_resume(tmp_path, capsys) -> None:
                 "sac",
                 "--seeds",
                 "1",
+                "--envs",
+                "seff_gym/SeffTracking-v0",
+                "seff_gym/SeffSunTracking-v0",
             ]
         )
         == 0
@@ -36,3 +40,12 @@ def test_plan_lists_runs_to_start_and_resume(tmp_path, capsys) -> None:
     assert "2 to train" in out
     assert "SeffTracking-v0-sac-seed1 (resumes its checkpoint)" in out
     assert "SeffSunTracking-v0-sac-seed1: log" in out
+
+
+def test_the_plan_is_data_and_narrows(tmp_path, capsys) -> None:
+    args = ["--dry-run", "--agents", str(tmp_path / "none"), "--out-dir", str(tmp_path)]
+    assert main([*args, "--envs", "seff_gym/DragFormation-v0"]) == 0
+    out = capsys.readouterr().out
+    assert "6 to train" in out and "DragFormation-v0-sac-seed2: log" in out
+    assert main([*args, "--envs", "seff_gym/SeffTrackingFlight-v0", "--algos", "sac"]) == 0
+    assert "0 to train" in capsys.readouterr().out  # the plan has no SAC on the flight tier

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import shutil
 from pathlib import Path
@@ -25,7 +26,7 @@ from training.statistics import bootstrap_mean_ci_over_seeds, seed_bootstrap_ci 
 from training.train import TrainConfig, train  # noqa: E402
 
 SECONDS = 2.0  # 20 actions per episode
-TINY = dict(episodes=1, episode_seconds=SECONDS, n_boot=200, quiet=True)
+TINY = dict(episodes=1, episode_seconds=SECONDS, n_boot=200, quiet=True, formation_seeds=1)
 
 
 @pytest.fixture(scope="module")
@@ -118,6 +119,40 @@ def test_rows_for_every_policy_with_expected_keys(agents_dir: Path, tmp_path: Pa
         assert (out / "plots" / name).stat().st_size > 1000
     md = (out / "results.md").read_text()
     assert "| backstepping-tracking |" in md and "| ppo | 2 |" in md
+    # the formation env: its baselines on one episode per task, in the same report
+    assert "### DragFormation-v0" in md and "| saturated_lqr | rendezvous | " in md
+    formation = json.loads((out / "formation" / "formation_results.json").read_text())
+    assert formation["results"]["backstepping"]["rendezvous"]["summary"]["episodes"] == 1
+
+
+def test_full_protocol_scores_the_heldout_set(agents_dir: Path, tmp_path: Path) -> None:
+    from training.heldout import N_PER_ENV, heldout_episodes
+
+    cfg = EvalConfig(
+        out=tmp_path / "full",
+        agents_dir=agents_dir,
+        envs=(ENV_IDS[0],),
+        policies=("backstepping-tracking", "ppo", "zero"),
+        protocol="full",
+        episode_seconds=SECONDS,
+        n_boot=100,
+        quiet=True,
+    )
+    res = evaluate(cfg)
+    seeds = [e.seed for e in heldout_episodes(ENV_IDS[0])]
+    eps = [e for e in res["episodes"] if e["policy"] == "zero"]
+    assert [e["episode_seed"] for e in eps] == seeds and len(eps) == N_PER_ENV
+    assert eps[0]["paper_case"] and not any(e["paper_case"] for e in eps[1:])
+    p2 = json.loads((tmp_path / "full" / "protocol_v2.json").read_text())
+    entry = p2["envs"][ENV_IDS[0]]
+    assert entry["policies"]["ppo"]["seeds"] == [0, 1]
+    assert entry["verdict"]["best_model_based"] == "backstepping-tracking"
+    assert set(entry["probability_of_improvement"]["ppo"]) == {"backstepping-tracking"}
+    assert "protocol v2" in res["markdown"] and "P(improvement)" in res["markdown"]
+    assert (tmp_path / "full" / "plots" / "performance_profiles.png").stat().st_size > 1000
+    assert res["summary"]["meta"]["protocol"] == "full"
+    with pytest.raises(ValueError, match="protocol"):
+        evaluate(dataclasses.replace(cfg, protocol="long"))
 
 
 def test_evaluation_is_deterministic(agents_dir: Path, tmp_path: Path) -> None:
@@ -236,6 +271,8 @@ def _committed_paper_case(**overrides):
     meta = json.loads((results / "summary.json").read_text())["meta"]
     cfg = dict(
         out=None,
+        envs=ENV_IDS,
+        protocol=meta.get("protocol", "quick"),
         agents_dir=DEFAULT_AGENTS_DIR,
         episodes=meta["random_episodes"],
         seed=meta["seed"],
@@ -272,7 +309,10 @@ def test_committed_results_reproduce_on_the_paper_case() -> None:
                     key,
                 )
         learned += e["seed"] is not None
-    assert learned == 12  # 2 envs x 2 algos x 3 seeds
+    from training.artifacts import discover_agents
+    from training.evaluate import DEFAULT_AGENTS_DIR
+
+    assert learned == len(discover_agents(DEFAULT_AGENTS_DIR, ENV_IDS)) > 0
 
 
 def test_shipped_agents_are_bit_deterministic_on_one_machine() -> None:
@@ -461,8 +501,8 @@ def test_altered_shipped_agent_is_refused(tmp_path: Path) -> None:
 
 
 def test_shipped_manifest_lists_every_shipped_file() -> None:
-    from training.artifacts import SHIPPED_FILES, read_manifest, sha256_file
-    from training.evaluate import DEFAULT_AGENTS_DIR
+    from training.artifacts import SHIPPED_FILES, discover_agents, read_manifest, sha256_file
+    from training.evaluate import DEFAULT_AGENTS_DIR, EVAL_IDS
 
     manifest = read_manifest(DEFAULT_AGENTS_DIR)
     files = sorted(
@@ -470,6 +510,7 @@ def test_shipped_manifest_lists_every_shipped_file() -> None:
         for p in DEFAULT_AGENTS_DIR.rglob("*")
         if p.name in SHIPPED_FILES
     )
-    assert len(files) == 48 and sorted(manifest) == files
+    agents = discover_agents(DEFAULT_AGENTS_DIR, EVAL_IDS)
+    assert len(files) == len(SHIPPED_FILES) * len(agents) and sorted(manifest) == files
     assert all(sha256_file(DEFAULT_AGENTS_DIR / f) == h for f, h in manifest.items())
     assert not list(DEFAULT_AGENTS_DIR.rglob("*.pkl"))

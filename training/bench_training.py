@@ -14,6 +14,10 @@ the same trajectories (``tests/test_sb3_vec_env.py``); only the vectorisation di
 * **PPO rollout collection**: the same runs' time outside ``PPO.train`` (stepping, policy
   forward passes, buffer writes).
 
+The PPO figures use the envs exactly as ``seff-gym train`` builds them: the adapter then
+skips the env's own info keys, which nothing in training reads (``DummyVecEnv``'s envs
+build theirs regardless); the step figure builds them on both sides.
+
 Timings are the best of ``repeat`` rounds, each round timing ours then the reference, so
 that a load change on a shared machine hits both; the ratio is ours / reference. Training
 uses one torch thread (``TrainConfig.torch_threads``' default).
@@ -49,9 +53,17 @@ def _row(name, value, unit, ref_name, ref_value, target, min_ratio=None) -> dict
     return figure_row(name, value, unit, ref_name, ref_value, ratio, target, met=met)
 
 
-def _make(kind: str, n_envs: int, seed: int, env_kwargs: dict[str, Any]) -> Any:
+def _make(
+    kind: str, n_envs: int, seed: int, env_kwargs: dict[str, Any], env_info: bool = False
+) -> Any:
+    """The training envs as ``seff-gym train`` builds them; ``env_info``: the adapter also
+    builds the env's own info keys, as ``DummyVecEnv``'s envs always do."""
     from .train import make_env
 
+    if kind == "native" and env_info:
+        from .sb3_vec_env import make_sb3_vec_env
+
+        return make_sb3_vec_env(ENV_ID, n_envs, seed, env_kwargs, env_info=True)
     return make_env(ENV_ID, n_envs, seed, env_kwargs, vec_env=kind)
 
 
@@ -72,7 +84,7 @@ def _interleaved(measure: Callable[[str], tuple[float, ...]], repeat: int) -> di
 
 def _step_seconds(n_envs: int, env_kwargs: dict[str, Any], n_steps: int) -> Callable:
     """``measure(kind) -> (seconds for n_steps VecEnv steps,)`` with zero actions."""
-    venvs = {kind: _make(kind, n_envs, 0, env_kwargs) for kind in KINDS}
+    venvs = {kind: _make(kind, n_envs, 0, env_kwargs, env_info=True) for kind in KINDS}
     actions = np.zeros((n_envs, 3), np.float32)
     for v in venvs.values():
         v.reset()

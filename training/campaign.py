@@ -1,12 +1,13 @@
 """The real training runs behind the shipped agents: PPO and SAC x the env ids x seeds.
 
-    python -m training.campaign [--jobs 2] [--envs ...] [--seeds 0 1 2 3 4]
-                                [--formation-seeds 0 1 2] [--algos sac ppo]
+    python -m training.campaign [--jobs 2] [--envs ...] [--seeds ...] [--algos sac ppo]
                                 [--ppo-steps N] [--sac-steps N]
                                 [--agents training/agents] [--dry-run]
 
-Budgets are the hyperparameter files' ``n_timesteps`` per env id (``training/hyperparams``)
-unless ``--ppo-steps`` / ``--sac-steps`` override them.
+The plan (:data:`PLAN`: env id -> algo -> seeds) is data; ``--envs``, ``--algos`` and
+``--seeds`` narrow or override it. Budgets are the hyperparameter files' ``n_timesteps``
+per env id (``training/hyperparams``) unless ``--ppo-steps`` / ``--sac-steps`` override
+them.
 
 Runs ``seff-gym train ... --ship-to training/agents`` for each (algo, env, seed) in
 ``--jobs`` parallel worker processes (one torch thread each), longest first, with one
@@ -31,10 +32,22 @@ from seff_gym.envs.formation_registration import FORMATION_ID
 
 from .artifacts import env_short, holds_run, latest_checkpoint, run_dir
 
-__all__ = ["plan", "main"]
+__all__ = ["ENVS", "PLAN", "plan", "main"]
 
 ENVS: tuple[str, ...] = (*ENV_IDS, FORMATION_ID)
 """Every benchmark id: both tiers of the attitude task, then the formation env."""
+
+_FIVE, _THREE = (0, 1, 2, 3, 4), (0, 1, 2)
+PLAN: dict[str, dict[str, tuple[int, ...]]] = {
+    "seff_gym/SeffTracking-v0": {"sac": _THREE, "ppo": _FIVE},
+    "seff_gym/SeffSunTracking-v0": {"sac": _THREE, "ppo": _FIVE},
+    "seff_gym/SeffTrackingFlight-v0": {"ppo": _FIVE},
+    "seff_gym/SeffSunTrackingFlight-v0": {"ppo": _FIVE},
+    FORMATION_ID: {"sac": _THREE, "ppo": _THREE},
+}
+"""The shipped agents: env id -> algo -> training seeds. SAC (about 150 env-steps/s on one
+core, 17 min per 150 k-step run) was affordable on the 2-core budget for the ideal tier
+and the formation env only; see docs/learning.md."""
 
 AGENTS_DIR: Path = Path(__file__).resolve().parent / "agents"
 """The shipped agents' folder (the default ``--agents``)."""
@@ -54,7 +67,7 @@ def plan(args: argparse.Namespace) -> tuple[list[tuple[list[str], Path]], list[s
     for algo in args.algos:  # SAC first: the longest runs start first
         steps = args.sac_steps if algo == "sac" else args.ppo_steps
         for env_id in args.envs:
-            seeds = args.formation_seeds if env_id == FORMATION_ID else args.seeds
+            seeds = PLAN[env_id].get(algo, ()) if args.seeds is None else args.seeds
             for seed in seeds:
                 short = env_short(env_id)
                 if (args.agents / short / algo / f"seed{seed}" / "model.zip").exists():
@@ -105,13 +118,12 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument(
         "--envs", nargs="+", default=list(ENVS), choices=list(ENVS), help="env ids (default all)"
     )
-    p.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2, 3, 4], help="training seeds")
     p.add_argument(
-        "--formation-seeds",
+        "--seeds",
         type=int,
         nargs="+",
-        default=[0, 1, 2],
-        help="training seeds on the formation env",
+        default=None,
+        help="training seeds of every env id and algo (default: the plan's, PLAN)",
     )
     p.add_argument("--algos", nargs="+", default=["sac", "ppo"], help="algorithms, in order")
     p.add_argument("--out-dir", type=Path, default=Path("runs"), help="root of the run folders")

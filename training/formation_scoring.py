@@ -8,7 +8,7 @@ period. An agent trained at a coarser period (its ``config.json`` says which) de
 (:func:`baselines.formation_eval.decision_steps`); the episodes, the dynamics and the
 metrics are the baselines' own. An agent trained with another physical setting (say, another
 altitude or mass) is skipped with a note; the settings that only shape training (the task
-distribution, the reward's width and command weight, the control period) may differ.
+distribution and length, the reward, the control period) may differ.
 """
 
 from __future__ import annotations
@@ -23,10 +23,21 @@ from .policies import AgentPolicy
 __all__ = ["TRAINING_ONLY_KEYS", "formation_agent", "score_formation", "pooled_rows"]
 
 TRAINING_ONLY_KEYS: frozenset[str] = frozenset(
-    {"task", "position_scale", "command_weight", "control_period", "lost_distance"}
+    {
+        "task",
+        "episode_seconds",
+        "position_scale",
+        "command_weight",
+        "control_period",
+        "lost_distance",
+        "density_sigma",
+        "density_tau",
+        "density_scale_range",
+    }
 )
 """FormationConfig fields an agent may have been trained with other values of: they shape
-the training episodes and reward, not the plant it is scored on."""
+the training episodes (their draw, length and density uncertainty) and the reward, not the
+satellites, orbit and inner loop it is scored with."""
 
 
 def _env_kwargs(agent: ShippedAgent) -> dict[str, Any]:

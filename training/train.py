@@ -352,7 +352,8 @@ def make_env(
     vec_env: str = "dummy",
 ) -> Any:
     """``make_vec_env`` with a ``DummyVecEnv`` of seeded, monitored envs, or with
-    ``vec_env='native'`` the same envs batched (:func:`training.sb3_vec_env.make_sb3_vec_env`).
+    ``vec_env='native'`` the same envs batched (:func:`training.sb3_vec_env.make_sb3_vec_env`,
+    SB3's info keys only).
 
     ``append_monitor``: continue the monitor logs in ``monitor_dir`` (resume) instead of
     starting them afresh. Raises ``ValueError`` for bad ``env_kwargs``.
@@ -364,8 +365,17 @@ def make_env(
     if vec_env == "native":
         from .sb3_vec_env import make_sb3_vec_env
 
+        # nothing in training reads the env's own info keys (S_eff, e_e, ...): SB3's
+        # ('episode', 'TimeLimit.truncated', 'terminal_observation') are kept, the rest
+        # is not built (the trajectories are the same: tests/test_sb3_vec_env.py)
         return make_sb3_vec_env(
-            env_id, n_envs, seed, env_kwargs, monitor_dir, append_monitor=append_monitor
+            env_id,
+            n_envs,
+            seed,
+            env_kwargs,
+            monitor_dir,
+            env_info=False,
+            append_monitor=append_monitor,
         )
     return make_vec_env(
         env_id,
