@@ -259,3 +259,19 @@ def test_num_threads_changes_nothing_but_speed():
     for bad in (0, 1.5, True, numba.config.NUMBA_NUM_THREADS + 1):
         with pytest.raises(ValueError, match="num_threads"):
             SeffSb3VecEnv(SeffVectorEnv(2), num_threads=bad)
+
+
+def test_the_kernel_threads_leave_torchs_thread_count_alone():
+    """Numba's 'omp' layer shares the OpenMP runtime with torch: the adapter's one-thread
+    kernel calls must not move a one-thread training process to numba's default."""
+    torch = pytest.importorskip("torch")
+    before = torch.get_num_threads()
+    torch.set_num_threads(1)
+    try:
+        for n in (4, 40):  # below and above the parallel kernel's threshold
+            venv = make_sb3_vec_env(TRACK, n, seed=0, env_kwargs=SHORT)
+            venv.reset()
+            venv.step(np.zeros((n, 3), np.float32))
+            assert torch.get_num_threads() == 1
+    finally:
+        torch.set_num_threads(before)

@@ -31,6 +31,7 @@ object (one value per requested index) and ``set_attr`` applies to all sub-envs 
 
 from __future__ import annotations
 
+import sys
 import time
 from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
@@ -131,15 +132,29 @@ class SeffSb3VecEnv(VecEnv):
 
     @contextmanager
     def _threads(self) -> Iterator[None]:
-        if self.num_threads is None:
+        """Run the kernel on :attr:`num_threads` numba threads, then restore both numba's
+        and torch's thread counts.
+
+        Numba's ``omp`` threading layer and torch's CPU build share one OpenMP runtime, so
+        ``numba.set_num_threads(n)`` also sets torch's intra-op thread count
+        (``torch.get_num_threads()`` follows ``omp_get_max_threads()``). Restoring only
+        numba's count silently moved a one-thread training process to numba's default
+        (all cores): measured on the 2-core machine with two trainings side by side, PPO
+        then ran 4x slower, its second OpenMP thread spinning against the other process.
+        """
+        if self.num_threads is None or numba.get_num_threads() == self.num_threads:
             yield
             return
+        torch = sys.modules.get("torch")
+        torch_threads = None if torch is None else torch.get_num_threads()
         previous = numba.get_num_threads()
         numba.set_num_threads(self.num_threads)
         try:
             yield
         finally:
             numba.set_num_threads(previous)
+            if torch_threads is not None and torch.get_num_threads() != torch_threads:
+                torch.set_num_threads(torch_threads)
 
     # ------------------------------------------------------------------ VecEnv API
     def reset(self) -> NDArray[np.float32]:
