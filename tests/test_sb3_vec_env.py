@@ -8,6 +8,7 @@ bit for bit with ``DummyVecEnv`` of ``gym.make`` envs seeded by ``make_vec_env``
 
 from __future__ import annotations
 
+import numba
 import numpy as np
 import pytest
 
@@ -275,3 +276,27 @@ def test_the_kernel_threads_leave_torchs_thread_count_alone():
             assert torch.get_num_threads() == 1
     finally:
         torch.set_num_threads(before)
+
+
+def test_set_torch_threads_survives_numbas_pool_start():
+    """In a fresh process numba's pool starts late and resets the shared OpenMP count;
+    training.threads.set_torch_threads starts it first (the hazard itself is shown too)."""
+    import subprocess
+    import sys
+
+    code = (
+        "import numba, numpy as np, torch\n"
+        "torch.set_num_threads(1); numba.get_num_threads()\n"
+        "hazard = torch.get_num_threads()\n"
+        "from training.threads import set_torch_threads\n"
+        "set_torch_threads(1)\n"
+        "from training.sb3_vec_env import make_sb3_vec_env\n"
+        "v = make_sb3_vec_env('seff_gym/SeffTracking-v0', 40, seed=0)\n"
+        "v.reset(); v.step(np.zeros((40, 3), np.float32))\n"
+        "print(hazard, torch.get_num_threads(), numba.config.NUMBA_NUM_THREADS)\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    hazard, after, cores = (int(x) for x in out.stdout.split())
+    assert after == 1
+    if numba.config.THREADING_LAYER in ("omp", "default") and cores > 1 and hazard != 1:
+        assert hazard == cores  # torch followed numba's pool: why set_torch_threads exists

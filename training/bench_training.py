@@ -101,13 +101,13 @@ def _step_seconds(n_envs: int, env_kwargs: dict[str, Any], n_steps: int) -> Call
 
 def _ppo_seconds(n_envs: int, steps: int, overrides: dict[str, Any]) -> Callable:
     """``measure(kind) -> (learn seconds, seconds outside PPO.train)`` for ``steps``."""
-    import torch
     from stable_baselines3 import PPO
     from stable_baselines3.common.vec_env import VecNormalize
 
+    from .threads import set_torch_threads
     from .train import TrainConfig, resolve_section
 
-    torch.set_num_threads(1)
+    set_torch_threads(1)
     config = TrainConfig(algo="ppo", env_id=ENV_ID, n_envs=n_envs, hyperparams=overrides)
     section = resolve_section(config)
 

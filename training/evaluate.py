@@ -580,10 +580,10 @@ def main(argv: list[str] | None = None) -> int:
         quiet=args.quiet,
         extra_agents=extra,
     )
-    try:
-        import torch
+    from .threads import set_torch_threads
 
-        torch.set_num_threads(1)
+    try:
+        set_torch_threads(1)
     except ImportError:  # baselines, zero and random need no torch
         pass
     result = evaluate(cfg)

@@ -139,20 +139,19 @@ class SeffSb3VecEnv(VecEnv):
         ``numba.set_num_threads(n)`` also sets torch's intra-op thread count
         (``torch.get_num_threads()`` follows ``omp_get_max_threads()``). Restoring only
         numba's count silently moved a one-thread training process to numba's default
-        (all cores): measured on the 2-core machine with two trainings side by side, PPO
-        then ran 4x slower, its second OpenMP thread spinning against the other process.
+        (all cores); see :mod:`training.threads`.
         """
-        if self.num_threads is None or numba.get_num_threads() == self.num_threads:
-            yield
-            return
         torch = sys.modules.get("torch")
-        torch_threads = None if torch is None else torch.get_num_threads()
-        previous = numba.get_num_threads()
-        numba.set_num_threads(self.num_threads)
+        torch_threads = None if torch is None else torch.get_num_threads()  # before numba's
+        previous = numba.get_num_threads()  # may start numba's pool: see training.threads
+        change = self.num_threads is not None and previous != self.num_threads
+        if change:
+            numba.set_num_threads(self.num_threads)
         try:
             yield
         finally:
-            numba.set_num_threads(previous)
+            if change:
+                numba.set_num_threads(previous)
             if torch_threads is not None and torch.get_num_threads() != torch_threads:
                 torch.set_num_threads(torch_threads)
 

@@ -97,7 +97,6 @@ def main(argv: list[str] | None = None) -> int:
     if args.eval_freq < 1 or args.eval_episodes < 1 or args.max_seconds <= 0:
         raise ValueError("--eval-freq, --eval-episodes and --max-seconds must be positive")
 
-    import torch
     from stable_baselines3 import PPO
     from stable_baselines3.common.callbacks import BaseCallback
     from stable_baselines3.common.utils import set_random_seed
@@ -118,7 +117,9 @@ def main(argv: list[str] | None = None) -> int:
         f"(mean of {args.eval_episodes})"
     )
 
-    torch.set_num_threads(1)
+    from .threads import set_torch_threads
+
+    set_torch_threads(1)
     set_random_seed(args.seed)
     venv = make_env(
         args.env_id, section.n_envs, args.seed, section.env_kwargs, vec_env=args.vec_env

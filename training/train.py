@@ -801,10 +801,11 @@ def train(config: TrainConfig) -> Path:
         After Ctrl-C or SIGTERM, once the checkpoint (or the finished model) is written.
     """
     run = prepare_run(config)
-    import torch
     from stable_baselines3.common.utils import set_random_seed
 
-    torch.set_num_threads(int(config.torch_threads))
+    from .threads import set_torch_threads
+
+    set_torch_threads(int(config.torch_threads))
     set_random_seed(int(config.seed))
     run.out.mkdir(parents=True, exist_ok=True)
     if run.resume is None and config.overwrite:

@@ -312,7 +312,6 @@ def _objective(config: TuneConfig) -> Any:
     import optuna
 
     def objective(trial: optuna.Trial) -> float:
-        import torch
         from stable_baselines3.common.callbacks import BaseCallback
         from stable_baselines3.common.evaluation import evaluate_policy
         from stable_baselines3.common.utils import set_random_seed
@@ -345,7 +344,9 @@ def _objective(config: TuneConfig) -> Any:
             )
         )
         seed = int(config.seed) + trial.number
-        torch.set_num_threads(config.torch_threads)
+        from .threads import set_torch_threads
+
+        set_torch_threads(config.torch_threads)
         set_random_seed(seed)
         venv = make_env(
             config.env_id, section.n_envs, seed, section.env_kwargs, vec_env=config.vec_env
