@@ -95,3 +95,21 @@ def test_algo_class_and_validation(tmp_path):
     model.save(tmp_path / "m.zip")
     assert isinstance(PPO.load(tmp_path / "m.zip"), PPO)  # a plain PPO file
     assert CapsPPO.load(tmp_path / "m.zip").caps_temporal == 0.5
+
+
+def test_a_saved_caps_model_loads_through_the_safe_loader(tmp_path):
+    """The CAPS generator is not saved: seff-gym's no-unpickling loader reads the file."""
+    import json
+    import zipfile
+
+    from training.serialization import load_algo
+
+    venv = make_sb3_vec_env("seff_gym/SeffTracking-v0", 1, env_kwargs=KW)
+    model = CapsPPO("MlpPolicy", venv, n_steps=8, batch_size=8, caps_temporal=0.5, seed=3)
+    model.save(tmp_path / "m.zip")
+    data = json.loads(zipfile.ZipFile(tmp_path / "m.zip").read("data"))
+    assert "caps_rng" not in data and data["caps_temporal"] == 0.5
+    spaces = (venv.observation_space, venv.action_space)
+    assert isinstance(load_algo("ppo", tmp_path / "m.zip", spaces=spaces), PPO)
+    again = CapsPPO.load(tmp_path / "m.zip")
+    assert again.caps_rng.integers(1 << 30) == np.random.default_rng(3).integers(1 << 30)

@@ -48,3 +48,10 @@ def test_deterministic_and_rendered() -> None:
     assert _summary() == _summary()
     text = "\n".join(verdict_lines(_summary()))
     assert "| agent | 2 | 2.1 [" in text and "IQM below by 0.4" in text
+
+
+def test_a_single_seed_agent_is_bootstrapped_over_episodes() -> None:
+    eps = _records("base", None, [1.0, 2.0, 3.0, 4.0]) + _records("one", 0, [4.0, 1.0, 3.0, 2.0])
+    one = protocol_summary(eps, ("base",), n_boot=300)["envs"][ENV]["policies"]["one"]
+    assert one["learned"] and one["iqm"] == pytest.approx(2.5)
+    assert one["iqm_ci95"][0] < 2.5 < one["iqm_ci95"][1]  # not a zero-width interval

@@ -55,8 +55,23 @@ class _CapsMixin:
     caps_temporal: float
     caps_spatial: float
     caps_sigma: float
-    caps_rng: np.random.Generator
-    """Draws PPO's CAPS minibatches (seeded with the model's seed)."""
+    _caps_rng: np.random.Generator | None = None
+
+    @property
+    def caps_rng(self) -> np.random.Generator:
+        """Draws PPO's CAPS minibatches, seeded with the model's seed at first use."""
+        if self._caps_rng is None:
+            self._caps_rng = np.random.default_rng(self.seed)  # type: ignore[attr-defined]
+        return self._caps_rng
+
+    @caps_rng.setter
+    def caps_rng(self, rng: np.random.Generator) -> None:
+        self._caps_rng = rng
+
+    def _excluded_save_params(self) -> list[str]:
+        """The generator is not saved (SB3 would cloudpickle it, which seff-gym's loader
+        refuses); a loaded or resumed model re-seeds it from its seed."""
+        return [*super()._excluded_save_params(), "_caps_rng"]  # type: ignore[misc]
 
     def _caps_batch(self) -> tuple[th.Tensor, th.Tensor, th.Tensor] | None:
         """``(s, s_next, s_for_spatial)`` float tensors, or None when nothing to draw."""
@@ -122,7 +137,7 @@ class CapsPPO(_CapsMixin, PPO):
             caps_temporal, caps_spatial, caps_sigma
         )
         super().__init__(*args, **kwargs)
-        self.caps_rng = np.random.default_rng(self.seed)
+        self._caps_rng = None
 
     def _caps_optimizer(self) -> th.optim.Optimizer:
         return self.policy.optimizer
@@ -165,7 +180,7 @@ class CapsSAC(_CapsMixin, SAC):
             caps_temporal, caps_spatial, caps_sigma
         )
         super().__init__(*args, **kwargs)
-        self.caps_rng = np.random.default_rng(self.seed)
+        self._caps_rng = None
 
     def _caps_optimizer(self) -> th.optim.Optimizer:
         return self.actor.optimizer

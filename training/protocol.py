@@ -5,9 +5,9 @@ paper's case among them), for every env id and the headline score, the per-episo
 ``e_e = S_d - S_eff`` [cm^2] (lower is better):
 
 * **IQM** per policy with its 95 % stratified-bootstrap interval (episodes are the strata,
-  training seeds the runs; a model-based policy has one run per episode, so its interval
-  comes from the episodes alone: :func:`training.statistics.stratified_bootstrap_ci` over
-  the pooled scores with episodes as runs);
+  training seeds the runs; a model-based policy, or a learned one with a single seed, has
+  one run per episode, so its interval comes from the episodes alone:
+  :func:`training.statistics.stratified_bootstrap_ci` with the episodes as runs);
 * the **worst episode** per policy: the largest per-episode RMS e_e, for a learned policy
   the mean over its seeds of each seed's worst episode (and the worst seed's);
 * the **performance profile**: the fraction of episode runs with RMS e_e <= tau on a
@@ -78,9 +78,9 @@ def protocol_summary(
             seeds, mat = _matrix(episodes, env_id, policy)
             mats[policy] = mat
             learned = seeds != [None]
-            if learned:
+            if len(seeds) > 1:  # training seeds are the runs, episodes the strata
                 strata: Any = {j: v for j, v in _by_episode(mat).items() if v.size}
-            else:
+            else:  # one run per episode: the episodes are the runs
                 strata = mat[0][np.isfinite(mat[0])]
             est, lo, hi = stratified_bootstrap_ci(strata, "iqm", n_boot=n_boot, seed=seed + k)
             worst = np.nanmax(mat, axis=1)
