@@ -244,7 +244,8 @@ def evaluate_formation(
                 "episodes": [_metrics(e) for e in eps],
             }
             if task == "rendezvous" and figures:
-                _figure(out / f"formation_rendezvous_{name}.png", name, eps[0], env.command_range)
+                stem = "".join(c if c.isalnum() or c in "-_" else "_" for c in name)
+                _figure(out / f"formation_rendezvous_{stem}.png", name, eps[0], env.command_range)
         results["results"][name] = per_task
     if attitude_hours > 0:
         results["attitude_check"] = _attitude_check(baselines, attitude_hours, env_kwargs)
@@ -253,10 +254,22 @@ def evaluate_formation(
     return results
 
 
+def _strict(x: Any) -> Any:
+    """``x`` with every non-finite float (a time to converge that never came) as None."""
+    if isinstance(x, dict):
+        return {k: _strict(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_strict(v) for v in x]
+    if isinstance(x, float) and not math.isfinite(x):
+        return None
+    return x
+
+
 def write_formation_results(out_dir: str | Path, results: dict[str, Any]) -> None:
-    """``formation_results.json`` in ``out_dir`` (atomic)."""
+    """``formation_results.json`` in ``out_dir`` (atomic, strict JSON: NaN as null)."""
     path = Path(out_dir) / "formation_results.json"
-    atomic_write_text(path, json.dumps(results, indent=2) + "\n")
+    text = json.dumps(_strict(results), indent=2, allow_nan=False)
+    atomic_write_text(path, text + "\n")
 
 
 def _attitude_check(baselines, hours: float, env_kwargs) -> dict[str, Any]:

@@ -369,7 +369,7 @@ def evaluate(config: EvalConfig) -> dict[str, Any]:
         _progress(
             config,
             f"  {env_short(FORMATION_ID)}: {len(formation['results'])} rows "
-            f"({config.formation_seeds} episodes per task, {time.perf_counter() - t1:.1f} s)",
+            f"({len(formation['seeds'])} episodes per task, {time.perf_counter() - t1:.1f} s)",
         )
     summary = summarize(rows, episodes, n_boot=config.n_boot, seed=config.seed)
     summary["meta"] = _meta(config, specs, env_kwargs, notes)
