@@ -223,8 +223,9 @@ def _check(config: EvalConfig) -> list[EpisodeSpec]:
         raise ValueError(f"protocol must be one of {PROTOCOLS}, got {config.protocol!r}")
     _check_user_models(config)
     if config.protocol == "full":
-        return _heldout_specs(tuple(e for e in config.envs if e != FORMATION_ID))
-    specs = episode_specs(config.episodes, config.seed, config.reference)
+        specs = _heldout_specs(tuple(e for e in config.envs if e != FORMATION_ID))
+    else:
+        specs = episode_specs(config.episodes, config.seed, config.reference)
     if config.episode_indices is not None:  # a subset (reproduction checks)
         bad = sorted(set(config.episode_indices) - {s.index for s in specs})
         if bad:
