@@ -67,8 +67,8 @@ SAC_NETS: dict[str, str] = {"small": "[64, 64]", "medium": "[256, 256]"}
 SEARCH_SPACES: dict[str, dict[str, tuple[str, Any]]] = {
     "ppo": {
         "learning_rate": ("log", (1e-5, 1e-3)),
-        "n_steps": ("cat", (64, 128, 256, 512)),
-        "batch_size": ("cat", (64, 128, 256, 512)),
+        "n_steps": ("cat", (32, 64, 128, 256, 512)),
+        "batch_size": ("cat", (64, 128, 256, 512, 1024, 2048, 4096)),
         "n_epochs": ("cat", (5, 10, 20)),
         "gamma": ("cat", (0.95, 0.98, 0.99, 0.995)),
         "gae_lambda": ("cat", (0.9, 0.95, 0.98)),
@@ -90,7 +90,9 @@ SEARCH_SPACES: dict[str, dict[str, tuple[str, Any]]] = {
 }
 """Per algorithm: Optuna parameter name -> (kind, range or choices). ``net`` and
 ``log_std_init`` become ``policy_kwargs``; SAC's ``train_freq`` also sets
-``gradient_steps`` (one per env step)."""
+``gradient_steps`` (one per env step). PPO's minibatches reach 4,096: with the native
+vector env's 64 envs a rollout holds 2,048-32,768 samples, and small minibatches make
+the gradient steps, not the env, the cost of training."""
 
 
 @dataclass(frozen=True)
