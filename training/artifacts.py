@@ -23,10 +23,15 @@ before any of them is read (:func:`verify_manifest`).
 from __future__ import annotations
 
 import hashlib
+import json
 import re
 import shutil
+from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
+
+import numpy as np
 
 from seff_gym.io import atomic_write_bytes, atomic_write_text
 
@@ -203,6 +208,41 @@ class ShippedAgent:
         """The files of this agent that exist."""
         paths = (self.model_path, self.vecnormalize_path, self.evaluations_path, self.config_path)
         return [p for p in paths if p is not None]
+
+    def env_kwargs(self) -> dict[str, Any]:
+        """The env kwargs it was trained with (``config.json``'s resolved section; ``{}``
+        without a config). Raises ``OSError`` / ``ValueError`` on an unreadable file."""
+        if self.config_path is None:
+            return {}
+        cfg = json.loads(self.config_path.read_text(encoding="utf-8"))
+        return dict((cfg.get("resolved") or {}).get("env_kwargs") or {})
+
+    def config_mismatch(self, config: Any, skip: Iterable[str]) -> str | None:
+        """Why the agent cannot be scored fairly on an env built from ``config``, or None.
+
+        Every training env kwarg outside ``skip`` (the keys that only shape training: the
+        episode distribution, the reward) must equal ``config``'s field, numbers within
+        ``np.allclose`` and a JSON list equal to a tuple.
+        """
+        try:
+            kwargs = self.env_kwargs()
+        except (OSError, ValueError) as exc:
+            return f"unreadable config.json ({exc})"
+        skipped = frozenset(skip)
+        for key, value in kwargs.items():
+            ours = getattr(config, key, None)
+            if key not in skipped and not _same(value, ours):
+                return f"trained with {key}={value!r}, evaluation uses {ours!r}"
+        return None
+
+
+def _same(a: Any, b: Any) -> bool:
+    """Equal as numbers (arrays, lists and tuples alike, within ``np.allclose``), else ==."""
+    try:
+        a_arr, b_arr = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    except (TypeError, ValueError):
+        return a == b
+    return a_arr.shape == b_arr.shape and bool(np.allclose(a_arr, b_arr))
 
 
 def _maybe(path: Path) -> Path | None:

@@ -30,14 +30,11 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import json
 import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
-
-import numpy as np
 
 from seff_gym.envs import ENV_IDS as _REGISTERED
 from seff_gym.envs import EnvConfig
@@ -141,31 +138,6 @@ def resolve_env_id(env_id: str) -> str:
         if env_id in (full, env_short(full)):
             return full
     raise ValueError(f"unknown env id {env_id!r}; choose from {', '.join(EVAL_IDS)}")
-
-
-def _same(a: Any, b: Any) -> bool:
-    try:
-        return bool(np.allclose(np.asarray(a, dtype=float), np.asarray(b, dtype=float)))
-    except (TypeError, ValueError):
-        return a == b
-
-
-def _agent_problem(agent: ShippedAgent, env: Any) -> str | None:
-    """Why an agent cannot be scored fairly on ``env``, or None."""
-    if agent.config_path is None:
-        return None
-    try:
-        cfg = json.loads(agent.config_path.read_text(encoding="utf-8"))
-    except (OSError, ValueError) as exc:
-        return f"unreadable config.json ({exc})"
-    kwargs = (cfg.get("resolved") or {}).get("env_kwargs") or {}
-    for key, value in kwargs.items():
-        if key in DISTRIBUTION_KEYS:
-            continue
-        ours = getattr(env.config, key, None)
-        if not _same(value, ours):
-            return f"trained with {key}={value!r}, evaluation uses {ours!r}"
-    return None
 
 
 def _sb3_missing() -> str | None:
@@ -278,7 +250,7 @@ def _policies_for(
             entries.append((name, None, RandomPolicy(config.seed)))
     spaces = (env.observation_space, env.action_space)
     for agent in (a for a in agents if a.env_id == env_id):
-        problem = _agent_problem(agent, env) or _sb3_missing()
+        problem = agent.config_mismatch(env.config, DISTRIBUTION_KEYS) or _sb3_missing()
         if problem is not None:
             if agent.label is not None:  # the user named it: an error, not a note
                 raise ValueError(f"--model {agent.model_path}: {problem}")

@@ -13,7 +13,6 @@ distribution and length, the reward, the control period) may differ.
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from typing import Any
 
@@ -40,27 +39,14 @@ the training episodes (their draw, length and density uncertainty) and the rewar
 satellites, orbit and inner loop it is scored with."""
 
 
-def _env_kwargs(agent: ShippedAgent) -> dict[str, Any]:
-    if agent.config_path is None:
-        return {}
-    cfg = json.loads(agent.config_path.read_text(encoding="utf-8"))
-    return dict((cfg.get("resolved") or {}).get("env_kwargs") or {})
-
-
 def formation_agent(agent: ShippedAgent, env: Any) -> tuple[AgentPolicy | None, str | None]:
     """``(policy, None)`` for a formation agent scored on ``env``, or ``(None, why not)``.
 
     The policy's ``control_period`` is the one it was trained at."""
-    try:
-        kwargs = _env_kwargs(agent)
-    except (OSError, ValueError) as exc:
-        return None, f"unreadable config.json ({exc})"
-    for key, value in kwargs.items():
-        if key in TRAINING_ONLY_KEYS:
-            continue
-        ours = getattr(env.config, key, None)
-        if value != ours:
-            return None, f"trained with {key}={value!r}, evaluation uses {ours!r}"
+    problem = agent.config_mismatch(env.config, TRAINING_ONLY_KEYS)
+    if problem is not None:
+        return None, problem
+    kwargs = agent.env_kwargs()
     policy = AgentPolicy(
         agent.algo,
         agent.model_path,
