@@ -92,7 +92,24 @@ def test_config_validation():
         TuneConfig(vec_env="subproc")
     with pytest.raises(ValueError, match="unknown env id"):
         TuneConfig(env_id="seff_gym/Nope-v0")
+    with pytest.raises(ValueError, match="prune_after"):
+        TuneConfig(prune_after=1.0)
     assert TuneConfig().storage_url == "sqlite:///runs/tune/ppo-SeffTracking-v0.db"
+
+
+def test_the_pruner_waits_for_prune_after_of_the_steps(tmp_path):
+    """A curve below the median is kept before 40 % of its steps and cut after."""
+    config = TuneConfig(timesteps=100, n_startup_trials=1, storage=f"sqlite:///{tmp_path / 's.db'}")
+    study = open_study(config)
+    good = study.ask()
+    for step in (20, 60):
+        good.report(100.0, step)
+    study.tell(good, 100.0)
+    low = study.ask()
+    low.report(0.0, 20)
+    assert not low.should_prune()  # 20 < 0.4 * 100: too early to judge
+    low.report(0.0, 60)
+    assert low.should_prune()
 
 
 def _workers(storage: str, study: str, out: Path, n_trials: int = 2) -> None:

@@ -131,6 +131,11 @@ class TuneConfig:
         Hyperparameters held fixed (zoo value syntax), not sampled.
     n_startup_trials : int
         Trials before the pruner prunes (and TPE models) anything.
+    prune_after : float
+        Share of a trial's ``timesteps`` before the pruner may stop it (in [0, 1)). Our
+        learning curves sit at the untrained return for a while and then take off; the
+        best trials of a 64-env PPO study took off after 20-40 % of their steps, so a
+        pruner judging the first evaluation cut good trials.
     out : Path or None
         Best-trial YAML; None: ``runs/tune/<study name>-best.yml``.
     vec_env : str
@@ -154,6 +159,7 @@ class TuneConfig:
     env_kwargs: dict[str, Any] = field(default_factory=dict)
     fixed: dict[str, Any] = field(default_factory=dict)
     n_startup_trials: int = 5
+    prune_after: float = 0.4
     out: Path | None = None
     vec_env: str = "native"
     torch_threads: int = 1
@@ -179,6 +185,8 @@ class TuneConfig:
                 raise ValueError(f"{name} must be an integer >= {low}, got {v!r}")
         if self.n_envs is not None and (isinstance(self.n_envs, bool) or self.n_envs < 1):
             raise ValueError(f"n_envs must be a positive integer or None, got {self.n_envs!r}")
+        if not 0.0 <= float(self.prune_after) < 1.0:
+            raise ValueError(f"prune_after must lie in [0, 1), got {self.prune_after!r}")
         if self.n_evaluations > self.timesteps:
             raise ValueError("n_evaluations must not exceed timesteps")
         if self.vec_env not in VEC_ENVS:
@@ -292,7 +300,10 @@ def open_study(config: TuneConfig, attempts: int = 10) -> Any:
     sampler = optuna.samplers.TPESampler(
         seed=int(config.seed) + int(config.worker), n_startup_trials=config.n_startup_trials
     )
-    pruner = optuna.pruners.MedianPruner(n_startup_trials=config.n_startup_trials, n_warmup_steps=0)
+    pruner = optuna.pruners.MedianPruner(
+        n_startup_trials=config.n_startup_trials,
+        n_warmup_steps=int(config.prune_after * config.timesteps),
+    )
     for attempt in range(attempts):
         try:
             return optuna.create_study(
@@ -520,6 +531,12 @@ def build_parser() -> argparse.ArgumentParser:
         help="hyperparameters held fixed, e.g. n_epochs=10",
     )
     p.add_argument("--n-startup-trials", type=int, default=d["n_startup_trials"].default)
+    p.add_argument(
+        "--prune-after",
+        type=float,
+        default=d["prune_after"].default,
+        help="share of a trial's steps before the pruner may stop it",
+    )
     p.add_argument("--out", type=Path, default=None, help="best-trial YAML")
     p.add_argument("--vec-env", default="native", choices=("native", "dummy"))
     p.add_argument("--torch-threads", type=int, default=1)
