@@ -414,3 +414,13 @@ def test_caps_hyperparameters_pass_beside_the_algorithms_own() -> None:
     _check_hyperparams("ppo", {"caps_temporal": 1.0, "learning_rate": 1e-3, "n_steps": 64})
     with pytest.raises(ValueError, match="unknown PPO hyperparameter 'learnin_rate'"):
         _check_hyperparams("ppo", {"caps_temporal": 1.0, "learnin_rate": 1e-3})
+
+
+def test_command_line_values_read_as_yaml_with_exponent_numbers() -> None:
+    from training.train import _kv
+
+    assert _kv("learning_rate=3e-4") == ("learning_rate", 3e-4)  # YAML 1.1: a string
+    assert _kv("n_steps=64") == ("n_steps", 64)
+    assert _kv("gamma=0.99") == ("gamma", 0.99)
+    assert _kv("reference=mixed") == ("reference", "mixed")
+    assert _kv("learning_rate=lin_3e-4") == ("learning_rate", "lin_3e-4")

@@ -42,6 +42,7 @@ import dataclasses
 import inspect
 import json
 import platform
+import re
 import shlex
 import signal
 import subprocess
@@ -840,12 +841,19 @@ def train(config: TrainConfig) -> Path:
     return run.out
 
 
+_EXPONENT_NUMBER = re.compile(r"[+-]?(\d+\.?\d*|\.\d+)[eE][+-]?\d+")
+"""``3e-4``: a number to Python, a string to YAML 1.1 (which wants ``3.0e-4``)."""
+
+
 def _kv(text: str) -> tuple[str, Any]:
+    """``KEY=VALUE`` of the command line, the value read as YAML (``3e-4`` as a number)."""
     if "=" not in text:
         raise argparse.ArgumentTypeError(f"expected key=value, got {text!r}")
     key, value = text.split("=", 1)
     import yaml
 
+    if _EXPONENT_NUMBER.fullmatch(value.strip()):
+        return key.strip(), float(value)
     try:
         parsed = yaml.safe_load(value)
     except yaml.YAMLError:
