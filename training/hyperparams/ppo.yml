@@ -6,42 +6,11 @@
 # band-limited random references and smoothed steps: reference='mixed') and random initial
 # attitudes, so that the agent generalises beyond the paper's single case; the
 # evaluation (`seff-gym evaluate`) uses other, fixed seeds. The env's control period is
-# 0.1 s (400 actions per 40 s episode): gamma = 0.98 is a 5 s horizon, 0.99 a 10 s one.
+# 0.1 s (400 actions per 40 s episode); gamma = 0.99 is a 10 s (100-step) horizon.
 # Rewards lie in [-0.01, 1] per step; VecNormalize normalises the observations only
 # (the reward is already well scaled), and its statistics ship with the model.
 
-# Tuned (docs/tuning.md): Optuna study 'ppo-SeffTracking-v0-n64', 36 trials of 1 M steps
-# at 64 native envs, best trial 10 (mean return 338 on its 10 eval episodes; the flight
-# tier's untuned settings, below, at 8 envs: 287). 64 envs x 256 steps = 16,384
-# samples per rollout; gamma = 0.98 is a 5 s (50-step) horizon. lr 3.65e-5 and ent_coef 0
-# are the trial's 3.6546e-5 and 1.4e-8, rounded.
 seff_gym/SeffTracking-v0: &ppo_defaults
-  n_timesteps: !!float 1.5e6
-  policy: 'MlpPolicy'
-  n_envs: 64
-  normalize: "dict(norm_obs=True, norm_reward=False)"
-  env_kwargs:
-    reference: mixed
-    initial_state: random
-  n_steps: 256
-  batch_size: 256
-  n_epochs: 10
-  gamma: 0.98
-  gae_lambda: 0.95
-  learning_rate: !!float 3.65e-5
-  clip_range: 0.2
-  ent_coef: 0.0
-  vf_coef: 0.5
-  max_grad_norm: 0.5
-  policy_kwargs: "dict(net_arch=dict(pi=[64, 64], vf=[64, 64]), log_std_init=-0.18)"
-
-seff_gym/SeffSunTracking-v0:
-  <<: *ppo_defaults
-
-# The flight tier: the untuned settings (zoo-like defaults, 8 envs) its shipped agents were
-# trained with (its observation appends the eclipse flag and the wheel momenta;
-# VecNormalize scales them).
-seff_gym/SeffTrackingFlight-v0: &ppo_untuned
   n_timesteps: !!float 1.5e6
   policy: 'MlpPolicy'
   n_envs: 8
@@ -61,8 +30,16 @@ seff_gym/SeffTrackingFlight-v0: &ppo_untuned
   max_grad_norm: 0.5
   policy_kwargs: "dict(net_arch=dict(pi=[64, 64], vf=[64, 64]), log_std_init=-0.5)"
 
+seff_gym/SeffSunTracking-v0:
+  <<: *ppo_defaults
+
+# The flight tier: the same settings (its observation appends the eclipse flag and the
+# wheel momenta; VecNormalize scales them).
+seff_gym/SeffTrackingFlight-v0:
+  <<: *ppo_defaults
+
 seff_gym/SeffSunTrackingFlight-v0:
-  <<: *ppo_untuned
+  <<: *ppo_defaults
 
 # The formation env. An episode is 2 days; manoeuvres take about a day. Training acts
 # every 600 s (288 decisions per episode; gamma = 0.99 is a 100-decision, 17 h horizon),
