@@ -39,8 +39,8 @@ ENVS: tuple[str, ...] = (*ENV_IDS, FORMATION_ID)
 
 _FIVE, _THREE = (0, 1, 2, 3, 4), (0, 1, 2)
 PLAN: dict[str, dict[str, tuple[int, ...]]] = {
-    "seff_gym/SeffTracking-v0": {"sac": _THREE, "ppo": _FIVE},
-    "seff_gym/SeffSunTracking-v0": {"sac": _THREE, "ppo": _FIVE},
+    "seff_gym/SeffTracking-v0": {"sac": _FIVE, "ppo": _FIVE},
+    "seff_gym/SeffSunTracking-v0": {"sac": _FIVE, "ppo": _FIVE},
     "seff_gym/SeffTrackingFlight-v0": {"ppo": _FIVE},
     "seff_gym/SeffSunTrackingFlight-v0": {"ppo": _FIVE},
     FORMATION_ID: {"sac": _THREE, "ppo": _THREE},
