@@ -92,6 +92,8 @@ def test_config_validation():
         TuneConfig(vec_env="subproc")
     with pytest.raises(ValueError, match="unknown env id"):
         TuneConfig(env_id="seff_gym/Nope-v0")
+    with pytest.raises(ValueError, match="repeats"):
+        TuneConfig(repeats=0)
     with pytest.raises(ValueError, match="prune_after"):
         TuneConfig(prune_after=1.0)
     assert TuneConfig().storage_url == "sqlite:///runs/tune/ppo-SeffTracking-v0.db"
@@ -205,6 +207,33 @@ def test_best_yaml_trains(tmp_path):
     assert (run / "model.zip").is_file()
     with pytest.raises(ValueError, match="no completed trial"):
         run_study(TuneConfig(**SMOKE_KW, storage=url, study_name="empty", n_trials=0, out=out))
+
+
+def test_confirm_retrains_the_best_trials_on_fresh_seeds_and_resumes(tmp_path):
+    from training.tune import CONFIRM_SEED_OFFSET, confirmed_ranking
+
+    url = f"sqlite:///{tmp_path / 's.db'}"
+    out = tmp_path / "best.yml"
+    kw = {**SMOKE_KW, "n_startup_trials": 5}  # no pruning: three completed trials
+    config = TuneConfig(**kw, storage=url, n_trials=3, out=out, confirm=2, repeats=1)
+    study = run_study(config)
+    done = sorted((t for t in study.trials if t.state.name == "COMPLETE"), key=lambda t: -t.value)
+    confirm = optuna.load_study(study_name=config.confirm_name, storage=url)
+    runs = [t for t in confirm.trials if t.state.name == "COMPLETE"]
+    assert sorted(t.user_attrs["source_trial"] for t in runs) == sorted(t.number for t in done[:2])
+    by_number = {t.number: t for t in done}
+    for t in runs:  # the source's parameters, a seed no study trial had
+        assert t.params == by_number[t.user_attrs["source_trial"]].params
+        assert t.user_attrs["seed"] == CONFIRM_SEED_OFFSET + t.number
+    ranking = confirmed_ranking(study, config)
+    assert [len(v) for _, v in ranking] == [2, 2]
+    means = [sum(v) / 2 for _, v in ranking]
+    assert means == sorted(means, reverse=True)
+    header = out.read_text(encoding="utf-8").splitlines()[1]
+    assert f"trial {ranking[0][0].number}, mean value" in header and "2 training seeds" in header
+    # again with nothing to add: no new runs
+    run_study(TuneConfig(**{**kw, "n_trials": 0}, storage=url, out=out, confirm=2, repeats=1))
+    assert len(optuna.load_study(study_name=config.confirm_name, storage=url).trials) == 2
 
 
 # ---------------------------------------------------------------- a real PostgreSQL server

@@ -21,6 +21,11 @@ The sampler is ``TPESampler(seed=seed + worker)``; the study is created with
 ``load_if_exists=True``, so re-running the command resumes it (``--n-trials`` more trials
 per worker). Heartbeats mark the running trials of a worker that died as failed.
 
+``--confirm K`` then retrains the K best completed trials ``--repeats`` more times each
+with fresh seeds and no pruning (companion study ``<name>-confirm``,
+:func:`confirm_best`), and the YAML takes the best *mean* over a trial's seeds: a
+trial is one training seed, and the single best of many is mostly the luckiest.
+
 The best trial is written as a zoo-format YAML (``--out``, default
 ``runs/tune/<algo>-<env>-best.yml``) that ``seff-gym train --conf-file`` (and RL Zoo's
 ``--conf-file``) reads: the file's section with the best hyperparameters in place and the
@@ -52,6 +57,9 @@ __all__ = [
     "default_storage",
     "open_study",
     "run_study",
+    "confirm_best",
+    "confirmed_ranking",
+    "CONFIRM_SEED_OFFSET",
     "best_zoo_section",
     "write_best_yaml",
     "build_parser",
@@ -142,6 +150,13 @@ class TuneConfig:
         Training envs, as ``TrainConfig.vec_env``.
     torch_threads : int
         ``torch.set_num_threads``.
+    confirm : int
+        After the trials, retrain the ``confirm`` best completed trials ``repeats`` more
+        times each with fresh seeds (no pruning), in the companion study
+        ``'<name>-confirm'``; the best-trial YAML then takes the best *mean* over a
+        trial's seeds (0: no confirmation, the single best trial).
+    repeats : int
+        Extra training seeds per confirmed trial.
     """
 
     algo: str = "ppo"
@@ -163,6 +178,8 @@ class TuneConfig:
     out: Path | None = None
     vec_env: str = "native"
     torch_threads: int = 1
+    confirm: int = 0
+    repeats: int = 2
 
     def __post_init__(self) -> None:
         from .artifacts import ALGOS
@@ -179,6 +196,8 @@ class TuneConfig:
             ("worker", 0),
             ("n_startup_trials", 0),
             ("torch_threads", 1),
+            ("confirm", 0),
+            ("repeats", 1),
         ):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < low:
@@ -208,6 +227,11 @@ class TuneConfig:
     def storage_url(self) -> str:
         """The storage URL."""
         return self.storage or default_storage(self.name)
+
+    @property
+    def confirm_name(self) -> str:
+        """The companion study of the confirmation runs."""
+        return f"{self.name}-confirm"
 
     @property
     def out_path(self) -> Path:
@@ -284,8 +308,9 @@ def _storage(url: str) -> Any:
         )
 
 
-def open_study(config: TuneConfig, attempts: int = 10) -> Any:
-    """Create or load (``load_if_exists``) the study with its seeded sampler and pruner.
+def open_study(config: TuneConfig, attempts: int = 10, confirm: bool = False) -> Any:
+    """Create or load (``load_if_exists``) the study with its seeded sampler and pruner
+    (``confirm``: the companion study of :func:`confirm_best`, which never prunes).
 
     Workers that start together on a fresh database race to create its tables (and the
     study); the loser's ``IntegrityError`` is retried after a short random wait, by when
@@ -300,15 +325,17 @@ def open_study(config: TuneConfig, attempts: int = 10) -> Any:
     sampler = optuna.samplers.TPESampler(
         seed=int(config.seed) + int(config.worker), n_startup_trials=config.n_startup_trials
     )
-    pruner = optuna.pruners.MedianPruner(
+    pruner: Any = optuna.pruners.MedianPruner(
         n_startup_trials=config.n_startup_trials,
         n_warmup_steps=int(config.prune_after * config.timesteps),
     )
+    if confirm:
+        pruner = optuna.pruners.NopPruner()
     for attempt in range(attempts):
         try:
             return optuna.create_study(
                 storage=_storage(config.storage_url),
-                study_name=config.name,
+                study_name=config.confirm_name if confirm else config.name,
                 sampler=sampler,
                 pruner=pruner,
                 direction="maximize",
@@ -321,7 +348,11 @@ def open_study(config: TuneConfig, attempts: int = 10) -> Any:
     raise AssertionError("unreachable")  # pragma: no cover
 
 
-def _objective(config: TuneConfig) -> Any:
+CONFIRM_SEED_OFFSET: int = 100_000
+"""Added to the seeds of confirmation runs, so that none repeats a study trial's seed."""
+
+
+def _objective(config: TuneConfig, seed_offset: int = 0) -> Any:
     import optuna
 
     def objective(trial: optuna.Trial) -> float:
@@ -356,7 +387,8 @@ def _objective(config: TuneConfig) -> Any:
                 hyperparams=params,
             )
         )
-        seed = int(config.seed) + trial.number
+        seed = int(config.seed) + seed_offset + trial.number
+        trial.set_user_attr("seed", seed)
         from .threads import set_torch_threads
 
         set_torch_threads(config.torch_threads)
@@ -423,7 +455,8 @@ def _objective(config: TuneConfig) -> Any:
 
 
 def run_study(config: TuneConfig) -> Any:
-    """Run this worker's ``n_trials`` trials, write the best trial's YAML, return the study.
+    """Run this worker's ``n_trials`` trials, confirm the best ones (``config.confirm``),
+    write the best trial's YAML, return the study.
 
     Raises
     ------
@@ -434,22 +467,85 @@ def run_study(config: TuneConfig) -> Any:
     study = open_study(config)
     if config.n_trials:
         study.optimize(_objective(config), n_trials=config.n_trials, gc_after_trial=True)
+    if config.confirm:
+        confirm_best(study, config)
     write_best_yaml(study, config)
     return study
 
 
-def best_zoo_section(study: Any, config: TuneConfig) -> dict[str, Any]:
-    """The base file's section for ``config.env_id`` with the best trial's hyperparameters
-    (raw zoo syntax, as :func:`training.zoo_config.load_section` reads it)."""
+def _completed(study: Any) -> list[Any]:
     import optuna
+
+    return [t for t in study.trials if t.state == optuna.trial.TrialState.COMPLETE]
+
+
+def confirm_best(study: Any, config: TuneConfig) -> Any:
+    """Retrain the ``config.confirm`` best completed trials ``config.repeats`` more times.
+
+    A trial's value is one training seed's, and the best of many noisy trials is mostly
+    the luckiest (one study here: the best trial's settings, retrained on four other
+    seeds, returned half its value). Each run is a trial of the companion study
+    :attr:`TuneConfig.confirm_name`, enqueued with the source trial's parameters (user
+    attribute ``source_trial``), seeded ``seed + CONFIRM_SEED_OFFSET + number`` and never
+    pruned. Runs already there count, so the call resumes; run it from one worker.
+    Returns the companion study.
+    """
+    import optuna
+
+    confirm = open_study(config, confirm=True)
+    active = (
+        optuna.trial.TrialState.COMPLETE,
+        optuna.trial.TrialState.RUNNING,
+        optuna.trial.TrialState.WAITING,
+    )
+    top = sorted(_completed(study), key=lambda t: -t.value)[: config.confirm]
+    for source in top:
+        have = sum(
+            t.user_attrs.get("source_trial") == source.number and t.state in active
+            for t in confirm.trials
+        )
+        for _ in range(config.repeats - have):
+            confirm.enqueue_trial(source.params, user_attrs={"source_trial": source.number})
+    objective = _objective(config, seed_offset=CONFIRM_SEED_OFFSET)
+    waiting = optuna.trial.TrialState.WAITING
+    while any(t.state == waiting for t in confirm.get_trials(deepcopy=False)):
+        confirm.optimize(objective, n_trials=1, gc_after_trial=True)
+    return confirm
+
+
+def confirmed_ranking(study: Any, config: TuneConfig) -> list[tuple[Any, list[float]]]:
+    """``(source trial, its values over seeds)`` for every confirmed trial, best mean
+    first; empty without a companion study. The values are the study trial's and its
+    completed confirmation runs'."""
+    import optuna
+
+    try:
+        confirm = optuna.load_study(
+            study_name=config.confirm_name, storage=_storage(config.storage_url)
+        )
+    except KeyError:  # no companion study
+        return []
+    by_number = {t.number: t for t in _completed(study)}
+    values: dict[int, list[float]] = {}
+    for t in _completed(confirm):
+        source = t.user_attrs.get("source_trial")
+        if source in by_number:
+            values.setdefault(source, [by_number[source].value]).append(float(t.value))
+    ranked = [(by_number[n], v) for n, v in values.items()]
+    return sorted(ranked, key=lambda item: -float(np.mean(item[1])))
+
+
+def best_zoo_section(study: Any, config: TuneConfig, best: Any = None) -> dict[str, Any]:
+    """The base file's section for ``config.env_id`` with the hyperparameters of ``best``
+    (default: the study's best trial), in raw zoo syntax, as
+    :func:`training.zoo_config.load_section` reads it."""
     import yaml
 
     from .train import TrainConfig
 
-    done = [t for t in study.trials if t.state == optuna.trial.TrialState.COMPLETE]
-    if not done:
+    if not _completed(study):
         raise ValueError(f"study {study.study_name!r} has no completed trial yet")
-    best = study.best_trial
+    best = study.best_trial if best is None else best
     conf = TrainConfig(algo=config.algo, conf_file=config.conf_file).conf_path()
     raw = yaml.safe_load(conf.read_text(encoding="utf-8"))[config.env_id]
     section = dict(raw)
@@ -476,11 +572,20 @@ def write_best_yaml(study: Any, config: TuneConfig) -> Path:
 
     from seff_gym.io import atomic_write_text
 
-    section = best_zoo_section(study, config)
-    best = study.best_trial
+    if not _completed(study):
+        raise ValueError(f"study {study.study_name!r} has no completed trial yet")
+    ranking = confirmed_ranking(study, config)
+    best, values = ranking[0] if ranking else (study.best_trial, [study.best_trial.value])
+    section = best_zoo_section(study, config, best)
+    value = (
+        f"value {best.value:.6g}"
+        if len(values) == 1
+        else f"mean value {np.mean(values):.6g} over {len(values)} training seeds "
+        f"({', '.join(f'{v:.4g}' for v in values)}; confirmed in {config.confirm_name!r})"
+    )
     header = (
         f"# Best trial of Optuna study {study.study_name!r} ({_safe_url(config.storage_url)}):\n"
-        f"# trial {best.number}, value {best.value:.6g} (mean return over "
+        f"# trial {best.number}, {value} (mean return over "
         f"{config.eval_episodes} eval episodes after {config.timesteps} steps), "
         f"{len(study.trials)} trials in the study.\n"
         f"# Train with: seff-gym train --algo {config.algo} --env {config.env_id} "
@@ -537,6 +642,14 @@ def build_parser() -> argparse.ArgumentParser:
         default=d["prune_after"].default,
         help="share of a trial's steps before the pruner may stop it",
     )
+    p.add_argument(
+        "--confirm",
+        type=int,
+        default=0,
+        metavar="K",
+        help="retrain the K best trials --repeats more times each; pick the best mean",
+    )
+    p.add_argument("--repeats", type=int, default=d["repeats"].default)
     p.add_argument("--out", type=Path, default=None, help="best-trial YAML")
     p.add_argument("--vec-env", default="native", choices=("native", "dummy"))
     p.add_argument("--torch-threads", type=int, default=1)
