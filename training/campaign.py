@@ -45,9 +45,9 @@ PLAN: dict[str, dict[str, tuple[int, ...]]] = {
     "seff_gym/SeffSunTrackingFlight-v0": {"ppo": _FIVE},
     FORMATION_ID: {"sac": _THREE, "ppo": _THREE},
 }
-"""The shipped agents: env id -> algo -> training seeds. SAC (about 150 env-steps/s on one
-core, 17 min per 150 k-step run) was affordable on the 2-core budget for the ideal tier
-and the formation env only; see docs/learning.md."""
+"""The shipped agents: env id -> algo -> training seeds. SAC (110-150 env-steps/s on one
+core, 17-22 min per 150 k-step run) was affordable on the 2-core budget for the ideal tier
+(5 seeds) and the formation env (3) only; the flight tier has none yet."""
 
 AGENTS_DIR: Path = Path(__file__).resolve().parent / "agents"
 """The shipped agents' folder (the default ``--agents``)."""
