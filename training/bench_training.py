@@ -13,6 +13,9 @@ the same trajectories (``tests/test_sb3_vec_env.py``); only the vectorisation di
   bounded by the share of the time the rollouts take.
 * **PPO rollout collection**: the same runs' time outside ``PPO.train`` (stepping, policy
   forward passes, buffer writes).
+* **PPO training ceiling**: the training rate if the rollouts cost nothing (the steps over
+  the adapter run's time inside ``PPO.train``), against ``DummyVecEnv``'s training rate:
+  the largest ratio any env could give with these hyperparameters.
 
 The PPO figures use the envs exactly as ``seff-gym train`` builds them: the adapter then
 skips the env's own info keys, which nothing in training reads (``DummyVecEnv``'s envs
@@ -181,6 +184,17 @@ def training_figures(n_envs: int = 64, quick: bool = False) -> list[dict[str, An
                 "k env-steps/s",
                 "DummyVecEnv",
                 roll["dummy"],
+                "",
+            )
+        )
+        updates = best["native"][0] - best["native"][1]  # seconds inside PPO.train
+        rows.append(
+            _row(
+                f"PPO training ceiling ({label}): free rollouts",
+                steps / max(updates, 1e-9) / 1e3,
+                "k env-steps/s",
+                "DummyVecEnv",
+                train["dummy"],
                 "",
             )
         )
