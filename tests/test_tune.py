@@ -306,3 +306,18 @@ def test_two_workers_share_one_postgresql_study(postgres_url, tmp_path):
     out = tmp_path / "best.yml"
     _workers(postgres_url, "smoke-pg", out)
     _check_study(postgres_url, "smoke-pg", 4, out)
+
+
+def test_the_last_evaluation_never_prunes():
+    from training.tune import prunable
+
+    every, timesteps = 200_000, 1_000_000  # evaluations at 200 k ... 1 M
+    assert [prunable(s, every, timesteps) for s in range(every, timesteps + 1, every)] == [
+        True,
+        True,
+        True,
+        True,
+        False,
+    ]
+    assert prunable(802_816, every, timesteps)  # a rollout past the nominal 800 k
+    assert not prunable(1_001_472, every, timesteps)  # the last one, past the budget

@@ -348,6 +348,13 @@ def open_study(config: TuneConfig, attempts: int = 10, confirm: bool = False) ->
     raise AssertionError("unreachable")  # pragma: no cover
 
 
+def prunable(step: int, every: int, timesteps: int) -> bool:
+    """Whether the evaluation at ``step`` may prune its trial: not the last one (half an
+    evaluation interval must remain; rollouts overshoot the nominal steps), since stopping
+    there saves nothing and loses a finished trial's value."""
+    return timesteps - step >= every // 2
+
+
 CONFIRM_SEED_OFFSET: int = 100_000
 """Added to the seeds of confirmation runs, so that none repeats a study trial's seed."""
 
@@ -432,7 +439,7 @@ def _objective(config: TuneConfig, seed_offset: int = 0) -> Any:
                     return True
                 self.next_eval += every
                 self.evaluate()
-                if trial.should_prune():
+                if prunable(self.num_timesteps, every, config.timesteps) and trial.should_prune():
                     self.pruned = True
                     return False
                 return True
