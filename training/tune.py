@@ -325,12 +325,14 @@ def open_study(config: TuneConfig, attempts: int = 10, confirm: bool = False) ->
     sampler = optuna.samplers.TPESampler(
         seed=int(config.seed) + int(config.worker), n_startup_trials=config.n_startup_trials
     )
-    pruner: Any = optuna.pruners.MedianPruner(
-        n_startup_trials=config.n_startup_trials,
-        n_warmup_steps=int(config.prune_after * config.timesteps),
+    pruner = (
+        optuna.pruners.NopPruner()
+        if confirm
+        else optuna.pruners.MedianPruner(
+            n_startup_trials=config.n_startup_trials,
+            n_warmup_steps=int(config.prune_after * config.timesteps),
+        )
     )
-    if confirm:
-        pruner = optuna.pruners.NopPruner()
     for attempt in range(attempts):
         try:
             return optuna.create_study(
@@ -486,6 +488,13 @@ def _completed(study: Any) -> list[Any]:
     return [t for t in study.trials if t.state == optuna.trial.TrialState.COMPLETE]
 
 
+def _best_trial(study: Any) -> Any:
+    """The study's best trial; a ``ValueError`` naming the study when none has completed."""
+    if not _completed(study):
+        raise ValueError(f"study {study.study_name!r} has no completed trial yet")
+    return study.best_trial
+
+
 def confirm_best(study: Any, config: TuneConfig) -> Any:
     """Retrain the ``config.confirm`` best completed trials ``config.repeats`` more times.
 
@@ -550,9 +559,7 @@ def best_zoo_section(study: Any, config: TuneConfig, best: Any = None) -> dict[s
 
     from .train import TrainConfig
 
-    if not _completed(study):
-        raise ValueError(f"study {study.study_name!r} has no completed trial yet")
-    best = study.best_trial if best is None else best
+    best = _best_trial(study) if best is None else best
     conf = TrainConfig(algo=config.algo, conf_file=config.conf_file).conf_path()
     raw = yaml.safe_load(conf.read_text(encoding="utf-8"))[config.env_id]
     section = dict(raw)
@@ -579,10 +586,9 @@ def write_best_yaml(study: Any, config: TuneConfig) -> Path:
 
     from seff_gym.io import atomic_write_text
 
-    if not _completed(study):
-        raise ValueError(f"study {study.study_name!r} has no completed trial yet")
+    single = _best_trial(study)
     ranking = confirmed_ranking(study, config)
-    best, values = ranking[0] if ranking else (study.best_trial, [study.best_trial.value])
+    best, values = ranking[0] if ranking else (single, [single.value])
     section = best_zoo_section(study, config, best)
     value = (
         f"value {best.value:.6g}"
@@ -652,7 +658,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--confirm",
         type=int,
-        default=0,
+        default=d["confirm"].default,
         metavar="K",
         help="retrain the K best trials --repeats more times each; pick the best mean",
     )
