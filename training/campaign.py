@@ -41,13 +41,12 @@ _FIVE, _THREE = (0, 1, 2, 3, 4), (0, 1, 2)
 PLAN: dict[str, dict[str, tuple[int, ...]]] = {
     "seff_gym/SeffTracking-v0": {"sac": _FIVE, "ppo": _FIVE},
     "seff_gym/SeffSunTracking-v0": {"sac": _FIVE, "ppo": _FIVE},
-    "seff_gym/SeffTrackingFlight-v0": {"ppo": _FIVE},
-    "seff_gym/SeffSunTrackingFlight-v0": {"ppo": _FIVE},
+    "seff_gym/SeffTrackingFlight-v0": {"sac": _FIVE, "ppo": _FIVE},
+    "seff_gym/SeffSunTrackingFlight-v0": {"sac": _FIVE, "ppo": _FIVE},
     FORMATION_ID: {"sac": _THREE, "ppo": _THREE},
 }
-"""The shipped agents: env id -> algo -> training seeds. SAC (110-150 env-steps/s on one
-core, 17-22 min per 150 k-step run) was affordable on the 2-core budget for the ideal tier
-(5 seeds) and the formation env (3) only; the flight tier has none yet."""
+"""The shipped agents: env id -> algo -> training seeds. SAC runs 110-150 env-steps/s on
+one core (17-22 min per 150 k-step run); the formation env has 3 seeds of each."""
 
 AGENTS_DIR: Path = Path(__file__).resolve().parent / "agents"
 """The shipped agents' folder (the default ``--agents``)."""
