@@ -47,5 +47,10 @@ def test_the_plan_is_data_and_narrows(tmp_path, capsys) -> None:
     assert main([*args, "--envs", "seff_gym/DragFormation-v0"]) == 0
     out = capsys.readouterr().out
     assert "6 to train" in out and "DragFormation-v0-sac-seed2: log" in out
-    assert main([*args, "--envs", "seff_gym/SeffTrackingFlight-v0", "--algos", "sac"]) == 0
-    assert "0 to train" in capsys.readouterr().out  # the plan has no SAC on the flight tier
+    flight_sac = ["--envs", "seff_gym/SeffTrackingFlight-v0", "--algos", "sac"]
+    assert main([*args, *flight_sac]) == 0
+    out = capsys.readouterr().out
+    assert "5 to train" in out and "SeffTrackingFlight-v0-sac-seed4: log" in out
+    assert main([*args, *flight_sac, "--seeds", "7"]) == 0
+    out = capsys.readouterr().out
+    assert "1 to train" in out and "SeffTrackingFlight-v0-sac-seed7: log" in out
