@@ -2,9 +2,10 @@
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
-from training.protocol import PROFILE_TAUS, SCORE, protocol_summary, verdict_lines
+from training.protocol import PROFILE_TAUS, SCORE, protocol_summary, stream_seed, verdict_lines
 
 ENV = "seff_gym/SeffTracking-v0"
 
@@ -55,3 +56,21 @@ def test_a_single_seed_agent_is_bootstrapped_over_episodes() -> None:
     one = protocol_summary(eps, ("base",), n_boot=300)["envs"][ENV]["policies"]["one"]
     assert one["learned"] and one["iqm"] == pytest.approx(2.5)
     assert one["iqm_ci95"][0] < 2.5 < one["iqm_ci95"][1]  # not a zero-width interval
+
+
+def test_a_row_does_not_depend_on_the_other_rows() -> None:
+    """Each interval has its own seeded stream: scoring one more policy (a user's model)
+    leaves every other row's figures as they were."""
+    rng = np.random.default_rng(0)
+    eps = _records("base", None, list(rng.uniform(1.0, 9.0, 20)))
+    eps += _records("agent", 0, list(rng.uniform(1.0, 9.0, 20)))
+    more = _records("extra", 0, list(rng.uniform(1.0, 9.0, 20))) + eps  # listed first
+    a = protocol_summary(eps, ("base",), n_boot=300, seed=3)["envs"][ENV]
+    b = protocol_summary(more, ("base",), n_boot=300, seed=3)["envs"][ENV]
+    assert b["policies"]["base"] == a["policies"]["base"]
+    assert b["policies"]["agent"] == a["policies"]["agent"]
+    poi = b["probability_of_improvement"]["agent"]["base"]
+    assert poi == a["probability_of_improvement"]["agent"]["base"]
+    other = protocol_summary(eps, ("base",), n_boot=300, seed=4)["envs"][ENV]
+    assert other["policies"]["base"]["iqm_ci95"] != a["policies"]["base"]["iqm_ci95"]
+    assert stream_seed(3, ENV, "base") != stream_seed(3, ENV, "agent")

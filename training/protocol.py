@@ -18,24 +18,33 @@ paper's case among them), for every env id and the headline score, the per-episo
 * the **verdict**: the best model-based policy by IQM, and for each learned policy whether
   its IQM is below it and its worst episode no larger, with the gaps.
 
-All randomness is seeded; the figures are deterministic given the episode records.
+All randomness is seeded, each figure from its own stream named by the env id and the
+policies it compares (:func:`stream_seed`), so a row's interval does not depend on which
+other rows are scored; the figures are deterministic given the episode records.
 """
 
 from __future__ import annotations
 
+import zlib
 from typing import Any
 
 import numpy as np
 
 from .statistics import performance_profile, probability_of_improvement, stratified_bootstrap_ci
 
-__all__ = ["SCORE", "PROFILE_TAUS", "protocol_summary", "verdict_lines"]
+__all__ = ["SCORE", "PROFILE_TAUS", "protocol_summary", "stream_seed", "verdict_lines"]
 
 SCORE: str = "rms_e_e_cm2"
 """The headline per-episode score of protocol v2."""
 
 PROFILE_TAUS: tuple[float, ...] = tuple(float(t) for t in np.geomspace(2.0, 400.0, 24))
 """Thresholds [cm^2] of the RMS e_e performance profile (log-spaced)."""
+
+
+def stream_seed(seed: int, *names: str) -> int:
+    """The bootstrap seed of the figure named by ``names`` (an env id, policies): ``seed``
+    plus the CRC-32 of the names, the same whatever else is scored."""
+    return seed + zlib.crc32("\x1f".join(names).encode("utf-8"))
 
 
 def _matrix(
@@ -74,7 +83,7 @@ def protocol_summary(
         policies = list(dict.fromkeys(e["policy"] for e in episodes if e["env"] == env_id))
         per: dict[str, Any] = {}
         mats: dict[str, np.ndarray] = {}
-        for k, policy in enumerate(policies):
+        for policy in policies:
             seeds, mat = _matrix(episodes, env_id, policy)
             mats[policy] = mat
             learned = seeds != [None]
@@ -82,7 +91,9 @@ def protocol_summary(
                 strata: Any = {j: v for j, v in _by_episode(mat).items() if v.size}
             else:  # one run per episode: the episodes are the runs
                 strata = mat[0][np.isfinite(mat[0])]
-            est, lo, hi = stratified_bootstrap_ci(strata, "iqm", n_boot=n_boot, seed=seed + k)
+            est, lo, hi = stratified_bootstrap_ci(
+                strata, "iqm", n_boot=n_boot, seed=stream_seed(seed, env_id, policy)
+            )
             worst = np.nanmax(mat, axis=1)
             per[policy] = {
                 "learned": learned,
@@ -95,13 +106,17 @@ def protocol_summary(
                 "profile": performance_profile(strata, PROFILE_TAUS).tolist(),
             }
         poi: dict[str, dict[str, Any]] = {}
-        for k, x in enumerate(p for p in policies if per[p]["learned"]):
+        for x in (p for p in policies if per[p]["learned"]):
             for y in (p for p in policies if p in model_based):
                 common = np.isfinite(mats[x]).any(axis=0) & np.isfinite(mats[y][0])
                 xs = {j: v for j, v in _by_episode(mats[x][:, common]).items() if v.size}
                 ys = {j: mats[y][0, common][[j]] for j in xs}
                 p, lo, hi = probability_of_improvement(
-                    xs, ys, lower_is_better=True, n_boot=n_boot, seed=seed + 100 + k
+                    xs,
+                    ys,
+                    lower_is_better=True,
+                    n_boot=n_boot,
+                    seed=stream_seed(seed, env_id, x, y),
                 )
                 poi.setdefault(x, {})[y] = {"p": p, "ci95": [lo, hi]}
         base = [p for p in policies if p in model_based]
