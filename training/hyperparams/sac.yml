@@ -6,9 +6,11 @@
 # PPO. One environment, one gradient step per env step (zoo defaults for continuous
 # control); a [256, 256] net is the zoo's usual choice, [64, 64] keeps SAC affordable on
 # a 2-core machine. gamma = 0.99 at the 0.1 s control period is a 10 s horizon.
+# 150 k steps is the shipped agents' budget (17-22 min per run on one core); the learning
+# curves still rise there, so a larger machine should try more.
 
 seff_gym/SeffTracking-v0: &sac_defaults
-  n_timesteps: !!float 3e5
+  n_timesteps: !!float 1.5e5
   policy: 'MlpPolicy'
   n_envs: 1
   normalize: "dict(norm_obs=True, norm_reward=False)"
