@@ -9,16 +9,16 @@ an anti-chattering backstepping law and sampling MPC (MPPI).
 from collections.abc import Callable
 from typing import Any
 
-from .backstepping import BacksteppingSunTracking, BacksteppingTracking
-from .laws import SunTrackingGains, TrackingGains
-from .mppi import MPPI, MPPIConfig
-from .smooth_backstepping import BacksteppingSmooth, SmoothGains
+from baselines.backstepping import BacksteppingSunTracking, BacksteppingTracking
+from baselines.laws import SunTrackingGains, TrackingGains
+from baselines.mppi import MPPI, MPPIConfig
+from baselines.smooth_backstepping import BacksteppingSmooth, SmoothGains
 
 
 def _paper_law(env: Any) -> Any:
-    from .backstepping import _config_of
+    from baselines.backstepping import env_config_of
 
-    cfg = _config_of(env)
+    cfg = env_config_of(env)
     return (BacksteppingSunTracking if cfg.sun_pointing else BacksteppingTracking).from_config(cfg)
 
 

@@ -7,13 +7,13 @@ derivation of every sign are in :mod:`baselines.laws`.
 
 **Model-based.** These controllers are not learned: they know the satellite model
 (geometry, inertia), the flow and Sun directions and the panel normal (taken from the
-environment's :class:`~seff_gym.envs.config.EnvConfig`), and they decode the *true* state
+environment's :class:`~seff_gym.envs.attitude.config.EnvConfig`), and they decode the *true* state
 from the observation. :meth:`predict` therefore requires
 
 * the reference features (``include_reference=True``, the default: ``obs[9:12]`` =
   ``S_d, S_d', S_d''`` scaled), and
 * un-normalised observations (no ``VecNormalize`` in front of the controller; the fixed
-  scaling of :data:`seff_gym.envs.config.OBS_SCALES` is undone here).
+  scaling of :data:`seff_gym.envs.attitude.config.OBS_SCALES` is undone here).
 
 The observation is float32, so the decoded state carries ~1e-7 relative rounding; ``S_eff``,
 ``G`` and ``G'`` are recomputed from the decoded ``q`` and ``w`` (``obs[7]``, ``e_e``, is not
@@ -35,12 +35,7 @@ from typing import Any, TypeVar
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from seff_gym.envs.config import DEFAULT_TORQUE_LIMIT, OBS_INDEX, OBS_SCALES
-from seff_gym.finite_difference import DEFAULT_STEP
-from seff_gym.geometry import Satellite, paper_cubesat
-from seff_gym.paper import SUN_INERTIAL, VELOCITY_INERTIAL
-
-from .laws import (
+from baselines.laws import (
     DEFAULT_NULL_EPS,
     DEFAULT_PINV_EPS,
     Derivatives,
@@ -51,6 +46,10 @@ from .laws import (
     sun_tracking_terms,
     tracking_terms,
 )
+from seff_gym.dynamics.finite_difference import DEFAULT_STEP
+from seff_gym.engine.geometry import Satellite, paper_cubesat
+from seff_gym.envs.attitude.config import DEFAULT_TORQUE_LIMIT, OBS_INDEX, OBS_SCALES
+from seff_gym.paper import SUN_INERTIAL, VELOCITY_INERTIAL
 
 __all__ = ["BacksteppingTracking", "BacksteppingSunTracking", "DEFAULT_TORQUE_LIMIT"]
 
@@ -64,7 +63,7 @@ _OBS_MIN_LENGTH = max(_OBS_REF) + 1
 _B = TypeVar("_B", bound="_Backstepping")
 
 
-def _config_of(env: Any) -> Any:
+def env_config_of(env: Any) -> Any:
     """The EnvConfig of a gymnasium env, a wrapper of one, or a vector env."""
     for obj in (getattr(env, "unwrapped", None), env):
         cfg = getattr(obj, "config", None)
@@ -176,7 +175,7 @@ class _Backstepping:
 
     @classmethod
     def from_config(cls: type[_B], config: Any, **kwargs: Any) -> _B:
-        """Build from an :class:`~seff_gym.envs.config.EnvConfig`; ``kwargs`` override."""
+        """Build from an :class:`~seff_gym.envs.attitude.config.EnvConfig`; ``kwargs`` override."""
         base = cls._config_kwargs(config)
         base.update(kwargs)
         return cls(**base)
@@ -184,7 +183,7 @@ class _Backstepping:
     @classmethod
     def from_env(cls: type[_B], env: Any, **kwargs: Any) -> _B:
         """Build from a (wrapped or vectorised) seff-gym environment."""
-        return cls.from_config(_config_of(env), **kwargs)
+        return cls.from_config(env_config_of(env), **kwargs)
 
 
 @dataclass

@@ -23,7 +23,7 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
-from seff_gym.geometry import Satellite
+from seff_gym.engine.geometry import Satellite
 
 __all__ = ["BasinMap", "basin_map", "cell_indices"]
 

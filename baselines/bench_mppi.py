@@ -1,6 +1,6 @@
 """Compute per control step of the model-based baselines (``python -m baselines.bench_mppi``).
 
-Rows in the format of :mod:`seff_gym.bench` (``figure, value, unit, reference,
+Rows in the format of :mod:`seff_gym.bench.core` (``figure, value, unit, reference,
 reference_value, ratio, target``): the time of one ``predict`` call on one observation,
 single-threaded (the MPPI rollouts and the laws run on the calling thread), against the
 paper's tracking law measured in the same run. Target for MPPI: <= 20 ms per step, real
@@ -11,19 +11,18 @@ from __future__ import annotations
 
 from typing import Any
 
-from seff_gym.bench import best_time, figure_row
+from seff_gym.bench.core import best_time, figure_row
 
 __all__ = ["PARTS", "mppi_figures", "main"]
 
 
 def mppi_figures(quick: bool = False) -> list[dict[str, Any]]:
     """Milliseconds per ``predict`` of MPPI and the smooth law on both environments."""
-    from seff_gym.envs.config import EnvConfig
-    from seff_gym.envs.seff_env import SeffEnv
-
-    from .backstepping import BacksteppingSunTracking, BacksteppingTracking
-    from .mppi import MPPI
-    from .smooth_backstepping import BacksteppingSmooth
+    from baselines.backstepping import BacksteppingSunTracking, BacksteppingTracking
+    from baselines.mppi import MPPI
+    from baselines.smooth_backstepping import BacksteppingSmooth
+    from seff_gym.envs.attitude.config import EnvConfig
+    from seff_gym.envs.attitude.env import SeffEnv
 
     n = 20 if quick else 100
     rows = []
@@ -66,12 +65,12 @@ def mppi_figures(quick: bool = False) -> list[dict[str, Any]]:
 
 
 PARTS: dict[str, str] = {"baselines": "baselines.bench_mppi:mppi_figures"}
-"""This layer's part for :func:`seff_gym.bench.main` (``parts=``)."""
+"""This layer's part for :func:`seff_gym.bench.core.main` (``parts=``)."""
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Print the figures through :func:`seff_gym.bench.main` (a fresh process per part)."""
-    from seff_gym.bench import main as bench_main
+    """Print the figures through :func:`seff_gym.bench.core.main` (a fresh process per part)."""
+    from seff_gym.bench.core import main as bench_main
 
     return bench_main(argv, parts=PARTS)
 

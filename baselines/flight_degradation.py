@@ -15,11 +15,10 @@ from typing import Any
 
 import numpy as np
 
+from baselines.backstepping import BacksteppingSunTracking, BacksteppingTracking
+from seff_gym.dynamics.flight import FlightConfig
+from seff_gym.dynamics.wheels import DEFAULT_WHEEL_MAX_TORQUE
 from seff_gym.envs import ENV_IDS, SUN_TRACKING_FLIGHT_ID, TRACKING_FLIGHT_ID, EnvConfig, SeffEnv
-from seff_gym.flight import FlightConfig
-from seff_gym.wheels import DEFAULT_WHEEL_MAX_TORQUE
-
-from .backstepping import BacksteppingSunTracking, BacksteppingTracking
 
 __all__ = ["plants", "run_episode", "main"]
 

@@ -5,7 +5,7 @@ functions read the true attitude ``q``, body rate ``w``, the reference ``S_d, S_
 and the satellite model. Notation (paper Sections 2-4; ``S(a) b = a x b``):
 
 * dynamics ``I w' - S(I w) w = tau``, i.e. ``I w' = (I w) x w + tau``
-  (:mod:`seff_gym.attitude`; checked in ``tests/test_backstepping.py``);
+  (:mod:`seff_gym.dynamics.attitude`; checked in ``tests/test_backstepping.py``);
 * ``e_e = S_d - S_eff``, ``e_e' = S_d' - G w`` (paper eq. ch:ctrl:eq:seffdot), ``G`` the
   row vector with ``S_eff' = G w`` and ``G'`` its rate along ``v^b' = v^b x w``;
 * ``a = S_d' + k_e e_e`` and ``a' = S_d'' + k_e e_e'``;
@@ -42,7 +42,7 @@ so ``V2' = -k_e e_e^2 - e_e G z1 + z1^T ((I w) x w + tau - I xi')``. With
 
 Tracking + Sun law (paper Theorem, Section 4.3; docs/physics.md corrections)
 --------------------------------------------------------------------
-``e_s = 1 - k_perp . n_perp`` (:mod:`seff_gym.sun`). The paper takes ``e_s' = H w`` with
+``e_s = 1 - k_perp . n_perp`` (:mod:`seff_gym.engine.sun`). The paper takes ``e_s' = H w`` with
 ``H = (k_perp x n_perp)^T`` parallel to ``v^b``, hence ``G H^T = 0`` and ``H G^+ = 0``
 (its Corollary). Take ``V1 = 1/2 k_s e_s^2 + 1/2 k_e e_e^2`` (the paper's). Then
 ``V1' = k_s e_s H w + k_e e_e (S_d' - G w)``. With
@@ -58,7 +58,7 @@ term ``(k_s e_s H - k_e e_e G) z1``. ``V2 = V1 + 1/2 z1^T I z1`` and
 
 cancel it: ``V2' = -k_s^2 |H|^2 e_s^2 - k_e^2 e_e^2 - z1^T K_z z1`` (the paper prints
 ``+ k_s e_s H``). ``xi' = -k_s (e_s' H^T + e_s H'^T) + G^+ a' + (G^+)' a`` with the exact
-``e_s' = J w`` and ``H'`` from :func:`seff_gym.sun.sun_jacobian_rate`.
+``e_s' = J w`` and ``H'`` from :func:`seff_gym.engine.sun.sun_jacobian_rate`.
 
 Note that the ``e_e`` feedback in this law is weighted by ``k_e`` (= 1e-6 in the paper),
 so unlike the tracking law it has practically no ``G^T e_e`` term: tracking in case 2
@@ -66,7 +66,7 @@ rests on the feed-forward ``G^+ S_d'`` alone.
 
 **The gap in the paper's law** (``sun_jacobian="paper"``): ``e_s' = H w`` only holds for
 ``w`` parallel to ``v^b``. In general ``e_s' = J w`` with ``J = H + c n_perp^T``
-(:func:`seff_gym.sun.sun_error_full_jacobian`); ``J H^T = |H|^2`` still, but
+(:func:`seff_gym.engine.sun.sun_error_full_jacobian`); ``J H^T = |H|^2`` still, but
 ``J G^+ != 0``. With ``w = xi``: ``e_s' = -k_s e_s |H|^2 + J G^+ a``, so the area
 feed-forward can drive ``e_s`` up, and the true
 ``V2' = -k_s^2 |H|^2 e_s^2 - k_e^2 e_e^2 - z1^T K_z z1 + k_s e_s (J - H)(G^+ a + z1)``.
@@ -92,8 +92,8 @@ Derivatives of ``S_eff``
 ------------------------
 ``derivatives="exact"`` (default) takes ``S, G, G'`` from the exact engine
 (:meth:`seff_gym.Satellite.area_derivatives`); ``"finite_difference"`` uses the paper's
-route (:func:`seff_gym.finite_difference.fd_area_derivatives`, gradient and Hessian in
-``q``, step ``fd_step``). ``H, H', J, J'`` are exact in both cases (:mod:`seff_gym.sun`).
+route (:func:`seff_gym.dynamics.finite_difference.fd_area_derivatives`, gradient and Hessian in
+``q``, step ``fd_step``). ``H, H', J, J'`` are exact in both cases (:mod:`seff_gym.engine.sun`).
 """
 
 from __future__ import annotations
@@ -104,16 +104,16 @@ from typing import ClassVar, Literal, NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from seff_gym.attitude import body_vector
-from seff_gym.finite_difference import DEFAULT_STEP, fd_area_derivatives
-from seff_gym.geometry import Satellite
-from seff_gym.paper import PAPER_CASES
-from seff_gym.sun import (
+from seff_gym.dynamics.attitude import body_vector
+from seff_gym.dynamics.finite_difference import DEFAULT_STEP, fd_area_derivatives
+from seff_gym.engine.geometry import Satellite
+from seff_gym.engine.sun import (
     sun_error_and_jacobian,
     sun_error_full_jacobian,
     sun_full_jacobian_rate,
     sun_jacobian_rate,
 )
+from seff_gym.paper import PAPER_CASES
 
 __all__ = [
     "DEFAULT_PINV_EPS",
@@ -159,7 +159,7 @@ def _gain_matrix(k: float | ArrayLike, name: str) -> NDArray[np.float64]:
     return mat
 
 
-def _positive(x: float, name: str, strict: bool = True) -> float:
+def check_positive_gain(x: float, name: str, strict: bool = True) -> float:
     x = float(x)
     if not np.isfinite(x) or x < 0 or (strict and x == 0):
         raise ValueError(f"{name} must be {'> 0' if strict else '>= 0'}, got {x!r}")
@@ -178,7 +178,7 @@ class _LawGains:
 
     def __post_init__(self) -> None:
         for name in self._nonnegative:
-            _positive(getattr(self, name), name, strict=False)
+            check_positive_gain(getattr(self, name), name, strict=False)
         _gain_matrix(self.k_z, "k_z")
 
     @property
@@ -321,7 +321,7 @@ def damped_pinv(
     return gp, gpd, gg / den
 
 
-def _check_state(q: ArrayLike, w: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+def check_state(q: ArrayLike, w: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     qq = np.asarray(q, dtype=np.float64).reshape(4)
     ww = np.asarray(w, dtype=np.float64).reshape(3)
     n = float(np.sqrt(qq @ qq))
@@ -330,7 +330,7 @@ def _check_state(q: ArrayLike, w: ArrayLike) -> tuple[NDArray[np.float64], NDArr
     return qq / n, ww
 
 
-def _unit(x: ArrayLike) -> NDArray[np.float64]:
+def unit_vector(x: ArrayLike) -> NDArray[np.float64]:
     """``x / |x|`` as float64."""
     arr = np.asarray(x, dtype=np.float64)
     return arr / np.linalg.norm(arr)
@@ -347,10 +347,10 @@ def unit_directions(
     ``n_body=None`` takes ``satellite.panel_normal``.
     """
     nb = satellite.panel_normal if n_body is None else np.asarray(n_body, dtype=np.float64)
-    return _unit(v_inertial), _unit(k_inertial), nb / np.linalg.norm(nb)
+    return unit_vector(v_inertial), unit_vector(k_inertial), nb / np.linalg.norm(nb)
 
 
-class _AreaPart(NamedTuple):
+class AreaPart(NamedTuple):
     """The ``S_eff`` part common to both laws (module docstring, SI units).
 
     ``e_e = S_d - S_eff``, ``e_e' = S_d' - G w``, ``a = S_d' + k_e e_e``,
@@ -380,25 +380,25 @@ def _area_part(
     derivatives: Derivatives,
     pinv_eps: float,
     fd_step: float,
-) -> _AreaPart:
+) -> AreaPart:
     """Area error, its rate, ``a``, ``a'`` and ``G^+``, ``(G^+)'`` at state ``(q, w)``."""
     s, g, gd = area_terms(satellite, q, w, v_inertial, derivatives, fd_step)
     e_e = s_d - s
     e_e_dot = s_d_dot - float(g @ w)
     a = s_d_dot + k_e * e_e
     a_dot = s_d_ddot + k_e * e_e_dot
-    gp, gpd, _ = damped_pinv(g, gd, _positive(pinv_eps, "pinv_eps"))
-    return _AreaPart(s, g, gd, e_e, e_e_dot, a, a_dot, gp, gpd)
+    gp, gpd, _ = damped_pinv(g, gd, check_positive_gain(pinv_eps, "pinv_eps"))
+    return AreaPart(s, g, gd, e_e, e_e_dot, a, a_dot, gp, gpd)
 
 
-def _law_terms(
+def law_terms(
     inertia: NDArray[np.float64],
     w: NDArray[np.float64],
     xi: NDArray[np.float64],
     xi_dot: NDArray[np.float64],
     k_z: NDArray[np.float64],
     feedback: NDArray[np.float64],
-    area: _AreaPart,
+    area: AreaPart,
     e_s: float,
     e_s_dot: float,
     sun_jac: NDArray[np.float64],
@@ -471,15 +471,15 @@ def tracking_terms(
         Torque and intermediate terms.
     """
     gains = TrackingGains() if gains is None else gains
-    qq, ww = _check_state(q, w)
-    vi = _unit(v_inertial)
+    qq, ww = check_state(q, w)
+    vi = unit_vector(v_inertial)
     inertia = satellite.require_inertia()
     ar = _area_part(
         satellite, qq, ww, vi, s_d, s_d_dot, s_d_ddot, gains.k_e, derivatives, pinv_eps, fd_step
     )
     xi = ar.gp * ar.a
     xi_dot = ar.gp * ar.a_dot + ar.gp_dot * ar.a
-    return _law_terms(
+    return law_terms(
         inertia,
         ww,
         xi,
@@ -547,7 +547,7 @@ def sun_tracking_terms(
         Torque and intermediate terms.
     """
     gains = SunTrackingGains() if gains is None else gains
-    qq, ww = _check_state(q, w)
+    qq, ww = check_state(q, w)
     vi, ki, nb = unit_directions(satellite, v_inertial, k_inertial, n_body)
     inertia = satellite.require_inertia()
     k_e, k_s = gains.k_e, gains.k_s
@@ -567,7 +567,7 @@ def sun_tracking_terms(
     elif sun_jacobian == "exact":
         sj = jac
         sj_dot = sun_full_jacobian_rate(v_b, k_b, nb, ww)
-        d2 = _positive(null_eps, "null_eps") ** 2
+        d2 = check_positive_gain(null_eps, "null_eps") ** 2
         nmat = np.eye(3) - np.outer(gp, g)
         nmat_dot = -(np.outer(gpd, g) + np.outer(gp, gd))
         u = nmat @ sj
@@ -585,7 +585,7 @@ def sun_tracking_terms(
         xi_dot = gpd * a + gp * a_dot - beta_dot * u - beta * u_dot
     else:
         raise ValueError(f"sun_jacobian must be 'paper' or 'exact', got {sun_jacobian!r}")
-    return _law_terms(
+    return law_terms(
         inertia,
         ww,
         xi,

@@ -3,7 +3,7 @@
 At every control period the controller
 
 1. decodes ``q, w, S_d, S_d', S_d''`` from the raw observation
-   (:func:`seff_gym.envs.config.decode_observation`; nothing else of the plant's state);
+   (:func:`seff_gym.envs.attitude.config.decode_observation`; nothing else of the plant's state);
 2. predicts the reference over the horizon by a Taylor extrapolation,
    ``S_d(t + tau) ~ S_d + S_d' tau + S_d'' tau^2 / 2 (+ j tau^3 / 6)``, with the jerk ``j``
    estimated from two consecutive observations of ``S_d''`` (``reference_order=3``; the
@@ -13,9 +13,10 @@ At every control period the controller
    ``eps`` time-correlated by a first-order autoregression per axis,
    ``eps_h = phi eps_{h-1} + sqrt(1 - phi^2) sigma n_h`` (stationary standard deviation
    ``sigma``, correlation time ``-dt / ln phi``);
-4. rolls every sequence through the NOMINAL model, :func:`seff_gym.rollout.rollout` of the
-   :class:`~seff_gym.model.Model` built from the env's
-   :class:`~seff_gym.envs.config.EnvConfig` (its satellite, inertia, directions and torque
+4. rolls every sequence through the NOMINAL model, :func:`seff_gym.envs.attitude.rollout.rollout`
+   of the
+   :class:`~seff_gym.envs.attitude.model.Model` built from the env's
+   :class:`~seff_gym.envs.attitude.config.EnvConfig` (its satellite, inertia, directions and torque
    scale; on a randomised plant it does not see the drawn parameters), and scores it with
    the environment's error terms (``e_e = S_d - S_eff`` after each step, and ``e_s``)
    plus a torque-rate term:
@@ -51,13 +52,12 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from seff_gym.envs.config import EnvConfig, decode_observation
-from seff_gym.envs.kernel import R_SINUSOIDS
-from seff_gym.envs.layout import PARAMS, STATE
-from seff_gym.model import PARALLEL_MIN_ROWS, Model
-from seff_gym.rollout import rollout
-
-from .basins import basin_map, cell_indices
+from baselines.basins import basin_map, cell_indices
+from seff_gym.envs.attitude.config import EnvConfig, decode_observation
+from seff_gym.envs.attitude.kernel import R_SINUSOIDS
+from seff_gym.envs.attitude.layout import PARAMS, STATE
+from seff_gym.envs.attitude.model import PARALLEL_MIN_ROWS, Model
+from seff_gym.envs.attitude.rollout import rollout
 
 __all__ = ["MPPIConfig", "MPPI", "mppi_weights", "predict_reference"]
 
@@ -278,9 +278,9 @@ class MPPI:
     @classmethod
     def from_env(cls, env: Any, **kwargs: Any) -> MPPI:
         """From a (wrapped or vectorised) seff-gym environment."""
-        from .backstepping import _config_of
+        from baselines.backstepping import env_config_of
 
-        return cls.from_config(_config_of(env), **kwargs)
+        return cls.from_config(env_config_of(env), **kwargs)
 
     # ------------------------------------------------------------------ state
     def reset(self) -> None:
@@ -311,8 +311,9 @@ class MPPI:
         return np.clip(plan[None] + eps, -1.0, 1.0)
 
     def _rollout(self, x0: NDArray[np.float64], seqs: NDArray[np.float64]) -> Any:
-        """:func:`seff_gym.rollout.rollout` on the calling thread: in blocks below
-        :data:`seff_gym.model.PARALLEL_MIN_ROWS` rows (a controller runs on one core; the
+        """:func:`seff_gym.envs.attitude.rollout.rollout` on the calling thread: in blocks below
+        :data:`seff_gym.envs.attitude.model.PARALLEL_MIN_ROWS` rows (a controller runs on one
+        core; the
         thread pool slowed it 2-3x on a loaded machine), concatenated."""
         step = PARALLEL_MIN_ROWS - 1
         parts = [

@@ -28,7 +28,7 @@ Outputs in ``--out`` (written atomically: temporary file in the same directory, 
   metrics (exact derivatives, unlimited torque) at top level, plus ``"variants"``:
   ``{name: {...metrics, "derivatives", "torque_limit_Nm", ...}}`` for every run, names
   ``"<route>-<unlimited|limited>"`` (and ``"sunJ-exact-..."``). Metric keys are those of
-  :func:`seff_gym.metrics.trajectory_metrics` plus a few extras (see
+  :func:`seff_gym.envs.attitude.metrics.trajectory_metrics` plus a few extras (see
   :func:`run_metrics`). ``saturation_fraction`` is always relative to the 5 mN m limit:
   for unlimited runs it is the fraction of samples where the paper's law asks for more.
 
@@ -50,17 +50,16 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-from seff_gym.attitude import direction_from_euler_yz, euler_yz_from_direction
-from seff_gym.envs.config import DEFAULT_MAX_RATE, DEFAULT_TORQUE_LIMIT
-from seff_gym.geometry import Satellite, paper_cubesat
+from baselines.backstepping import BacksteppingSunTracking, BacksteppingTracking
+from baselines.simulate import ClosedLoopTrajectory, simulate_closed_loop
+from seff_gym.dynamics.attitude import direction_from_euler_yz, euler_yz_from_direction
+from seff_gym.engine.geometry import Satellite, paper_cubesat
+from seff_gym.envs.attitude.config import DEFAULT_MAX_RATE, DEFAULT_TORQUE_LIMIT
+from seff_gym.envs.attitude.metrics import trajectory_metrics
+from seff_gym.envs.attitude.references import paper_reference
 from seff_gym.io import atomic_write_bytes, atomic_write_text
-from seff_gym.metrics import trajectory_metrics
 from seff_gym.paper import PAPER_CASES, PAPER_W0, SUN_INERTIAL, VELOCITY_INERTIAL
 from seff_gym.paper import PAPER_Q0 as _PAPER_Q0
-from seff_gym.references import paper_reference
-
-from .backstepping import BacksteppingSunTracking, BacksteppingTracking
-from .simulate import ClosedLoopTrajectory, simulate_closed_loop
 
 __all__ = [
     "PAPER_Q0",
@@ -169,11 +168,10 @@ the environments' 0.1 s control period, case 2 with its headline panel normal)."
 def simulate_policy(case: int, name: str, t_final: float = 40.0) -> ClosedLoopTrajectory:
     """One of :data:`POLICY_RUNS` in ``SeffEnv`` on the paper's ``case``, recorded at every
     control step as a :class:`ClosedLoopTrajectory` (the torque is the applied one)."""
-    from seff_gym.attitude import body_vector
+    from baselines import POLICY_REGISTRY
+    from seff_gym.dynamics.attitude import body_vector
     from seff_gym.envs import EnvConfig, SeffEnv
-    from seff_gym.envs.layout import STATE
-
-    from . import POLICY_REGISTRY
+    from seff_gym.envs.attitude.layout import STATE
 
     normal = CASE2_PANEL_NORMAL if case == 2 else OTHER_PANEL_NORMAL
     env = SeffEnv(EnvConfig(sun_pointing=case == 2, panel_normal=normal, episode_seconds=t_final))
@@ -223,7 +221,7 @@ def simulate_policy(case: int, name: str, t_final: float = 40.0) -> ClosedLoopTr
 def run_metrics(tr: ClosedLoopTrajectory, case: int) -> dict[str, float]:
     """Metrics of one run.
 
-    :func:`seff_gym.metrics.trajectory_metrics` on the applied torque (``rms_e_s`` and
+    :func:`seff_gym.envs.attitude.metrics.trajectory_metrics` on the applied torque (``rms_e_s`` and
     ``mean_sun_projection`` for both cases, informative in case 2), with
     ``torque_limit`` = 5 mN m, plus:
 

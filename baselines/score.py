@@ -6,7 +6,7 @@ per axis, 0.1 s control period) on the evaluation's episode set: the paper's cas
 (``initial_state='paper'``, ``reference='paper'``) then ``episodes`` episodes with random
 references and random initial attitudes, reset seeds ``seed + 1 .. seed + episodes``
 (the construction of ``seff-gym evaluate``'s episode set; defaults 8 and 2024). Metrics
-are :func:`seff_gym.metrics.trajectory_metrics` plus the tumble flag and
+are :func:`seff_gym.envs.attitude.metrics.trajectory_metrics` plus the tumble flag and
 ``mode_reversals_per_s``: mode switches that return to the mode left within 1 s (a
 chattering count; a sweep of the area range must cross some switching surfaces, a
 reversal is a crossing undone), the RMS and max ``|e_e|`` from ``SETTLE_S`` = 5 s on, and
@@ -29,8 +29,8 @@ from typing import Any
 
 import numpy as np
 
+from seff_gym.envs.attitude.metrics import trajectory_metrics
 from seff_gym.io import atomic_write_text
-from seff_gym.metrics import trajectory_metrics
 
 __all__ = [
     "ENV_IDS",
@@ -77,11 +77,11 @@ def _plant_bounds(env: Any) -> tuple[float, float, float]:
     """``(G_max, a_max, gamma)``: the largest ``|G|`` over 20,000 flow directions (times
     1.02 for the sampling), the largest ``|I^-1 tau|`` over the torque box and
     ``||I^-1|| ||I||`` (``|I^-1 ((I w) x w)| <= gamma |w|^2``)."""
-    from seff_gym.envs.config import _fibonacci_hemisphere
+    from seff_gym.envs.attitude.config import fibonacci_hemisphere
 
     sat = env.satellite
     g_max = 1.02 * float(
-        np.max(np.linalg.norm(sat.area_jacobian(_fibonacci_hemisphere(20000)), axis=1))
+        np.max(np.linalg.norm(sat.area_jacobian(fibonacci_hemisphere(20000)), axis=1))
     )
     inertia = sat.require_inertia()
     inv = np.linalg.inv(inertia)
@@ -215,8 +215,7 @@ def score(
     import gymnasium as gym
 
     import seff_gym  # noqa: F401  (registers the ids)
-
-    from . import POLICY_REGISTRY
+    from baselines import POLICY_REGISTRY
 
     names = tuple(POLICY_REGISTRY) if policies is None else tuple(policies)
     unknown = set(names) - set(POLICY_REGISTRY)
@@ -233,7 +232,7 @@ def score(
         traces[env_id] = {}
         for name in names:
             if name == "mppi" and mppi:
-                from .mppi import MPPI
+                from baselines.mppi import MPPI
 
                 policy = MPPI.from_env(env, **mppi)
             else:
@@ -258,7 +257,7 @@ def score(
             )
         result["envs"][env_id] = per_env
         if "mppi" in names and spread_seeds:
-            from .mppi import MPPI
+            from baselines.mppi import MPPI
 
             spread = []
             for k in spread_seeds:

@@ -1,6 +1,6 @@
 """Closed-loop simulation of a model-based controller on the rigid body (paper Section 5).
 
-The paper's set-up: RK4 with step ``h`` (:func:`seff_gym.attitude.rk4_step`), torque
+The paper's set-up: RK4 with step ``h`` (:func:`seff_gym.dynamics.attitude.rk4_step`), torque
 recomputed at every step and held over it (zero-order hold), no disturbances. An optional
 actuator limit clips each torque component to ``[-limit, limit]`` before it is applied,
 as the environment does with its normalised action.
@@ -17,12 +17,11 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from seff_gym.attitude import body_vector, rk4_step
-from seff_gym.geometry import Satellite
-from seff_gym.references import Reference
-from seff_gym.sun import sun_error, sun_projection
-
-from .laws import LawTerms, unit_directions
+from baselines.laws import LawTerms, unit_directions
+from seff_gym.dynamics.attitude import body_vector, rk4_step
+from seff_gym.engine.geometry import Satellite
+from seff_gym.engine.sun import sun_error, sun_projection
+from seff_gym.envs.attitude.references import Reference
 
 __all__ = ["ClosedLoopTrajectory", "simulate_closed_loop"]
 

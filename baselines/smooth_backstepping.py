@@ -109,21 +109,20 @@ from typing import Any, ClassVar
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from seff_gym.attitude import body_vector
-from seff_gym.sun import sun_error_and_jacobian, sun_jacobian_rate
-
-from .backstepping import BacksteppingTracking
-from .basins import basin_map
-from .laws import (
+from baselines.backstepping import BacksteppingTracking
+from baselines.basins import basin_map
+from baselines.laws import (
+    AreaPart,
     LawTerms,
     TrackingGains,
-    _AreaPart,
-    _check_state,
-    _law_terms,
-    _positive,
-    _unit,
+    check_positive_gain,
+    check_state,
     damped_pinv,
+    law_terms,
+    unit_vector,
 )
+from seff_gym.dynamics.attitude import body_vector
+from seff_gym.engine.sun import sun_error_and_jacobian, sun_jacobian_rate
 
 BASIN_CELLS: int = 25
 """Cube-map resolution of the governor's basin table (:mod:`baselines.basins`)."""
@@ -182,8 +181,8 @@ class SmoothGains(TrackingGains):
     def __post_init__(self) -> None:
         super().__post_init__()
         for name in ("blend", "layer", "pinv_eps", "w_max"):
-            _positive(getattr(self, name), name)
-        _positive(self.hysteresis, "hysteresis", strict=False)
+            check_positive_gain(getattr(self, name), name)
+        check_positive_gain(self.hysteresis, "hysteresis", strict=False)
 
 
 @dataclass(frozen=True)
@@ -331,9 +330,9 @@ class BacksteppingSmooth(BacksteppingTracking):
         if not isinstance(self.gains, SmoothGains):
             raise ValueError(f"gains must be SmoothGains, got {type(self.gains).__name__}")
         pn = self.satellite.panel_normal if self.panel_normal is None else self.panel_normal
-        self._n_body = _unit(pn)
-        self._k_inertial = _unit(self.sun_inertial)
-        self._v_inertial = _unit(self.velocity_inertial)
+        self._n_body = unit_vector(pn)
+        self._k_inertial = unit_vector(self.sun_inertial)
+        self._v_inertial = unit_vector(self.velocity_inertial)
         self._basins = basin_map(self.satellite, BASIN_CELLS)
         self._normals = face_normals(self.satellite)
 
@@ -342,7 +341,7 @@ class BacksteppingSmooth(BacksteppingTracking):
     ) -> SmoothTerms:
         """All terms of the smooth law at state ``(q, w)`` (SI)."""
         gn = self.gains
-        qq, ww = _check_state(q, w)
+        qq, ww = check_state(q, w)
         inertia = self.satellite.require_inertia()
         v_b = body_vector(qq, self._v_inertial)
         floor, ceiling = self._basins.lookup(v_b)
@@ -369,7 +368,7 @@ class BacksteppingSmooth(BacksteppingTracking):
             k_b = body_vector(qq, self._k_inertial)
             e_s, sj = sun_error_and_jacobian(v_b, k_b, self._n_body)
             sj_dot = sun_jacobian_rate(v_b, k_b, self._n_body, ww)
-            from seff_gym.sun import sun_error_full_jacobian
+            from seff_gym.engine.sun import sun_error_full_jacobian
 
             e_s_dot = float(sun_error_full_jacobian(v_b, k_b, self._n_body)[1] @ ww)
             xi0 = xi0 - gn.k_s * e_s * sj
@@ -383,8 +382,8 @@ class BacksteppingSmooth(BacksteppingTracking):
         c_dot = -(base**-1.25) * r2 * float(xi0 @ xi0_dot) / wm4
         xi = c * xi0
         xi_dot = c * xi0_dot + c_dot * xi0
-        area = _AreaPart(s, g, g_dot, e_r, e_r_dot, a, a_dot, gp, gp_dot)
-        base_terms = _law_terms(
+        area = AreaPart(s, g, g_dot, e_r, e_r_dot, a, a_dot, gp, gp_dot)
+        base_terms = law_terms(
             inertia,
             ww,
             xi,

@@ -14,7 +14,7 @@ peaks at 20 s), ``S_d(t) = mid + amp cos(2 pi t / 20)``.
 
 Everything that needs these figures (the environments' defaults, the baselines' gains,
 the reproduction, the benchmark, the command line) imports them from here. The CubeSat's
-geometry is :func:`seff_gym.geometry.paper_cubesat`.
+geometry is :func:`seff_gym.engine.geometry.paper_cubesat`.
 """
 
 from __future__ import annotations

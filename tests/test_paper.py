@@ -6,8 +6,8 @@ import numpy as np
 
 from baselines.laws import SunTrackingGains, TrackingGains
 from seff_gym.envs import EnvConfig
+from seff_gym.envs.attitude.references import paper_reference
 from seff_gym.paper import PAPER_CASES, PAPER_Q0, SUN_INERTIAL, VELOCITY_INERTIAL
-from seff_gym.references import paper_reference
 
 
 def test_q0_is_the_normalised_paper_attitude():

@@ -34,8 +34,7 @@ from typing import Any
 import numpy as np
 
 from seff_gym.io import atomic_write_bytes, atomic_write_text
-
-from .serialization import ALGOS
+from training.serialization import ALGOS
 
 __all__ = [
     "ALGOS",

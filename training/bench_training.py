@@ -37,7 +37,7 @@ from typing import Any
 
 import numpy as np
 
-from seff_gym.bench import figure_row
+from seff_gym.bench.core import figure_row
 
 __all__ = ["training_figures", "main"]
 
@@ -50,7 +50,7 @@ KINDS: tuple[str, str] = ("native", "dummy")
 
 
 def _row(name, value, unit, ref_name, ref_value, target, min_ratio=None) -> dict[str, Any]:
-    """:func:`seff_gym.bench.figure_row` with the ratio ours / reference."""
+    """:func:`seff_gym.bench.core.figure_row` with the ratio ours / reference."""
     ratio = value / ref_value
     met = None if min_ratio is None else ratio >= min_ratio
     return figure_row(name, value, unit, ref_name, ref_value, ratio, target, met=met)
@@ -61,10 +61,10 @@ def _make(
 ) -> Any:
     """The training envs as ``seff-gym train`` builds them; ``env_info``: the adapter also
     builds the env's own info keys, as ``DummyVecEnv``'s envs always do."""
-    from .train import make_env
+    from training.train import make_env
 
     if kind == "native" and env_info:
-        from .sb3_vec_env import make_sb3_vec_env
+        from training.sb3_vec_env import make_sb3_vec_env
 
         return make_sb3_vec_env(ENV_ID, n_envs, seed, env_kwargs, env_info=True)
     return make_env(ENV_ID, n_envs, seed, env_kwargs, vec_env=kind)
@@ -107,8 +107,8 @@ def _ppo_seconds(n_envs: int, steps: int, overrides: dict[str, Any]) -> Callable
     from stable_baselines3 import PPO
     from stable_baselines3.common.vec_env import VecNormalize
 
-    from .threads import set_torch_threads
-    from .train import TrainConfig, resolve_section
+    from training.threads import set_torch_threads
+    from training.train import TrainConfig, resolve_section
 
     set_torch_threads(1)
     config = TrainConfig(algo="ppo", env_id=ENV_ID, n_envs=n_envs, hyperparams=overrides)
@@ -138,8 +138,8 @@ def _ppo_seconds(n_envs: int, steps: int, overrides: dict[str, Any]) -> Callable
 
 
 def training_figures(n_envs: int = 64, quick: bool = False) -> list[dict[str, Any]]:
-    """Measure the figures of the module docstring; rows as ``seff_gym.bench``'s."""
-    from .train import TrainConfig, resolve_section
+    """Measure the figures of the module docstring; rows as ``seff_gym.bench.core``'s."""
+    from training.train import TrainConfig, resolve_section
 
     repeat = 2 if quick else 3
     env_kwargs = {"reference": "mixed", "initial_state": "random"}

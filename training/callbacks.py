@@ -15,9 +15,8 @@ from stable_baselines3.common.evaluation import evaluate_policy
 from stable_baselines3.common.vec_env import VecEnv, sync_envs_normalization
 
 from seff_gym.io import atomic_write_bytes
-
-from .artifacts import companion_paths
-from .serialization import save_model, save_replay_buffer, save_vecnormalize
+from training.artifacts import companion_paths
+from training.serialization import save_model, save_replay_buffer, save_vecnormalize
 
 __all__ = ["FixedEpisodeEvalCallback", "AtomicCheckpointCallback"]
 

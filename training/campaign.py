@@ -28,9 +28,8 @@ from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 from seff_gym.envs import ENV_IDS
-from seff_gym.envs.formation_registration import FORMATION_ID
-
-from .artifacts import env_short, holds_run, latest_checkpoint, run_dir
+from seff_gym.envs.registration import FORMATION_ID
+from training.artifacts import env_short, holds_run, latest_checkpoint, run_dir
 
 __all__ = ["ENVS", "PLAN", "plan", "main"]
 

@@ -30,7 +30,7 @@ def _demo(argv: list[str]) -> int:
     import numpy as np
 
     from seff_gym import paper_cubesat
-    from seff_gym.attitude import rotation_matrix
+    from seff_gym.dynamics.attitude import rotation_matrix
     from seff_gym.paper import PAPER_Q0, VELOCITY_INERTIAL
 
     parser = argparse.ArgumentParser(prog="seff-gym demo")
@@ -57,7 +57,7 @@ def _demo(argv: list[str]) -> int:
         f"max {s_all.max() * 1e4:.2f}, mean {s_all.mean() * 1e4:.2f} cm^2"
     )
     if not args.no_bench:
-        from seff_gym.bench import main as bench
+        from seff_gym.bench.core import main as bench
 
         print()
         bench(["--only", "area"])
@@ -68,12 +68,13 @@ BENCH_PARTS: dict[str, str] = {
     "mppi": "baselines.bench_mppi:mppi_figures",
     "training": "training.bench_training:training_figures",
 }
-"""Benchmark parts of the layers above the core (the core's are ``seff_gym.bench.CORE_PARTS``)."""
+"""Benchmark parts of the layers above the core (the core's are
+``seff_gym.bench.core.CORE_PARTS``)."""
 
 
 def _bench(argv: list[str]) -> int:
-    from seff_gym.bench import CORE_PARTS
-    from seff_gym.bench import main as bench_main
+    from seff_gym.bench.core import CORE_PARTS
+    from seff_gym.bench.core import main as bench_main
 
     return bench_main(argv, parts={**CORE_PARTS, **BENCH_PARTS})
 
@@ -95,7 +96,7 @@ COMMANDS: dict[str, tuple[Callable[[list[str]], int], str]] = {
     "demo": (_demo, "S_eff facts of the paper's CubeSat"),
     "bench-training": (_lazy("training.bench_training"), "PPO throughput, adapter vs Dummy"),
     "tune": (_lazy("training.tune"), "Optuna hyperparameter study (seeded, resumable)"),
-    "formation": (_lazy("baselines.formation_eval"), "score the DragFormation-v0 baselines"),
+    "formation": (_lazy("baselines.formation.evaluate"), "score the DragFormation-v0 baselines"),
 }
 
 

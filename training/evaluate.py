@@ -12,14 +12,14 @@ The project's main job. For each env id (``seff_gym/SeffTracking-v0``,
   ``<algo>-user``), never pooled with the shipped agents,
 * ``zero`` (no torque) and ``random`` (seeded uniform actions), for scale,
 
-on one fixed episode set (:func:`~training.rollout.episode_specs`): the paper's case of
+on one fixed episode set (:func:`~training.recording.episode_specs`): the paper's case of
 that env plus ``--episodes`` episodes with random references and initial attitudes drawn
 from seeds ``--seed + 1 ..``. Every policy sees the env's default actuator limit and
 control period; an agent trained with a different limit, rate, observation or reward is
 skipped with a note (the settings that only change which episodes are drawn, marked
 ``distribution`` in :class:`~seff_gym.envs.EnvConfig`, may differ).
 
-The steps live in their own modules: :mod:`training.rollout` (episodes, recording),
+The steps live in their own modules: :mod:`training.recording` (episodes, recording),
 :mod:`training.scoring` (figures, summary with bootstrap intervals), :mod:`training.report`
 (table, files) and :mod:`training.plots`. Outputs go to ``--out`` (default
 ``seff-gym-results/``, outside the tracked tree; ``--update-committed`` rewrites the
@@ -38,14 +38,19 @@ from typing import Any
 
 from seff_gym.envs import ENV_IDS as _REGISTERED
 from seff_gym.envs import EnvConfig
-from seff_gym.envs.formation_registration import FORMATION_ID
-
-from .artifacts import ALGOS, ShippedAgent, companion_paths, discover_agents, env_short
-from .artifacts import verify_manifest as _verify_manifest
-from .policies import BASELINE_POLICIES, AgentPolicy, RandomPolicy, ZeroPolicy, make_backstepping
-from .report import check_output_dir, markdown_table, write_results
-from .rollout import EpisodeSpec, Trajectory, episode_specs, make_envs, run_episodes
-from .scoring import ROW_METRICS, clean, score_rows, summarize
+from seff_gym.envs.registration import FORMATION_ID
+from training.artifacts import ALGOS, ShippedAgent, companion_paths, discover_agents, env_short
+from training.artifacts import verify_manifest as _verify_manifest
+from training.policies import (
+    BASELINE_POLICIES,
+    AgentPolicy,
+    RandomPolicy,
+    ZeroPolicy,
+    make_backstepping,
+)
+from training.recording import EpisodeSpec, Trajectory, episode_specs, make_envs, run_episodes
+from training.report import check_output_dir, markdown_table, write_results
+from training.scoring import ROW_METRICS, clean, score_rows, summarize
 
 __all__ = [
     "ENV_IDS",
@@ -157,7 +162,7 @@ def _env_kwargs(episode_seconds: float | None) -> dict[str, Any]:
     fit = 0.4 * float(episode_seconds) / (default.reference_steps + 1)
     if fit < default.reference_rise_time:  # smoothed steps must fit the short episode
         kwargs["reference_rise_time"] = fit
-    from .train import check_env_kwargs
+    from training.train import check_env_kwargs
 
     check_env_kwargs(ENV_IDS[0], kwargs)
     return kwargs
@@ -208,7 +213,7 @@ def _check(config: EvalConfig) -> list[EpisodeSpec]:
 
 def _heldout_specs(env_ids: tuple[str, ...]) -> list[EpisodeSpec]:
     """The held-out set as episode specs (the same seeds and options for every id)."""
-    from .heldout import PAPER_EPISODE, heldout_episodes
+    from training.heldout import PAPER_EPISODE, heldout_episodes
 
     sets = [heldout_episodes(env_id) for env_id in env_ids] or [heldout_episodes(ENV_IDS[0])]
     if any(s != sets[0] for s in sets[1:]):
@@ -349,14 +354,14 @@ def evaluate(config: EvalConfig) -> dict[str, Any]:
     md = markdown_table(rows, summary, notes) if rows else ""
     protocol = None
     if config.protocol == "full" and rows:
-        from .protocol import protocol_summary, verdict_lines
+        from training.protocol import protocol_summary, verdict_lines
 
         protocol = protocol_summary(
             episodes, BASELINE_POLICIES, n_boot=config.n_boot, seed=config.seed
         )
         md += "\n" + "\n".join(verdict_lines(protocol))
     if formation is not None:
-        from baselines.formation_eval import results_table
+        from baselines.formation.evaluate import results_table
 
         md += f"\n### {env_short(FORMATION_ID)}\n\n{results_table(formation)}\n"
     result = {
@@ -373,7 +378,7 @@ def evaluate(config: EvalConfig) -> dict[str, Any]:
     if config.out is not None:
         write_results(config.out, result)
         if config.plots:
-            from .plots import write_plots
+            from training.plots import write_plots
 
             limit = summary["meta"]["torque_limit_Nm"]
             write_plots(
@@ -384,7 +389,7 @@ def evaluate(config: EvalConfig) -> dict[str, Any]:
 
 def _formation(config: EvalConfig, agents: list[ShippedAgent], notes: list[str]) -> dict[str, Any]:
     """The formation rows (baselines, then the formation agents) on seeded episodes."""
-    from .formation_scoring import score_formation
+    from training.formation_scoring import score_formation
 
     mine = [a for a in agents if a.env_id == FORMATION_ID]
     if _sb3_missing() is not None:
@@ -553,7 +558,7 @@ def main(argv: list[str] | None = None) -> int:
         quiet=args.quiet,
         extra_agents=extra,
     )
-    from .threads import set_torch_threads
+    from training.threads import set_torch_threads
 
     try:
         set_torch_threads(1)

@@ -1,11 +1,11 @@
 """The formation part of ``seff-gym evaluate``: baselines and trained agents on
-``seff_gym/DragFormation-v0``, scored by :func:`baselines.formation_eval.evaluate_formation`.
+``seff_gym/DragFormation-v0``, scored by :func:`baselines.formation.evaluate.evaluate_formation`.
 
 Every policy flies the same seeded episodes of each task (``rendezvous``,
 ``station_keeping``) in the ``'ideal'`` inner loop at the env's default 60 s control
 period. An agent trained at a coarser period (its ``config.json`` says which) decides every
 ``control_period / 60 s`` steps and its command is held in between
-(:func:`baselines.formation_eval.decision_steps`); the episodes, the dynamics and the
+(:func:`baselines.formation.evaluate.decision_steps`); the episodes, the dynamics and the
 metrics are the baselines' own. An agent trained with another physical setting (say, another
 altitude or mass) is skipped with a note; the settings that only shape training (the task
 distribution and length, the reward, the control period) may differ.
@@ -16,8 +16,8 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-from .artifacts import ShippedAgent
-from .policies import AgentPolicy
+from training.artifacts import ShippedAgent
+from training.policies import AgentPolicy
 
 __all__ = ["TRAINING_ONLY_KEYS", "formation_agent", "score_formation", "pooled_rows"]
 
@@ -60,7 +60,7 @@ def formation_agent(agent: ShippedAgent, env: Any) -> tuple[AgentPolicy | None, 
 def pooled_rows(results: dict[str, Any], groups: dict[str, list[str]]) -> None:
     """Add to ``results['results']`` one row per group (an algo) pooling the episodes of
     its members (the training seeds), with the same summary as every other row."""
-    from baselines.formation_eval import summarize_episodes
+    from baselines.formation.evaluate import summarize_episodes
 
     for label, names in groups.items():
         per_task: dict[str, Any] = {}
@@ -79,8 +79,8 @@ def score_formation(
 ) -> dict[str, Any]:
     """Score the formation baselines and ``agents`` (rows ``<algo> seed<N>``, then one
     pooled row ``<algo> (<k> seeds)`` per algo) on ``seeds`` episodes per task."""
-    from baselines.formation_eval import evaluate_formation, write_formation_results
-    from seff_gym.envs.formation import FormationEnv
+    from baselines.formation.evaluate import evaluate_formation, write_formation_results
+    from seff_gym.envs.formation.env import FormationEnv
 
     env = FormationEnv()
     policies: dict[str, Any] = {}

@@ -2,7 +2,7 @@
 
 An episode is a ``reset(seed=..., options=...)`` of the env: the seed fixes every random
 draw (reference, initial attitude), the options choose the reference kind and the initial
-state (:data:`seff_gym.envs.episode.RESET_OPTION_KEYS`). ``training/heldout_episodes.json``
+state (:data:`seff_gym.envs.attitude.episode.RESET_OPTION_KEYS`). ``training/heldout_episodes.json``
 holds, for every env id, :data:`N_PER_ENV` episodes:
 
 * ``'paper'``: the paper's case, its sinusoidal reference from its initial state (the

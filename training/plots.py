@@ -22,9 +22,8 @@ from typing import Any
 import numpy as np
 
 from seff_gym.io import atomic_write_bytes
-
-from .artifacts import ShippedAgent, env_short
-from .statistics import bootstrap_mean_ci_over_seeds
+from training.artifacts import ShippedAgent, env_short
+from training.statistics import bootstrap_mean_ci_over_seeds
 
 __all__ = ["write_plots", "learning_curves", "paper_traces", "chattering_scatter"]
 

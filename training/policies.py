@@ -21,7 +21,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from .serialization import ObsNormalizer, load_algo, load_obs_normalizer
+from training.serialization import ObsNormalizer, load_algo, load_obs_normalizer
 
 __all__ = [
     "BASELINE_POLICIES",

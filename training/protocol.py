@@ -30,7 +30,11 @@ from typing import Any
 
 import numpy as np
 
-from .statistics import performance_profile, probability_of_improvement, stratified_bootstrap_ci
+from training.statistics import (
+    performance_profile,
+    probability_of_improvement,
+    stratified_bootstrap_ci,
+)
 
 __all__ = ["SCORE", "PROFILE_TAUS", "protocol_summary", "stream_seed", "verdict_lines"]
 

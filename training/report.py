@@ -17,9 +17,8 @@ from pathlib import Path
 from typing import Any
 
 from seff_gym.io import atomic_write_text
-
-from .artifacts import env_short
-from .scoring import nan_mean
+from training.artifacts import env_short
+from training.scoring import nan_mean
 
 __all__ = ["MIN_FREE_BYTES", "check_output_dir", "write_results", "markdown_table"]
 

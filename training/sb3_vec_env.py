@@ -1,5 +1,5 @@
 """Stable-Baselines3 ``VecEnv`` over the native batched :class:`~seff_gym.envs.SeffVectorEnv`
-(and the formation env's :class:`~seff_gym.envs.formation_vector.FormationVectorEnv`).
+(and the formation env's :class:`~seff_gym.envs.formation.vector.FormationVectorEnv`).
 
 SB3 does not accept a Gymnasium ``VectorEnv``: it has its own ``VecEnv`` interface with
 another end-of-episode convention. :class:`SeffSb3VecEnv` translates:
@@ -45,7 +45,7 @@ from numpy.typing import NDArray
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices
 
 from seff_gym.envs import SeffVectorEnv
-from seff_gym.envs.formation_vector import FormationVectorEnv
+from seff_gym.envs.formation.vector import FormationVectorEnv
 
 NATIVE_VECTOR_ENVS: tuple[type, ...] = (SeffVectorEnv, FormationVectorEnv)
 """The native batched envs the adapter wraps (NEXT_STEP autoreset with ``reset_mask``)."""

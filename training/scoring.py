@@ -1,6 +1,7 @@
 """Figures of recorded episodes: per episode, per row (env x policy x seed), per policy.
 
-* :func:`episode_figures`: :func:`seff_gym.metrics.trajectory_metrics` of one episode plus
+* :func:`episode_figures`: :func:`seff_gym.envs.attitude.metrics.trajectory_metrics` of one
+  episode plus
   its return, saturation share and tumble flag;
 * :func:`score_rows`: one row (means over the episode set and the paper case's figures)
   and the per-episode records of one env x policy x seed;
@@ -17,10 +18,9 @@ from typing import Any
 
 import numpy as np
 
-from seff_gym.metrics import trajectory_metrics
-
-from .rollout import EpisodeSpec, Trajectory
-from .statistics import seed_bootstrap_ci
+from seff_gym.envs.attitude.metrics import trajectory_metrics
+from training.recording import EpisodeSpec, Trajectory
+from training.statistics import seed_bootstrap_ci
 
 __all__ = ["ROW_METRICS", "episode_figures", "score_rows", "summarize", "clean", "nan_mean"]
 
@@ -42,7 +42,7 @@ ROW_METRICS: tuple[str, ...] = (
 
 
 def episode_figures(traj: Trajectory, torque_limit: float) -> dict[str, float]:
-    """Metrics of one episode: :func:`~seff_gym.metrics.trajectory_metrics` and more.
+    """Metrics of one episode: :func:`~seff_gym.envs.attitude.metrics.trajectory_metrics` and more.
 
     ``saturation_fraction`` is the env's own count (share of control steps with any
     clipped component); ``return`` the sum of rewards; ``tumble_rate`` 0 or 1.

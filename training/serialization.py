@@ -287,7 +287,7 @@ def _policy_kwargs(item: dict[str, Any], p: Path) -> dict[str, Any]:
     """Rebuild pickled ``policy_kwargs`` from its readable fields (net_arch, activations)."""
     import torch.nn as nn
 
-    from .zoo_config import ACTIVATIONS
+    from training.zoo_config import ACTIVATIONS
 
     out: dict[str, Any] = {}
     for key, value in item.items():

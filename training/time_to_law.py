@@ -35,8 +35,7 @@ def _targets(env_id: str, env_kwargs: dict[str, Any], seed: int, n_eval: int) ->
     import gymnasium as gym
 
     from seff_gym.envs import SeffVectorEnv
-
-    from .train import EVAL_SEED_OFFSET
+    from training.train import EVAL_SEED_OFFSET
 
     spec = gym.registry[env_id]
     kw = {**(spec.kwargs or {}), **env_kwargs}
@@ -102,9 +101,9 @@ def main(argv: list[str] | None = None) -> int:
     from stable_baselines3.common.utils import set_random_seed
     from stable_baselines3.common.vec_env import VecNormalize
 
-    from .train import TrainConfig, _kv, make_env, resolve_section
+    from training.train import TrainConfig, make_env, parse_key_value, resolve_section
 
-    hp = dict(_kv(t) for t in args.hyperparams)
+    hp = dict(parse_key_value(t) for t in args.hyperparams)
     config = TrainConfig(
         algo="ppo", env_id=args.env_id, seed=args.seed, n_envs=args.n_envs, hyperparams=hp
     )
@@ -117,7 +116,7 @@ def main(argv: list[str] | None = None) -> int:
         f"(mean of {args.eval_episodes})"
     )
 
-    from .threads import set_torch_threads
+    from training.threads import set_torch_threads
 
     set_torch_threads(1)
     set_random_seed(args.seed)

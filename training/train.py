@@ -56,8 +56,7 @@ from typing import Any
 import numpy as np
 
 from seff_gym.io import atomic_write_text
-
-from .artifacts import (
+from training.artifacts import (
     ALGOS,
     checkpoints_newest_first,
     clear_run,
@@ -67,7 +66,7 @@ from .artifacts import (
     ship_destination,
     ship_run,
 )
-from .serialization import (
+from training.serialization import (
     load_algo,
     load_obs_normalizer,
     load_replay_buffer,
@@ -76,7 +75,7 @@ from .serialization import (
     save_vecnormalize,
     saved_observation_shape,
 )
-from .zoo_config import LinearSchedule, ZooSection, load_section, parse_value
+from training.zoo_config import LinearSchedule, ZooSection, load_section, parse_value
 
 __all__ = [
     "DEFAULT_CONF_DIR",
@@ -141,11 +140,11 @@ def check_env_kwargs(env_id: str, env_kwargs: dict[str, Any]) -> Any:
     ------
     ValueError
         Unknown or bad field, or an episode longer than EnvConfig allows
-        (``seff_gym.envs.config.MAX_EPISODE_STEPS`` steps).
+        (``seff_gym.envs.attitude.config.MAX_EPISODE_STEPS`` steps).
     """
     from seff_gym.envs import ENV_IDS, EnvConfig
-    from seff_gym.envs.formation import make_formation_config
-    from seff_gym.envs.formation_registration import FORMATION_ID
+    from seff_gym.envs.formation.env import make_formation_config
+    from seff_gym.envs.registration import FORMATION_ID
 
     ensure_registered(env_id)
     try:
@@ -315,7 +314,7 @@ def _check_hyperparams(algo: str, kwargs: dict[str, Any]) -> None:
     """Names and value types against the algorithm's constructor (``ValueError``)."""
     from stable_baselines3 import PPO, SAC
 
-    from .caps import CAPS_KEYS  # checked by the CAPS classes themselves
+    from training.caps import CAPS_KEYS  # checked by the CAPS classes themselves
 
     params = inspect.signature({"ppo": PPO, "sac": SAC}[algo].__init__).parameters
     for key, value in kwargs.items():
@@ -364,7 +363,7 @@ def make_env(
 
     check_env_kwargs(env_id, env_kwargs)
     if vec_env == "native":
-        from .sb3_vec_env import make_sb3_vec_env
+        from training.sb3_vec_env import make_sb3_vec_env
 
         # nothing in training reads the env's own info keys (S_eff, e_e, ...): SB3's
         # ('episode', 'TimeLimit.truncated', 'terminal_observation') are kept, the rest
@@ -583,7 +582,7 @@ def build_envs(run: Run) -> None:
 
 def build_model(run: Run) -> None:
     """A new model, or the resumed checkpoint with its replay buffer."""
-    from .caps import algo_class  # PPO/SAC, or their CAPS variants (caps_* hyperparameters)
+    from training.caps import algo_class  # PPO/SAC, or their CAPS variants (caps_* hyperparameters)
 
     cfg, section = run.config, run.section
     if run.resume is None:
@@ -626,7 +625,7 @@ def _load_history(path: Path) -> dict[str, np.ndarray] | None:
 
 def build_callbacks(run: Run) -> list[Any]:
     """The evaluation and checkpoint callbacks (the learning curve continues on resume)."""
-    from .callbacks import AtomicCheckpointCallback, FixedEpisodeEvalCallback
+    from training.callbacks import AtomicCheckpointCallback, FixedEpisodeEvalCallback
 
     cfg = run.config
     callbacks = []
@@ -804,7 +803,7 @@ def train(config: TrainConfig) -> Path:
     run = prepare_run(config)
     from stable_baselines3.common.utils import set_random_seed
 
-    from .threads import set_torch_threads
+    from training.threads import set_torch_threads
 
     set_torch_threads(int(config.torch_threads))
     set_random_seed(int(config.seed))
@@ -845,7 +844,7 @@ _EXPONENT_NUMBER = re.compile(r"[+-]?(\d+\.?\d*|\.\d+)[eE][+-]?\d+")
 """``3e-4``: a number to Python, a string to YAML 1.1 (which wants ``3.0e-4``)."""
 
 
-def _kv(text: str) -> tuple[str, Any]:
+def parse_key_value(text: str) -> tuple[str, Any]:
     """``KEY=VALUE`` of the command line, the value read as YAML (``3e-4`` as a number)."""
     if "=" not in text:
         raise argparse.ArgumentTypeError(f"expected key=value, got {text!r}")
@@ -978,7 +977,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--env-kwargs",
         nargs="*",
-        type=_kv,
+        type=parse_key_value,
         default=[],
         metavar="KEY=VALUE",
         help="EnvConfig overrides, e.g. torque_limit=0.005",
@@ -987,7 +986,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--hyperparams",
         "-params",
         nargs="*",
-        type=_kv,
+        type=parse_key_value,
         default=[],
         metavar="KEY=VALUE",
         help="hyperparameter overrides, e.g. learning_rate=1e-4",

@@ -182,8 +182,8 @@ class TuneConfig:
     repeats: int = 2
 
     def __post_init__(self) -> None:
-        from .artifacts import ALGOS
-        from .train import VEC_ENVS, ensure_registered
+        from training.artifacts import ALGOS
+        from training.train import VEC_ENVS, ensure_registered
 
         if self.algo not in ALGOS:
             raise ValueError(f"algo must be one of {ALGOS}, got {self.algo!r}")
@@ -370,8 +370,8 @@ def _objective(config: TuneConfig, seed_offset: int = 0) -> Any:
         from stable_baselines3.common.utils import set_random_seed
         from stable_baselines3.common.vec_env import VecNormalize, sync_envs_normalization
 
-        from .caps import algo_class
-        from .train import EVAL_SEED_OFFSET, TrainConfig, make_env, resolve_section
+        from training.caps import algo_class
+        from training.train import EVAL_SEED_OFFSET, TrainConfig, make_env, resolve_section
 
         base = resolve_section(
             TrainConfig(
@@ -398,7 +398,7 @@ def _objective(config: TuneConfig, seed_offset: int = 0) -> Any:
         )
         seed = int(config.seed) + seed_offset + trial.number
         trial.set_user_attr("seed", seed)
-        from .threads import set_torch_threads
+        from training.threads import set_torch_threads
 
         set_torch_threads(config.torch_threads)
         set_random_seed(seed)
@@ -557,7 +557,7 @@ def best_zoo_section(study: Any, config: TuneConfig, best: Any = None) -> dict[s
     :func:`training.zoo_config.load_section` reads it."""
     import yaml
 
-    from .train import TrainConfig
+    from training.train import TrainConfig
 
     best = _best_trial(study) if best is None else best
     conf = TrainConfig(algo=config.algo, conf_file=config.conf_file).conf_path()
@@ -613,7 +613,7 @@ def write_best_yaml(study: Any, config: TuneConfig) -> Path:
 
 def build_parser() -> argparse.ArgumentParser:
     """Argument parser of ``seff-gym tune``."""
-    from .train import _kv
+    from training.train import parse_key_value
 
     d = TuneConfig.__dataclass_fields__
     p = argparse.ArgumentParser(prog="seff-gym tune", description=__doc__.splitlines()[0])
@@ -638,12 +638,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--worker", type=int, default=0, help="this worker's index (sampler seed)")
     p.add_argument("--n-envs", type=int, default=None)
     p.add_argument("--conf-file", type=Path, default=None)
-    p.add_argument("--env-kwargs", nargs="*", type=_kv, default=[], metavar="KEY=VALUE")
+    p.add_argument("--env-kwargs", nargs="*", type=parse_key_value, default=[], metavar="KEY=VALUE")
     p.add_argument(
         "--fix",
         dest="fixed",
         nargs="*",
-        type=_kv,
+        type=parse_key_value,
         default=[],
         metavar="KEY=VALUE",
         help="hyperparameters held fixed, e.g. n_epochs=10",

@@ -1,0 +1,1 @@
+"""Model-based baselines of ``DragFormation-v0`` and their scoring."""

@@ -1,0 +1,1 @@
+"""seff_gym/bench."""

@@ -1,0 +1,407 @@
+"""Benchmarks that print figures (``seff-gym bench``): never timed tests.
+
+Every figure is compared with a reference measured in the same run, and the ratio is
+printed.  Timings are the best of several repeats (the machines are shared and noisy).
+
+* S_eff, one direction per call, against a straightforward shapely ``union_all`` of
+  the projected polygons (target ratio >= 200).
+* S_eff batched over 100,000 directions (target >= 2 million evaluations per second).
+* S, G and G' together for one state (target < 10 us), against the paper's
+  finite-difference route (33 evaluations of S_eff per state).
+* Environment step throughput: ``SeffTracking-v0`` against Gymnasium's ``Pendulum-v1``
+  (target ratio >= 1), and the native vector environment from 1 to 1,024 environments
+  (target >= 500,000 env-steps per second at 1,024).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+
+__all__ = [
+    "CORE_PARTS",
+    "area_figures",
+    "env_figures",
+    "rollout_figures",
+    "best_time",
+    "figure_row",
+    "main",
+    "run",
+]
+
+
+def best_time(fn: Callable[[], Any], number: int, repeat: int = 5) -> float:
+    """Best mean seconds per call of ``fn`` over ``repeat`` runs of ``number`` calls."""
+    fn()  # warm up (JIT compilation, caches)
+    best = np.inf
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        for _ in range(number):
+            fn()
+        best = min(best, (time.perf_counter() - t0) / number)
+    return best
+
+
+def _shapely_reference(sat) -> Callable[[np.ndarray], float]:
+    """S_eff by a plain shapely union of all projected polygons (the reference)."""
+    from shapely import union_all
+    from shapely.geometry import Polygon
+
+    polys = [np.asarray(p) for p in sat.polygons]
+
+    def area(u: np.ndarray) -> float:
+        u = u / np.linalg.norm(u)
+        a = np.array([1.0, 0, 0]) if abs(u[0]) < 0.9 else np.array([0, 1.0, 0])
+        e1 = np.cross(u, a)
+        e1 /= np.linalg.norm(e1)
+        e2 = np.cross(u, e1)
+        return union_all([Polygon(np.stack([p @ e1, p @ e2], axis=1)) for p in polys]).area
+
+    return area
+
+
+def area_figures(quick: bool = False) -> list[dict[str, Any]]:
+    """Figures of the S_eff engine on the paper's CubeSat."""
+    from seff_gym import paper_cubesat
+    from seff_gym.dynamics.attitude import rotation_matrix
+    from seff_gym.dynamics.finite_difference import fd_area_derivatives
+    from seff_gym.paper import PAPER_Q0, VELOCITY_INERTIAL
+
+    sat = paper_cubesat()
+    q = np.array(PAPER_Q0)
+    v_i = np.array(VELOCITY_INERTIAL)
+    v = rotation_matrix(q).T @ v_i
+    w = np.array([0.01, 0.02, -0.03])
+    n_single = 2_000 if quick else 20_000
+    rows: list[dict[str, Any]] = []
+
+    # The engine's figures first, the shapely reference last: after a few thousand GEOS
+    # unions, the threaded batch in the same process ran 40 % slower (seen here: 2.7 ->
+    # 1.6 M evals/s), an interference that has nothing to do with either method.
+    n_batch = 100_000
+    dirs = np.random.default_rng(0).normal(size=(n_batch, 3))
+    t_batch = best_time(lambda: sat.effective_area(dirs), 1, 3 if quick else 7)
+    t_one = best_time(lambda: sat.effective_area(v), n_single)
+    try:
+        ref = _shapely_reference(sat)
+        assert abs(ref(v) - sat.effective_area(v)) < 1e-9
+        t_ref = best_time(lambda: ref(v), 200 if quick else 2_000)
+    except ImportError:
+        t_ref = float("nan")
+    rows.append(
+        figure_row(
+            "S_eff, one direction per call",
+            t_one * 1e6,
+            "us/call",
+            "shapely union_all",
+            t_ref * 1e6,
+            t_ref / t_one,
+            ">= 200x",
+            met=t_ref / t_one >= 200,
+        )
+    )
+    rate = n_batch / t_batch
+    rows.append(
+        figure_row(
+            "S_eff, batch of 100,000 directions",
+            rate / 1e6,
+            "M evals/s",
+            "one-direction calls",
+            1e-6 / t_one,
+            rate * t_one,
+            ">= 2 M/s",
+            met=rate >= 2e6,
+        )
+    )
+
+    t_der = best_time(lambda: sat.area_derivatives(v, w), n_single)
+    t_fd = best_time(lambda: fd_area_derivatives(sat, q, w, v_i), 50 if quick else 500)
+    rows.append(
+        figure_row(
+            "S, G, G' for one state (exact)",
+            t_der * 1e6,
+            "us/call",
+            "paper's FD route",
+            t_fd * 1e6,
+            t_fd / t_der,
+            "< 10 us",
+            met=t_der < 10e-6,
+        )
+    )
+    return rows
+
+
+def _steps_per_second(env: Any, n_steps: int) -> float:
+    """Single-env steps per second with zero actions (best of 3)."""
+    env.reset(seed=0)
+    action = np.zeros(env.action_space.shape, env.action_space.dtype)
+
+    def run_steps() -> None:
+        for _ in range(n_steps):
+            _, _, term, trunc, _ = env.step(action)
+            if term or trunc:
+                env.reset()
+
+    t = best_time(run_steps, 1, 3)
+    env.close()
+    return n_steps / t
+
+
+def _vector_rate(config: Any, n: int, quick: bool) -> float:
+    """Env-steps per second of a :class:`SeffVectorEnv` of ``n`` rows (zero actions)."""
+    from seff_gym.envs.attitude.vector import SeffVectorEnv
+
+    venv = SeffVectorEnv(n, config)
+    venv.reset(seed=0)
+    actions = np.zeros((n, 3), np.float32)
+    reps = max(2, (200_000 if not quick else 20_000) // n // 10)
+    t = best_time(lambda: venv.step(actions), reps, 3)
+    venv.close()
+    return n / t
+
+
+def flight_figures(quick: bool = False) -> list[dict[str, Any]]:
+    """The flight tier's step against the ideal tier's, measured in the same process."""
+    import gymnasium as gym
+
+    from seff_gym.envs import ENV_IDS, FLIGHT_OF
+    from seff_gym.envs.attitude.config import EnvConfig
+
+    n_steps = 3_000 if quick else 30_000
+    rows = []
+    for ideal, flight in FLIGHT_OF.items():
+        ideal_rate = _steps_per_second(gym.make(ideal), n_steps)
+        flight_rate = _steps_per_second(gym.make(flight), n_steps)
+        ratio = flight_rate / ideal_rate
+        rows.append(
+            figure_row(
+                f"{flight.split('/')[1]} single-env step",
+                flight_rate / 1e3,
+                "k steps/s",
+                ideal.split("/")[1],
+                ideal_rate / 1e3,
+                ratio,
+                ">= 0.5x",
+                met=ratio >= 0.5,
+            )
+        )
+    n = 1024
+    ideal_config = EnvConfig(**ENV_IDS[next(iter(FLIGHT_OF))])
+    flight_config = EnvConfig(**ENV_IDS[FLIGHT_OF[next(iter(FLIGHT_OF))]])
+    ideal_rate = _vector_rate(ideal_config, n, quick)
+    flight_rate = _vector_rate(flight_config, n, quick)
+    rows.append(
+        figure_row(
+            f"SeffVectorEnv flight tier, {n} envs",
+            flight_rate / 1e3,
+            "k env-steps/s",
+            f"ideal tier, {n} envs",
+            ideal_rate / 1e3,
+            flight_rate / ideal_rate,
+            ">= 300 k",
+            met=flight_rate >= 3e5,
+        )
+    )
+    return rows
+
+
+def env_figures(quick: bool = False) -> list[dict[str, Any]]:
+    """Step throughput of the environments, against Pendulum-v1 in the same process."""
+    import gymnasium as gym
+
+    from seff_gym.envs import FLIGHT_OF
+
+    n_steps = 3_000 if quick else 30_000
+    pend = _steps_per_second(gym.make("Pendulum-v1"), n_steps)
+    rows = []
+    for env_id in FLIGHT_OF:  # the ideal ids (the flight tier has its own part)
+        sps = _steps_per_second(gym.make(env_id), n_steps)
+        rows.append(
+            figure_row(
+                f"{env_id.split('/')[1]} single-env step",
+                sps / 1e3,
+                "k steps/s",
+                "Pendulum-v1",
+                pend / 1e3,
+                sps / pend,
+                ">= 1.0x",
+                met=sps / pend >= 1.0,
+            )
+        )
+
+    from seff_gym.envs.attitude.config import EnvConfig
+    from seff_gym.envs.attitude.vector import SeffVectorEnv
+
+    base = None
+    for n in (1, 16, 256, 1024):
+        venv = SeffVectorEnv(n, EnvConfig())
+        venv.reset(seed=0)
+        actions = np.zeros((n, 3), np.float32)
+        reps = max(2, (200_000 if not quick else 20_000) // n // 10)
+        t = best_time(lambda venv=venv, actions=actions: venv.step(actions), reps, 3)
+        venv.close()
+        rate = n / t
+        base = base or rate
+        rows.append(
+            figure_row(
+                f"SeffVectorEnv, {n} envs",
+                rate / 1e3,
+                "k env-steps/s",
+                "1 env",
+                base / 1e3,
+                rate / base,
+                ">= 500 k at 1,024",
+                met=(rate >= 5e5) if n == 1024 else None,
+            )
+        )
+    return rows
+
+
+def rollout_figures(quick: bool = False) -> list[dict[str, Any]]:
+    """Batched rollout (the planners' model) against the vector env stepping as many
+    satellites for as many steps, in the same process."""
+    from seff_gym.envs.attitude.config import EnvConfig
+    from seff_gym.envs.attitude.model import Model
+    from seff_gym.envs.attitude.rollout import rollout
+    from seff_gym.envs.attitude.vector import SeffVectorEnv
+
+    n_rows, horizon = 256, 20
+    model = Model.from_config(EnvConfig())
+    venv = SeffVectorEnv(n_rows, EnvConfig())
+    venv.reset(seed=0)
+    states, refs = venv._states.copy(), venv._refs.copy()
+    actions = np.random.default_rng(0).uniform(-1, 1, (n_rows, horizon, 3))
+    t_roll = best_time(lambda: rollout(model, states, refs, actions), 1, 3 if quick else 7)
+
+    def step_vector() -> None:
+        for k in range(horizon):
+            venv.step(actions[:, k].astype(np.float32))
+
+    t_vec = best_time(step_vector, 1, 3 if quick else 7)
+    venv.close()
+    rate = n_rows * horizon / t_roll
+    return [
+        figure_row(
+            f"rollout, {n_rows} rows x {horizon} steps",
+            rate / 1e3,
+            "k steps/s",
+            "SeffVectorEnv steps",
+            n_rows * horizon / t_vec / 1e3,
+            t_vec / t_roll,
+            ">= 1.0x",
+            met=t_vec / t_roll >= 1.0,
+        )
+    ]
+
+
+def figure_row(name, value, unit, ref_name, ref_value, ratio, target, met=None) -> dict[str, Any]:
+    """One printed figure; ``met`` says whether ``target`` holds (None: not checkable)."""
+    return {
+        "figure": name,
+        "value": float(value),
+        "unit": unit,
+        "reference": ref_name,
+        "reference_value": float(ref_value),
+        "ratio": float(ratio),
+        "target": target,
+        "met": None if met is None else bool(met),
+    }
+
+
+def _print(rows: list[dict[str, Any]]) -> None:
+    print(
+        f"{'figure':42s} {'value':>10s} {'unit':14s} {'reference':22s} "
+        f"{'ref value':>10s} {'ratio':>9s}  {'met':7s} target"
+    )
+    for r in rows:
+        met = {True: "met", False: "NOT met", None: "-"}[r.get("met")]
+        print(
+            f"{r['figure']:42s} {r['value']:10.3f} {r['unit']:14s} {r['reference']:22s} "
+            f"{r['reference_value']:10.3f} {r['ratio']:9.2f}  {met:7s} {r['target']}"
+        )
+
+
+CORE_PARTS: dict[str, str] = {
+    "area": "seff_gym.bench.core:area_figures",
+    "env": "seff_gym.bench.core:env_figures",
+    "rollout": "seff_gym.bench.core:rollout_figures",
+    "formation": "seff_gym.bench.formation:formation_figures",
+    "flight": "seff_gym.bench.core:flight_figures",
+}
+"""The core's benchmark parts: name -> ``module:function`` returning rows."""
+
+
+def _call(target: str, quick: bool) -> list[dict[str, Any]]:
+    import importlib
+
+    module, func = target.split(":")
+    return getattr(importlib.import_module(module), func)(quick=quick)
+
+
+def run(parts: dict[str, str] | None = None, quick: bool = False) -> list[dict[str, Any]]:
+    """Measure the figures of ``parts`` (name -> ``module:function``; default
+    :data:`CORE_PARTS`), each in a fresh Python process; ``main`` prints them.
+
+    Fresh processes, because what one part leaves behind (OpenMP worker threads spinning
+    after the vector environment, a heap after thousands of GEOS unions) slowed the next
+    part's timings by up to 40 % here. Other layers (baselines, training) pass their own
+    parts, so the core imports nothing of theirs.
+    """
+    import subprocess
+    import sys
+    import tempfile
+
+    parts = CORE_PARTS if parts is None else parts
+    rows: list[dict[str, Any]] = []
+    for target in parts.values():
+        with tempfile.TemporaryDirectory() as tmp:
+            out = f"{tmp}/rows.json"
+            cmd = [
+                sys.executable,
+                "-m",
+                "seff_gym.bench.core",
+                "--target",
+                target,
+                "--json",
+                out,
+                "--silent",
+            ] + (["--quick"] if quick else [])
+            subprocess.run(cmd, check=True)
+            with open(out) as fh:
+                rows += json.load(fh)
+    return rows
+
+
+def main(argv: list[str] | None = None, parts: dict[str, str] | None = None) -> int:
+    """``seff-gym bench``: print the figures (``parts`` default :data:`CORE_PARTS`)."""
+    parts = dict(CORE_PARTS if parts is None else parts)
+    parser = argparse.ArgumentParser(prog="seff-gym bench", description=__doc__.splitlines()[0])
+    parser.add_argument(
+        "--only", choices=sorted(parts), action="append", help="run only this part (repeatable)"
+    )
+    parser.add_argument("--quick", action="store_true", help="fewer repeats (noisier)")
+    parser.add_argument("--json", metavar="FILE", help="also write the figures as JSON")
+    parser.add_argument("--target", help=argparse.SUPPRESS)  # one part, in this process
+    parser.add_argument("--silent", action="store_true", help=argparse.SUPPRESS)
+    args = parser.parse_args(argv)
+    if args.target:
+        rows = _call(args.target, args.quick)
+    else:
+        chosen = {k: parts[k] for k in args.only} if args.only else parts
+        rows = run(chosen, args.quick)
+    if not args.silent:
+        _print(rows)
+    if args.json:
+        from seff_gym.io import atomic_write_text
+
+        atomic_write_text(args.json, json.dumps(rows, indent=2))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

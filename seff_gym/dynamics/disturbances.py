@@ -1,0 +1,113 @@
+"""Aerodynamic drag force and torque from the exact silhouette (flight tier).
+
+Free-molecular drag on a projected-area model (the paper's premise: drag scales with the
+effective surface area ``S_eff`` seen along the flow). With ``v^b`` the unit direction of
+the satellite's velocity relative to the atmosphere in body axes, ``V`` its speed and
+``rho`` the density, the force is
+
+    F = -1/2 rho C_D S_eff V^2 v^b            (= -1/2 rho C_D S_eff |v| v)
+
+opposite to the motion. Modelling the dynamic pressure as uniform over the silhouette,
+the pressure field's resultant acts through the silhouette's centroid ``c`` (the centre of
+pressure, body axes, on the plane through the body origin normal to ``v^b``; any point on
+the flow line ``c + s v^b`` gives the same torque since ``F || v^b``). The torque about the
+centre of mass ``r_cm`` is
+
+    tau_aero = (c - r_cm) x F
+
+which vanishes when the centre of mass lies on the flow line through the centroid.
+``r_cm`` is the satellite's centre of mass plus a configurable offset
+(:class:`AerodynamicsConfig`).
+
+The atmosphere co-rotation and the thermal/specular details of the gas-surface
+interaction are folded into ``C_D`` (default 2.2, the customary free-molecular value for
+compact satellites).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numba as nb
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from seff_gym.validation import finite_array, positive
+
+__all__ = [
+    "DEFAULT_DRAG_COEFFICIENT",
+    "AerodynamicsConfig",
+    "aerodynamic_force_torque",
+    "aerodynamic_wrench",
+]
+
+DEFAULT_DRAG_COEFFICIENT: float = 2.2
+"""Drag coefficient ``C_D`` (the customary free-molecular value for compact satellites)."""
+
+_JIT = {"cache": True, "fastmath": False, "error_model": "numpy"}
+
+
+@dataclass(frozen=True)
+class AerodynamicsConfig:
+    """Drag model parameters (validated, immutable).
+
+    Parameters
+    ----------
+    drag_coefficient : float
+        ``C_D`` > 0 (default 2.2).
+    center_of_mass_offset : 3-vector
+        Added to the satellite's centre of mass [m], body axes (default 0).
+    """
+
+    drag_coefficient: float = DEFAULT_DRAG_COEFFICIENT
+    center_of_mass_offset: Any = (0.0, 0.0, 0.0)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(
+            self, "drag_coefficient", positive("drag_coefficient", self.drag_coefficient)
+        )
+        off = finite_array("center_of_mass_offset", self.center_of_mass_offset, (3,))
+        object.__setattr__(self, "center_of_mass_offset", tuple(off.tolist()))
+
+
+@nb.njit(inline="always", **_JIT)
+def aerodynamic_force_torque(
+    rho, drag_coefficient, s_eff, speed, v0, v1, v2, c0, c1, c2, m0, m1, m2
+):
+    """Drag force ``F`` [N] and torque ``(c - r_cm) x F`` [N m] in body axes (six scalars).
+
+    ``rho`` [kg/m^3], ``s_eff`` [m^2], ``speed`` [m/s], ``v`` the unit velocity direction,
+    ``c`` the silhouette centroid and ``m`` the centre of mass [m], all in body axes.
+    """
+    k = -0.5 * rho * drag_coefficient * s_eff * speed * speed
+    f0 = k * v0
+    f1 = k * v1
+    f2 = k * v2
+    d0 = c0 - m0
+    d1 = c1 - m1
+    d2 = c2 - m2
+    return f0, f1, f2, d1 * f2 - d2 * f1, d2 * f0 - d0 * f2, d0 * f1 - d1 * f0
+
+
+def aerodynamic_wrench(
+    rho: float,
+    drag_coefficient: float,
+    s_eff: float,
+    speed: float,
+    v_body: ArrayLike,
+    centroid: ArrayLike,
+    center_of_mass: ArrayLike,
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Plain-Python form of :func:`aerodynamic_force_torque`: ``(F, tau)`` as (3,) arrays.
+
+    ``v_body`` is normalised here; the other vectors are taken as given.
+    """
+    v = np.asarray(v_body, float)
+    v = v / np.linalg.norm(v)
+    c = np.asarray(centroid, float)
+    m = np.asarray(center_of_mass, float)
+    out = aerodynamic_force_torque(
+        float(rho), float(drag_coefficient), float(s_eff), float(speed), *v, *c, *m
+    )
+    return np.array(out[:3]), np.array(out[3:])

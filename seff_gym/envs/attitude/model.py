@@ -1,0 +1,303 @@
+"""The compiled model of an S_eff environment: one object built once from an ``EnvConfig``.
+
+:class:`Model` owns what the single environment, the vector environment and the batched
+rollout (:mod:`seff_gym.envs.attitude.rollout`) share: the satellite and its achievable area
+range, the
+packed geometry and parameters, the state, output and observation layouts
+(:mod:`seff_gym.envs.attitude.layout`), the compiled step (:mod:`seff_gym.envs.attitude.kernel`),
+the
+drawing of an episode's start and the decoding of outputs into ``info``. It knows no
+Gymnasium: the environments are thin shells over it, in the manner of gymnax's
+``step(state, action, params)``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+import numba
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from seff_gym.dynamics.flight import draw_plant
+from seff_gym.engine.area import packed
+from seff_gym.engine.geometry import Satellite
+from seff_gym.envs.attitude import kernel
+from seff_gym.envs.attitude.config import EnvConfig, achievable_area_range
+from seff_gym.envs.attitude.episode import draw_reference, sample_initial_state
+from seff_gym.envs.attitude.layout import MAX_WHEELS, OBSERVATION, OUTPUTS, PARAMS, STATE
+from seff_gym.envs.attitude.references import Reference
+
+__all__ = ["Model", "PARALLEL_MIN_ROWS"]
+
+PARALLEL_MIN_ROWS: int = 32
+"""Below this many rows a batch steps on the calling thread (waking the thread pool costs
+more than it saves)."""
+
+_FLOAT_INFO = ("S_eff", "S_d", "e_e", "e_s", "sun_projection", "t")
+_REWARD_INFO = ("reward_track", "reward_sun", "reward_effort")
+_INT_INFO = ("mode", "saturated")
+_BOOL_INFO = ("tumbled", "non_finite")
+
+OUT = OUTPUTS
+_FLOAT_INDEX = tuple((key, getattr(OUT, key)) for key in _FLOAT_INFO)
+_REWARD_INDEX = tuple((key, getattr(OUT, key)) for key in _REWARD_INFO)
+_INT_INDEX = tuple((key, getattr(OUT, key)) for key in _INT_INFO)
+_BOOL_INDEX = tuple((key, getattr(OUT, key)) for key in _BOOL_INFO)
+
+
+class Model:
+    """Packed parameters, layouts and kernels of one configuration.
+
+    Build with :meth:`from_config`. Arrays of states are ``(N, STATE.size)`` float64,
+    outputs ``(N, OUTPUTS.size)`` float64, observations ``(N, obs_dim)`` float32, packed
+    references ``(N, R)`` float64.
+    """
+
+    state_layout = STATE
+    output_layout = OUTPUTS
+    param_layout = PARAMS
+    observation_layout = OBSERVATION
+
+    def __init__(self, config: EnvConfig) -> None:
+        self.config = config
+        self.satellite: Satellite = config.satellite_model
+        self.area_range: tuple[float, float] = achievable_area_range(self.satellite)
+        fgeo, igeo, tol, fwork, iwork = packed(self.satellite)
+        self.fgeo, self.igeo, self.area_tol = fgeo, igeo, tol
+        self.n_fwork, self.n_iwork = fwork.shape[0], iwork.shape[0]
+        self.params = kernel.pack_parameters(
+            config, self.satellite.require_inertia(), tol, *self.area_range
+        )
+        self.obs_low, self.obs_high = kernel.observation_bounds(config, *self.area_range)
+        self.obs_dim = config.obs_dim
+        self._flight_vectors: dict[str, tuple[int, int]] = {}
+        self._flight_scalars: dict[str, tuple[int, type]] = {}
+        if config.flight is not None:
+            wheels = config.flight.wheels
+            self._flight_vectors = {
+                "wheel_momentum": (OUT.wheel_momentum, 0 if wheels is None else wheels.n_wheels),
+                "drag_force": (OUT.drag_force, 3),
+                "aero_torque": (OUT.aero_torque, 3),
+                "gravity_torque": (OUT.gravity_torque, 3),
+                "q_true": (OUT.q_true, 4),
+                "w_true": (OUT.w_true, 3),
+            }
+            self._flight_scalars = {
+                "wheel_clipped": (OUT.wheel_clipped, np.int64),
+                "wheel_saturated": (OUT.wheel_saturated, np.int64),
+                "density": (OUT.density, np.float64),
+                "eclipse": (OUT.eclipse, np.bool_),
+            }
+
+    @classmethod
+    def from_config(cls, config: EnvConfig | None = None) -> Model:
+        """The model of ``config`` (default ``EnvConfig()``)."""
+        return cls(EnvConfig() if config is None else config)
+
+    # ------------------------------------------------------------------ sizes and buffers
+    @property
+    def state_size(self) -> int:
+        """Length of one state vector."""
+        return STATE.size
+
+    @property
+    def max_episode_steps(self) -> int:
+        """Control steps per episode (the packed value, possibly capped by a shell)."""
+        return int(self.params[PARAMS.max_steps])
+
+    def cap_episode_steps(self, steps: int) -> None:
+        """Truncate episodes after at most ``steps`` control steps."""
+        self.params[PARAMS.max_steps] = min(self.params[PARAMS.max_steps], int(steps))
+
+    def reference_width(self) -> int:
+        """Columns of a packed-reference array wide enough for every reference the config
+        draws (explicit references may need more: :meth:`write_reference` widens)."""
+        k, m = self.config.reference_components, self.config.reference_steps
+        return max(3 + 3 * k, 4 + 2 * m, 6)
+
+    def scratch(self) -> tuple[NDArray[np.float64], NDArray[np.int64], NDArray[np.float64]]:
+        """Per-thread scratch ``(fwork, iwork, buf)`` for the single-row kernels."""
+        return (
+            np.zeros(self.n_fwork),
+            np.zeros(self.n_iwork, np.int64),
+            np.zeros(kernel.FEATURE_BUFFER),
+        )
+
+    # ------------------------------------------------------------------ states
+    def initial_states(
+        self, q: NDArray[np.float64], w: NDArray[np.float64], t: float = 0.0
+    ) -> NDArray[np.float64]:
+        """States ``(N, STATE.size)`` from quaternions ``(N, 4)`` (normalised here) and
+        rates ``(N, 3)``, at time ``t`` with the step counter at 0."""
+        q = np.atleast_2d(np.asarray(q, dtype=np.float64))
+        w = np.atleast_2d(np.asarray(w, dtype=np.float64))
+        states = np.zeros((q.shape[0], STATE.size))
+        states[:, STATE.q : STATE.q + 4] = q / np.linalg.norm(q, axis=1, keepdims=True)
+        states[:, STATE.w : STATE.w + 3] = w
+        states[:, STATE.t] = t
+        if self.config.flight is not None:  # the nominal plant
+            plant = self.draw_plant(None)
+            for row in states:
+                self._write_plant(row, plant)
+        return states
+
+    def write_start(
+        self,
+        state: NDArray[np.float64],
+        q0: ArrayLike,
+        w0: ArrayLike,
+        plant: dict[str, Any] | None = None,
+    ) -> None:
+        """Put one state row at the start of an episode; in the flight tier also the
+        episode's ``plant`` (:meth:`draw_plant`; None: the nominal one)."""
+        state[STATE.q : STATE.q + 4] = q0
+        state[STATE.w : STATE.w + 3] = w0
+        state[STATE.t] = 0.0
+        state[STATE.step] = 0.0
+        if self.config.flight is not None:
+            self._write_plant(state, self.draw_plant(None) if plant is None else plant)
+
+    @staticmethod
+    def _write_plant(state: NDArray[np.float64], p: dict[str, Any]) -> None:
+        """The flight tier's episode fields of one state row (zero wheels and bias walk
+        start, the plant of :meth:`draw_plant`)."""
+        s = STATE
+        state[s.wheel_momentum : s.wheel_momentum + MAX_WHEELS] = 0.0
+        state[s.pending_action : s.pending_action + 3] = 0.0
+        state[s.aero_torque : s.aero_torque + 3] = 0.0
+        state[s.gyro_bias : s.gyro_bias + 3] = p["gyro_bias"]
+        state[s.noise_seed] = p["noise_seed"]
+        state[s.inertia : s.inertia + 9] = p["inertia"].reshape(9)
+        state[s.inertia_inv : s.inertia_inv + 9] = np.linalg.inv(p["inertia"]).reshape(9)
+        state[s.center_of_mass : s.center_of_mass + 3] = p["center_of_mass"]
+        state[s.drag_coefficient] = p["drag_coefficient"]
+        state[s.density] = p["density"]
+        state[s.wheel_max_torque] = p["wheel_max_torque"]
+        state[s.wheel_max_momentum] = p["wheel_max_momentum"]
+        state[s.noise_scale] = p["noise_scale"]
+
+    def draw_plant(self, rng: np.random.Generator | None) -> dict[str, Any] | None:
+        """The flight tier's plant of a new episode (drawn after :meth:`draw_episode`
+        from the same ``rng``); None in the ideal tier, which draws nothing."""
+        if self.config.flight is None:
+            return None
+        sat = self.satellite
+        return draw_plant(self.config.flight, sat.require_inertia(), sat.center_of_mass, rng)
+
+    def draw_episode(
+        self, rng: np.random.Generator | None, options: dict[str, Any]
+    ) -> tuple[
+        NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], Callable[[], Reference]
+    ]:
+        """``(q0, w0, packed reference, reference builder)`` of a new episode, drawn from
+        ``rng`` in a fixed order (reference first, then the initial state) so that every
+        shell seeded alike draws the same episodes. ``options`` are validated reset
+        options (``initial_state``, ``reference``)."""
+        packed_ref, build = draw_reference(
+            rng, self.config, self.area_range, options.get("reference")
+        )
+        q0, w0 = sample_initial_state(rng, self.config, options.get("initial_state"))  # type: ignore[arg-type]
+        return q0, w0, packed_ref, build
+
+    # ------------------------------------------------------------------ kernels
+    def observe_reset(self, state, ref, scratch, obs, out) -> None:
+        """Observe one row at the start of an episode (no reward, torque or flags)."""
+        fwork, iwork, buf = scratch
+        kernel.observe_reset(
+            state, self.params, ref, self.fgeo, self.igeo, fwork, iwork, buf, obs, out
+        )
+
+    def step_single(self, state, action, ref, scratch, obs, out, hist) -> bool:
+        """One control period of one row (False, nothing changed, for a non-finite
+        action); ``hist`` records ``[t, S_eff, S_d]``."""
+        fwork, iwork, buf = scratch
+        return kernel.step_single(
+            state, action, self.params, ref, self.fgeo, self.igeo, fwork, iwork, buf, obs, out, hist
+        )
+
+    def step_rows(
+        self,
+        states: NDArray[np.float64],
+        actions: NDArray[np.float64],
+        refs: NDArray[np.float64],
+        obs: NDArray[np.float32],
+        out: NDArray[np.float64],
+        reset_mask: NDArray[np.bool_] | None = None,
+        step_others: bool = True,
+    ) -> None:
+        """Step every row (actions finite, ``(N, 3)``) in place; rows in ``reset_mask``
+        are only observed as episode starts. Parallel from :data:`PARALLEL_MIN_ROWS`."""
+        n = states.shape[0]
+        if reset_mask is None:
+            reset_mask = np.zeros(n, bool)
+        if n < PARALLEL_MIN_ROWS:
+            run, n_chunks = kernel.step_rows, 1
+        else:
+            run, n_chunks = kernel.step_rows_parallel, min(n, 4 * numba.get_num_threads())
+        run(
+            states,
+            actions,
+            reset_mask,
+            step_others,
+            self.params,
+            refs,
+            self.fgeo,
+            self.igeo,
+            self.n_fwork,
+            self.n_iwork,
+            obs,
+            out,
+            n_chunks,
+        )
+
+    # ------------------------------------------------------------------ outputs
+    def flight_info(self, out: NDArray[np.float64]) -> dict[str, Any]:
+        """The flight tier's ``info`` keys from outputs ``(OUTPUTS.size,)`` (numpy scalars
+        and arrays) or ``(N, OUTPUTS.size)`` (arrays with a leading N): wheel momenta
+        [N m s] and clip/saturation counts, density, eclipse, drag force, drag and
+        gravity-gradient torques, and the true state. Empty in the ideal tier."""
+        info: dict[str, Any] = {}
+        if out.ndim == 1:
+            block = out[OUT.wheel_momentum :].copy()  # one copy; the arrays are views of it
+            for key, (i, width) in self._flight_vectors.items():
+                j = i - OUT.wheel_momentum
+                info[key] = block[j : j + width]
+            for key, (i, kind) in self._flight_scalars.items():
+                info[key] = kind(out[i] > 0.0) if kind is np.bool_ else kind(out[i])
+            return info
+        for key, (i, width) in self._flight_vectors.items():
+            info[key] = out[:, i : i + width].copy()
+        for key, (i, kind) in self._flight_scalars.items():
+            info[key] = out[:, i] > 0.0 if kind is np.bool_ else out[:, i].astype(kind)
+        return info
+
+    @staticmethod
+    def info(out: NDArray[np.float64]) -> dict[str, Any]:
+        """``info`` of one row of outputs: numpy scalars of stable dtypes (float64,
+        int64, bool) and the applied torque as a (3,) array."""
+        info: dict[str, Any] = {key: out[k] for key, k in _FLOAT_INDEX}  # np.float64
+        info["torque"] = out[OUT.torque : OUT.torque + 3].copy()
+        for key, k in _INT_INDEX:
+            info[key] = np.int64(int(out[k]))
+        for key, k in _BOOL_INDEX:
+            info[key] = out[k] > 0.0  # np.bool_
+        for key, k in _REWARD_INDEX:
+            info[key] = out[k]
+        return info
+
+    @staticmethod
+    def batch_info(out: NDArray[np.float64]) -> dict[str, Any]:
+        """:meth:`info` for ``(N, OUTPUTS.size)`` outputs: a dict of ``(N,)`` arrays."""
+        info: dict[str, Any] = {}
+        for key in _FLOAT_INFO:
+            info[key] = out[:, getattr(OUT, key)].copy()
+        info["torque"] = out[:, OUT.torque : OUT.torque + 3].copy()
+        for key in _INT_INFO:
+            info[key] = out[:, getattr(OUT, key)].astype(np.int64)
+        for key in _BOOL_INFO:
+            info[key] = out[:, getattr(OUT, key)] > 0.0
+        for key in _REWARD_INFO:
+            info[key] = out[:, getattr(OUT, key)].copy()
+        return info

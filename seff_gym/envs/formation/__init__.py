@@ -1,0 +1,8 @@
+"""``seff_gym/DragFormation-v0``: a follower steers its along-track separation from a leader
+by differential drag, the area command realised by an attitude inner loop."""
+
+from seff_gym.envs.formation.config import FormationConfig
+from seff_gym.envs.formation.env import FormationEnv
+from seff_gym.envs.formation.vector import FormationVectorEnv
+
+__all__ = ["FormationConfig", "FormationEnv", "FormationVectorEnv"]

@@ -1,0 +1,278 @@
+"""The flight tier through the environments: checkers, conservation, eclipse, sensors,
+randomisation, delay, vector env, and the ideal tier untouched."""
+
+from __future__ import annotations
+
+import math
+import warnings
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+
+import seff_gym  # noqa: F401  (registers the ids)
+from seff_gym.dynamics.attitude import rotation_matrix
+from seff_gym.dynamics.flight import FlightConfig
+from seff_gym.dynamics.orbit import OrbitConfig
+from seff_gym.dynamics.sensors import ARCSEC, SensorConfig
+from seff_gym.dynamics.wheels import ReactionWheelConfig
+from seff_gym.envs import SUN_TRACKING_FLIGHT_ID, TRACKING_FLIGHT_ID, SeffEnv, SeffVectorEnv
+from seff_gym.envs.attitude.config import EnvConfig
+
+FLIGHT_IDS = (TRACKING_FLIGHT_ID, SUN_TRACKING_FLIGHT_ID)
+RANDOM = {"reference": "random", "initial_state": "random"}
+#: wheels only: no orbit, no disturbance, perfect sensors, nominal plant
+WHEELS_ONLY = FlightConfig(
+    orbit=None,
+    aerodynamics=None,
+    gravity_gradient=False,
+    eclipse=False,
+    sensors=None,
+    randomization=None,
+)
+
+
+@pytest.mark.parametrize("env_id", FLIGHT_IDS)
+def test_checkers(env_id):
+    env = gym.make(env_id)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        check_env(env.unwrapped, skip_render_check=True)
+    sb3_checker = pytest.importorskip("stable_baselines3.common.env_checker")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        sb3_checker.check_env(gym.make(env_id, **RANDOM).unwrapped, warn=True)
+
+
+def test_flight_observation_info_and_plant():
+    env = gym.make(SUN_TRACKING_FLIGHT_ID)
+    obs, info = env.reset(seed=3)
+    assert obs.shape == (16,) == env.observation_space.shape  # 12 + eclipse + 3 wheels
+    plant = info["plant"]
+    ranges = env.unwrapped.config.flight.randomization.ranges()
+    for name, (lo, hi) in ranges.items():
+        assert np.all((lo <= plant["randomization"][name]) & (plant["randomization"][name] <= hi))
+    for _ in range(20):
+        obs, _, _, _, info = env.step(np.array([1.0, -1.0, 0.5], np.float32))
+    h = info["wheel_momentum"]
+    np.testing.assert_allclose(obs[13:16], h / plant["wheel_max_momentum"], rtol=1e-6)
+    assert info["density"] == pytest.approx(plant["density"])
+    # drag F = -1/2 rho C_D S_eff V^2 v^b, with v^b from the true attitude and the orbit
+    orbit = env.unwrapped.config.flight.orbit
+    v_b = rotation_matrix(info["q_true"]).T @ orbit.directions(info["t"])[1]
+    f = -0.5 * plant["density"] * plant["drag_coefficient"] * info["S_eff"] * orbit.speed**2
+    np.testing.assert_allclose(info["drag_force"], f * v_b, rtol=1e-9)
+    # gravity gradient 3 n^2 r x I r at the observed state
+    r_b = rotation_matrix(info["q_true"]).T @ orbit.directions(info["t"])[0]
+    gg = 3 * orbit.mean_motion**2 * np.cross(r_b, plant["inertia"] @ r_b)
+    np.testing.assert_allclose(info["gravity_torque"], gg, rtol=1e-9, atol=1e-20)
+    assert np.isscalar(info["density"]) and isinstance(info["eclipse"], np.bool_)
+
+
+def test_wheels_conserve_total_momentum_through_the_env():
+    env = SeffEnv(EnvConfig(flight=WHEELS_ONLY, torque_limit=1e-3, **RANDOM))
+    env.reset(seed=1)
+    a = np.ascontiguousarray(ReactionWheelConfig().axis_matrix)
+    inertia = env.satellite.inertia
+
+    def momentum(info):
+        return rotation_matrix(info["q_true"]) @ (
+            inertia @ info["w_true"] + a @ info["wheel_momentum"]
+        )
+
+    rng = np.random.default_rng(0)
+    _, _, _, _, info = env.step(np.zeros(3))
+    m0 = momentum(info)
+    for _ in range(300):
+        _, _, term, trunc, info = env.step(rng.uniform(-1, 1, 3))
+        assert not term
+    assert np.abs(info["wheel_momentum"]).max() > 1e-3  # momentum really moved
+    np.testing.assert_allclose(momentum(info), m0, atol=1e-10 * np.linalg.norm(m0) + 1e-14)
+
+
+def test_saturation_is_counted_and_holds():
+    env = SeffEnv(EnvConfig(flight=WHEELS_ONLY, torque_limit=1e-3, max_rate=10.0))
+    env.reset(seed=0)
+    cap = ReactionWheelConfig().max_momentum
+    saturated = 0
+    for _ in range(150):  # 1 mN m for 15 s: 15 mN m s > capacity
+        _, _, _, _, info = env.step(np.array([1.0, 1.0, -1.0]))
+        assert np.all(np.abs(info["wheel_momentum"]) <= cap * (1 + 1e-12))
+        saturated = max(saturated, int(info["wheel_saturated"]))
+    assert saturated == 3
+    np.testing.assert_allclose(np.abs(info["wheel_momentum"]), cap, rtol=1e-2)
+
+
+def _eclipse_config(**kw):
+    """An orbit that starts at the anti-Sun point (beta = -6.6 deg)."""
+    sun = np.array([0.0, 1.0, 1.0]) / math.sqrt(2.0)
+    o = OrbitConfig(raan=0.0)
+    p, q = o.plane_basis()
+    u_anti = math.atan2(-sun @ q, -sun @ p)
+    orbit = OrbitConfig(raan=0.0, initial_argument_of_latitude=u_anti)
+    flight = FlightConfig(orbit=orbit, randomization=None, sensors=None, **kw)
+    v0 = orbit.directions(0.0)[1]
+    return EnvConfig(
+        sun_pointing=True, flight=flight, velocity_inertial=tuple(v0), torque_limit=1e-3
+    )
+
+
+def test_eclipse_masks_the_sun_term():
+    cfg = _eclipse_config()
+    env = SeffEnv(cfg)
+    obs, info = env.reset(seed=0)
+    assert info["eclipse"] and obs[12] == 1.0
+    _, r, _, _, info = env.step(np.zeros(3))
+    assert info["eclipse"] and info["e_s"] == 1.0
+    w = cfg.reward_config
+    assert info["reward_sun"] == pytest.approx((1 - w.effort_weight) * w.sun_weight * 0.5)
+    # the same orbit without the eclipse model sees the Sun
+    lit = SeffEnv(_eclipse_config(eclipse=False))
+    _, info = lit.reset(seed=0)
+    assert not info["eclipse"] and info["e_s"] != 1.0
+
+
+def test_sensors_measure_around_the_truth_and_are_seeded():
+    flight = FlightConfig(randomization=None, sensors=SensorConfig(star_tracker_sigma=20 * ARCSEC))
+    env = SeffEnv(EnvConfig(flight=flight, torque_limit=1e-3))
+    runs = []
+    for seed in (5, 5, 6):
+        obs, info = env.reset(seed=seed)
+        seq = [obs]
+        for _ in range(30):
+            obs, _, _, _, info = env.step(np.array([0.3, -0.2, 0.1]))
+            seq.append(obs)
+        runs.append(np.array(seq))
+        q_true = info["q_true"] * np.sign(info["q_true"][0])
+        err = np.linalg.norm(obs[:4] - q_true)
+        assert 0 < err < 1e-3  # arcsecond-level noise (and float32 rounding)
+        assert 0 < np.abs(obs[4:7] * 0.1 - info["w_true"]).max() < 1e-3
+    np.testing.assert_array_equal(runs[0], runs[1])
+    assert not np.array_equal(runs[0], runs[2])
+
+
+def test_actuation_delay_applies_the_previous_command():
+    def first_rates(delay):
+        sensors = SensorConfig(
+            star_tracker_sigma=0.0,
+            gyro_arw=0.0,
+            gyro_rrw=0.0,
+            gyro_initial_bias=0.0,
+            actuation_delay=delay,
+        )
+        flight = FlightConfig(
+            orbit=None,
+            aerodynamics=None,
+            gravity_gradient=False,
+            eclipse=False,
+            sensors=sensors,
+            randomization=None,
+        )
+        env = SeffEnv(EnvConfig(flight=flight, torque_limit=1e-3))
+        env.reset(seed=0)
+        a = np.array([1.0, 0.0, 0.0])
+        return [env.step(a)[4]["w_true"].copy() for _ in range(2)]
+
+    now, late = first_rates(False), first_rates(True)
+    np.testing.assert_array_equal(late[0], 0.0)  # nothing applied in the first period
+    np.testing.assert_allclose(late[1], now[0], rtol=1e-9, atol=1e-15)
+
+
+def test_vector_env_rows_equal_single_envs():
+    n = 3
+    venv = SeffVectorEnv(n, config=EnvConfig(flight=FlightConfig(), torque_limit=1e-3, **RANDOM))
+    obs_v, _ = venv.reset(seed=10)
+    singles = [
+        SeffEnv(EnvConfig(flight=FlightConfig(), torque_limit=1e-3, **RANDOM)) for _ in range(n)
+    ]
+    obs_s = [e.reset(seed=10 + i)[0] for i, e in enumerate(singles)]
+    np.testing.assert_array_equal(obs_v, np.array(obs_s))
+    rng = np.random.default_rng(0)
+    for _ in range(5):
+        a = rng.uniform(-1, 1, (n, 3))
+        obs_v, r_v, _, _, info_v = venv.step(a)
+        for i, e in enumerate(singles):
+            o, r, _, _, info = e.step(a[i])
+            np.testing.assert_array_equal(obs_v[i], o)
+            assert r_v[i] == r
+            np.testing.assert_array_equal(info_v["wheel_momentum"][i], info["wheel_momentum"])
+
+
+def test_ideal_ids_have_no_flight_keys():
+    env = gym.make("seff_gym/SeffSunTracking-v0")
+    obs, info = env.reset(seed=0)
+    _, _, _, _, info = env.step(np.zeros(3, np.float32))
+    assert obs.shape == (12,) and "wheel_momentum" not in info and "plant" not in info
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"flight": {"wheels": {"max_momentum": -1.0}}}, "max_momentum"),
+        ({"flight": {"bogus": 1}}, "flight"),
+        ({"flight": FlightConfig(), "velocity_inertial": (0.0, 1.0, 0.0)}, "velocity_inertial"),
+        ({"flight": {"wheels": {"axes": np.ones((3, 5)) + np.eye(3, 5)}}}, "wheels"),
+        ({"flight": {"orbit": {"altitude": 50e3}}}, "altitude"),
+        ({"flight": {"atmosphere": {"model": "jacchia"}}}, "model"),
+        ({"flight": {"atmosphere": None}}, "atmosphere"),
+    ],
+)
+def test_bad_flight_configs_name_the_field(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        EnvConfig(**kwargs)
+
+
+def test_render_shows_wheel_momentum_and_eclipse():
+    env = SeffEnv(_eclipse_config(), render_mode="rgb_array")
+    env.reset(seed=0)
+    env.step(np.array([1.0, 0.0, 0.0]))
+    assert "ECLIPSE" in env._title() and "mN m s" in env._title()
+    frame = env.render()
+    assert frame.ndim == 3 and frame.shape[2] == 3
+    env.close()
+
+
+def test_rollout_matches_the_flight_env_and_initial_states_carry_the_plant():
+    from seff_gym.envs.attitude.layout import STATE
+    from seff_gym.envs.attitude.rollout import rollout
+
+    env = SeffEnv(EnvConfig(flight=FlightConfig(), torque_limit=1e-3, **RANDOM))
+    env.reset(seed=4)
+    actions = np.random.default_rng(1).uniform(-1, 1, (1, 10, 3))
+    r = rollout(env.model, env._state[None].copy(), env._ref[None].copy(), actions)
+    for k in range(10):
+        obs = env.step(actions[0, k])[0]
+        np.testing.assert_array_equal(r.obs[0, k], obs)
+    s = env.model.initial_states(np.array([[1.0, 0, 0, 0]]), np.zeros((1, 3)))
+    np.testing.assert_allclose(
+        s[0, STATE.inertia : STATE.inertia + 9], env.satellite.inertia.reshape(9)
+    )
+
+
+def test_flight_tier_without_wheels_keeps_the_torque_box():
+    env = SeffEnv(EnvConfig(flight=FlightConfig(wheels=None, randomization=None)))
+    obs, _ = env.reset(seed=0)
+    assert obs.shape == (13,)  # 12 + eclipse, no wheel momenta
+    _, _, _, _, info = env.step(np.array([2.0, -0.5, 0.25]))
+    np.testing.assert_allclose(info["torque"], np.array([1.0, -0.5, 0.25]) * 5e-3)
+    assert info["saturated"] == 1 and info["wheel_momentum"].shape == (0,)
+
+
+def test_drag_torque_through_the_silhouette_centroid():
+    """tau = (c - r_cm) x F with the engine's centroid; skipped until the engine has it."""
+    from seff_gym.engine.geometry import Satellite
+
+    if not hasattr(Satellite, "silhouette_centroid"):
+        pytest.skip("pending Satellite.silhouette_centroid (the area engine)")
+    env = gym.make(SUN_TRACKING_FLIGHT_ID)
+    _, info = env.reset(seed=2)
+    plant = info["plant"]
+    for _ in range(5):
+        _, _, _, _, info = env.step(np.array([0.5, -0.3, 0.8], np.float32))
+    orbit = env.unwrapped.config.flight.orbit
+    v_b = rotation_matrix(info["q_true"]).T @ orbit.directions(info["t"])[1]
+    c = np.asarray(env.unwrapped.satellite.silhouette_centroid(v_b))
+    expected = np.cross(c - plant["center_of_mass"], info["drag_force"])
+    np.testing.assert_allclose(info["aero_torque"], expected, rtol=1e-9, atol=1e-20)
+    assert np.linalg.norm(expected) > 0

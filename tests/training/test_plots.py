@@ -1,0 +1,78 @@
+"""Figures of ``seff-gym evaluate``: what each panel shows."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from training.recording import Trajectory
+
+matplotlib = pytest.importorskip("matplotlib")
+
+
+def _traj(seed_shift: float) -> Trajectory:
+    t = np.linspace(0.0, 4.0, 41)
+    return Trajectory(
+        t=t,
+        S_eff=(0.04 + 0.001 * seed_shift) + 0 * t,
+        S_d=0.04 + 0 * t,
+        e_e=0 * t,
+        e_s=0.5 + 0 * t,
+        sun_projection=0.3 + seed_shift + 0 * t,
+        torque=np.full((41, 3), 1e-3),
+        mode=np.zeros(41, np.int64),
+        saturated=np.zeros(40, np.int64),
+        reward=np.zeros(40),
+        tumbled=False,
+    )
+
+
+def _capture(monkeypatch):
+    import training.plots as plots
+
+    figs = []
+    monkeypatch.setattr(plots, "_save", lambda fig, path: figs.append(fig) or path)
+    return plots, figs
+
+
+def test_sun_traces_show_projection_e_s_torque_and_tell_seeds_apart(monkeypatch, tmp_path):
+    plots, figs = _capture(monkeypatch)
+    traces = {
+        "ppo": [(0, _traj(0.0)), (1, _traj(0.1)), (2, _traj(0.2))],
+        "zero": [(None, _traj(0))],
+    }
+    plots.paper_traces(tmp_path / "t.png", "seff_gym/SeffSunTracking-v0", traces, 5e-3)
+    axes = np.asarray(figs[0].axes).reshape(4, 2)
+    assert [ax.get_ylabel() for ax in axes[:, 0]] == [
+        "area [cm²]",
+        "Sun projection",
+        "e_s",
+        "|τ|∞ [mN m]",
+    ]
+    ppo_sun = axes[1, 0].get_lines()
+    assert len(ppo_sun) == 3 and len({ln.get_linestyle() for ln in ppo_sun}) == 3
+    assert [ln.get_label() for ln in ppo_sun] == ["seed 0", "seed 1", "seed 2"]
+    plots.paper_traces(tmp_path / "t.png", "seff_gym/SeffTracking-v0", traces, 5e-3)
+    assert len(figs[1].axes) == 4  # tracking env: area and torque rows only
+
+
+def test_chattering_plot_marks_the_zero_policy_instead_of_stretching_the_axis(
+    monkeypatch, tmp_path
+):
+    plots, figs = _capture(monkeypatch)
+    env = "seff_gym/SeffTracking-v0"
+    rows = [
+        {"env": env, "policy": p, "seed": s, "rms_e_e_cm2": x, "torque_tv_per_s": y}
+        for p, s, x, y in [
+            ("zero", None, 220.0, 0.0),
+            ("ppo", 0, 60.0, 2e-3),
+            ("random", None, 170.0, 0.1),
+        ]
+    ]
+    plots.chattering_scatter(tmp_path / "c.png", rows, (env,))
+    ax = figs[0].axes[0]
+    lo, hi = ax.get_ylim()
+    assert np.log10(hi / lo) < 3  # the span of the nonzero TVs, not 8 decades
+    labels = ax.get_legend_handles_labels()[1]
+    assert "zero (TV = 0)" in labels
+    assert any(t.get_text() == "TV = 0" for t in ax.texts)
