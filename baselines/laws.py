@@ -5,7 +5,7 @@ functions read the true attitude ``q``, body rate ``w``, the reference ``S_d, S_
 and the satellite model. Notation (paper Sections 2-4; ``S(a) b = a x b``):
 
 * dynamics ``I w' - S(I w) w = tau``, i.e. ``I w' = (I w) x w + tau``
-  (:mod:`seff_gym.dynamics.attitude`; checked in ``tests/test_backstepping.py``);
+  (:mod:`seff_gym.dynamics.attitude`; checked in ``tests/baselines/test_backstepping.py``);
 * ``e_e = S_d - S_eff``, ``e_e' = S_d' - G w`` (paper eq. ch:ctrl:eq:seffdot), ``G`` the
   row vector with ``S_eff' = G w`` and ``G'`` its rate along ``v^b' = v^b x w``;
 * ``a = S_d' + k_e e_e`` and ``a' = S_d'' + k_e e_e'``;

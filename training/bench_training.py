@@ -1,7 +1,7 @@
 """Training-throughput figures (``seff-gym bench-training``): the SB3 adapter against DummyVecEnv.
 
 Both sides run in the same process, on the same id, seeds and hyperparameters, and give
-the same trajectories (``tests/test_sb3_vec_env.py``); only the vectorisation differs:
+the same trajectories (``tests/training/test_sb3_vec_env.py``); only the vectorisation differs:
 
 * **SB3 VecEnv step** at ``n_envs`` (64) sub-envs, zero actions: env-steps per second of
   :class:`~training.sb3_vec_env.SeffSb3VecEnv` over the native batched env against

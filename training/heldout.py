@@ -17,7 +17,7 @@ training seed (``seff-gym train`` seeds its envs below ``2**31``) and its evalua
 evaluation-callback episode. Every env id gets the same seeds, so the tiers are compared
 on paired draws. :func:`build_heldout_set` makes the description; the committed file is its
 output (``python -m training.heldout --write`` regenerates it, e.g. after new ids are
-registered) and ``tests/test_heldout.py`` checks that the two agree.
+registered) and ``tests/training/test_heldout.py`` checks that the two agree.
 """
 
 from __future__ import annotations

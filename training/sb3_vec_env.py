@@ -19,7 +19,7 @@ another end-of-episode convention. :class:`SeffSb3VecEnv` translates:
 Sub-env ``i`` is the native env's sub-env ``i``, which draws exactly what a
 :class:`~seff_gym.envs.SeffEnv` seeded ``s + i`` draws, so the trajectories are those of a
 ``DummyVecEnv`` of ``gym.make(env_id)`` envs under ``make_vec_env(..., seed=s)``, bit for
-bit (``tests/test_sb3_vec_env.py``). The adapter also does what ``make_vec_env``'s
+bit (``tests/training/test_sb3_vec_env.py``). The adapter also does what ``make_vec_env``'s
 ``Monitor`` wrappers do: ``info['episode'] = {'r', 'l', 't'}`` at each episode's end (the
 return summed in float64 as ``Monitor`` does) and, with ``monitor_file``, SB3's monitor
 CSV; so it replaces ``make_vec_env(...)`` without an extra ``VecEnvWrapper`` layer (which

@@ -367,7 +367,7 @@ def make_env(
 
         # nothing in training reads the env's own info keys (S_eff, e_e, ...): SB3's
         # ('episode', 'TimeLimit.truncated', 'terminal_observation') are kept, the rest
-        # is not built (the trajectories are the same: tests/test_sb3_vec_env.py)
+        # is not built (the trajectories are the same: tests/training/test_sb3_vec_env.py)
         return make_sb3_vec_env(
             env_id,
             n_envs,

@@ -16,7 +16,7 @@ does not change G or G' (both are derivatives along T(q) w, tangent to the spher
 Truncation error is O(h^2) in smooth regions; rounding error is O(eps S / h) in G and
 O(eps S / h^2) in G'.  Across a kink of S_eff (a face going edge-on, collinear edges)
 within distance ~h the Hessian is O(1/h) garbage (docs/physics.md "S_eff and its derivatives");
-:mod:`seff_gym.engine.area` gives the exact values and ``tests/test_finite_difference.py``
+:mod:`seff_gym.engine.area` gives the exact values and ``tests/dynamics/test_finite_difference.py``
 measures the difference.
 """
 

@@ -14,7 +14,7 @@ is ``H = I w + A h`` and::
 
 from ``d/dt (R H) = R tau_ext``. With ``tau_ext = 0`` the inertial momentum ``R(q) H`` is
 constant and the kinetic energy ``T = 1/2 w^T I w + sum h_i^2 / (2 J_s)`` changes only by
-the wheels' work, ``T' = sum (u_i + f_i) Omega_i`` (``tests/test_wheels.py`` checks both).
+the wheels' work, ``T' = sum (u_i + f_i) Omega_i`` (``tests/dynamics/test_wheels.py`` checks both).
 
 Friction on wheel ``i``: ``f_i = -c_v Omega_i - c_c sign(Omega_i)`` (viscous and Coulomb).
 

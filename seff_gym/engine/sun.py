@@ -13,7 +13,7 @@ hull's +x face, docs/physics.md "The CubeSat"). With ``P = I - v v^T``::
 Motion: the body turns with rate ``w`` (in {b}) while ``v^i`` and ``k^i`` are constant, so
 ``v^b' = v^b x w``, ``k^b' = k^b x w`` and ``n^b' = 0``.
 
-Sign and completeness of ``e_s' = H w`` (checked numerically in ``tests/test_sun.py``):
+Sign and completeness of ``e_s' = H w`` (checked numerically in ``tests/engine/test_sun.py``):
 
 * For a rotation about the flow (``w || v``, the freedom that leaves ``S_eff`` unchanged)
   ``e_s' = +H w`` exactly: the paper's sign of ``H`` in eq. (e_s_dot) is right, and with it
