@@ -71,6 +71,8 @@ __all__ = [
     "RewardConfig",
     "EnvConfig",
     "achievable_area_range",
+    "check_initial_state",
+    "check_reference",
     "decode_observation",
 ]
 
@@ -145,6 +147,13 @@ def _unit3(name: str, value: Any) -> tuple[float, float, float]:
     if arr.shape != (3,) or not np.all(np.isfinite(arr)) or np.linalg.norm(arr) == 0:
         raise ValueError(f"{name} must be a non-zero finite 3-vector, got {value!r}")
     return tuple((arr / np.linalg.norm(arr)).tolist())
+
+
+def _positive_int(name: str, value: Any) -> int:
+    """``int(value)`` for an integer >= 1 (a bool is not one)."""
+    if isinstance(value, bool) or int(value) != value or value < 1:
+        raise ValueError(f"{name} must be a positive integer, got {value!r}")
+    return int(value)
 
 
 @dataclass(frozen=True)
@@ -378,78 +387,54 @@ class EnvConfig:
     flight: FlightConfig | None = None
 
     def __post_init__(self) -> None:
-        set_ = object.__setattr__
+        self._check_flags()
+        self._check_geometry()
+        self._check_directions()
+        self._check_timing()
+        self._check_torque_and_rates()
+        self._check_reference_fields()
+        self._check_initial_state()
+        self._check_reward()
+        self._check_flight()
+
+    # ------------------------------------------------------------------ validation
+    # One validator per field group, called in this order by ``__post_init__``: a later
+    # group may read the fields an earlier one has checked (the rates read ``max_rate``, the
+    # flight plant ``velocity_inertial``). Each stores the normalised values.
+
+    def _set(self, name: str, value: Any) -> None:
+        object.__setattr__(self, name, value)
+
+    def _check_flags(self) -> None:
+        """``sun_pointing``, ``include_reference``: bools."""
         for name in ("sun_pointing", "include_reference"):
             if not isinstance(getattr(self, name), (bool, np.bool_)):
                 raise ValueError(f"{name} must be a bool, got {getattr(self, name)!r}")
-            set_(self, name, bool(getattr(self, name)))
+            self._set(name, bool(getattr(self, name)))
+
+    def _check_geometry(self) -> None:
+        """``satellite`` (loaded lazily, :attr:`satellite_model`) and ``panel_normal``."""
         sat = self.satellite
         if sat is not None and not isinstance(sat, (Satellite, str, Path)):
             raise ValueError(f"satellite must be None, a path or a Satellite, got {sat!r}")
         if self.panel_normal is not None:
-            set_(self, "panel_normal", _unit3("panel_normal", self.panel_normal))
-        set_(self, "velocity_inertial", _unit3("velocity_inertial", self.velocity_inertial))
-        set_(self, "sun_inertial", _unit3("sun_inertial", self.sun_inertial))
-        for name in (
-            "torque_limit",
-            "dt",
-            "episode_seconds",
-            "reference_max_frequency",
-            "reference_rise_time",
-            "max_rate",
-        ):
-            set_(self, name, _positive(name, getattr(self, name)))
-        if self.torque_limit > MAX_TORQUE_LIMIT:
-            raise ValueError(
-                f"torque_limit must be <= {MAX_TORQUE_LIMIT} N m, got {self.torque_limit!r}"
-            )
-        if self.max_rate > 100.0:
-            raise ValueError(f"max_rate must be <= 100 rad/s, got {self.max_rate!r}")
+            self._set("panel_normal", _unit3("panel_normal", self.panel_normal))
+
+    def _check_directions(self) -> None:
+        """The flow and Sun directions, normalised."""
+        self._set("velocity_inertial", _unit3("velocity_inertial", self.velocity_inertial))
+        self._set("sun_inertial", _unit3("sun_inertial", self.sun_inertial))
+
+    def _check_timing(self) -> None:
+        """``dt``, ``control_substeps`` and ``episode_seconds``: at least one control period
+        and at most :data:`MAX_EPISODE_STEPS` of them."""
+        self._set("dt", _positive("dt", self.dt))
         if not 1e-5 <= self.dt <= 1.0:
             raise ValueError(f"dt must be in [1e-5, 1] s, got {self.dt!r}")
-        for name in ("control_substeps", "reference_components", "reference_steps"):
-            v = getattr(self, name)
-            if isinstance(v, bool) or int(v) != v or v < 1:
-                raise ValueError(f"{name} must be a positive integer, got {v!r}")
-            set_(self, name, int(v))
+        self._set("episode_seconds", _positive("episode_seconds", self.episode_seconds))
+        self._set("control_substeps", _positive_int("control_substeps", self.control_substeps))
         if self.control_substeps > 10_000:
             raise ValueError(f"control_substeps must be <= 10000, got {self.control_substeps!r}")
-        p = _finite("paper_reference_probability", self.paper_reference_probability)
-        if not 0.0 <= p <= 1.0:
-            raise ValueError(f"paper_reference_probability must be in [0, 1], got {p!r}")
-        set_(self, "paper_reference_probability", p)
-        m = _finite("reference_margin", self.reference_margin)
-        if not 0.0 <= m < 0.5:
-            raise ValueError(f"reference_margin must be in [0, 0.5), got {m!r}")
-        set_(self, "reference_margin", m)
-        fmin = _finite("reference_min_frequency", self.reference_min_frequency)
-        if not 0.0 <= fmin <= self.reference_max_frequency:
-            raise ValueError(
-                f"reference_min_frequency must be in [0, reference_max_frequency], got {fmin!r}"
-            )
-        set_(self, "reference_min_frequency", fmin)
-        ir = _finite("initial_rate", self.initial_rate)
-        if ir < 0:
-            raise ValueError(f"initial_rate must be >= 0, got {ir!r}")
-        set_(self, "initial_rate", ir)
-        if ir >= self.max_rate / math.sqrt(3.0):
-            raise ValueError(
-                f"initial_rate must be below max_rate/sqrt(3) = {self.max_rate / math.sqrt(3):.4g}"
-                f" rad/s so that random starts do not tumble, got {ir!r}"
-            )
-        set_(self, "reference", check_reference("reference", self.reference))
-        set_(self, "initial_state", check_initial_state("initial_state", self.initial_state))
-        if (
-            not isinstance(self.initial_state, str)
-            and np.linalg.norm(self.initial_state[1]) > self.max_rate
-        ):
-            raise ValueError("initial_state: |w| must not exceed max_rate")
-        segment = self.episode_seconds / (self.reference_steps + 1)
-        if self.reference == "steps" and segment <= self.reference_rise_time:
-            raise ValueError(
-                f"reference_rise_time must be shorter than episode_seconds / (reference_steps "
-                f"+ 1) = {segment:.4g} s, got {self.reference_rise_time!r}"
-            )
         if self.control_period > self.episode_seconds:
             raise ValueError("episode_seconds must be at least one control period")
         if self.max_episode_steps > MAX_EPISODE_STEPS:
@@ -458,6 +443,68 @@ class EnvConfig:
                 f"{self.control_period} s is {self.max_episode_steps} steps per episode; "
                 f"at most {MAX_EPISODE_STEPS}"
             )
+
+    def _check_torque_and_rates(self) -> None:
+        """``torque_limit``, the tumble bound ``max_rate`` and ``initial_rate`` below it."""
+        self._set("torque_limit", _positive("torque_limit", self.torque_limit))
+        if self.torque_limit > MAX_TORQUE_LIMIT:
+            raise ValueError(
+                f"torque_limit must be <= {MAX_TORQUE_LIMIT} N m, got {self.torque_limit!r}"
+            )
+        self._set("max_rate", _positive("max_rate", self.max_rate))
+        if self.max_rate > 100.0:
+            raise ValueError(f"max_rate must be <= 100 rad/s, got {self.max_rate!r}")
+        ir = _finite("initial_rate", self.initial_rate)
+        if ir < 0:
+            raise ValueError(f"initial_rate must be >= 0, got {ir!r}")
+        self._set("initial_rate", ir)
+        if ir >= self.max_rate / math.sqrt(3.0):
+            raise ValueError(
+                f"initial_rate must be below max_rate/sqrt(3) = {self.max_rate / math.sqrt(3):.4g}"
+                f" rad/s so that random starts do not tumble, got {ir!r}"
+            )
+
+    def _check_reference_fields(self) -> None:
+        """``reference`` and the ``paper_reference_probability``, ``reference_*`` fields that
+        shape random references."""
+        p = _finite("paper_reference_probability", self.paper_reference_probability)
+        if not 0.0 <= p <= 1.0:
+            raise ValueError(f"paper_reference_probability must be in [0, 1], got {p!r}")
+        self._set("paper_reference_probability", p)
+        m = _finite("reference_margin", self.reference_margin)
+        if not 0.0 <= m < 0.5:
+            raise ValueError(f"reference_margin must be in [0, 0.5), got {m!r}")
+        self._set("reference_margin", m)
+        for name in ("reference_components", "reference_steps"):
+            self._set(name, _positive_int(name, getattr(self, name)))
+        fmax = _positive("reference_max_frequency", self.reference_max_frequency)
+        self._set("reference_max_frequency", fmax)
+        fmin = _finite("reference_min_frequency", self.reference_min_frequency)
+        if not 0.0 <= fmin <= fmax:
+            raise ValueError(
+                f"reference_min_frequency must be in [0, reference_max_frequency], got {fmin!r}"
+            )
+        self._set("reference_min_frequency", fmin)
+        self._set("reference_rise_time", _positive("reference_rise_time", self.reference_rise_time))
+        self._set("reference", check_reference("reference", self.reference))
+        segment = self.episode_seconds / (self.reference_steps + 1)
+        if self.reference == "steps" and segment <= self.reference_rise_time:
+            raise ValueError(
+                f"reference_rise_time must be shorter than episode_seconds / (reference_steps "
+                f"+ 1) = {segment:.4g} s, got {self.reference_rise_time!r}"
+            )
+
+    def _check_initial_state(self) -> None:
+        """``initial_state``: a mode, or an explicit state whose rate is below ``max_rate``."""
+        self._set("initial_state", check_initial_state("initial_state", self.initial_state))
+        if (
+            not isinstance(self.initial_state, str)
+            and np.linalg.norm(self.initial_state[1]) > self.max_rate
+        ):
+            raise ValueError("initial_state: |w| must not exceed max_rate")
+
+    def _check_reward(self) -> None:
+        """``reward``: None, a dict or a RewardConfig, with no Sun term unless ``sun_pointing``."""
         rew = self.reward
         if isinstance(rew, dict):
             try:
@@ -468,8 +515,11 @@ class EnvConfig:
             raise ValueError(f"reward must be None, a dict or a RewardConfig, got {rew!r}")
         if rew is not None and not self.sun_pointing and rew.sun_weight > 0:
             raise ValueError("reward.sun_weight must be 0 when sun_pointing is False")
-        set_(self, "reward", rew)
-        set_(self, "flight", _check_flight("flight", self.flight, self.velocity_inertial))
+        self._set("reward", rew)
+
+    def _check_flight(self) -> None:
+        """``flight``: None or a supported FlightConfig consistent with the flow direction."""
+        self._set("flight", _check_flight("flight", self.flight, self.velocity_inertial))
 
     # ------------------------------------------------------------------ derived values
     @property

@@ -189,6 +189,21 @@ def resolve_controller(spec: Any, inner: EnvConfig) -> Any:
     return spec
 
 
+_POSITIVE_FIELDS: tuple[str, ...] = (
+    "drag_coefficient",
+    "leader_mass",
+    "control_period",
+    "episode_seconds",
+    "lag_time_constant",
+    "slew_rate",
+    "rise_time",
+    "density_tau",
+    "position_scale",
+    "lost_distance",
+)
+"""The :class:`FormationConfig` fields that must be finite and > 0, in checking order."""
+
+
 @dataclass(frozen=True)
 class FormationConfig:
     """Everything that defines a :class:`~seff_gym.envs.formation.env.FormationEnv`.
@@ -277,16 +292,41 @@ class FormationConfig:
     command_margin: float = 0.05
 
     def __post_init__(self) -> None:
-        set_ = object.__setattr__
+        self._check_orbit()
+        self._check_modes()
+        self._check_models()
+        self._check_physical()
+        self._check_density_uncertainty()
+        self._check_reward()
+        self._check_task_and_timing()
+        self._check_attitude_loop()
+        self._check_follower_mass()
+
+    # ------------------------------------------------------------------ validation
+    # One validator per field group, called in this order by ``__post_init__``: the later
+    # groups read the fields the earlier ones have checked (the attitude loop reads
+    # ``inner`` and ``control_period``). Each stores the normalised values.
+
+    def _set(self, name: str, value: Any) -> None:
+        object.__setattr__(self, name, value)
+
+    def _check_orbit(self) -> None:
+        """``altitude_m`` (at least :data:`MIN_ALTITUDE_M`) and ``inclination_deg``."""
         alt = _finite("altitude_m", self.altitude_m)
         if alt < MIN_ALTITUDE_M:
             raise ValueError(f"altitude_m must be >= {MIN_ALTITUDE_M:.0f} m, got {alt!r}")
-        set_(self, "altitude_m", alt)
-        set_(self, "inclination_deg", _finite("inclination_deg", self.inclination_deg))
+        self._set("altitude_m", alt)
+        self._set("inclination_deg", _finite("inclination_deg", self.inclination_deg))
+
+    def _check_modes(self) -> None:
+        """``dynamics`` and ``inner_loop``: one of their names."""
         if self.dynamics not in DYNAMICS:
             raise ValueError(f"dynamics must be one of {DYNAMICS}, got {self.dynamics!r}")
         if self.inner_loop not in INNER_LOOPS:
             raise ValueError(f"inner_loop must be one of {INNER_LOOPS}, got {self.inner_loop!r}")
+
+    def _check_models(self) -> None:
+        """``atmosphere`` (from a dict) and ``inner`` (None: ``EnvConfig()``)."""
         atm = self.atmosphere
         if isinstance(atm, dict):
             try:
@@ -295,60 +335,71 @@ class FormationConfig:
                 raise ValueError(f"atmosphere: {exc}") from None
         if not isinstance(atm, AtmosphereConfig):
             raise ValueError(f"atmosphere must be an AtmosphereConfig or dict, got {atm!r}")
-        set_(self, "atmosphere", atm)
+        self._set("atmosphere", atm)
         inner = EnvConfig() if self.inner is None else self.inner
         if not isinstance(inner, EnvConfig):
             raise ValueError(f"inner must be an EnvConfig or None, got {inner!r}")
-        set_(self, "inner", inner)
-        for name in (
-            "drag_coefficient",
-            "leader_mass",
-            "control_period",
-            "episode_seconds",
-            "lag_time_constant",
-            "slew_rate",
-            "rise_time",
-            "density_tau",
-            "position_scale",
-            "lost_distance",
-        ):
-            set_(self, name, _positive(name, getattr(self, name)))
+        self._set("inner", inner)
+
+    def _check_physical(self) -> None:
+        """The fields that must be > 0: masses, areas, times, scales (the optional ones when
+        given)."""
+        for name in _POSITIVE_FIELDS:
+            self._set(name, _positive(name, getattr(self, name)))
         for name in ("follower_mass", "leader_area"):
             if getattr(self, name) is not None:
-                set_(self, name, _positive(name, getattr(self, name)))
+                self._set(name, _positive(name, getattr(self, name)))
+
+    def _check_density_uncertainty(self) -> None:
+        """``density_sigma`` >= 0 and ``density_scale_range`` > 0."""
         sigma = _finite("density_sigma", self.density_sigma)
         if sigma < 0:
             raise ValueError(f"density_sigma must be >= 0, got {sigma!r}")
-        set_(self, "density_sigma", sigma)
+        self._set("density_sigma", sigma)
         lo, hi = _range("density_scale_range", self.density_scale_range)
         if lo <= 0:
             raise ValueError(f"density_scale_range must be > 0, got {self.density_scale_range!r}")
-        set_(self, "density_scale_range", (lo, hi))
+        self._set("density_scale_range", (lo, hi))
+
+    def _check_reward(self) -> None:
+        """``command_weight`` in [0, 1) and ``command_margin`` in [0, 0.5)."""
         w = _finite("command_weight", self.command_weight)
         if not 0.0 <= w < 1.0:
             raise ValueError(f"command_weight must be in [0, 1), got {w!r}")
-        set_(self, "command_weight", w)
+        self._set("command_weight", w)
         margin = _finite("command_margin", self.command_margin)
         if not 0.0 <= margin < 0.5:
             raise ValueError(f"command_margin must be in [0, 0.5), got {margin!r}")
-        set_(self, "command_margin", margin)
-        set_(self, "task", check_task("task", self.task))
+        self._set("command_margin", margin)
+
+    def _check_task_and_timing(self) -> None:
+        """``task`` (a name or a FormationTask) and an episode of at least one step."""
+        self._set("task", check_task("task", self.task))
         if self.control_period > self.episode_seconds:
             raise ValueError("episode_seconds must be at least one control period")
-        if self.inner_loop == "attitude":
-            if self.inner_controller is None:
-                raise ValueError(
-                    "inner_controller is required with inner_loop='attitude' (seff_gym does "
-                    "not import baselines): pass e.g. 'baselines:BacksteppingTracking'"
-                )
-            ratio = self.control_period / inner.control_period
-            if abs(ratio - round(ratio)) > 1e-9:
-                raise ValueError(
-                    f"control_period must be a multiple of the inner control period "
-                    f"{inner.control_period} s in 'attitude' mode, got {self.control_period!r}"
-                )
-            if self.rise_time > self.control_period:
-                raise ValueError("rise_time must not exceed control_period")
+
+    def _check_attitude_loop(self) -> None:
+        """In ``'attitude'`` mode: an inner controller, a control period that is a multiple
+        of the inner one, and a command smoothstep no longer than it."""
+        if self.inner_loop != "attitude":
+            return
+        if self.inner_controller is None:
+            raise ValueError(
+                "inner_controller is required with inner_loop='attitude' (seff_gym does "
+                "not import baselines): pass e.g. 'baselines:BacksteppingTracking'"
+            )
+        inner_period = self.inner.control_period
+        ratio = self.control_period / inner_period
+        if abs(ratio - round(ratio)) > 1e-9:
+            raise ValueError(
+                f"control_period must be a multiple of the inner control period "
+                f"{inner_period} s in 'attitude' mode, got {self.control_period!r}"
+            )
+        if self.rise_time > self.control_period:
+            raise ValueError("rise_time must not exceed control_period")
+
+    def _check_follower_mass(self) -> None:
+        """``follower_mass`` may be None only when the satellite has a mass."""
         if self.follower_mass is None and not self.build_satellite().mass > 0:
             raise ValueError("follower_mass is required: the satellite has no mass")
 
