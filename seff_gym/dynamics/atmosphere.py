@@ -31,9 +31,10 @@ import numba as nb
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from seff_gym.dynamics.earth import MIN_ALTITUDE_M
+
 __all__ = [
     "EXPONENTIAL_TABLE",
-    "MIN_ALTITUDE_M",
     "ATMOSPHERE_MODELS",
     "AtmosphereConfig",
     "exponential_density",
@@ -85,10 +86,6 @@ EXPONENTIAL_TABLE.flags.writeable = False
 _H0 = np.ascontiguousarray(EXPONENTIAL_TABLE[:, 0])
 _RHO0 = np.ascontiguousarray(EXPONENTIAL_TABLE[:, 1])
 _SCALE = np.ascontiguousarray(EXPONENTIAL_TABLE[:, 2])
-
-MIN_ALTITUDE_M: float = 100e3
-"""Lowest altitude accepted by :class:`AtmosphereConfig` [m] (the orbital models here are
-meaningless below about 100 km, the Karman line)."""
 
 ATMOSPHERE_MODELS: tuple[str, ...] = ("exponential", "msis")
 """Accepted values of :attr:`AtmosphereConfig.model`."""

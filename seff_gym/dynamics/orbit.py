@@ -25,8 +25,8 @@ Eclipse: a cylindrical Earth shadow of radius ``R_E`` along the anti-Sun directi
 the arc ``|u - u_anti| < u_s`` about the anti-Sun point, ``cos u_s = sqrt(1 - (R_E/r)^2) /
 cos beta`` (:meth:`OrbitConfig.shadow_half_angle`).
 
-Earth's ``mu`` and ``R_E`` are :data:`seff_gym.dynamics.relative_orbit.MU_EARTH` and ``R_EARTH``;
-the lowest altitude is :data:`seff_gym.dynamics.atmosphere.MIN_ALTITUDE_M` (100 km).
+Earth's ``mu`` and ``R_E`` are :data:`seff_gym.dynamics.earth.MU_EARTH` and ``R_EARTH``; the
+lowest altitude is :data:`seff_gym.dynamics.earth.MIN_ALTITUDE_M` (100 km).
 
 Gravity gradient (Schaub and Junkins; Markley and Crassidis): for a body of inertia ``I``
 about its centre of mass, with ``r_hat^b`` the body components of the radial direction,
@@ -42,8 +42,7 @@ import numba as nb
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from seff_gym.dynamics.atmosphere import MIN_ALTITUDE_M
-from seff_gym.dynamics.relative_orbit import MU_EARTH, R_EARTH
+from seff_gym.dynamics.earth import MIN_ALTITUDE_M, MU_EARTH, R_EARTH
 from seff_gym.validation import finite
 
 __all__ = [

@@ -62,10 +62,9 @@ import numba as nb
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from seff_gym.dynamics.earth import J2_EARTH, MU_EARTH, R_EARTH
+
 __all__ = [
-    "MU_EARTH",
-    "R_EARTH",
-    "J2_EARTH",
     "STATE_SIZE",
     "mean_motion",
     "circular_speed",
@@ -80,15 +79,6 @@ __all__ = [
     "decay_rate",
     "ou_step",
 ]
-
-MU_EARTH: float = 3.986004418e14
-"""Earth's gravitational parameter [m^3/s^2] (WGS 84 / IERS)."""
-
-R_EARTH: float = 6378.1363e3
-"""Earth's equatorial radius [m] (EGM 2008 / Vallado)."""
-
-J2_EARTH: float = 1.0826267e-3
-"""Earth's second zonal harmonic (EGM 2008)."""
 
 STATE_SIZE: int = 6
 """``[x, y, z, x', y', z']``."""

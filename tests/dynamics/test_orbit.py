@@ -13,13 +13,13 @@ from seff_gym.dynamics.attitude import (
     quat_multiply,
     rotation_matrix,
 )
+from seff_gym.dynamics.earth import R_EARTH
 from seff_gym.dynamics.orbit import (
     OrbitConfig,
     gravity_gradient_torque,
     in_shadow,
     orbit_directions,
 )
-from seff_gym.dynamics.relative_orbit import R_EARTH
 
 PAPER_SUN = np.array([0.0, 1.0, 1.0]) / math.sqrt(2.0)
 

@@ -8,9 +8,8 @@ import numba as nb
 import numpy as np
 import pytest
 
+from seff_gym.dynamics.earth import MU_EARTH, R_EARTH
 from seff_gym.dynamics.relative_orbit import (
-    MU_EARTH,
-    R_EARTH,
     circular_speed,
     continuous_matrices,
     decay_rate,

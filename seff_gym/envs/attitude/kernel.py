@@ -29,9 +29,9 @@ from numpy.typing import NDArray
 
 from seff_gym.dynamics.attitude import rk4_hold, rotate_to_body
 from seff_gym.dynamics.disturbances import aerodynamic_force_torque
+from seff_gym.dynamics.earth import R_EARTH
 from seff_gym.dynamics.flight import flight_rk4
 from seff_gym.dynamics.orbit import gravity_gradient_torque, in_shadow, orbit_directions
-from seff_gym.dynamics.relative_orbit import R_EARTH
 from seff_gym.dynamics.sensors import NOISE_SIZE, counter_normals, gyro_sample, star_tracker_sample
 from seff_gym.dynamics.wheels import wheel_command
 from seff_gym.engine.area import (

@@ -32,7 +32,8 @@ from typing import Any
 
 import numpy as np
 
-from seff_gym.dynamics.atmosphere import MIN_ALTITUDE_M, AtmosphereConfig
+from seff_gym.dynamics.atmosphere import AtmosphereConfig
+from seff_gym.dynamics.earth import MIN_ALTITUDE_M
 from seff_gym.dynamics.relative_orbit import circular_speed, mean_motion, ss_c
 from seff_gym.engine.geometry import Satellite
 from seff_gym.envs.attitude.config import EnvConfig, achievable_area_range

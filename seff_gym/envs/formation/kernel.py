@@ -55,7 +55,7 @@ _JIT = {"cache": True, "fastmath": False, "error_model": "numpy"}
 
 def pack_parameters(config: FormationConfig) -> np.ndarray:
     """The parameter vector of a config."""
-    from seff_gym.dynamics.relative_orbit import MU_EARTH, R_EARTH
+    from seff_gym.dynamics.earth import MU_EARTH, R_EARTH
 
     p = np.zeros(P_SIZE)
     s_min, s_max = config.command_range
