@@ -5,15 +5,20 @@ reference_value, ratio, target``): the time of one ``predict`` call on one obser
 single-threaded (the MPPI rollouts and the laws run on the calling thread), against the
 paper's tracking law measured in the same run. Target for MPPI: <= 20 ms per step, real
 time at the environments' 0.1 s control period with a factor 5 to spare.
+
+Registered as the bench part ``mppi`` (pyproject.toml): ``seff-gym bench --only mppi``
+measures it in a fresh process; ``python -m baselines.bench_mppi [--quick] [--json FILE]``
+in this one.
 """
 
 from __future__ import annotations
 
+import sys
 from typing import Any
 
 from seff_gym.bench.core import best_time, figure_row
 
-__all__ = ["PARTS", "mppi_figures", "main"]
+__all__ = ["mppi_figures", "main"]
 
 
 def mppi_figures(quick: bool = False) -> list[dict[str, Any]]:
@@ -64,15 +69,12 @@ def mppi_figures(quick: bool = False) -> list[dict[str, Any]]:
     return rows
 
 
-PARTS: dict[str, str] = {"baselines": "baselines.bench_mppi:mppi_figures"}
-"""This layer's part for :func:`seff_gym.bench.core.main` (``parts=``)."""
-
-
 def main(argv: list[str] | None = None) -> int:
-    """Print the figures through :func:`seff_gym.bench.core.main` (a fresh process per part)."""
-    from seff_gym.bench.core import main as bench_main
+    """Print the figures through :func:`seff_gym.bench.main` (``--target``, this process)."""
+    from seff_gym.bench import main as bench_main
 
-    return bench_main(argv, parts=PARTS)
+    argv = sys.argv[1:] if argv is None else argv
+    return bench_main(["--target", "baselines.bench_mppi:mppi_figures", *argv])
 
 
 if __name__ == "__main__":

@@ -24,20 +24,21 @@ build theirs regardless); the step figure builds them on both sides.
 Timings are the best of ``repeat`` rounds, each round timing ours then the reference, so
 that a load change on a shared machine hits both; the ratio is ours / reference. Training
 uses one torch thread (``TrainConfig.torch_threads``' default).
+
+Registered as the bench part ``training`` (pyproject.toml): ``seff-gym bench --only training``
+measures it at 64 envs in a fresh process.
 """
 
 from __future__ import annotations
 
 import argparse
-import json
 import time
 from collections.abc import Callable
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from seff_gym.bench.core import figure_row
+from seff_gym.bench.core import figure_row, print_rows, write_rows
 
 __all__ = ["training_figures", "main"]
 
@@ -49,7 +50,15 @@ KINDS: tuple[str, str] = ("native", "dummy")
 """Ours (the adapter) and the reference (DummyVecEnv), ``TrainConfig.vec_env`` values."""
 
 
-def _row(name, value, unit, ref_name, ref_value, target, min_ratio=None) -> dict[str, Any]:
+def _row(
+    name: str,
+    value: float,
+    unit: str,
+    ref_name: str,
+    ref_value: float,
+    target: str,
+    min_ratio: float | None = None,
+) -> dict[str, Any]:
     """:func:`seff_gym.bench.core.figure_row` with the ratio ours / reference."""
     ratio = value / ref_value
     met = None if min_ratio is None else ratio >= min_ratio
@@ -201,18 +210,6 @@ def training_figures(n_envs: int = 64, quick: bool = False) -> list[dict[str, An
     return rows
 
 
-def _print(rows: list[dict[str, Any]]) -> None:
-    print(
-        f"{'figure':42s} {'value':>10s} {'unit':14s} {'reference':14s} "
-        f"{'ref value':>10s} {'ratio':>7s}  target"
-    )
-    for r in rows:
-        print(
-            f"{r['figure']:42s} {r['value']:10.3f} {r['unit']:14s} {r['reference']:14s} "
-            f"{r['reference_value']:10.3f} {r['ratio']:7.2f}  {r['target']}"
-        )
-
-
 def main(argv: list[str] | None = None) -> int:
     """Entry point of ``seff-gym bench-training``."""
     parser = argparse.ArgumentParser(
@@ -225,11 +222,9 @@ def main(argv: list[str] | None = None) -> int:
     if args.n_envs < 1:
         raise ValueError(f"--n-envs must be >= 1, got {args.n_envs}")
     rows = training_figures(args.n_envs, args.quick)
-    _print(rows)
+    print_rows(rows)
     if args.json:
-        from seff_gym.io import atomic_write_text
-
-        atomic_write_text(Path(args.json), json.dumps(rows, indent=2))
+        write_rows(args.json, rows)
     return 0
 
 

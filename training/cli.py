@@ -57,26 +57,11 @@ def _demo(argv: list[str]) -> int:
         f"max {s_all.max() * 1e4:.2f}, mean {s_all.mean() * 1e4:.2f} cm^2"
     )
     if not args.no_bench:
-        from seff_gym.bench.core import main as bench
+        from seff_gym.bench import main as bench
 
         print()
         bench(["--only", "area"])
     return 0
-
-
-BENCH_PARTS: dict[str, str] = {
-    "mppi": "baselines.bench_mppi:mppi_figures",
-    "training": "training.bench_training:training_figures",
-}
-"""Benchmark parts of the layers above the core (the core's are
-``seff_gym.bench.core.CORE_PARTS``)."""
-
-
-def _bench(argv: list[str]) -> int:
-    from seff_gym.bench.core import CORE_PARTS
-    from seff_gym.bench.core import main as bench_main
-
-    return bench_main(argv, parts={**CORE_PARTS, **BENCH_PARTS})
 
 
 def _lazy(module: str) -> Callable[[list[str]], int]:
@@ -92,7 +77,7 @@ COMMANDS: dict[str, tuple[Callable[[list[str]], int], str]] = {
     "evaluate": (_lazy("training.evaluate"), "score baselines and shipped agents (main job)"),
     "reproduce": (_lazy("baselines.reproduce"), "re-run the paper's Section 5"),
     "train": (_lazy("training.train"), "train PPO or SAC (Stable-Baselines3)"),
-    "bench": (_bench, "print speed figures against their references"),
+    "bench": (_lazy("seff_gym.bench"), "print speed figures against their references"),
     "demo": (_demo, "S_eff facts of the paper's CubeSat"),
     "bench-training": (_lazy("training.bench_training"), "PPO throughput, adapter vs Dummy"),
     "tune": (_lazy("training.tune"), "Optuna hyperparameter study (seeded, resumable)"),

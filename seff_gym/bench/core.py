@@ -1,7 +1,8 @@
-"""Benchmarks that print figures (``seff-gym bench``): never timed tests.
+"""The core's benchmark parts and the row format every part shares (``seff-gym bench``).
 
-Every figure is compared with a reference measured in the same run, and the ratio is
-printed.  Timings are the best of several repeats (the machines are shared and noisy).
+Never timed tests: every figure is compared with a reference measured in the same run, and
+the ratio is printed. Timings are the best of several repeats (the machines are shared and
+noisy).
 
 * S_eff, one direction per call, against a straightforward shapely ``union_all`` of
   the projected polygons (target ratio >= 200).
@@ -11,27 +12,33 @@ printed.  Timings are the best of several repeats (the machines are shared and n
 * Environment step throughput: ``SeffTracking-v0`` against Gymnasium's ``Pendulum-v1``
   (target ratio >= 1), and the native vector environment from 1 to 1,024 environments
   (target >= 500,000 env-steps per second at 1,024).
+* The flight tier's step against the ideal tier's (:func:`flight_figures`).
+
+A part is a function ``(quick: bool = False) -> list[row]``, a row built by
+:func:`figure_row`; :mod:`seff_gym.bench` registers and runs them, :func:`print_rows` and
+:func:`write_rows` print and save them.
 """
 
 from __future__ import annotations
 
-import argparse
 import json
 import time
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 __all__ = [
-    "CORE_PARTS",
     "area_figures",
     "env_figures",
+    "flight_figures",
     "rollout_figures",
     "best_time",
+    "steps_per_second",
     "figure_row",
-    "main",
-    "run",
+    "print_rows",
+    "write_rows",
 ]
 
 
@@ -47,7 +54,7 @@ def best_time(fn: Callable[[], Any], number: int, repeat: int = 5) -> float:
     return best
 
 
-def _shapely_reference(sat) -> Callable[[np.ndarray], float]:
+def _shapely_reference(sat: Any) -> Callable[[np.ndarray], float]:
     """S_eff by a plain shapely union of all projected polygons (the reference)."""
     from shapely import union_all
     from shapely.geometry import Polygon
@@ -136,8 +143,9 @@ def area_figures(quick: bool = False) -> list[dict[str, Any]]:
     return rows
 
 
-def _steps_per_second(env: Any, n_steps: int) -> float:
-    """Single-env steps per second with zero actions (best of 3)."""
+def steps_per_second(env: Any, n_steps: int, repeat: int = 3) -> float:
+    """Steps per second of a single ``env`` with zero actions over ``n_steps`` steps (best
+    of ``repeat``, resetting where episodes end); closes the env."""
     env.reset(seed=0)
     action = np.zeros(env.action_space.shape, env.action_space.dtype)
 
@@ -147,7 +155,7 @@ def _steps_per_second(env: Any, n_steps: int) -> float:
             if term or trunc:
                 env.reset()
 
-    t = best_time(run_steps, 1, 3)
+    t = best_time(run_steps, 1, repeat)
     env.close()
     return n_steps / t
 
@@ -175,8 +183,8 @@ def flight_figures(quick: bool = False) -> list[dict[str, Any]]:
     n_steps = 3_000 if quick else 30_000
     rows = []
     for ideal, flight in FLIGHT_OF.items():
-        ideal_rate = _steps_per_second(gym.make(ideal), n_steps)
-        flight_rate = _steps_per_second(gym.make(flight), n_steps)
+        ideal_rate = steps_per_second(gym.make(ideal), n_steps)
+        flight_rate = steps_per_second(gym.make(flight), n_steps)
         ratio = flight_rate / ideal_rate
         rows.append(
             figure_row(
@@ -217,10 +225,10 @@ def env_figures(quick: bool = False) -> list[dict[str, Any]]:
     from seff_gym.envs import FLIGHT_OF
 
     n_steps = 3_000 if quick else 30_000
-    pend = _steps_per_second(gym.make("Pendulum-v1"), n_steps)
+    pend = steps_per_second(gym.make("Pendulum-v1"), n_steps)
     rows = []
     for env_id in FLIGHT_OF:  # the ideal ids (the flight tier has its own part)
-        sps = _steps_per_second(gym.make(env_id), n_steps)
+        sps = steps_per_second(gym.make(env_id), n_steps)
         rows.append(
             figure_row(
                 f"{env_id.split('/')[1]} single-env step",
@@ -235,17 +243,10 @@ def env_figures(quick: bool = False) -> list[dict[str, Any]]:
         )
 
     from seff_gym.envs.attitude.config import EnvConfig
-    from seff_gym.envs.attitude.vector import SeffVectorEnv
 
     base = None
     for n in (1, 16, 256, 1024):
-        venv = SeffVectorEnv(n, EnvConfig())
-        venv.reset(seed=0)
-        actions = np.zeros((n, 3), np.float32)
-        reps = max(2, (200_000 if not quick else 20_000) // n // 10)
-        t = best_time(lambda venv=venv, actions=actions: venv.step(actions), reps, 3)
-        venv.close()
-        rate = n / t
+        rate = _vector_rate(EnvConfig(), n, quick)
         base = base or rate
         rows.append(
             figure_row(
@@ -299,7 +300,16 @@ def rollout_figures(quick: bool = False) -> list[dict[str, Any]]:
     ]
 
 
-def figure_row(name, value, unit, ref_name, ref_value, ratio, target, met=None) -> dict[str, Any]:
+def figure_row(
+    name: str,
+    value: float,
+    unit: str,
+    ref_name: str,
+    ref_value: float,
+    ratio: float,
+    target: str,
+    met: bool | None = None,
+) -> dict[str, Any]:
     """One printed figure; ``met`` says whether ``target`` holds (None: not checkable)."""
     return {
         "figure": name,
@@ -313,95 +323,24 @@ def figure_row(name, value, unit, ref_name, ref_value, ratio, target, met=None) 
     }
 
 
-def _print(rows: list[dict[str, Any]]) -> None:
+def print_rows(rows: list[dict[str, Any]]) -> None:
+    """Print rows of :func:`figure_row` as a table (columns as wide as their entries)."""
+    wf = max([42, *(len(r["figure"]) for r in rows)])
+    wr = max([22, *(len(r["reference"]) for r in rows)])
     print(
-        f"{'figure':42s} {'value':>10s} {'unit':14s} {'reference':22s} "
+        f"{'figure':{wf}s} {'value':>10s} {'unit':14s} {'reference':{wr}s} "
         f"{'ref value':>10s} {'ratio':>9s}  {'met':7s} target"
     )
     for r in rows:
         met = {True: "met", False: "NOT met", None: "-"}[r.get("met")]
         print(
-            f"{r['figure']:42s} {r['value']:10.3f} {r['unit']:14s} {r['reference']:22s} "
+            f"{r['figure']:{wf}s} {r['value']:10.3f} {r['unit']:14s} {r['reference']:{wr}s} "
             f"{r['reference_value']:10.3f} {r['ratio']:9.2f}  {met:7s} {r['target']}"
         )
 
 
-CORE_PARTS: dict[str, str] = {
-    "area": "seff_gym.bench.core:area_figures",
-    "env": "seff_gym.bench.core:env_figures",
-    "rollout": "seff_gym.bench.core:rollout_figures",
-    "formation": "seff_gym.bench.formation:formation_figures",
-    "flight": "seff_gym.bench.core:flight_figures",
-}
-"""The core's benchmark parts: name -> ``module:function`` returning rows."""
+def write_rows(path: str | Path, rows: list[dict[str, Any]]) -> None:
+    """Write rows of :func:`figure_row` to ``path`` as JSON (atomically)."""
+    from seff_gym.io import atomic_write_text
 
-
-def _call(target: str, quick: bool) -> list[dict[str, Any]]:
-    import importlib
-
-    module, func = target.split(":")
-    return getattr(importlib.import_module(module), func)(quick=quick)
-
-
-def run(parts: dict[str, str] | None = None, quick: bool = False) -> list[dict[str, Any]]:
-    """Measure the figures of ``parts`` (name -> ``module:function``; default
-    :data:`CORE_PARTS`), each in a fresh Python process; ``main`` prints them.
-
-    Fresh processes, because what one part leaves behind (OpenMP worker threads spinning
-    after the vector environment, a heap after thousands of GEOS unions) slowed the next
-    part's timings by up to 40 % here. Other layers (baselines, training) pass their own
-    parts, so the core imports nothing of theirs.
-    """
-    import subprocess
-    import sys
-    import tempfile
-
-    parts = CORE_PARTS if parts is None else parts
-    rows: list[dict[str, Any]] = []
-    for target in parts.values():
-        with tempfile.TemporaryDirectory() as tmp:
-            out = f"{tmp}/rows.json"
-            cmd = [
-                sys.executable,
-                "-m",
-                "seff_gym.bench.core",
-                "--target",
-                target,
-                "--json",
-                out,
-                "--silent",
-            ] + (["--quick"] if quick else [])
-            subprocess.run(cmd, check=True)
-            with open(out) as fh:
-                rows += json.load(fh)
-    return rows
-
-
-def main(argv: list[str] | None = None, parts: dict[str, str] | None = None) -> int:
-    """``seff-gym bench``: print the figures (``parts`` default :data:`CORE_PARTS`)."""
-    parts = dict(CORE_PARTS if parts is None else parts)
-    parser = argparse.ArgumentParser(prog="seff-gym bench", description=__doc__.splitlines()[0])
-    parser.add_argument(
-        "--only", choices=sorted(parts), action="append", help="run only this part (repeatable)"
-    )
-    parser.add_argument("--quick", action="store_true", help="fewer repeats (noisier)")
-    parser.add_argument("--json", metavar="FILE", help="also write the figures as JSON")
-    parser.add_argument("--target", help=argparse.SUPPRESS)  # one part, in this process
-    parser.add_argument("--silent", action="store_true", help=argparse.SUPPRESS)
-    args = parser.parse_args(argv)
-    if args.target:
-        rows = _call(args.target, args.quick)
-    else:
-        chosen = {k: parts[k] for k in args.only} if args.only else parts
-        rows = run(chosen, args.quick)
-    if not args.silent:
-        _print(rows)
-    if args.json:
-        from seff_gym.io import atomic_write_text
-
-        atomic_write_text(args.json, json.dumps(rows, indent=2))
-    return 0
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())
+    atomic_write_text(path, json.dumps(rows, indent=2))

@@ -15,23 +15,22 @@ Printed with a reference measured in the same run and the ratio, like
 from __future__ import annotations
 
 import argparse
-import json
-from collections.abc import Callable
 from typing import Any
 
 import numpy as np
 
-from seff_gym.bench.core import best_time, figure_row
+from seff_gym.bench.core import best_time, figure_row, print_rows, steps_per_second, write_rows
+from seff_gym.envs.registration import FORMATION_ID
 
 __all__ = ["formation_figures", "main"]
-
-FORMATION_ID = "seff_gym/DragFormation-v0"
 
 
 class _ZeroTorque:
     """Inner controller that commands no torque (the attitude simulation's own cost)."""
 
-    def predict(self, obs, state=None, episode_start=None, deterministic=True):
+    def predict(
+        self, obs: Any, state: Any = None, episode_start: Any = None, deterministic: bool = True
+    ) -> tuple[np.ndarray, Any]:
         return np.zeros(3, np.float32), state
 
 
@@ -45,22 +44,8 @@ def formation_figures(
     from seff_gym.envs.formation.vector import FormationVectorEnv
 
     n_steps = 5_000 if quick else 50_000
-
-    def steps_per_second(make: Callable[[], Any]) -> float:
-        env = make()
-        env.reset(seed=0)
-        action = np.zeros(env.action_space.shape, env.action_space.dtype)
-
-        def run() -> None:
-            for _ in range(n_steps):
-                _, _, term, trunc, _ = env.step(action)
-                if term or trunc:
-                    env.reset()
-
-        return n_steps / best_time(run, 1)
-
-    pend = steps_per_second(lambda: gym.make("Pendulum-v1"))
-    ideal = steps_per_second(lambda: gym.make(FORMATION_ID))
+    pend = steps_per_second(gym.make("Pendulum-v1"), n_steps, repeat=5)
+    ideal = steps_per_second(gym.make(FORMATION_ID), n_steps, repeat=5)
     rows = [
         figure_row(
             "DragFormation-v0 'ideal' single-env step",
@@ -112,6 +97,8 @@ def formation_figures(
 
 
 def main(argv: list[str] | None = None) -> int:
+    """``python -m seff_gym.bench.formation``: print the figures (``seff-gym bench --only
+    formation`` measures them with the zero-torque inner controller)."""
     parser = argparse.ArgumentParser(
         prog="python -m seff_gym.bench.formation", description=__doc__.splitlines()[0]
     )
@@ -126,19 +113,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--json", metavar="FILE", help="also write the figures as JSON")
     args = parser.parse_args(argv)
     rows = formation_figures(args.quick, args.inner_controller)
-    print(
-        f"{'figure':58s} {'value':>10s} {'unit':14s} {'reference':22s} "
-        f"{'ref value':>10s} {'ratio':>9s}  target"
-    )
-    for r in rows:
-        print(
-            f"{r['figure']:58s} {r['value']:10.3f} {r['unit']:14s} {r['reference']:22s} "
-            f"{r['reference_value']:10.3f} {r['ratio']:9.2f}  {r['target']}"
-        )
+    print_rows(rows)
     if args.json:
-        from seff_gym.io import atomic_write_text
-
-        atomic_write_text(args.json, json.dumps(rows, indent=2))
+        write_rows(args.json, rows)
     return 0
 
 
