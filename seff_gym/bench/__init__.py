@@ -73,13 +73,14 @@ def pyproject_parts(path: str | Path) -> dict[str, str]:
 
 
 def registry() -> dict[str, str]:
-    """Every registered part: name -> ``module:function``, in registration order.
+    """Every registered part: name -> ``module:function``, sorted by name (the order they
+    run and print in, whichever source they come from).
 
     From the installed entry points of :data:`GROUP`; when there are none, from
     :data:`SOURCE_PYPROJECT` (see the module docstring).
     """
     parts = {ep.name: ep.value for ep in importlib.metadata.entry_points(group=GROUP)}
-    return parts or pyproject_parts(SOURCE_PYPROJECT)
+    return dict(sorted((parts or pyproject_parts(SOURCE_PYPROJECT)).items()))
 
 
 def load_part(target: str) -> Callable[..., list[dict[str, Any]]]:

@@ -53,10 +53,10 @@ def test_every_bench_module_of_every_layer_is_registered():
     assert modules <= registered, f"not registered: {sorted(modules - registered)}"
 
 
-def test_registry_reads_the_entry_point_group_in_order(monkeypatch):
+def test_registry_reads_the_entry_point_group_sorted_by_name(monkeypatch):
     parts = {"zeta": "m:zeta", "alpha": "m:alpha"}
     monkeypatch.setattr(importlib.metadata, "entry_points", _entry_points(parts))
-    assert list(bench.registry().items()) == list(parts.items())
+    assert list(bench.registry().items()) == [("alpha", "m:alpha"), ("zeta", "m:zeta")]
 
 
 def test_registry_falls_back_to_the_checkouts_pyproject_only_when_the_group_is_empty(
@@ -65,11 +65,12 @@ def test_registry_falls_back_to_the_checkouts_pyproject_only_when_the_group_is_e
     pytest.importorskip("tomllib")
     toml = tmp_path / "pyproject.toml"
     toml.write_text(
-        '[project]\nname = "seff-gym"\n[project.entry-points."seff_gym.bench"]\nx = "m:f"\n'
+        '[project]\nname = "seff-gym"\n[project.entry-points."seff_gym.bench"]\n'
+        'x = "m:f"\nb = "m:b"\n'
     )
     monkeypatch.setattr(bench, "SOURCE_PYPROJECT", toml)
     monkeypatch.setattr(importlib.metadata, "entry_points", _entry_points({}))
-    assert bench.registry() == {"x": "m:f"}
+    assert list(bench.registry().items()) == [("b", "m:b"), ("x", "m:f")]
     monkeypatch.setattr(importlib.metadata, "entry_points", _entry_points({"y": "m:g"}))
     assert bench.registry() == {"y": "m:g"}
     toml.write_text('[project]\nname = "other"\n[project.entry-points."seff_gym.bench"]\nx="m:f"\n')
