@@ -57,6 +57,21 @@ class _CapsMixin:
     caps_sigma: float
     _caps_rng: np.random.Generator | None = None
 
+    def __init__(
+        self,
+        *args: Any,
+        caps_temporal: float = 0.0,
+        caps_spatial: float = 0.0,
+        caps_sigma: float = 0.05,
+        **kwargs: Any,
+    ) -> None:
+        """The CAPS coefficients (checked), then the algorithm's own arguments."""
+        self.caps_temporal, self.caps_spatial, self.caps_sigma = _check(
+            caps_temporal, caps_spatial, caps_sigma
+        )
+        super().__init__(*args, **kwargs)  # type: ignore[call-arg]
+        self._caps_rng = None
+
     @property
     def caps_rng(self) -> np.random.Generator:
         """Draws PPO's CAPS minibatches, seeded with the model's seed at first use."""
@@ -125,20 +140,6 @@ class _CapsMixin:
 class CapsPPO(_CapsMixin, PPO):
     """PPO with the CAPS penalties (module docstring); other arguments as ``PPO``."""
 
-    def __init__(
-        self,
-        *args: Any,
-        caps_temporal: float = 0.0,
-        caps_spatial: float = 0.0,
-        caps_sigma: float = 0.05,
-        **kwargs: Any,
-    ) -> None:
-        self.caps_temporal, self.caps_spatial, self.caps_sigma = _check(
-            caps_temporal, caps_spatial, caps_sigma
-        )
-        super().__init__(*args, **kwargs)
-        self._caps_rng = None
-
     def _caps_optimizer(self) -> th.optim.Optimizer:
         return self.policy.optimizer
 
@@ -167,20 +168,6 @@ class CapsPPO(_CapsMixin, PPO):
 
 class CapsSAC(_CapsMixin, SAC):
     """SAC with the CAPS penalties on the actor (module docstring); others as ``SAC``."""
-
-    def __init__(
-        self,
-        *args: Any,
-        caps_temporal: float = 0.0,
-        caps_spatial: float = 0.0,
-        caps_sigma: float = 0.05,
-        **kwargs: Any,
-    ) -> None:
-        self.caps_temporal, self.caps_spatial, self.caps_sigma = _check(
-            caps_temporal, caps_spatial, caps_sigma
-        )
-        super().__init__(*args, **kwargs)
-        self._caps_rng = None
 
     def _caps_optimizer(self) -> th.optim.Optimizer:
         return self.actor.optimizer
