@@ -218,7 +218,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
         prog="seff-gym bench-training", description=__doc__.splitlines()[0]
     )
-    parser.add_argument("--n-envs", type=int, default=64)
+    parser.add_argument("--n-envs", type=int, default=64, help="envs per vector env (default 64)")
     parser.add_argument("--quick", action="store_true", help="fewer repeats (noisier)")
     parser.add_argument("--json", metavar="FILE", help="also write the figures as JSON")
     args = parser.parse_args(argv)

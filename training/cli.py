@@ -20,8 +20,20 @@ from collections.abc import Callable
 
 __all__ = ["main"]
 
-_TRAIN_EXTRA = frozenset({"torch", "stable_baselines3", "tqdm", "rich", "tensorboard"})
-"""Top-level modules of the ``[train]`` extra."""
+_EXTRAS: dict[str, frozenset[str]] = {
+    "train": frozenset({"torch", "stable_baselines3", "tqdm", "rich", "tensorboard"}),
+    "tune": frozenset({"optuna", "psycopg2"}),
+}
+"""Top-level modules of each optional extra (pyproject.toml), by extra."""
+
+
+def _extra_of(exc: ImportError) -> tuple[str, str] | None:
+    """``(module, extra)`` when ``exc`` is a missing module of an extra, else None."""
+    missing = str(getattr(exc, "name", None) or exc)
+    for extra, modules in _EXTRAS.items():
+        if missing.split(".")[0] in modules:
+            return missing, extra
+    return None
 
 
 def _demo(argv: list[str]) -> int:
@@ -124,13 +136,15 @@ def main(argv: list[str] | None = None) -> int:
     except ValueError as exc:  # bad input: a clear message, not a traceback
         print(f"seff-gym {name}: error: {exc}", file=sys.stderr)
         return 2
-    except ImportError as exc:  # the core install lacks the training extra
-        missing = getattr(exc, "name", None) or str(exc)
-        if str(missing).split(".")[0] not in _TRAIN_EXTRA:
+    except ImportError as exc:  # the install lacks an optional extra
+        found = _extra_of(exc)
+        if found is None:
             raise
+        missing, extra = found
         print(
             f"seff-gym {name}: error: {missing} is not installed; this command needs the "
-            "training extra: pip install 'seff-gym[train]'",
+            f"{extra} extra: pip install 'seff-gym[{extra}]' (in a checkout: "
+            f'pip install -e ".[{extra}]")',
             file=sys.stderr,
         )
         return 2

@@ -27,6 +27,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from training.options import env_options, parse_key_value
+
 __all__ = ["episode_returns", "law_returns", "main"]
 
 
@@ -80,17 +82,23 @@ def law_returns(env_id: str, venv: Any, reset: dict[str, Any]) -> NDArray[np.flo
 def main(argv: list[str] | None = None) -> int:
     """Entry point (see the module docstring); prints the log, optionally writes JSON."""
     p = argparse.ArgumentParser(
-        prog="python -m training.time_to_law", description=__doc__.splitlines()[0]
+        prog="python -m training.time_to_law",
+        description=__doc__.splitlines()[0],
+        parents=[env_options(eval_episodes=5)],
     )
-    p.add_argument("--env", dest="env_id", default="seff_gym/SeffTracking-v0")
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--n-envs", type=int, default=None, help="default: ppo.yml's n_envs")
-    p.add_argument("--timesteps", type=int, default=2_000_000)
-    p.add_argument("--max-seconds", type=float, default=600.0)
-    p.add_argument("--eval-freq", type=int, default=20_000)
-    p.add_argument("--eval-episodes", type=int, default=5)
-    p.add_argument("--vec-env", default="native", choices=("native", "dummy"))
-    p.add_argument("--hyperparams", nargs="*", default=[], metavar="KEY=VALUE")
+    p.add_argument("--seed", type=int, default=0, help="training and evaluation seed")
+    p.add_argument("--timesteps", type=int, default=2_000_000, help="PPO budget [env steps]")
+    p.add_argument(
+        "--max-seconds", type=float, default=600.0, help="wall-clock budget [s] (default 600)"
+    )
+    p.add_argument("--eval-freq", type=int, default=20_000, help="env steps between evaluations")
+    p.add_argument(
+        "--hyperparams",
+        nargs="*",
+        default=[],
+        metavar="KEY=VALUE",
+        help="hyperparameter overrides of ppo.yml, e.g. learning_rate=1e-4",
+    )
     p.add_argument("--json", metavar="FILE", help="also write the log as JSON")
     args = p.parse_args(argv)
     if args.eval_freq < 1 or args.eval_episodes < 1 or args.max_seconds <= 0:
@@ -101,7 +109,7 @@ def main(argv: list[str] | None = None) -> int:
     from stable_baselines3.common.utils import set_random_seed
     from stable_baselines3.common.vec_env import VecNormalize
 
-    from training.train import TrainConfig, make_env, parse_key_value, resolve_section
+    from training.train import TrainConfig, make_env, resolve_section
 
     hp = dict(parse_key_value(t) for t in args.hyperparams)
     config = TrainConfig(

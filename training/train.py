@@ -42,7 +42,6 @@ import dataclasses
 import inspect
 import json
 import platform
-import re
 import shlex
 import signal
 import subprocess
@@ -66,6 +65,13 @@ from training.artifacts import (
     ship_destination,
     ship_run,
 )
+from training.options import (
+    DEFAULT_ENV_ID,
+    VEC_ENVS,
+    algo_options,
+    env_options,
+    parse_key_value,
+)
 from training.serialization import (
     load_algo,
     load_obs_normalizer,
@@ -82,6 +88,7 @@ __all__ = [
     "EVAL_SEED_OFFSET",
     "VEC_ENVS",
     "TrainConfig",
+    "parse_key_value",
     "ensure_registered",
     "check_env_kwargs",
     "resolve_section",
@@ -106,9 +113,6 @@ EVAL_SEED_OFFSET: int = 1_000_000
 the training envs' ``s .. s + n_envs - 1``)."""
 
 MAX_SEED: int = 2**31 - 1 - EVAL_SEED_OFFSET
-
-VEC_ENVS: tuple[str, ...] = ("native", "dummy")
-"""Choices of ``TrainConfig.vec_env``."""
 
 _SET_BY_TRAINER = frozenset(
     {"self", "policy", "env", "seed", "device", "verbose", "tensorboard_log", "_init_setup_model"}
@@ -219,7 +223,7 @@ class TrainConfig:
     """
 
     algo: str = "ppo"
-    env_id: str = "seff_gym/SeffTracking-v0"
+    env_id: str = DEFAULT_ENV_ID
     seed: int = 0
     total_timesteps: int | None = None
     conf_file: Path | None = None
@@ -840,26 +844,6 @@ def train(config: TrainConfig) -> Path:
     return run.out
 
 
-_EXPONENT_NUMBER = re.compile(r"[+-]?(\d+\.?\d*|\.\d+)[eE][+-]?\d+")
-"""``3e-4``: a number to Python, a string to YAML 1.1 (which wants ``3.0e-4``)."""
-
-
-def parse_key_value(text: str) -> tuple[str, Any]:
-    """``KEY=VALUE`` of the command line, the value read as YAML (``3e-4`` as a number)."""
-    if "=" not in text:
-        raise argparse.ArgumentTypeError(f"expected key=value, got {text!r}")
-    key, value = text.split("=", 1)
-    import yaml
-
-    if _EXPONENT_NUMBER.fullmatch(value.strip()):
-        return key.strip(), float(value)
-    try:
-        parsed = yaml.safe_load(value)
-    except yaml.YAMLError:
-        parsed = value
-    return key.strip(), parsed
-
-
 def _sigterm_interrupts() -> Any:
     """Make SIGTERM (``kill PID``) behave like Ctrl-C, so that a background run that is
     stopped writes a checkpoint first. Returns the previous handler (None off the main
@@ -880,10 +864,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="seff-gym train",
         description="Train PPO or SAC (Stable-Baselines3) on a seff-gym environment.",
-    )
-    p.add_argument("--algo", required=True, help=f"one of {', '.join(ALGOS)}")
-    p.add_argument(
-        "--env", dest="env_id", default=d.env_id, help=f"registered env id (default {d.env_id})"
+        parents=[algo_options(d.torch_threads), env_options(d.eval_episodes)],
     )
     p.add_argument(
         "--seed",
@@ -901,25 +882,10 @@ def build_parser() -> argparse.ArgumentParser:
         "on resume: the resumed run's budget)",
     )
     p.add_argument(
-        "--conf-file",
-        type=Path,
-        default=None,
-        help="zoo YAML (default: training/hyperparams/<algo>.yml)",
-    )
-    p.add_argument(
         "--out-dir",
         type=Path,
         default=d.out_dir,
         help="root of the run folders <env-short>/<algo>/seed<N> (default runs/)",
-    )
-    p.add_argument(
-        "--n-envs",
-        type=int,
-        default=None,
-        help="parallel training envs (default: the file's n_envs)",
-    )
-    p.add_argument(
-        "--torch-threads", type=int, default=d.torch_threads, help="torch CPU threads (default 1)"
     )
     p.add_argument(
         "--resume",
@@ -937,12 +903,6 @@ def build_parser() -> argparse.ArgumentParser:
         type=int,
         default=d.eval_freq,
         help=f"env steps between evaluations, 0: none (default {d.eval_freq})",
-    )
-    p.add_argument(
-        "--eval-episodes",
-        type=int,
-        default=d.eval_episodes,
-        help=f"episodes per evaluation (default {d.eval_episodes})",
     )
     p.add_argument(
         "--checkpoint-freq",
@@ -975,14 +935,6 @@ def build_parser() -> argparse.ArgumentParser:
         help="no TensorBoard logs in tb/",
     )
     p.add_argument(
-        "--env-kwargs",
-        nargs="*",
-        type=parse_key_value,
-        default=[],
-        metavar="KEY=VALUE",
-        help="EnvConfig overrides, e.g. torque_limit=0.005",
-    )
-    p.add_argument(
         "--hyperparams",
         "-params",
         nargs="*",
@@ -1002,12 +954,6 @@ def build_parser() -> argparse.ArgumentParser:
         "--force", action="store_true", help="let --ship-to replace an agent already shipped there"
     )
     p.add_argument("--verbose", type=int, default=d.verbose, help="SB3 verbosity (default 0)")
-    p.add_argument(
-        "--vec-env",
-        choices=VEC_ENVS,
-        default=d.vec_env,
-        help="training envs: the native batched env (default) or SB3's DummyVecEnv",
-    )
     return p
 
 

@@ -50,6 +50,8 @@ from typing import Any
 
 import numpy as np
 
+from training.options import DEFAULT_ENV_ID, algo_options, env_options, parse_key_value
+
 __all__ = [
     "TuneConfig",
     "SEARCH_SPACES",
@@ -160,7 +162,7 @@ class TuneConfig:
     """
 
     algo: str = "ppo"
-    env_id: str = "seff_gym/SeffTracking-v0"
+    env_id: str = DEFAULT_ENV_ID
     storage: str | None = None
     study_name: str | None = None
     n_trials: int = 10
@@ -613,32 +615,40 @@ def write_best_yaml(study: Any, config: TuneConfig) -> Path:
 
 def build_parser() -> argparse.ArgumentParser:
     """Argument parser of ``seff-gym tune``."""
-    from training.train import parse_key_value
-
-    d = TuneConfig.__dataclass_fields__
-    p = argparse.ArgumentParser(prog="seff-gym tune", description=__doc__.splitlines()[0])
-    p.add_argument("--algo", required=True, help="ppo or sac")
-    p.add_argument("--env", dest="env_id", default=d["env_id"].default)
+    d = {k: f.default for k, f in TuneConfig.__dataclass_fields__.items()}
+    p = argparse.ArgumentParser(
+        prog="seff-gym tune",
+        description=__doc__.splitlines()[0],
+        parents=[algo_options(d["torch_threads"]), env_options(d["eval_episodes"])],
+    )
     p.add_argument(
         "--storage", default=None, help="database URL (default sqlite:///runs/tune/<study>.db)"
     )
-    p.add_argument("--study-name", default=None)
+    p.add_argument(
+        "--study-name", default=None, help="study name (default <algo>-<env short name>)"
+    )
     p.add_argument(
         "--n-trials",
         type=int,
-        default=d["n_trials"].default,
+        default=d["n_trials"],
         help="trials this worker runs (0: only export the best)",
     )
+    p.add_argument("--timesteps", type=int, default=d["timesteps"], help="env steps per trial")
     p.add_argument(
-        "--timesteps", type=int, default=d["timesteps"].default, help="env steps per trial"
+        "--n-evaluations",
+        type=int,
+        default=d["n_evaluations"],
+        help=f"evaluations per trial, reported to the pruner (default {d['n_evaluations']})",
     )
-    p.add_argument("--n-evaluations", type=int, default=d["n_evaluations"].default)
-    p.add_argument("--eval-episodes", type=int, default=d["eval_episodes"].default)
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--worker", type=int, default=0, help="this worker's index (sampler seed)")
-    p.add_argument("--n-envs", type=int, default=None)
-    p.add_argument("--conf-file", type=Path, default=None)
-    p.add_argument("--env-kwargs", nargs="*", type=parse_key_value, default=[], metavar="KEY=VALUE")
+    p.add_argument(
+        "--seed",
+        type=int,
+        default=d["seed"],
+        help="seed of the sampler (plus --worker) and of the trials (plus the trial number)",
+    )
+    p.add_argument(
+        "--worker", type=int, default=d["worker"], help="this worker's index (sampler seed)"
+    )
     p.add_argument(
         "--fix",
         dest="fixed",
@@ -648,30 +658,48 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="KEY=VALUE",
         help="hyperparameters held fixed, e.g. n_epochs=10",
     )
-    p.add_argument("--n-startup-trials", type=int, default=d["n_startup_trials"].default)
+    p.add_argument(
+        "--n-startup-trials",
+        type=int,
+        default=d["n_startup_trials"],
+        help="trials before the pruner prunes and TPE models anything "
+        f"(default {d['n_startup_trials']})",
+    )
     p.add_argument(
         "--prune-after",
         type=float,
-        default=d["prune_after"].default,
+        default=d["prune_after"],
         help="share of a trial's steps before the pruner may stop it",
     )
     p.add_argument(
         "--confirm",
         type=int,
-        default=d["confirm"].default,
+        default=d["confirm"],
         metavar="K",
         help="retrain the K best trials --repeats more times each; pick the best mean",
     )
-    p.add_argument("--repeats", type=int, default=d["repeats"].default)
-    p.add_argument("--out", type=Path, default=None, help="best-trial YAML")
-    p.add_argument("--vec-env", default="native", choices=("native", "dummy"))
-    p.add_argument("--torch-threads", type=int, default=1)
+    p.add_argument(
+        "--repeats",
+        type=int,
+        default=d["repeats"],
+        help=f"extra training seeds per confirmed trial (default {d['repeats']})",
+    )
+    p.add_argument(
+        "--out",
+        type=Path,
+        default=None,
+        help="best-trial YAML (default runs/tune/<study>-best.yml)",
+    )
     return p
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Entry point of ``seff-gym tune``."""
+    """Entry point of ``seff-gym tune``. Optuna (the ``[tune]`` extra) is imported first, so
+    that without it the command stops before any work (``seff-gym`` names the extra)."""
     args = vars(build_parser().parse_args(argv))
+    import importlib
+
+    importlib.import_module("optuna")
     args["env_kwargs"] = dict(args["env_kwargs"])
     args["fixed"] = dict(args["fixed"])
     config = TuneConfig(**args)

@@ -345,12 +345,19 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="seff-gym formation", description=__doc__.splitlines()[0])
     parser.add_argument("--out", required=True, help="output folder")
     parser.add_argument("--seeds", type=int, default=5, help="episodes per task (seeds 0..n-1)")
-    parser.add_argument("--baselines", nargs="+", default=list(BASELINES), choices=list(BASELINES))
+    parser.add_argument(
+        "--baselines",
+        nargs="+",
+        default=list(BASELINES),
+        choices=list(BASELINES),
+        help="baselines to score (default all)",
+    )
     parser.add_argument(
         "--tasks",
         nargs="+",
         default=["rendezvous", "station_keeping"],
         choices=["rendezvous", "station_keeping"],
+        help="formation tasks (default both)",
     )
     parser.add_argument(
         "--attitude-hours",
@@ -358,7 +365,7 @@ def main(argv: list[str] | None = None) -> int:
         default=0.0,
         help="also fly this many hours of seed 0's station keeping in 'attitude' mode",
     )
-    parser.add_argument("--no-figures", action="store_true")
+    parser.add_argument("--no-figures", action="store_true", help="skip the rendezvous figures")
     args = parser.parse_args(argv)
     res = evaluate_formation(
         args.out,

@@ -17,15 +17,69 @@ def test_version(capsys) -> None:
     assert capsys.readouterr().out.strip() == f"seff-gym {__version__}"
 
 
-@pytest.mark.parametrize("module", ["training.evaluate", "training.train"])
-def test_every_option_has_help(module: str) -> None:
-    import importlib
+class _Parsed(Exception):
+    """Raised instead of parsing: carries the parser a command built."""
 
-    parser = importlib.import_module(module).build_parser()
+
+def _parser_of(command: str, monkeypatch: pytest.MonkeyPatch) -> argparse.ArgumentParser:
+    """The argparse parser that ``seff-gym <command>`` builds, caught at ``parse_args``."""
+    from training.cli import COMMANDS
+
+    def catch(self: argparse.ArgumentParser, *args: object, **kwargs: object) -> None:
+        raise _Parsed(self)
+
+    monkeypatch.setattr(argparse.ArgumentParser, "parse_args", catch)
+    monkeypatch.setattr(argparse.ArgumentParser, "parse_known_args", catch)
+    with pytest.raises(_Parsed) as caught:
+        COMMANDS[command][0]([])
+    return caught.value.args[0]
+
+
+def _parsers(parser: argparse.ArgumentParser) -> list[argparse.ArgumentParser]:
+    """``parser`` and, recursively, its sub-command parsers."""
+    out = [parser]
     for action in parser._actions:
-        if isinstance(action, argparse._HelpAction):
-            continue
-        assert action.help, f"{module}: {action.option_strings} has no help text"
+        if isinstance(action, argparse._SubParsersAction):
+            for sub in action.choices.values():
+                out += _parsers(sub)
+    return out
+
+
+def _commands() -> list[str]:
+    from training.cli import COMMANDS
+
+    return list(COMMANDS)
+
+
+@pytest.mark.parametrize("command", _commands())
+def test_every_option_of_every_command_has_help(command: str, monkeypatch) -> None:
+    if command in ("train", "tune", "bench-training"):
+        pytest.importorskip("stable_baselines3")
+    parser = _parser_of(command, monkeypatch)
+    options = 0
+    for p in _parsers(parser):
+        for action in p._actions:
+            if isinstance(action, argparse._SubParsersAction):
+                continue
+            options += 1
+            assert action.help, f"seff-gym {command}: {action.option_strings} has no help text"
+    assert options > 1  # more than -h: the parser was the command's own
+
+
+def test_the_walker_sees_a_missing_help_text(monkeypatch) -> None:
+    """The check above can fail: an option without help is reported."""
+    import training.tune as tune
+
+    build = tune.build_parser
+
+    def without_help() -> argparse.ArgumentParser:
+        p = build()
+        p.add_argument("--undocumented")
+        return p
+
+    monkeypatch.setattr(tune, "build_parser", without_help)
+    parser = _parser_of("tune", monkeypatch)
+    assert [a.option_strings for a in parser._actions if not a.help] == [["--undocumented"]]
 
 
 def test_campaign_options_have_help(capsys) -> None:
@@ -55,6 +109,20 @@ def test_missing_training_extra_is_named(monkeypatch, capsys) -> None:
     err = capsys.readouterr().err
     assert rc == 2
     assert "pip install 'seff-gym[train]'" in err and "Traceback" not in err
+
+
+def test_missing_tune_extra_is_one_line_naming_it(monkeypatch, capsys, tmp_path) -> None:
+    """Without Optuna, ``seff-gym tune`` says which extra to install, exit code 2."""
+    pytest.importorskip("stable_baselines3")
+    monkeypatch.setitem(sys.modules, "optuna", None)  # import raises ModuleNotFoundError
+    storage = f"sqlite:///{tmp_path / 'study.db'}"
+    rc = main(["tune", "--algo", "ppo", "--n-trials", "0", "--storage", storage])
+    err = capsys.readouterr().err
+    assert rc == 2
+    assert err.count("\n") == 1 and "Traceback" not in err
+    assert "optuna is not installed" in err and "pip install 'seff-gym[tune]'" in err
+    assert 'pip install -e ".[tune]"' in err
+    assert not (tmp_path / "study.db").exists()  # stopped before any work
 
 
 def test_hyperparameter_typo_is_a_message_not_a_traceback(tmp_path, capsys) -> None:
