@@ -70,8 +70,9 @@ def _figure(
 def learning_curves(
     path: Path, rows: list[dict[str, Any]], agents: list[ShippedAgent], envs: tuple[str, ...]
 ) -> Path | None:
-    """Learning curves with bootstrap bands; None when no agent has ``evaluations.npz``."""
-    with_curves = [a for a in agents if a.evaluations_path is not None]
+    """Learning curves with bootstrap bands; None when no agent of ``envs`` has
+    ``evaluations.npz`` (so also when ``envs`` is empty)."""
+    with_curves = [a for a in agents if a.evaluations_path is not None and a.env_id in envs]
     if not with_curves:
         return None
     fig, axes = _figure(1, len(envs), (6.0 * len(envs), 4.2))
@@ -274,7 +275,8 @@ def write_plots(
     protocol: dict[str, Any] | None = None,
 ) -> list[Path]:
     """All figures of the attitude ids in ``envs`` into ``folder`` (and, with protocol
-    v2's summary, the performance profiles); returns the paths written."""
+    v2's summary, the performance profiles); returns the paths written (none when
+    ``envs`` holds no attitude id: the formation env draws its own figures)."""
     from seff_gym.envs import ENV_IDS
 
     folder = Path(folder)
@@ -290,6 +292,6 @@ def write_plots(
             out.append(
                 paper_traces(folder / f"traces_{env_short(env_id)}.png", env_id, traces[env_id])
             )
-    if rows:
+    if rows and envs:
         out.append(chattering_scatter(folder / "chattering_vs_error.png", rows, envs))
     return out

@@ -76,3 +76,19 @@ def test_chattering_plot_marks_the_zero_policy_instead_of_stretching_the_axis(
     labels = ax.get_legend_handles_labels()[1]
     assert "zero (TV = 0)" in labels
     assert any(t.get_text() == "TV = 0" for t in ax.texts)
+
+
+def test_formation_only_evaluation_draws_no_attitude_figures(tmp_path):
+    """``seff-gym evaluate --envs seff_gym/DragFormation-v0``: the shipped formation agents
+    have learning curves, but no attitude id is selected, so there is no panel to draw them
+    on (this used to end in matplotlib's "Number of columns must be a positive integer")."""
+    from seff_gym.envs.registration import FORMATION_ID
+    from training.artifacts import discover_agents
+    from training.evaluate import DEFAULT_AGENTS_DIR
+    from training.plots import learning_curves, write_plots
+
+    agents = discover_agents(DEFAULT_AGENTS_DIR, (FORMATION_ID,))
+    assert any(a.evaluations_path is not None for a in agents)  # what made it draw
+    assert write_plots(tmp_path, [], {FORMATION_ID: {}}, agents, (FORMATION_ID,)) == []
+    assert learning_curves(tmp_path / "lc.png", [], agents, ()) is None
+    assert not list(tmp_path.iterdir())
