@@ -30,6 +30,7 @@ from pathlib import Path
 from seff_gym.envs import ENV_IDS
 from seff_gym.envs.registration import FORMATION_ID
 from training.artifacts import env_short, holds_run, latest_checkpoint, run_dir
+from training.options import agents_options, runs_options
 
 __all__ = ["ENVS", "PLAN", "plan", "main"]
 
@@ -46,9 +47,6 @@ PLAN: dict[str, dict[str, tuple[int, ...]]] = {
 }
 """The shipped agents: env id -> algo -> training seeds. SAC runs 110-150 env-steps/s on
 one core (17-22 min per 150 k-step run); the formation env has 3 seeds of each."""
-
-AGENTS_DIR: Path = Path(__file__).resolve().parent / "agents"
-"""The shipped agents' folder (the default ``--agents``)."""
 
 
 def _run(cmd: list[str], log: Path) -> int:
@@ -68,7 +66,7 @@ def plan(args: argparse.Namespace) -> tuple[list[tuple[list[str], Path]], list[s
             seeds = PLAN[env_id].get(algo, ()) if args.seeds is None else args.seeds
             for seed in seeds:
                 short = env_short(env_id)
-                if (args.agents / short / algo / f"seed{seed}" / "model.zip").exists():
+                if (args.agents_dir / short / algo / f"seed{seed}" / "model.zip").exists():
                     shipped.append(f"{short}/{algo}/seed{seed}")
                     continue
                 folder = run_dir(args.out_dir, env_id, algo, seed)
@@ -86,7 +84,7 @@ def plan(args: argparse.Namespace) -> tuple[list[tuple[list[str], Path]], list[s
                     "--out-dir",
                     str(args.out_dir),
                     "--ship-to",
-                    str(args.agents),
+                    str(args.agents_dir),
                     "--no-progress-bar",
                 ]
                 if steps is not None:
@@ -105,6 +103,7 @@ def main(argv: list[str] | None = None) -> int:
         prog="python -m training.campaign",
         description=__doc__,
         formatter_class=argparse.RawDescriptionHelpFormatter,
+        parents=[runs_options(), agents_options()],
     )
     p.add_argument("--jobs", type=int, default=2, help="parallel training processes")
     p.add_argument(
@@ -124,20 +123,13 @@ def main(argv: list[str] | None = None) -> int:
         help="training seeds of every env id and algo (default: the plan's, PLAN)",
     )
     p.add_argument("--algos", nargs="+", default=["sac", "ppo"], help="algorithms, in order")
-    p.add_argument("--out-dir", type=Path, default=Path("runs"), help="root of the run folders")
-    p.add_argument(
-        "--agents",
-        type=Path,
-        default=AGENTS_DIR,
-        help="where finished agents are shipped (existing ones are skipped)",
-    )
     p.add_argument("--dry-run", action="store_true", help="print the plan and stop")
     args = p.parse_args(argv)
     jobs, shipped = plan(args)
     total = len(jobs) + len(shipped)
     print(
         f"campaign: {total} agents ({', '.join(args.algos)} x {len(args.envs)} envs); "
-        f"{len(shipped)} already shipped under {args.agents} "
+        f"{len(shipped)} already shipped under {args.agents_dir} "
         f"(skipped), {len(jobs)} to train into {args.out_dir}/"
     )
     for cmd, log in jobs:
@@ -146,7 +138,7 @@ def main(argv: list[str] | None = None) -> int:
     if not jobs:
         print(
             "nothing to train: every agent is shipped. To retrain one, remove its folder "
-            f"under {args.agents} or pass --agents <another folder>."
+            f"under {args.agents_dir} or pass --agents <another folder>."
         )
         return 0
     if args.dry_run:

@@ -41,6 +41,7 @@ from seff_gym.envs import EnvConfig
 from seff_gym.envs.registration import FORMATION_ID
 from training.artifacts import ALGOS, ShippedAgent, companion_paths, discover_agents, env_short
 from training.artifacts import verify_manifest as _verify_manifest
+from training.options import AGENTS_DIR, agents_options
 from training.policies import (
     BASELINE_POLICIES,
     AgentPolicy,
@@ -100,7 +101,7 @@ task, and the protocol-v2 statistics (:mod:`training.protocol`)."""
 FULL_FORMATION_SEEDS: int = 50
 """Episodes per formation task under the full protocol."""
 
-DEFAULT_AGENTS_DIR: Path = Path(__file__).resolve().parent / "agents"
+DEFAULT_AGENTS_DIR: Path = AGENTS_DIR
 """Where the shipped agents live."""
 
 DEFAULT_OUT: Path = Path("seff-gym-results")
@@ -406,6 +407,7 @@ def build_parser() -> argparse.ArgumentParser:
         prog="seff-gym evaluate",
         description="Score the backstepping baselines, the shipped agents, zero and random "
         "policies on the same fixed episodes of both environments.",
+        parents=[agents_options()],
     )
     p.add_argument(
         "--out",
@@ -417,13 +419,6 @@ def build_parser() -> argparse.ArgumentParser:
         "--update-committed",
         action="store_true",
         help=f"write into the repository's committed results ({COMMITTED_RESULTS})",
-    )
-    p.add_argument(
-        "--agents",
-        dest="agents_dir",
-        type=Path,
-        default=d.agents_dir,
-        help="folder of trained agents (<env-short>/<algo>/seed<N>/model.zip)",
     )
     p.add_argument(
         "--model",

@@ -5,7 +5,13 @@ the same way on the same environments, so their common options are defined once 
 and pulled in with ``argparse.ArgumentParser(parents=[...])``:
 
 * :func:`env_options`: ``--env``, ``--n-envs``, ``--vec-env``, ``--eval-episodes``;
-* :func:`algo_options`: ``--algo``, ``--conf-file``, ``--env-kwargs``, ``--torch-threads``.
+* :func:`algo_options`: ``--algo``, ``--conf-file``, ``--env-kwargs``, ``--torch-threads``;
+
+and those of the commands that train or score many agents (``seff-gym train`` and
+``python -m training.campaign``; ``seff-gym evaluate`` and the campaign):
+
+* :func:`runs_options`: ``--out-dir``, the root of the run folders;
+* :func:`agents_options`: ``--agents``, the agents folder.
 
 This module imports neither torch nor Stable-Baselines3, so a parser builds (and
 ``--help`` prints) without the training extra.
@@ -21,12 +27,18 @@ from typing import Any
 from training.serialization import ALGOS
 
 __all__ = [
+    "AGENTS_DIR",
     "DEFAULT_ENV_ID",
     "VEC_ENVS",
     "parse_key_value",
     "env_options",
     "algo_options",
+    "runs_options",
+    "agents_options",
 ]
+
+AGENTS_DIR: Path = Path(__file__).resolve().parent / "agents"
+"""The shipped agents' folder (``training/agents``), the default ``--agents``."""
 
 DEFAULT_ENV_ID: str = "seff_gym/SeffTracking-v0"
 """The env the training commands use unless ``--env`` names another."""
@@ -107,5 +119,31 @@ def algo_options(torch_threads: int = 1) -> argparse.ArgumentParser:
         type=int,
         default=torch_threads,
         help=f"torch CPU threads (default {torch_threads})",
+    )
+    return p
+
+
+def runs_options(default: Path = Path("runs")) -> argparse.ArgumentParser:
+    """Parent parser: ``--out-dir``, the root of the run folders."""
+    p = argparse.ArgumentParser(add_help=False)
+    p.add_argument(
+        "--out-dir",
+        type=Path,
+        default=default,
+        help=f"root of the run folders <env-short>/<algo>/seed<N> (default {default}/)",
+    )
+    return p
+
+
+def agents_options() -> argparse.ArgumentParser:
+    """Parent parser: ``--agents`` (``dest='agents_dir'``), an agents folder."""
+    p = argparse.ArgumentParser(add_help=False)
+    p.add_argument(
+        "--agents",
+        dest="agents_dir",
+        type=Path,
+        default=AGENTS_DIR,
+        help="agents folder, <env-short>/<algo>/seed<N>/model.zip "
+        "(default: the shipped agents, training/agents)",
     )
     return p

@@ -71,6 +71,7 @@ from training.options import (
     algo_options,
     env_options,
     parse_key_value,
+    runs_options,
 )
 from training.serialization import (
     load_algo,
@@ -864,7 +865,11 @@ def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="seff-gym train",
         description="Train PPO or SAC (Stable-Baselines3) on a seff-gym environment.",
-        parents=[algo_options(d.torch_threads), env_options(d.eval_episodes)],
+        parents=[
+            algo_options(d.torch_threads),
+            env_options(d.eval_episodes),
+            runs_options(d.out_dir),
+        ],
     )
     p.add_argument(
         "--seed",
@@ -880,12 +885,6 @@ def build_parser() -> argparse.ArgumentParser:
         default=None,
         help="total env steps (default: n_timesteps of the hyperparameter file; "
         "on resume: the resumed run's budget)",
-    )
-    p.add_argument(
-        "--out-dir",
-        type=Path,
-        default=d.out_dir,
-        help="root of the run folders <env-short>/<algo>/seed<N> (default runs/)",
     )
     p.add_argument(
         "--resume",
