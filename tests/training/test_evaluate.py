@@ -261,6 +261,51 @@ def test_stratified_bootstrap_known_answers() -> None:
 # Bit-determinism on one machine is checked separately, exactly.
 LEARNED_REL = 2e-3
 
+# The model-based policies (numpy and numba, which compiles for the host CPU: FMA
+# contraction, vector width) are not bit-identical across CPUs either: on the paper case
+# the committed figures and this machine's differ by up to 1.4e-15 relative
+# (backstepping-tracking's return on SeffTrackingFlight-v0: 198.32927987826764 against
+# ...758). Each is compared within the rule of ``seff-gym reproduce``
+# (baselines.reproduce.tolerance): max(REL_FLOOR = 1e-9, SPREAD_FACTOR = 10 x the largest
+# relative change of its figures when q0 moves by 1e-12), measured here on two perturbed
+# starts. For the smooth laws that change is ~1e-11, so the tolerance is 1e-9: the ~1e-16
+# rounding of each operation, over 400 control steps of a smooth closed loop, adds up to
+# ~1e-14 at most, and a change of law, gain or env moves the figures by far more than 1e-9.
+# MPPI's weighting of its sampled plans amplifies a push by up to ~1e9 (change 9e-4 on
+# SeffSunTracking-v0), and its tolerance follows. A chaotic figure (change > CHAOTIC_REL =
+# 1e-3) is not compared: its value is one draw, not a number to reproduce.
+SENSITIVITY_MEMBERS = 2
+
+
+def _paper_case_sensitivity(episodes: list[dict]) -> dict[tuple[str, str], float]:
+    """``(env, policy) -> `` largest relative change of a model-based policy's paper-case
+    figures over starts with q0 moved by 1e-12 (``baselines.reproduce.perturbed_starts``)."""
+    from baselines.reproduce import perturbed_starts
+    from training.policies import ZeroPolicy, make_backstepping
+    from training.recording import EpisodeSpec, make_envs, run_episodes
+    from training.scoring import score_rows
+
+    out = {}
+    for env_id in ENV_IDS:
+        seed = next(e["episode_seed"] for e in episodes if e["env"] == env_id)
+        options = [{"initial_state": "paper", "reference": "paper"}] + [
+            {"initial_state": {"q": q.tolist(), "w": [0.0] * 3}, "reference": "paper"}
+            for q in perturbed_starts(SENSITIVITY_MEMBERS)
+        ]
+        specs = [EpisodeSpec(k, seed, o, k == 0) for k, o in enumerate(options)]
+        envs = make_envs(env_id, len(specs), {})
+        limit = float(envs[0].config.torque_limit)
+        for name in (*BASELINE_POLICIES, "zero"):
+            policy = ZeroPolicy() if name == "zero" else make_backstepping(name, envs[0])
+            _, eps = score_rows(env_id, name, None, specs, run_episodes(policy, envs, specs), limit)
+            out[env_id, name] = max(
+                abs(e[k] - eps[0][k]) / max(abs(e[k]), abs(eps[0][k]))
+                for e in eps[1:]
+                for k, v in eps[0].items()
+                if isinstance(v, float) and max(abs(e[k]), abs(v)) > 0
+            )
+    return out
+
 
 def _committed_paper_case(**overrides):
     from training.evaluate import DEFAULT_AGENTS_DIR
@@ -292,17 +337,29 @@ def _committed_paper_case(**overrides):
 
 
 def test_committed_results_reproduce_on_the_paper_case() -> None:
-    """Re-running the paper's case gives the committed per-episode figures: exactly for the
-    model-based policies, within LEARNED_REL for the learned agents."""
+    """Re-running the paper's case gives the committed per-episode figures: every figure of
+    a model-based policy within its tolerance (see above; chaotic ones not compared), the
+    learned agents' within LEARNED_REL."""
+    from baselines.reproduce import CHAOTIC_REL, REL_FLOOR, SPREAD_FACTOR
+
     res, committed = _committed_paper_case()
     assert res["episodes"]
-    learned = 0
+    change = _paper_case_sensitivity(res["episodes"])
+    learned = compared = 0
     for e in res["episodes"]:
         ref = committed[(e["env"], e["policy"], e["seed"], e["episode"])]
-        for key in ("return", "rms_e_e_cm2", "torque_tv_per_s", "tumble_rate"):
-            if e["seed"] is None:  # baselines, zero: numpy/numba only, the same everywhere
-                assert e[key] == ref[key], (e["policy"], key)
-            else:
+        if e["seed"] is None:  # baselines, zero
+            if change[e["env"], e["policy"]] > CHAOTIC_REL:
+                continue
+            tol = max(REL_FLOOR, SPREAD_FACTOR * change[e["env"], e["policy"]])
+            for key, value in ref.items():
+                if isinstance(value, float):
+                    assert e[key] == pytest.approx(value, rel=tol, abs=0), (e["policy"], key, tol)
+                else:
+                    assert e[key] == value, (e["policy"], key)
+            compared += 1
+        else:
+            for key in ("return", "rms_e_e_cm2", "torque_tv_per_s", "tumble_rate"):
                 assert e[key] == pytest.approx(ref[key], rel=LEARNED_REL, abs=1e-12), (
                     e["policy"],
                     e["seed"],
@@ -312,7 +369,21 @@ def test_committed_results_reproduce_on_the_paper_case() -> None:
     from training.artifacts import discover_agents
     from training.evaluate import DEFAULT_AGENTS_DIR
 
+    # the smooth laws and zero are never chaotic on the paper case (MPPI, at up to 9e-4,
+    # may be taken for chaotic on another CPU, and is then not compared)
+    smooth = [k for k in change if k[1] != "mppi"]
+    assert all(change[k] <= CHAOTIC_REL for k in smooth), change
+    assert compared >= len(smooth)
     assert learned == len(discover_agents(DEFAULT_AGENTS_DIR, ENV_IDS)) > 0
+
+
+def test_model_based_figures_are_bit_identical_on_one_machine() -> None:
+    """Same machine, same model-based figures to the last bit (what the tolerance above must
+    not hide): the paper case twice, every baseline and zero, compared exactly."""
+    short = dict(episode_seconds=5.0, policies=(*BASELINE_POLICIES, "zero"))
+    a, _ = _committed_paper_case(**short)
+    b, _ = _committed_paper_case(**short)
+    assert a["episodes"] and a["episodes"] == b["episodes"]
 
 
 def test_shipped_agents_are_bit_deterministic_on_one_machine() -> None:
