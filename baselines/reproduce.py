@@ -31,8 +31,23 @@ Outputs in ``--out`` (written atomically: temporary file in the same directory, 
   :func:`seff_gym.envs.attitude.metrics.trajectory_metrics` plus a few extras (see
   :func:`run_metrics`). ``saturation_fraction`` is always relative to the 5 mN m limit:
   for unlimited runs it is the fraction of samples where the paper's law asks for more.
+  The file holds no timing (the wall times are printed), so re-running the command on
+  the same machine rewrites it byte for byte.
 
-All variants of both cases take about 10-20 s on one core.
+**Sensitivity and chaos.** Every run is repeated from ``--members`` starts whose ``q0`` is
+perturbed by ``--perturbation`` (1e-12 per component, then normalised; seeded by
+``--ensemble-seed``), and each run's entry gets ``"sensitivity"``: the members, the
+perturbation, the seed and ``max_rel_change``, the largest relative change of any of its
+figures over the members. A run with ``max_rel_change > CHAOTIC_REL`` (1e-3) is flagged
+``"chaotic": true`` and also gets ``"ensemble"``: per figure the number ``n`` of members
+with a finite value, their mean, standard deviation, minimum, median and maximum
+(``tumbles`` as the fraction that tumbles).
+The nominal figures of a chaotic run are one draw, not a number to reproduce: another CPU
+(its rounding differs by ~1e-16 per operation) gives another draw; quote the ensemble.
+:func:`compare_metrics` says how far two files may differ (:func:`tolerance`).
+
+The nominal runs of both cases take about 20-40 s on one core, the default 8 members per
+run about 8 times that.
 """
 
 from __future__ import annotations
@@ -49,6 +64,7 @@ from typing import Any
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
+from numpy.typing import NDArray
 
 from baselines.backstepping import BacksteppingSunTracking, BacksteppingTracking
 from baselines.simulate import ClosedLoopTrajectory, simulate_closed_loop
@@ -64,10 +80,19 @@ from seff_gym.paper import PAPER_Q0 as _PAPER_Q0
 __all__ = [
     "PAPER_Q0",
     "CASE2_PANEL_NORMAL",
+    "CHAOTIC_REL",
+    "REL_FLOOR",
+    "SPREAD_FACTOR",
+    "ENSEMBLE_SIGMAS",
     "Variant",
     "variants",
+    "perturbed_starts",
     "simulate_variant",
+    "simulate_policy",
     "run_metrics",
+    "sensitivity",
+    "tolerance",
+    "compare_metrics",
     "run",
     "main",
 ]
@@ -78,6 +103,49 @@ K_INERTIAL = SUN_INERTIAL
 CM2 = 1e4
 #: Headline run of each case.
 HEADLINE = "exact-unlimited"
+
+MEMBERS = 8
+"""Default ensemble size: perturbed starts per run (``--members``)."""
+PERTURBATION = 1e-12
+"""Default perturbation of each component of ``q0`` (``--perturbation``)."""
+
+CHAOTIC_REL = 1e-3
+"""A run whose figures move by more than this (relative) when ``q0`` moves by 1e-12 is
+chaotic: its 3-4 quoted digits are not set by its start. Measured: case 1's unlimited
+runs and finite-difference limited run move by 0.39 to 44 (the tumble at the S_eff
+maximum, the finite-difference Hessian's chattering); every other run by 2.5e-7 or less."""
+
+REL_FLOOR = 1e-9
+"""Smallest relative tolerance between two machines' figures of a non-chaotic run.
+Another CPU rounds each operation differently by ~1e-16 (FMA contraction, vector width);
+the smooth runs' figures moved by at most 1.3e-12 between two CPUs (40 s, 4,000 RK4
+steps), so 1e-9 has a margin of ~1,000 and is still ~1e5 below what a change of law,
+gain or integrator does to them."""
+
+SPREAD_FACTOR = 10.0
+"""Relative tolerance of a non-chaotic run: ``SPREAD_FACTOR * max_rel_change`` (at least
+:data:`REL_FLOOR`). Its change between CPUs is of the size of its change under the 1e-12
+perturbation or smaller, since both reshuffle the same rounding and the perturbation is the
+larger push; for the finite-difference runs of case 2, whose difference quotients amplify
+rounding, the two were 1.9e-8 / 4.1e-7 between CPUs against 1.8e-8 / 2.5e-7 under the
+perturbation (ratio up to 1.6)."""
+
+ENSEMBLE_SIGMAS = 4.0
+"""Two machines' ensemble means of a chaotic run may differ by this many standard errors
+of their difference (``sqrt(sd_a^2 / members_a + sd_b^2 / members_b)``): the members are
+independent draws once the chaos has erased their 1e-12 head start (for normal draws a
+false alarm has odds of ~1 in 16,000)."""
+
+ENSEMBLE_COMPARED: tuple[str, ...] = (
+    "rms_e_e_cm2",
+    "max_abs_e_e_cm2",
+    "rms_e_s",
+    "mean_sun_projection",
+)
+"""Figures whose ensemble means :func:`compare_metrics` compares: continuous and bounded
+(by the S_eff range and by 1), so that no single member can swamp the mean. Discrete
+figures (the tumble fraction) flip with one member; torque figures need not be bounded:
+one start of case 1's finite-difference unlimited run diverges numerically (3.6e40 N m)."""
 
 
 CASE2_PANEL_NORMAL: tuple[float, float, float] = (-1.0, 0.0, 0.0)
@@ -140,17 +208,31 @@ def _controller(case: int, v: Variant, sat: Satellite) -> Any:
     )
 
 
+def perturbed_starts(
+    members: int, perturbation: float = PERTURBATION, seed: int = 0
+) -> NDArray[np.float64]:
+    """``(members, 4)`` unit quaternions: ``PAPER_Q0 + perturbation * z``, ``z`` standard
+    normal from ``default_rng(seed)``, normalised. The same starts serve every run."""
+    z = np.random.default_rng(seed).standard_normal((members, 4))
+    q = PAPER_Q0 + perturbation * z
+    return q / np.linalg.norm(q, axis=1, keepdims=True)
+
+
 def simulate_variant(
-    case: int, v: Variant, t_final: float = 40.0, h: float = 0.01
+    case: int,
+    v: Variant,
+    t_final: float = 40.0,
+    h: float = 0.01,
+    q0: NDArray[np.float64] | None = None,
 ) -> ClosedLoopTrajectory:
-    """One closed-loop run of the paper's ``case`` from its initial state."""
+    """One closed-loop run of the paper's ``case`` from its initial state (or ``q0``)."""
     sat = paper_cubesat(panel_normal=v.panel_normal)
     ctl = _controller(case, v, sat)
     return simulate_closed_loop(
         ctl.law,
         sat,
         paper_reference(case),
-        PAPER_Q0,
+        PAPER_Q0 if q0 is None else q0,
         PAPER_W0,
         t_final=t_final,
         h=h,
@@ -165,9 +247,12 @@ POLICY_RUNS: tuple[str, ...] = ("backstepping-smooth", "mppi")
 the environments' 0.1 s control period, case 2 with its headline panel normal)."""
 
 
-def simulate_policy(case: int, name: str, t_final: float = 40.0) -> ClosedLoopTrajectory:
-    """One of :data:`POLICY_RUNS` in ``SeffEnv`` on the paper's ``case``, recorded at every
-    control step as a :class:`ClosedLoopTrajectory` (the torque is the applied one)."""
+def simulate_policy(
+    case: int, name: str, t_final: float = 40.0, q0: NDArray[np.float64] | None = None
+) -> ClosedLoopTrajectory:
+    """One of :data:`POLICY_RUNS` in ``SeffEnv`` on the paper's ``case`` (from the paper's
+    start, or ``q0`` at rest), recorded at every control step as a
+    :class:`ClosedLoopTrajectory` (the torque is the applied one)."""
     from baselines import POLICY_REGISTRY
     from seff_gym.dynamics.attitude import body_vector
     from seff_gym.envs import EnvConfig, SeffEnv
@@ -176,16 +261,17 @@ def simulate_policy(case: int, name: str, t_final: float = 40.0) -> ClosedLoopTr
     normal = CASE2_PANEL_NORMAL if case == 2 else OTHER_PANEL_NORMAL
     env = SeffEnv(EnvConfig(sun_pointing=case == 2, panel_normal=normal, episode_seconds=t_final))
     policy = POLICY_REGISTRY[name](env)
-    obs, info = env.reset(seed=0, options={"initial_state": "paper", "reference": "paper"})
+    start = "paper" if q0 is None else {"q": q0.tolist(), "w": list(PAPER_W0)}
+    obs, info = env.reset(seed=0, options={"initial_state": start, "reference": "paper"})
     if hasattr(policy, "reset"):
         policy.reset()
-    rows, start = [], True
+    rows, first = [], True
     while True:
         q = env._state[STATE.q : STATE.q + 4].copy()
         w = env._state[STATE.w : STATE.w + 3].copy()
         rows.append((info, q, w))
-        action, _ = policy.predict(obs, episode_start=np.array([start]), deterministic=True)
-        start = False
+        action, _ = policy.predict(obs, episode_start=np.array([first]), deterministic=True)
+        first = False
         obs, _, terminated, truncated, info = env.step(action)
         if terminated or truncated:
             rows.append(
@@ -261,6 +347,163 @@ def run_metrics(tr: ClosedLoopTrajectory, case: int) -> dict[str, float]:
     return m
 
 
+def _figures(m: dict[str, Any]) -> dict[str, float]:
+    """The numeric figures of a run's metrics (``tumbles`` as 0/1; None left out)."""
+    out = {}
+    for key, value in m.items():
+        if isinstance(value, (bool, np.bool_)):
+            out[key] = float(value)
+        elif isinstance(value, (int, float, np.integer, np.floating)):
+            out[key] = float(value)
+    return out
+
+
+def _relative_change(a: float, b: float) -> float:
+    """``|a - b| / max(|a|, |b|)``: 0 when both are 0, 2 (the most for finite values of
+    opposite sign) when one is not finite and they differ."""
+    if a == b:
+        return 0.0
+    if not (np.isfinite(a) and np.isfinite(b)):
+        return 2.0
+    return abs(a - b) / max(abs(a), abs(b))
+
+
+def sensitivity(
+    nominal: dict[str, Any],
+    members: list[dict[str, Any]],
+    perturbation: float = PERTURBATION,
+    seed: int = 0,
+) -> dict[str, Any]:
+    """The ``"sensitivity"`` entry of a run from its nominal metrics and those of its
+    perturbed starts; chaotic runs (see :data:`CHAOTIC_REL`) also get ``"ensemble"``."""
+    nom = _figures(nominal)
+    mem = [_figures(m) for m in members]
+    change = max(
+        (_relative_change(m[k], v) for m in mem for k, v in nom.items() if k in m), default=0.0
+    )
+    out: dict[str, Any] = {
+        "members": len(members),
+        "perturbation": perturbation,
+        "seed": seed,
+        "max_rel_change": change,
+        "chaotic": bool(change > CHAOTIC_REL),
+    }
+    if out["chaotic"]:
+        ensemble = {}
+        for key in nom:
+            values = np.array([m[key] for m in mem if key in m])
+            values = values[np.isfinite(values)]
+            if len(values) == 0:
+                continue
+            name = "tumble_fraction" if key == "tumbles" else key
+            ensemble[name] = {
+                "n": len(values),
+                "mean": float(values.mean()),
+                "sd": float(values.std(ddof=1)) if len(values) > 1 else 0.0,
+                "min": float(values.min()),
+                "median": float(np.median(values)),
+                "max": float(values.max()),
+            }
+        out["ensemble"] = ensemble
+    return out
+
+
+def tolerance(entry: dict[str, Any]) -> float | None:
+    """Relative tolerance of a run's nominal figures between two machines: None for a
+    chaotic run (compare its ensemble), else ``max(REL_FLOOR, SPREAD_FACTOR *
+    max_rel_change)`` (:data:`REL_FLOOR` when no sensitivity was measured)."""
+    sens = entry.get("sensitivity")
+    if sens is None:
+        return REL_FLOOR
+    if sens["chaotic"]:
+        return None
+    return max(REL_FLOOR, SPREAD_FACTOR * float(sens["max_rel_change"]))
+
+
+def _runs(metrics: dict[str, Any]) -> dict[str, dict[str, Any]]:
+    return {
+        f"case{case[-1]} {name}": entry
+        for case, value in metrics.items()
+        if case.startswith("case")
+        for name, entry in value["variants"].items()
+    }
+
+
+def compare_metrics(committed: dict[str, Any], fresh: dict[str, Any]) -> list[str]:
+    """Where ``fresh`` (a re-run, maybe on another CPU) departs from ``committed`` by more
+    than the rounding of another machine explains; one line per departure.
+
+    For every run of ``fresh`` (a re-run may run fewer): a non-chaotic run's figures
+    within :func:`tolerance` of the committed run's (its non-numeric fields equal); a
+    chaotic run's nominal figures are one draw and are not compared, but where ``fresh``
+    holds an ensemble too, both must call the run chaotic and the means of
+    :data:`ENSEMBLE_COMPARED` must agree within :data:`ENSEMBLE_SIGMAS` standard errors.
+    The set-up must be the same.
+    """
+    bad = []
+    setup_a, setup_b = dict(committed["setup"]), dict(fresh["setup"])
+    if setup_a != setup_b:
+        keys = sorted(k for k in set(setup_a) | set(setup_b) if setup_a.get(k) != setup_b.get(k))
+        bad.append(f"setup differs in {keys}")
+    old = _runs(committed)
+    for name, new in _runs(fresh).items():
+        if name not in old:
+            bad.append(f"{name}: not in the committed file")
+            continue
+        ref = old[name]
+        tol = tolerance(ref)
+        sens_a, sens_b = ref.get("sensitivity"), new.get("sensitivity")
+        if sens_b is not None and sens_a is not None:
+            if sens_a["chaotic"] != sens_b["chaotic"]:
+                bad.append(f"{name}: chaotic {sens_b['chaotic']}, committed {sens_a['chaotic']}")
+                continue
+        if tol is None:
+            if sens_b is None or "ensemble" not in sens_b:
+                continue
+            for key in ENSEMBLE_COMPARED:
+                a, b = sens_a["ensemble"].get(key), sens_b["ensemble"].get(key)
+                if a is None or b is None:
+                    if a is not b:
+                        bad.append(f"{name}: ensemble {key} only in one file")
+                    continue
+                se = float(np.sqrt(a["sd"] ** 2 / a["n"] + b["sd"] ** 2 / b["n"]))
+                allowed = ENSEMBLE_SIGMAS * se + REL_FLOOR * abs(a["mean"])
+                if abs(a["mean"] - b["mean"]) > allowed:
+                    bad.append(
+                        f"{name}: ensemble mean {key} {b['mean']!r}, committed {a['mean']!r} "
+                        f"(allowed +-{allowed:.3g})"
+                    )
+            continue
+        figs_a, figs_b = _figures(ref), _figures(new)
+        for key, value in figs_a.items():
+            if key not in figs_b:
+                bad.append(f"{name}: {key} missing")
+            elif _relative_change(figs_b[key], value) > tol:
+                bad.append(
+                    f"{name}: {key} {figs_b[key]!r}, committed {value!r} (rel tol {tol:.3g})"
+                )
+        for key, value in ref.items():
+            if key not in figs_a and key != "sensitivity" and new.get(key) != value:
+                bad.append(f"{name}: {key} {new.get(key)!r}, committed {value!r}")
+    return bad
+
+
+def _log_line(case: int, name: str, m: dict[str, Any], wall: float, what: str) -> str:
+    line = f"case {case} {name:28s} rms e_e {m['rms_e_e_cm2']:8.2f} cm^2  {what} ({wall:.1f} s)"
+    sens = m.get("sensitivity")
+    if sens is not None:
+        if sens["chaotic"]:
+            e = sens["ensemble"]["rms_e_e_cm2"]
+            line += (
+                f"\n    CHAOTIC: rms e_e over {sens['members']} starts perturbed by "
+                f"{sens['perturbation']:g}: mean {e['mean']:.2f}, {e['min']:.2f} to {e['max']:.2f}"
+            )
+        else:
+            line += f"\n    max rel change over {sens['members']} perturbed starts "
+            line += f"{sens['max_rel_change']:.2g}"
+    return line
+
+
 def run(
     cases: tuple[int, ...] = (1, 2),
     routes: tuple[str, ...] = ("exact", "finite_difference"),
@@ -268,51 +511,66 @@ def run(
     h: float = 0.01,
     log: Callable[[str], None] | None = None,
     policies: tuple[str, ...] = POLICY_RUNS,
+    members: int = MEMBERS,
+    perturbation: float = PERTURBATION,
+    ensemble_seed: int = 0,
 ) -> tuple[dict[str, Any], dict[int, dict[str, ClosedLoopTrajectory]]]:
-    """Simulate all variants (and ``policies`` in the env); return
-    ``(metrics, {case: {variant: trajectory}})``."""
+    """Simulate all variants (and ``policies`` in the env), each also from ``members``
+    perturbed starts (:func:`perturbed_starts`, :func:`sensitivity`; 0: none); return
+    ``(metrics, {case: {variant: trajectory}})`` (trajectories of the nominal starts)."""
     metrics: dict[str, Any] = {}
     trajs: dict[int, dict[str, ClosedLoopTrajectory]] = {}
+    starts = perturbed_starts(members, perturbation, ensemble_seed)
     for case in cases:
         trajs[case] = {}
         entry: dict[str, Any] = {}
+        jobs: list[tuple[str, Callable[[Any], ClosedLoopTrajectory], dict[str, Any]]] = []
         for v in variants(case, routes):
-            t0 = time.perf_counter()
-            tr = simulate_variant(case, v, t_final, h)
-            m = run_metrics(tr, case)
-            m.update(
-                derivatives=v.derivatives,
-                torque_limit_Nm=v.torque_limit,
-                sun_jacobian=v.sun_jacobian if case == 2 else None,
-                panel_normal_body=list(v.panel_normal),
-                wall_s=round(time.perf_counter() - t0, 3),
-            )
-            entry[v.name] = m
-            trajs[case][v.name] = tr
-            if log is not None:
-                log(
-                    f"case {case} {v.name:28s} rms e_e {m['rms_e_e_cm2']:8.2f} cm^2  max|tau| "
-                    f"{m['max_abs_torque_Nm']:.3g} N m applied, "
-                    f"{m['max_abs_torque_cmd_Nm']:.3g} commanded ({m['wall_s']:.1f} s)"
+            jobs.append(
+                (
+                    v.name,
+                    lambda q0, case=case, v=v: simulate_variant(case, v, t_final, h, q0),
+                    dict(
+                        derivatives=v.derivatives,
+                        torque_limit_Nm=v.torque_limit,
+                        sun_jacobian=v.sun_jacobian if case == 2 else None,
+                        panel_normal_body=list(v.panel_normal),
+                    ),
                 )
-        for name in policies:
-            t0 = time.perf_counter()
-            tr = simulate_policy(case, name, t_final)
-            m = run_metrics(tr, case)
-            m.update(
-                policy=name,
-                torque_limit_Nm=DEFAULT_TORQUE_LIMIT,
-                control_period_s=0.1,
-                panel_normal_body=list(CASE2_PANEL_NORMAL if case == 2 else OTHER_PANEL_NORMAL),
-                wall_s=round(time.perf_counter() - t0, 3),
             )
+        for name in policies:
+            jobs.append(
+                (
+                    name,
+                    lambda q0, case=case, name=name: simulate_policy(case, name, t_final, q0),
+                    dict(
+                        policy=name,
+                        torque_limit_Nm=DEFAULT_TORQUE_LIMIT,
+                        control_period_s=0.1,
+                        panel_normal_body=list(
+                            CASE2_PANEL_NORMAL if case == 2 else OTHER_PANEL_NORMAL
+                        ),
+                    ),
+                )
+            )
+        for name, simulate, extra in jobs:
+            t0 = time.perf_counter()
+            tr = simulate(None)
+            m = run_metrics(tr, case)
+            m.update(extra)
+            if members > 0:
+                ensemble = [run_metrics(simulate(q), case) for q in starts]
+                m["sensitivity"] = sensitivity(m, ensemble, perturbation, ensemble_seed)
             entry[name] = m
             trajs[case][name] = tr
             if log is not None:
-                log(
-                    f"case {case} {name:28s} rms e_e {m['rms_e_e_cm2']:8.2f} cm^2 "
-                    f"(env, 0.1 s period, {m['wall_s']:.1f} s)"
+                what = (
+                    "(env, 0.1 s period)"
+                    if "policy" in extra
+                    else f"max|tau| {m['max_abs_torque_Nm']:.3g} N m applied, "
+                    f"{m['max_abs_torque_cmd_Nm']:.3g} commanded"
                 )
+                log(_log_line(case, name, m, time.perf_counter() - t0, what))
         head = HEADLINE if HEADLINE in entry else next(iter(entry))
         law = "tracking (Proposition)" if case == 1 else "tracking + Sun (Theorem, paper H)"
         metrics[f"case{case}"] = {
@@ -337,6 +595,7 @@ def run(
         },
         "torque_limit_Nm": DEFAULT_TORQUE_LIMIT,
         "integrator": "RK4, zero-order-hold torque recomputed every step",
+        "chaotic_rel": CHAOTIC_REL,
     }
     return metrics, trajs
 
@@ -412,8 +671,11 @@ def figure2(sat: Satellite, tr: ClosedLoopTrajectory | None, n_theta: int = 361)
     return fig
 
 
-def _traces(case: int, tag: str, runs: dict[str, ClosedLoopTrajectory]):
-    """``(label, colour, width, trajectory)`` of the area traces of one column."""
+def _traces(
+    case: int, tag: str, runs: dict[str, ClosedLoopTrajectory], chaotic: frozenset[str]
+) -> list[tuple[str, str, float, ClosedLoopTrajectory]]:
+    """``(label, colour, width, trajectory)`` of the area traces of one column; a chaotic
+    run's label says that its trace is one draw."""
     names = [
         ("exact", r"exact $G$", "C0", 1.5),
         ("finite_difference", r"FD $G$", "C1", 0.9),
@@ -423,7 +685,8 @@ def _traces(case: int, tag: str, runs: dict[str, ClosedLoopTrajectory]):
     for prefix, label, colour, lw in names:
         tr = runs.get(f"{prefix}-{tag}")
         if tr is not None:
-            out.append((label, colour, lw, tr))
+            note = ", chaotic: one draw" if f"{prefix}-{tag}" in chaotic else ""
+            out.append((label + note, colour, lw, tr))
     other = runs.get(f"exact-{tag}-n+x")
     if other is not None:
         out.append((r"exact $G$, $n^b=+x_b$", "C4", 0.7, other))
@@ -434,9 +697,12 @@ def _traces(case: int, tag: str, runs: dict[str, ClosedLoopTrajectory]):
     return out
 
 
-def figure_case(case: int, runs: dict[str, ClosedLoopTrajectory]) -> Figure:
+def figure_case(
+    case: int, runs: dict[str, ClosedLoopTrajectory], chaotic: frozenset[str] = frozenset()
+) -> Figure:
     """Figure 3 (case 1) or 4 (case 2): S_eff vs S_d, e_e, torques, rates (+ Sun
-    projection). The torque, rate and Sun rows show the headline route (exact G)."""
+    projection). The torque, rate and Sun rows show the headline route (exact G); the runs
+    named in ``chaotic`` are labelled as one draw of many."""
     rows = 4 if case == 1 else 5
     fig = Figure(figsize=(12.0, 2.5 * rows))
     cols = [
@@ -448,7 +714,7 @@ def figure_case(case: int, runs: dict[str, ClosedLoopTrajectory]) -> Figure:
         main_tr = runs.get(f"exact-{tag}")
         if main_tr is None:
             continue
-        traces = _traces(case, tag, runs)
+        traces = _traces(case, tag, runs, chaotic)
         ax = fig.add_subplot(rows, 2, 1 + c)
         ax.plot(main_tr.t, main_tr.s_d * CM2, "k--", lw=1.2, label=r"$S_d$")
         for label, colour, lw, tr in traces:
@@ -457,7 +723,8 @@ def figure_case(case: int, runs: dict[str, ClosedLoopTrajectory]) -> Figure:
         ax.text(0.5, 203, r"200 cm$^2$", fontsize=7, color="0.4", va="bottom")
         ax.set_ylim(0, 860)
         ax.set_ylabel(r"area [cm$^2$]")
-        ax.set_title(f"Case {case}{normal}, {title}")
+        draws = " (chaotic runs: one draw each)" if any("chaotic" in t[0] for t in traces) else ""
+        ax.set_title(f"Case {case}{normal}, {title}{draws}")
         ax.legend(fontsize=7, loc="upper center", ncol=3, frameon=False)
         ax = fig.add_subplot(rows, 2, 3 + c)
         for label, colour, lw, tr in traces:
@@ -530,6 +797,22 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--threads", type=int, default=1, help="numba threads (1: tiny batched calls are fastest)"
     )
+    p.add_argument(
+        "--members",
+        type=int,
+        default=MEMBERS,
+        help=f"perturbed starts per run for its sensitivity and, if chaotic, its ensemble "
+        f"(default {MEMBERS}; 0: nominal runs only)",
+    )
+    p.add_argument(
+        "--perturbation",
+        type=float,
+        default=PERTURBATION,
+        help=f"perturbation of each q0 component (default {PERTURBATION:g})",
+    )
+    p.add_argument(
+        "--ensemble-seed", type=int, default=0, help="seed of the perturbations (default 0)"
+    )
     p.add_argument("--quiet", action="store_true", help="no progress output")
     return p
 
@@ -542,6 +825,10 @@ def main(argv: list[str] | None = None) -> int:
         value = getattr(args, name)
         if not (np.isfinite(value) and value > 0):
             parser.error(f"--{name.replace('_', '-')} must be a positive number, got {value!r}")
+    if args.members < 0:
+        parser.error(f"--members must be >= 0, got {args.members}")
+    if not (np.isfinite(args.perturbation) and 0 < args.perturbation < 1e-3):
+        parser.error(f"--perturbation must lie in (0, 1e-3), got {args.perturbation!r}")
     if args.t_final / args.dt > 1e7:
         parser.error(
             f"--t-final / --dt must be at most 1e7 steps, got {args.t_final / args.dt:.3g}"
@@ -562,19 +849,32 @@ def main(argv: list[str] | None = None) -> int:
     log = None if args.quiet else print
     t0 = time.perf_counter()
     policies = () if args.no_policies else POLICY_RUNS
-    metrics, trajs = run(cases, tuple(args.routes), args.t_final, args.dt, log, policies)
+    metrics, trajs = run(
+        cases,
+        tuple(args.routes),
+        args.t_final,
+        args.dt,
+        log,
+        policies,
+        args.members,
+        args.perturbation,
+        args.ensemble_seed,
+    )
     if not args.no_figures:
         sat = paper_cubesat()
         tr2 = trajs.get(2, {}).get(HEADLINE)
         _save_figure(figure2(sat, tr2, args.fig2_resolution), out / "fig2.png")
         for case, name in ((1, "fig3.png"), (2, "fig4.png")):
             if case in trajs:
-                _save_figure(figure_case(case, trajs[case]), out / name)
-    metrics["setup"]["total_wall_s"] = round(time.perf_counter() - t0, 2)
+                runs = metrics[f"case{case}"]["variants"]
+                chaotic = frozenset(
+                    k for k, e in runs.items() if e.get("sensitivity", {}).get("chaotic")
+                )
+                _save_figure(figure_case(case, trajs[case], chaotic), out / name)
     text = json.dumps(_jsonable(metrics), indent=2)
     atomic_write_text(out / "metrics.json", text + "\n")
     if log is not None:
-        log(f"wrote {out}/ in {metrics['setup']['total_wall_s']:.1f} s")
+        log(f"wrote {out}/ in {time.perf_counter() - t0:.1f} s")
     return 0
 
 
