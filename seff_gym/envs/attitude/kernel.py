@@ -1,15 +1,14 @@
 """Compiled step of the S_eff environments (numba), shared by every shell over the model.
 
-One control period: ``control_substeps`` RK4 steps of ``I w' - S(I w) w = tau``,
-``q' = T(q) w`` with the torque held (:func:`seff_gym.dynamics.attitude.rk4_hold`), then the body
-directions ``v^b = R(q)^T v^i`` and ``k^b = R(q)^T k^i``
-(:func:`seff_gym.dynamics.attitude.rotate_to_body`), the exact ``S_eff`` and face-visibility mode
-(:func:`seff_gym.engine.area.eval_one`), the Sun error ``e_s = 1 - k_perp . n_perp``
-(:func:`seff_gym.engine.sun.sun_error_scalar`), the reference ``S_d, S_d', S_d''``
-(:mod:`seff_gym.envs.attitude.references` kernels), the reward and its terms, the tumble,
-time-limit and
-non-finite flags and the scaled, clipped observation. Nothing here re-implements physics:
-it composes the physics modules' inline primitives.
+One control period of the ideal tier (:data:`IDEAL`): ``control_substeps`` RK4 steps of
+``I w' - S(I w) w = tau``, ``q' = T(q) w`` with the torque held
+(:func:`seff_gym.dynamics.attitude.rk4_hold`), then the body directions ``v^b = R(q)^T v^i``
+and ``k^b = R(q)^T k^i`` (:func:`seff_gym.dynamics.attitude.rotate_to_body`), the exact
+``S_eff`` and face-visibility mode (:func:`seff_gym.engine.area.eval_one`), the Sun error
+``e_s = 1 - k_perp . n_perp`` (:func:`seff_gym.engine.sun.sun_error_scalar`), the reference
+``S_d, S_d', S_d''`` (:mod:`seff_gym.envs.attitude.references` kernels), the reward and its
+terms, the tumble, time-limit and non-finite flags and the scaled, clipped observation.
+Nothing here re-implements physics: it composes the physics modules' inline primitives.
 
 The kernels take flat ``float64`` arrays indexed by the named layouts of
 :mod:`seff_gym.envs.attitude.layout` (``PARAMS``, ``STATE``, ``OUTPUTS``, ``OBSERVATION``).
@@ -17,31 +16,37 @@ The kernels take flat ``float64`` arrays indexed by the named layouts of
 resetting the rows flagged for a new episode. A state that becomes NaN or inf (for example
 under an absurd torque) is never propagated: the row's observation is zeroed,
 ``OUTPUTS.non_finite`` is set and the episode terminates.
+
+**Tiers.** A tier is a pair ``observe``, ``step_one`` and the drivers over it
+(:func:`observe_reset`, :func:`step_single`, :func:`step_rows`, :func:`step_rows_parallel`),
+written once, here, against the ideal pair (:data:`IDEAL`). :func:`make_tier` compiles
+copies of the drivers against another pair (:func:`retarget`; the flight tier's,
+:data:`seff_gym.envs.attitude.flight_kernel.FLIGHT`), so each tier has its own compiled
+entry points, compiled when a model of that tier first steps:
+:class:`~seff_gym.envs.attitude.model.Model` picks the tier, and an ideal-tier model never
+compiles (nor loads) a flight kernel. (Passing the tier's step to the drivers as an
+argument would also compile each tier on demand, but numba 0.68 cannot cache that
+specialisation: the argument's type is tied to one process's dispatcher object, so every
+new process misses the cache, compiles the drivers again and appends another entry.)
 """
 
 from __future__ import annotations
 
+import importlib
 import math
+import types
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
 
 import numba as nb
 import numpy as np
 from numpy.typing import NDArray
 
 from seff_gym.dynamics.attitude import rk4_hold, rotate_to_body
-from seff_gym.dynamics.disturbances import aerodynamic_force_torque
-from seff_gym.dynamics.flight import flight_rk4
-from seff_gym.dynamics.orbit import gravity_gradient_torque, in_shadow, orbit_directions
 from seff_gym.dynamics.relative_orbit import R_EARTH
-from seff_gym.dynamics.sensors import NOISE_SIZE, counter_normals, gyro_sample, star_tracker_sample
-from seff_gym.dynamics.wheels import wheel_command
-from seff_gym.engine.area import (
-    NEED_AREA,
-    NEED_CENTROID,
-    RESULT_CENTROID,
-    RESULT_MODE,
-    RESULT_SEFF,
-    eval_one,
-)
+from seff_gym.dynamics.sensors import NOISE_SIZE
+from seff_gym.engine.area import eval_one
 from seff_gym.engine.sun import sun_error_scalar
 from seff_gym.envs.attitude.config import (
     AREA_ACC_SCALE,
@@ -68,15 +73,32 @@ from seff_gym.envs.attitude.references import eval_smooth_steps as _eval_steps
 
 __all__ = [
     "FEATURE_BUFFER",
-    "pack_parameters",
-    "pack_reference",
+    "FLIGHT_SCRATCH",
+    "FLIGHT_SCRATCH_START",
+    "DRIVERS",
+    "IDEAL",
+    "R_SINUSOIDS",
+    "R_STEPS",
+    "Tier",
+    "apply_action",
+    "make_tier",
+    "mark_non_finite",
     "observation_bounds",
+    "observation_index",
     "observe",
     "observe_reset",
+    "pack_parameters",
+    "pack_reference",
+    "reference_values",
+    "retarget",
+    "scaled_features",
+    "state_is_finite",
     "step_one",
-    "step_single",
     "step_rows",
     "step_rows_parallel",
+    "step_single",
+    "write_observation",
+    "write_reward",
 ]
 
 P, S, OUT, F = PARAMS, STATE, OUTPUTS, OBSERVATION
@@ -225,7 +247,7 @@ def pack_reference(ref: SumOfSinusoidsReference | SmoothStepReference) -> NDArra
 
 # --------------------------------------------------------------------------- pieces
 @nb.njit(**_JIT)
-def _reference(ref, t):
+def reference_values(ref, t):
     """``(S_d, S_d', S_d'')`` of a packed reference at time ``t``."""
     n = int(ref[1])
     if ref[0] == R_SINUSOIDS:
@@ -241,7 +263,7 @@ def _reference(ref, t):
 
 
 @nb.njit(inline="always", **_JIT)
-def _state_is_finite(state):
+def state_is_finite(state):
     for i in range(S.size):
         if not math.isfinite(state[i]):
             return False
@@ -249,7 +271,7 @@ def _state_is_finite(state):
 
 
 @nb.njit(inline="always", **_JIT)
-def _mark_non_finite(par, state, obs, out):
+def mark_non_finite(par, state, obs, out):
     """A row whose state is not finite: nothing is evaluated on it, its observation is
     zero, ``non_finite`` and ``tumbled`` (which terminates the episode) are set."""
     out[OUT.S_eff] = 0.0
@@ -269,7 +291,7 @@ def _mark_non_finite(par, state, obs, out):
 
 
 @nb.njit(inline="always", **_JIT)
-def _scaled_features(feats, q0, q1, q2, q3, w0, w1, w2, e_e, e_s, s_d, s_d_dot, s_d_ddot):
+def scaled_features(feats, q0, q1, q2, q3, w0, w1, w2, e_e, e_s, s_d, s_d_dot, s_d_ddot):
     """The ideal tier's observation features, scaled (layout ``OBSERVATION``; q with the
     canonical sign eta >= 0). Both tiers call it, with true or measured values."""
     sign = 1.0 if q0 >= 0.0 else -1.0
@@ -290,11 +312,8 @@ def _scaled_features(feats, q0, q1, q2, q3, w0, w1, w2, e_e, e_s, s_d, s_d_dot, 
 @nb.njit(**_JIT)
 def observe(state, par, ref, fgeo, igeo, fwork, iwork, buf, obs, out):
     """Fill ``obs`` and the state-dependent ``out`` fields for the current state."""
-    if not _state_is_finite(state):
-        _mark_non_finite(par, state, obs, out)
-        return
-    if par[P.flight] > 0.0:
-        _observe_flight(state, par, ref, fgeo, igeo, fwork, iwork, buf, obs, out)
+    if not state_is_finite(state):
+        mark_non_finite(par, state, obs, out)
         return
     q0, q1, q2, q3 = state[S.q], state[S.q + 1], state[S.q + 2], state[S.q + 3]
     w0, w1, w2 = state[S.w], state[S.w + 1], state[S.w + 2]
@@ -309,7 +328,7 @@ def observe(state, par, ref, fgeo, igeo, fwork, iwork, buf, obs, out):
     eval_one(buf[0:3], buf[3:6], 0, fgeo, igeo, par[P.area_tol], fwork, iwork)
     result = fwork.shape[0] - 8
     s_eff = fwork[result]
-    s_d, s_d_dot, s_d_ddot = _reference(ref, t)
+    s_d, s_d_dot, s_d_ddot = reference_values(ref, t)
     e_e = s_d - s_eff
     e_s = sun_error_scalar(v0, v1, v2, k0, k1, k2, n0, n1, n2)
     out[OUT.S_eff] = s_eff
@@ -325,12 +344,12 @@ def observe(state, par, ref, fgeo, igeo, fwork, iwork, buf, obs, out):
     out[OUT.tumbled] = 1.0 if math.sqrt(w0 * w0 + w1 * w1 + w2 * w2) > par[P.max_rate] else 0.0
     out[OUT.truncated] = 1.0 if state[S.step] >= par[P.max_steps] else 0.0
     feats = buf[6 : 6 + F.size]
-    _scaled_features(feats, q0, q1, q2, q3, w0, w1, w2, e_e, e_s, s_d, s_d_dot, s_d_ddot)
-    _write_observation(par, feats, obs)
+    scaled_features(feats, q0, q1, q2, q3, w0, w1, w2, e_e, e_s, s_d, s_d_dot, s_d_ddot)
+    write_observation(par, feats, obs)
 
 
 @nb.njit(inline="always", **_JIT)
-def _write_observation(par, feats, obs):
+def write_observation(par, feats, obs):
     """``obs[i]`` = feature ``obs_index[i]`` clipped into the Box."""
     for i in range(int(par[P.obs_dim])):
         x = feats[int(par[P.obs_index + i])]
@@ -338,7 +357,7 @@ def _write_observation(par, feats, obs):
 
 
 @nb.njit(inline="always", **_JIT)
-def _apply_action(par, action, out):
+def apply_action(par, action, out):
     """Clip the action into [-1, 1]^3, write the torque; returns (clipped count, |a|^2)."""
     n_clipped = 0
     effort = 0.0
@@ -356,9 +375,16 @@ def _apply_action(par, action, out):
 
 
 @nb.njit(inline="always", **_JIT)
-def _reward(par, out, effort):
+def write_reward(par, out, effort):
     """``(1 - w_e)[w_t / (1 + (e_e/sigma_e)^2) + w_s (1 - e_s/2)] + w_e (1 - |a|^2/3)``
-    and its three terms (:class:`~seff_gym.envs.attitude.config.RewardConfig`)."""
+    and its three terms (:class:`~seff_gym.envs.attitude.config.RewardConfig`); all zero
+    for a non-finite row."""
+    if out[OUT.non_finite] > 0.0:
+        out[OUT.reward] = 0.0
+        out[OUT.reward_track] = 0.0
+        out[OUT.reward_sun] = 0.0
+        out[OUT.reward_effort] = 0.0
+        return
     x = out[OUT.e_e] / par[P.sigma_e]
     track = par[P.track_weight] / (1.0 + x * x)
     sun = par[P.sun_weight] * (1.0 - 0.5 * out[OUT.e_s])
@@ -370,254 +396,11 @@ def _reward(par, out, effort):
     out[OUT.reward_effort] = rest
 
 
-# --------------------------------------------------------------------------- flight tier
-FS = FLIGHT_SCRATCH
-
-
-@nb.njit(inline="always", **_JIT)
-def _flow_direction(par, t):
-    """``(r_hat^i, v^i)`` at time ``t``: the orbit's, or (0, fixed v^i) without one."""
-    if par[P.orbit_on] > 0.0:
-        o = P.orbit
-        return orbit_directions(
-            t,
-            par[o],
-            par[o + 1],
-            par[o + 2],
-            par[o + 3],
-            par[o + 4],
-            par[o + 5],
-            par[o + 6],
-            par[o + 7],
-        )
-    return 0.0, 0.0, 0.0, par[P.velocity], par[P.velocity + 1], par[P.velocity + 2]
-
-
-@nb.njit(inline="always", **_JIT)
-def _area(par, fgeo, igeo, fwork, iwork, buf, v0, v1, v2, need):
-    """``(S_eff, mode, c0, c1, c2)`` along body direction ``v`` from one call of the area
-    engine; the silhouette centroid ``c`` (body axes) only with ``need`` including
-    :data:`~seff_gym.engine.area.NEED_CENTROID` (else zeros)."""
-    buf[0], buf[1], buf[2] = v0, v1, v2
-    buf[3], buf[4], buf[5] = 0.0, 0.0, 0.0
-    eval_one(buf[0:3], buf[3:6], need, fgeo, igeo, par[P.area_tol], fwork, iwork)
-    end = fwork.shape[0]
-    c0 = c1 = c2 = 0.0
-    if need & NEED_CENTROID:
-        c = end - RESULT_CENTROID
-        c0, c1, c2 = fwork[c], fwork[c + 1], fwork[c + 2]
-    return fwork[end - RESULT_SEFF], fwork[end - RESULT_MODE], c0, c1, c2
-
-
-@nb.njit(**_JIT)
-def _observe_flight(state, par, ref, fgeo, igeo, fwork, iwork, buf, obs, out):
-    """:func:`observe` in the flight tier: flow direction from the orbit, eclipse, the
-    drag torque to hold over the next period (from this S_eff), the sensors' measurement
-    (which advances the gyro bias) and the observation built from it."""
-    q0, q1, q2, q3 = state[S.q], state[S.q + 1], state[S.q + 2], state[S.q + 3]
-    w0, w1, w2 = state[S.w], state[S.w + 1], state[S.w + 2]
-    t = state[S.t]
-    r0, r1, r2, vi0, vi1, vi2 = _flow_direction(par, t)
-    ki0, ki1, ki2 = par[P.sun], par[P.sun + 1], par[P.sun + 2]
-    v0, v1, v2 = rotate_to_body(q0, q1, q2, q3, vi0, vi1, vi2)
-    k0, k1, k2 = rotate_to_body(q0, q1, q2, q3, ki0, ki1, ki2)
-    n0, n1, n2 = par[P.panel_normal], par[P.panel_normal + 1], par[P.panel_normal + 2]
-    aero = par[P.aero] > 0.0
-    # S_eff and, for the drag torque, the centre of pressure (the silhouette centroid)
-    need = NEED_AREA | NEED_CENTROID if aero else NEED_AREA
-    s_eff, mode, c0, c1, c2 = _area(par, fgeo, igeo, fwork, iwork, buf, v0, v1, v2, need)
-    eclipse = par[P.eclipse] > 0.0 and in_shadow(r0, r1, r2, ki0, ki1, ki2, par[P.shadow_ratio])
-    # in the shadow there is no Sun to point at: e_s = 1, as where it is undefined
-    e_s = 1.0 if eclipse else sun_error_scalar(v0, v1, v2, k0, k1, k2, n0, n1, n2)
-    s_d, s_d_dot, s_d_ddot = _reference(ref, t)
-    e_e = s_d - s_eff
-    # drag through the centre of pressure, held over the next period
-    f0 = f1 = f2 = a0 = a1 = a2 = 0.0
-    if aero:
-        m = S.center_of_mass
-        f0, f1, f2, a0, a1, a2 = aerodynamic_force_torque(
-            state[S.density],
-            state[S.drag_coefficient],
-            s_eff,
-            par[P.orbit_speed],
-            v0,
-            v1,
-            v2,
-            c0,
-            c1,
-            c2,
-            state[m],
-            state[m + 1],
-            state[m + 2],
-        )
-    state[S.aero_torque], state[S.aero_torque + 1], state[S.aero_torque + 2] = a0, a1, a2
-    out[OUT.S_eff] = s_eff
-    out[OUT.S_d] = s_d
-    out[OUT.S_d_dot] = s_d_dot
-    out[OUT.S_d_ddot] = s_d_ddot
-    out[OUT.e_e] = e_e
-    out[OUT.e_s] = e_s
-    out[OUT.sun_projection] = n0 * k0 + n1 * k1 + n2 * k2
-    out[OUT.mode] = mode
-    out[OUT.t] = t
-    out[OUT.non_finite] = 0.0
-    out[OUT.tumbled] = 1.0 if math.sqrt(w0 * w0 + w1 * w1 + w2 * w2) > par[P.max_rate] else 0.0
-    out[OUT.truncated] = 1.0 if state[S.step] >= par[P.max_steps] else 0.0
-    out[OUT.eclipse] = 1.0 if eclipse else 0.0
-    out[OUT.density] = state[S.density] if par[P.aero] > 0.0 else 0.0
-    out[OUT.drag_force], out[OUT.drag_force + 1], out[OUT.drag_force + 2] = f0, f1, f2
-    out[OUT.aero_torque], out[OUT.aero_torque + 1], out[OUT.aero_torque + 2] = a0, a1, a2
-    g0 = g1 = g2 = 0.0
-    if par[P.gravity_gradient] > 0.0:
-        rb0, rb1, rb2 = rotate_to_body(q0, q1, q2, q3, r0, r1, r2)
-        i9 = state[S.inertia : S.inertia + 9]
-        g0, g1, g2 = gravity_gradient_torque(rb0, rb1, rb2, i9, par[P.orbit + 1])
-    out[OUT.gravity_torque], out[OUT.gravity_torque + 1], out[OUT.gravity_torque + 2] = g0, g1, g2
-    out[OUT.q_true], out[OUT.q_true + 1], out[OUT.q_true + 2], out[OUT.q_true + 3] = q0, q1, q2, q3
-    out[OUT.w_true], out[OUT.w_true + 1], out[OUT.w_true + 2] = w0, w1, w2
-    n_wheels = int(par[P.n_wheels])
-    for i in range(MAX_WHEELS):
-        out[OUT.wheel_momentum + i] = state[S.wheel_momentum + i] if i < n_wheels else 0.0
-    # what the sensors see
-    mq0, mq1, mq2, mq3 = q0, q1, q2, q3
-    mw0, mw1, mw2 = w0, w1, w2
-    me_e, me_s = e_e, e_s
-    if par[P.sensors] > 0.0:
-        fs = buf[FLIGHT_SCRATCH_START:]
-        noise = fs[FS.noise : FS.noise + NOISE_SIZE + 1]
-        counter_normals(state[S.noise_seed], state[S.step], noise)
-        k = state[S.noise_scale]
-        sg = P.star_sigma
-        mq0, mq1, mq2, mq3 = star_tracker_sample(
-            q0,
-            q1,
-            q2,
-            q3,
-            k * par[sg],
-            k * par[sg + 1],
-            k * par[sg + 2],
-            noise[0],
-            noise[1],
-            noise[2],
-        )
-        period = par[P.dt] * par[P.substeps]
-        b = S.gyro_bias
-        arw, rrw = k * par[P.gyro_arw], k * par[P.gyro_rrw]
-        mw0, state[b] = gyro_sample(w0, state[b], noise[3], noise[6], arw, rrw, period)
-        mw1, state[b + 1] = gyro_sample(w1, state[b + 1], noise[4], noise[7], arw, rrw, period)
-        mw2, state[b + 2] = gyro_sample(w2, state[b + 2], noise[5], noise[8], arw, rrw, period)
-        mv0, mv1, mv2 = rotate_to_body(mq0, mq1, mq2, mq3, vi0, vi1, vi2)
-        mk0, mk1, mk2 = rotate_to_body(mq0, mq1, mq2, mq3, ki0, ki1, ki2)
-        ms_eff = _area(par, fgeo, igeo, fwork, iwork, buf, mv0, mv1, mv2, NEED_AREA)[0]
-        me_e = s_d - ms_eff
-        if not eclipse:
-            me_s = sun_error_scalar(mv0, mv1, mv2, mk0, mk1, mk2, n0, n1, n2)
-    feats = buf[6 : 6 + F.size]
-    _scaled_features(feats, mq0, mq1, mq2, mq3, mw0, mw1, mw2, me_e, me_s, s_d, s_d_dot, s_d_ddot)
-    feats[F.eclipse] = 1.0 if eclipse else 0.0
-    for i in range(n_wheels):
-        feats[F.wheel_momentum + i] = state[S.wheel_momentum + i] / state[S.wheel_max_momentum]
-    _write_observation(par, feats, obs)
-
-
-@nb.njit(**_JIT)
-def _step_flight(state, action, par, ref, fgeo, igeo, fwork, iwork, buf, obs, out):
-    """:func:`step_one` in the flight tier: the (delayed) command through the wheels, the
-    body + wheels + drag + gravity-gradient equations (:func:`seff_gym.dynamics.flight.flight_rk4`)
-    over one control period, then :func:`_observe_flight` and the reward."""
-    n_clipped, effort = _apply_action(par, action, out)
-    c0, c1, c2 = out[OUT.torque], out[OUT.torque + 1], out[OUT.torque + 2]
-    if par[P.delay] > 0.0:  # apply last period's command, keep this one for the next
-        pa = S.pending_action
-        c0, state[pa] = state[pa], c0
-        c1, state[pa + 1] = state[pa + 1], c1
-        c2, state[pa + 2] = state[pa + 2], c2
-    n = int(par[P.n_wheels])
-    substeps = int(par[P.substeps])
-    dt = par[P.dt]
-    fs = buf[FLIGHT_SCRATCH_START:]
-    motor = fs[FS.motor : FS.motor + n]
-    hold = fs[FS.hold : FS.hold + 3]
-    x = fs[FS.x : FS.x + 7 + n]
-    work = fs[FS.work : FS.work + 5 * (7 + n)].reshape((5, 7 + n))
-    # (3, MAX_WHEELS), C-contiguous: the wheel loops run over the n momenta only
-    axes = par[P.wheel_axes : P.wheel_axes + 3 * MAX_WHEELS].reshape((3, MAX_WHEELS))
-    hold[0] = state[S.aero_torque]
-    hold[1] = state[S.aero_torque + 1]
-    hold[2] = state[S.aero_torque + 2]
-    h = state[S.wheel_momentum : S.wheel_momentum + n]
-    n_wheel_clipped = 0
-    n_wheel_saturated = 0
-    if n > 0:
-        cmd = par[P.wheel_command : P.wheel_command + 3 * MAX_WHEELS].reshape((MAX_WHEELS, 3))
-        n_wheel_clipped, n_wheel_saturated = wheel_command(
-            c0,
-            c1,
-            c2,
-            cmd[:n],
-            h,
-            state[S.wheel_max_torque],
-            state[S.wheel_max_momentum],
-            substeps * dt,
-            motor,
-        )
-        t0 = t1 = t2 = 0.0
-        for i in range(n):  # the body feels -A u
-            t0 -= axes[0, i] * motor[i]
-            t1 -= axes[1, i] * motor[i]
-            t2 -= axes[2, i] * motor[i]
-        out[OUT.torque], out[OUT.torque + 1], out[OUT.torque + 2] = t0, t1, t2
-    else:  # the ideal torque box
-        hold[0] += c0
-        hold[1] += c1
-        hold[2] += c2
-        out[OUT.torque], out[OUT.torque + 1], out[OUT.torque + 2] = c0, c1, c2
-    for i in range(7):
-        x[i] = state[S.q + i]  # q then w
-    for i in range(n):
-        x[7 + i] = h[i]
-    flight_rk4(
-        x,
-        motor,
-        state[S.t],
-        dt,
-        substeps,
-        state[S.inertia : S.inertia + 9],
-        state[S.inertia_inv : S.inertia_inv + 9],
-        axes,
-        par[P.wheel_friction : P.wheel_friction + 3],
-        hold,
-        par[P.orbit : P.orbit + 8],
-        par[P.gravity_gradient] > 0.0,
-        work,
-    )
-    for i in range(7):
-        state[S.q + i] = x[i]
-    for i in range(n):
-        h[i] = x[7 + i]
-    state[S.step] += 1.0
-    state[S.t] = state[S.step] * substeps * dt
-    observe(state, par, ref, fgeo, igeo, fwork, iwork, buf, obs, out)
-    out[OUT.saturated] = n_clipped
-    out[OUT.wheel_clipped] = n_wheel_clipped
-    out[OUT.wheel_saturated] = n_wheel_saturated
-    if out[OUT.non_finite] > 0.0:
-        out[OUT.reward] = 0.0
-        out[OUT.reward_track] = 0.0
-        out[OUT.reward_sun] = 0.0
-        out[OUT.reward_effort] = 0.0
-    else:
-        _reward(par, out, effort)
-
-
 @nb.njit(**_JIT)
 def step_one(state, action, par, ref, fgeo, igeo, fwork, iwork, buf, obs, out):
     """Advance one satellite by one control period with a finite ``action``, observe it
     and compute the reward (all outputs written)."""
-    if par[P.flight] > 0.0:
-        _step_flight(state, action, par, ref, fgeo, igeo, fwork, iwork, buf, obs, out)
-        return
-    n_clipped, effort = _apply_action(par, action, out)
+    n_clipped, effort = apply_action(par, action, out)
     i9 = par[P.inertia : P.inertia + 9]
     v9 = par[P.inertia_inv : P.inertia_inv + 9]
     q0, q1, q2, q3, w0, w1, w2 = rk4_hold(
@@ -642,13 +425,7 @@ def step_one(state, action, par, ref, fgeo, igeo, fwork, iwork, buf, obs, out):
     state[S.t] = state[S.step] * int(par[P.substeps]) * par[P.dt]
     observe(state, par, ref, fgeo, igeo, fwork, iwork, buf, obs, out)
     out[OUT.saturated] = n_clipped
-    if out[OUT.non_finite] > 0.0:
-        out[OUT.reward] = 0.0
-        out[OUT.reward_track] = 0.0
-        out[OUT.reward_sun] = 0.0
-        out[OUT.reward_effort] = 0.0
-    else:
-        _reward(par, out, effort)
+    write_reward(par, out, effort)
 
 
 @nb.njit(**_JIT)
@@ -784,3 +561,89 @@ def step_rows_parallel(
             obs,
             out,
         )
+
+
+# --------------------------------------------------------------------------- tiers
+@dataclass(frozen=True)
+class Tier:
+    """One tier's compiled entry points (numba dispatchers; each compiles, or loads from
+    the cache, at its first call). ``home`` (``"module:attribute"``) is where the tier
+    lives: a tier pickles (with a model or an environment) as that name."""
+
+    name: str
+    home: str
+    observe: Any
+    step_one: Any
+    observe_reset: Any
+    step_single: Any
+    step_rows: Any
+    step_rows_parallel: Any
+
+    def __reduce__(self) -> tuple[Any, tuple[str]]:
+        return _load_tier, (self.home,)
+
+
+def _load_tier(home: str) -> Tier:
+    """The tier at ``home`` (``"module:attribute"``)."""
+    module, attribute = home.split(":")
+    return getattr(importlib.import_module(module), attribute)
+
+
+def retarget(tier: str, drivers: tuple[Any, ...], callees: Mapping[str, Any]) -> dict[str, Any]:
+    """Copies of the jitted ``drivers`` (of one module) compiled against ``callees``.
+
+    Each copy runs its driver's code with the module's globals, except that the names in
+    ``callees`` (global name -> jitted function) and the drivers' own names (calls between
+    drivers) are bound to ``callees`` and the copies. A copy has its driver's compile
+    options and its own cache entry (``<tier>.<name>``), and compiles at its first call;
+    returns name -> copy.
+    """
+    module = drivers[0].py_func.__globals__
+    if any(d.py_func.__globals__ is not module for d in drivers):
+        raise ValueError("drivers must come from one module")
+    namespace = {**module, **callees}
+    copies: dict[str, Any] = {}
+    for driver in drivers:
+        fn = driver.py_func
+        copy = types.FunctionType(
+            fn.__code__, namespace, fn.__name__, fn.__defaults__, fn.__closure__
+        )
+        copy.__qualname__ = f"{tier}.{fn.__qualname__}"
+        copy.__doc__ = fn.__doc__
+        options = {k: v for k, v in driver.targetoptions.items() if k != "nopython"}
+        copies[fn.__name__] = namespace[fn.__name__] = nb.njit(cache=True, **options)(copy)
+    return copies
+
+
+DRIVERS: tuple[Any, ...] = (observe_reset, step_single, _rows, step_rows, step_rows_parallel)
+"""The drivers over a tier's ``observe`` and ``step_one``, written against the ideal's."""
+
+
+def make_tier(name: str, home: str, observe: Any, step_one: Any) -> Tier:
+    """The tier ``name`` at ``home`` (``"module:attribute"``) whose drivers are
+    :data:`DRIVERS` compiled against ``observe`` and ``step_one`` (jitted, with the
+    signatures of this module's)."""
+    d = retarget(name, DRIVERS, {"observe": observe, "step_one": step_one})
+    return Tier(
+        name,
+        home,
+        observe,
+        step_one,
+        d["observe_reset"],
+        d["step_single"],
+        d["step_rows"],
+        d["step_rows_parallel"],
+    )
+
+
+IDEAL = Tier(
+    "ideal",
+    f"{__name__}:IDEAL",
+    observe,
+    step_one,
+    observe_reset,
+    step_single,
+    step_rows,
+    step_rows_parallel,
+)
+"""The ideal tier: this module's kernels."""

@@ -26,6 +26,8 @@ from seff_gym.engine.geometry import Satellite
 from seff_gym.envs.attitude import kernel
 from seff_gym.envs.attitude.config import EnvConfig, achievable_area_range
 from seff_gym.envs.attitude.episode import draw_reference, sample_initial_state
+from seff_gym.envs.attitude.flight_kernel import FLIGHT
+from seff_gym.envs.attitude.kernel import IDEAL, Tier
 from seff_gym.envs.attitude.layout import MAX_WHEELS, OBSERVATION, OUTPUTS, PARAMS, STATE
 from seff_gym.envs.attitude.references import Reference
 
@@ -72,6 +74,8 @@ class Model:
         )
         self.obs_low, self.obs_high = kernel.observation_bounds(config, *self.area_range)
         self.obs_dim = config.obs_dim
+        # the tier's own compiled entry points: an ideal model never compiles a flight one
+        self.kernels: Tier = IDEAL if config.flight is None else FLIGHT
         self._flight_vectors: dict[str, tuple[int, int]] = {}
         self._flight_scalars: dict[str, tuple[int, type]] = {}
         if config.flight is not None:
@@ -93,7 +97,9 @@ class Model:
 
     @classmethod
     def from_config(cls, config: EnvConfig | None = None) -> Model:
-        """The model of ``config`` (default ``EnvConfig()``)."""
+        """The model of ``config`` (default ``EnvConfig()``), with the kernels of its tier
+        (:data:`~seff_gym.envs.attitude.kernel.IDEAL` or
+        :data:`~seff_gym.envs.attitude.flight_kernel.FLIGHT`)."""
         return cls(EnvConfig() if config is None else config)
 
     # ------------------------------------------------------------------ sizes and buffers
@@ -205,7 +211,7 @@ class Model:
     def observe_reset(self, state, ref, scratch, obs, out) -> None:
         """Observe one row at the start of an episode (no reward, torque or flags)."""
         fwork, iwork, buf = scratch
-        kernel.observe_reset(
+        self.kernels.observe_reset(
             state, self.params, ref, self.fgeo, self.igeo, fwork, iwork, buf, obs, out
         )
 
@@ -213,7 +219,7 @@ class Model:
         """One control period of one row (False, nothing changed, for a non-finite
         action); ``hist`` records ``[t, S_eff, S_d]``."""
         fwork, iwork, buf = scratch
-        return kernel.step_single(
+        return self.kernels.step_single(
             state, action, self.params, ref, self.fgeo, self.igeo, fwork, iwork, buf, obs, out, hist
         )
 
@@ -233,9 +239,9 @@ class Model:
         if reset_mask is None:
             reset_mask = np.zeros(n, bool)
         if n < PARALLEL_MIN_ROWS:
-            run, n_chunks = kernel.step_rows, 1
+            run, n_chunks = self.kernels.step_rows, 1
         else:
-            run, n_chunks = kernel.step_rows_parallel, min(n, 4 * numba.get_num_threads())
+            run, n_chunks = self.kernels.step_rows_parallel, min(n, 4 * numba.get_num_threads())
         run(
             states,
             actions,

@@ -1,23 +1,27 @@
 """Batched open-loop rollouts of the compiled model (no Gymnasium), for planners.
 
 :func:`rollout` rolls ``B`` satellites forward ``H`` control periods under given action
-sequences, with the environments' own step (:func:`seff_gym.envs.attitude.kernel.step_one`), so a
-rollout is bit-identical to stepping :class:`~seff_gym.envs.attitude.env.SeffEnv` with the
-same actions. It returns the states and the per-step terms a cost is built from: ``e_e``,
-``e_s``, the applied torque and its change, the reward, and the termination flags. A row
-that terminates (tumble or non-finite state) is frozen from then on: its later steps
-repeat the terminal state with zero reward and ``done`` set, as an MPC cost expects.
+sequences, with the environments' own step (the ``step_one`` of the model's tier,
+:data:`seff_gym.envs.attitude.kernel.IDEAL` or
+:data:`seff_gym.envs.attitude.flight_kernel.FLIGHT`; the row drivers here are compiled per
+tier, like the environments'), so a rollout is bit-identical to stepping
+:class:`~seff_gym.envs.attitude.env.SeffEnv` with the same actions. It returns the states
+and the per-step terms a cost is built from: ``e_e``, ``e_s``, the applied torque and its
+change, the reward, and the termination flags. A row that terminates (tumble or non-finite
+state) is frozen from then on: its later steps repeat the terminal state with zero reward
+and ``done`` set, as an MPC cost expects.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numba as nb
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from seff_gym.envs.attitude import kernel
+from seff_gym.envs.attitude.kernel import FEATURE_BUFFER, Tier, retarget, step_one
 from seff_gym.envs.attitude.layout import OUTPUTS, STATE
 from seff_gym.envs.attitude.model import PARALLEL_MIN_ROWS, Model
 
@@ -61,7 +65,7 @@ def _rows(lo, hi, states, refs, actions, par, fgeo, igeo, n_fwork, n_iwork, traj
     """Rows ``lo:hi`` of :func:`rollout`, with their own scratch arrays."""
     fwork = np.zeros(n_fwork)
     iwork = np.zeros(n_iwork, np.int64)
-    buf = np.zeros(kernel.FEATURE_BUFFER)
+    buf = np.zeros(FEATURE_BUFFER)
     state = np.zeros(STATE.size)
     n_steps = actions.shape[1]
     for b in range(lo, hi):
@@ -70,7 +74,7 @@ def _rows(lo, hi, states, refs, actions, par, fgeo, igeo, n_fwork, n_iwork, traj
         ended = False
         for k in range(n_steps):
             if not ended:
-                kernel.step_one(
+                step_one(
                     state,
                     actions[b, k],
                     par,
@@ -116,6 +120,20 @@ def _rows_parallel(
             out,
             done,
         )
+
+
+_COMPILED: dict[str, dict[str, Any]] = {}
+
+
+def _drivers(tier: Tier) -> dict[str, Any]:
+    """The row drivers over ``tier``'s ``step_one``: this module's for the ideal tier,
+    copies compiled against the tier's step for another (made once per tier)."""
+    if tier.step_one is step_one:
+        return {"_rows": _rows, "_rows_parallel": _rows_parallel}
+    if tier.name not in _COMPILED:
+        drivers = (_rows, _rows_parallel)
+        _COMPILED[tier.name] = retarget(tier.name, drivers, {"step_one": tier.step_one})
+    return _COMPILED[tier.name]
 
 
 def rollout(
@@ -184,10 +202,11 @@ def rollout(
         out,
         done,
     )
+    drivers = _drivers(model.kernels)
     if n_rows < PARALLEL_MIN_ROWS:
-        _rows(0, n_rows, *args)
+        drivers["_rows"](0, n_rows, *args)
     else:
-        _rows_parallel(*args, min(n_rows, 4 * nb.get_num_threads()))
+        drivers["_rows_parallel"](*args, min(n_rows, 4 * nb.get_num_threads()))
     torque = out[:, :, OUT.torque : OUT.torque + 3].copy()
     previous = np.concatenate([prev[:, None, :], torque[:, :-1]], axis=1)
     return Rollout(

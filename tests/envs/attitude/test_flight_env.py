@@ -276,3 +276,45 @@ def test_drag_torque_through_the_silhouette_centroid():
     expected = np.cross(c - plant["center_of_mass"], info["drag_force"])
     np.testing.assert_allclose(info["aero_torque"], expected, rtol=1e-9, atol=1e-20)
     assert np.linalg.norm(expected) > 0
+
+
+_STEP_THE_FLIGHT_TIER = """
+import numpy as np, gymnasium as gym
+import seff_gym
+from seff_gym.envs import SeffVectorEnv
+from seff_gym.envs.attitude import flight_kernel, rollout
+
+e = gym.make("seff_gym/SeffTrackingFlight-v0"); e.reset(seed=0); e.step(e.action_space.sample())
+v = SeffVectorEnv(40, e.unwrapped.config)
+v.reset(seed=0); v.step(np.zeros((40, 3), np.float32))
+m = e.unwrapped.model
+for n in (1, 40):
+    q = np.tile([1.0, 0, 0, 0], (n, 1))
+    rollout.rollout(m, m.initial_states(q, np.zeros((n, 3))), e.unwrapped._ref, np.zeros((2, 3)))
+t = flight_kernel.FLIGHT
+drivers = [t.observe_reset, t.step_single, t.step_rows, t.step_rows_parallel]
+drivers += list(rollout._drivers(t).values())
+for d in drivers:
+    print(d.py_func.__qualname__, sum(d.stats.cache_hits.values()),
+          sum(d.stats.cache_misses.values()))
+"""
+
+
+def test_the_flight_tiers_own_entry_points_load_from_the_cache():
+    """The flight tier's copies of the drivers are cached like any kernel: a second fresh
+    process loads every one it steps through (no compile)."""
+    import subprocess
+    import sys
+
+    for _ in range(2):  # the first may compile (a cold cache), the second must load
+        done = subprocess.run(
+            [sys.executable, "-c", _STEP_THE_FLIGHT_TIER],
+            capture_output=True,
+            text=True,
+            timeout=900,
+        )
+        assert done.returncode == 0, done.stderr[-3000:]
+    rows = [line.split() for line in done.stdout.splitlines()]
+    assert len(rows) == 6 and {r[0].split(".")[0] for r in rows} == {"flight"}
+    for name, hits, misses in rows:
+        assert int(hits) >= 1 and int(misses) == 0, (name, hits, misses)

@@ -52,3 +52,63 @@ def test_cap_episode_steps_only_shortens():
     assert m.max_episode_steps == 400
     m.cap_episode_steps(10)
     assert m.max_episode_steps == 10
+
+
+def test_the_model_picks_its_tiers_kernels():
+    from seff_gym.dynamics.flight import FlightConfig
+    from seff_gym.envs.attitude.flight_kernel import FLIGHT
+    from seff_gym.envs.attitude.kernel import IDEAL
+
+    assert Model.from_config().kernels is IDEAL
+    assert Model.from_config(EnvConfig(flight=FlightConfig())).kernels is FLIGHT
+    for name in ("observe", "step_one", "observe_reset", "step_single", "step_rows"):
+        assert getattr(FLIGHT, name) is not getattr(IDEAL, name), name
+    assert FLIGHT.step_rows_parallel.targetoptions["parallel"]
+    # a model pickles its tier by name: the copy steps with the same compiled kernels
+    import pickle
+
+    for tier in (IDEAL, FLIGHT):
+        assert pickle.loads(pickle.dumps(tier)) is tier
+    flight_model = Model.from_config(EnvConfig(flight=FlightConfig()))
+    assert pickle.loads(pickle.dumps(flight_model)).kernels is FLIGHT
+
+
+_NO_FLIGHT_COMPILE = """
+import numba, numpy as np, gymnasium as gym
+import seff_gym
+from seff_gym.envs import SeffVectorEnv
+from seff_gym.envs.attitude import flight_kernel, kernel, rollout
+from seff_gym.dynamics import disturbances, flight, orbit, sensors, wheels
+
+e = gym.make("seff_gym/SeffTracking-v0"); e.reset(seed=0); e.step(e.action_space.sample())
+v = SeffVectorEnv(40); v.reset(seed=0); v.step(np.zeros((40, 3), np.float32))
+m = e.unwrapped.model
+for n in (1, 40):  # serial and threaded rollouts
+    q = np.tile([1.0, 0, 0, 0], (n, 1))
+    rollout.rollout(m, m.initial_states(q, np.zeros((n, 3))), e.unwrapped._ref, np.zeros((2, 3)))
+flight_only = [v for mod in (flight_kernel, flight, wheels, orbit, disturbances, sensors)
+               for v in vars(mod).values()
+               if isinstance(v, numba.core.dispatcher.Dispatcher)
+               and v.py_func.__module__ == mod.__name__]
+tiers = [getattr(flight_kernel.FLIGHT, f) for f in ("observe_reset", "step_single",
+         "step_rows", "step_rows_parallel")]
+tiers += list(rollout._drivers(flight_kernel.FLIGHT).values())
+compiled = [d.py_func.__qualname__ for d in flight_only + tiers if d.signatures]
+assert not compiled, compiled
+ideal = kernel.IDEAL
+assert all(d.signatures for d in (ideal.step_single, ideal.step_rows_parallel, ideal.step_one))
+print("ok", len(flight_only + tiers))
+"""
+
+
+def test_an_ideal_model_compiles_and_loads_no_flight_kernel():
+    """Stepping the ideal tier (single env, threaded vector env, rollout) in a fresh process
+    leaves every flight-tier kernel without a compiled or cache-loaded overload."""
+    import subprocess
+    import sys
+
+    done = subprocess.run(
+        [sys.executable, "-c", _NO_FLIGHT_COMPILE], capture_output=True, text=True, timeout=900
+    )
+    assert done.returncode == 0, done.stderr[-3000:]
+    assert done.stdout.startswith("ok")
