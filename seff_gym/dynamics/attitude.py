@@ -195,9 +195,11 @@ def _rates(inertia, inertia_inv, q0, q1, q2, q3, w0, w1, w2, tau0, tau1, tau2):
 def rk4_hold(inertia, inertia_inv, q0, q1, q2, q3, w0, w1, w2, tau0, tau1, tau2, h, n_steps):
     """``n_steps`` classic RK4 steps of length ``h`` under a held torque, on scalars.
 
-    The one integrator of the project: :func:`rk4_step`, the environments' compiled step
-    and the closed-loop simulator all call it. The quaternion is renormalised after every
-    step. ``inertia`` and ``inertia_inv`` are flat row-major (9,) arrays.
+    The integrator of ``[q, w]``: :func:`rk4_step` (and through it the closed-loop
+    simulator and the formation's inner loop) and the ideal tier's compiled step call it
+    (the flight tier integrates ``[q, w, h]`` with its own RK4 of the same stages,
+    :func:`seff_gym.dynamics.flight.flight_rk4`). The quaternion is renormalised after
+    every step. ``inertia`` and ``inertia_inv`` are flat row-major (9,) arrays.
     """
     hh = 0.5 * h
     h6 = h / 6.0

@@ -14,9 +14,17 @@ and the gravity-gradient torque are evaluated at every RK4 stage::
 
 with ``tau_gg = 3 n^2 r^b x (I r^b)`` (:func:`seff_gym.dynamics.orbit.gravity_gradient_torque`)
 and ``r^b = R(q)^T r_hat^i(t)`` from the orbit.
-:func:`flight_rk4` integrates it with the classic RK4 and renormalises ``q`` after every
-step, like the ideal tier's integrator. With no wheels momentum, no friction, no external
-torque it reduces to the ideal tier's equations.
+The kinematics are the ideal tier's (:func:`seff_gym.dynamics.attitude.quaternion_rate`,
+paper eq. ``eq:Attitude_kin``); with no wheel momentum, no friction and no external torque
+the dynamics reduce to the ideal tier's ``I w' - S(I w) w = tau`` (eq.
+``eq:attitude_dyn_simplest``).
+
+:func:`flight_rk4` integrates the extended state ``[q, w, h]`` with its own classic RK4 (the
+ideal tier's :func:`seff_gym.dynamics.attitude.rk4_hold` integrates ``[q, w]`` on scalars
+and cannot carry the wheel momenta, whose number is the configuration's, nor the
+gravity-gradient torque, which changes from stage to stage with the orbit); the stages are
+the same (``k1`` at ``t``, ``k2``, ``k3`` at ``t + h/2``, ``k4`` at ``t + h``, weights
+1, 2, 2, 1 over 6) and ``q`` is renormalised after every step, as there.
 """
 
 from __future__ import annotations
@@ -29,7 +37,7 @@ import numba as nb
 import numpy as np
 
 from seff_gym.dynamics.atmosphere import AtmosphereConfig
-from seff_gym.dynamics.attitude import rotate_to_body as _rotate_to_body
+from seff_gym.dynamics.attitude import quaternion_rate, rotate_to_body
 from seff_gym.dynamics.disturbances import AerodynamicsConfig
 from seff_gym.dynamics.orbit import OrbitConfig, gravity_gradient_torque
 from seff_gym.dynamics.randomization import RandomizationConfig
@@ -209,7 +217,7 @@ def flight_derivative(x, u, r0, r1, r2, inertia, inertia_inv, axes, wheel, tau_a
         u, h, w0, w1, w2, axes, wheel[0], wheel[1], wheel[2], dx[FLIGHT_STATE_BASE:]
     )
     if gg:
-        b0, b1, b2 = _rotate_to_body(q0, q1, q2, q3, r0, r1, r2)
+        b0, b1, b2 = rotate_to_body(q0, q1, q2, q3, r0, r1, r2)
         g0, g1, g2 = gravity_gradient_torque(b0, b1, b2, inertia, n)
         t0 += g0
         t1 += g1
@@ -221,10 +229,7 @@ def flight_derivative(x, u, r0, r1, r2, inertia, inertia_inv, axes, wheel, tau_a
     e0 = m1 * w2 - m2 * w1 + t0 + tau_aero[0]
     e1 = m2 * w0 - m0 * w2 + t1 + tau_aero[1]
     e2 = m0 * w1 - m1 * w0 + t2 + tau_aero[2]
-    dx[0] = -0.5 * (q1 * w0 + q2 * w1 + q3 * w2)
-    dx[1] = 0.5 * (q0 * w0 - q3 * w1 + q2 * w2)
-    dx[2] = 0.5 * (q3 * w0 + q0 * w1 - q1 * w2)
-    dx[3] = 0.5 * (-q2 * w0 + q1 * w1 + q0 * w2)
+    dx[0], dx[1], dx[2], dx[3] = quaternion_rate(q0, q1, q2, q3, w0, w1, w2)
     dx[4] = inertia_inv[0] * e0 + inertia_inv[1] * e1 + inertia_inv[2] * e2
     dx[5] = inertia_inv[3] * e0 + inertia_inv[4] * e1 + inertia_inv[5] * e2
     dx[6] = inertia_inv[6] * e0 + inertia_inv[7] * e1 + inertia_inv[8] * e2
@@ -232,7 +237,9 @@ def flight_derivative(x, u, r0, r1, r2, inertia, inertia_inv, axes, wheel, tau_a
 
 @nb.njit(inline="always", **_JIT)
 def flight_rk4(x, u, t, h, n_steps, inertia, inertia_inv, axes, wheel, tau_aero, orbit, gg, work):
-    """``n_steps`` RK4 steps of length ``h`` from time ``t``, in place on ``x``.
+    """``n_steps`` classic RK4 steps of length ``h`` from time ``t``, in place on the
+    extended state ``x = [q, w, h]`` (the flight tier's own integrator, see the module
+    docstring), ``q`` renormalised after every step.
 
     ``orbit`` is packed as :data:`ORBIT_PACK`; the radial direction at each stage's time
     is ``cos u P + sin u Q``, ``u = u0 + n t``, turned by exact rotations of ``n h / 2``

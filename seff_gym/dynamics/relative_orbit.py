@@ -34,8 +34,8 @@ gives ``c -> 1``: HCW.
 **Discretisation.** :func:`discretize` gives the exact zero-order-hold pair
 ``X_{k+1} = A_d X_k + B_d u_k`` (matrix exponential of the augmented ``[[A, B], [0, 0]] T``
 by scaling and squaring of a Taylor series), computed once per model and period;
-:func:`zoh_step` applies it inside compiled kernels. :func:`rk4_linear` is an independent
-RK4 integrator of the continuous system (the tests' oracle).
+:func:`zoh_step` applies it inside compiled kernels. Nothing integrates the continuous
+system numerically here (the tests hold an RK4 oracle of it).
 
 **Differential drag** (:func:`differential_drag_acceleration`). Drag decelerates each
 satellite along its velocity, which is ``+y`` to first order (the relative velocity is
@@ -75,7 +75,6 @@ __all__ = [
     "hcw_stm",
     "hcw_along_track_response",
     "zoh_step",
-    "rk4_linear",
     "differential_drag_acceleration",
     "decay_rate",
     "ou_step",
@@ -194,29 +193,6 @@ def zoh_step(ad, bd, x, u, out):  # pragma: no cover (compiled)
         for j in range(3):
             acc += bd[i, j] * u[j]
         out[i] = acc
-
-
-@nb.njit(cache=True)
-def rk4_linear(a, b, x0, u, h, n_steps):  # pragma: no cover (compiled)
-    """RK4 of ``X' = A X + B u`` with ``u`` held, ``n_steps`` of ``h``; returns the end state."""
-    x = x0.copy()
-    bu = np.zeros(6)
-    for i in range(6):
-        for j in range(3):
-            bu[i] += b[i, j] * u[j]
-    k = np.zeros((4, 6))
-    for _ in range(n_steps):
-        for stage in range(4):
-            frac = 0.0 if stage == 0 else (0.5 if stage < 3 else 1.0)
-            for i in range(6):
-                acc = bu[i]
-                for j in range(6):
-                    xs = x[j] if stage == 0 else x[j] + frac * h * k[stage - 1, j]
-                    acc += a[i, j] * xs
-                k[stage, i] = acc
-        for i in range(6):
-            x[i] += h / 6.0 * (k[0, i] + 2.0 * k[1, i] + 2.0 * k[2, i] + k[3, i])
-    return x
 
 
 @nb.njit(cache=True, inline="always")

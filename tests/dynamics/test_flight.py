@@ -37,8 +37,9 @@ def test_reduces_to_the_ideal_rigid_body():
     # a held external torque with no wheels acting is the ideal tier's torque
     flight_rk4(x, np.zeros(3), 0.0, 0.01, 1, i9, v9, axes, wheel, tau, orbit, False, work)
     q1, w1 = rk4_step(q, w, tau, INERTIA, np.linalg.inv(INERTIA), 0.01)
-    np.testing.assert_allclose(x[:4], q1, rtol=0, atol=1e-15)
-    np.testing.assert_allclose(x[4:7], w1, rtol=0, atol=1e-15)
+    # the same RK4 stages and kinematics (quaternion_rate): equal to the last bit
+    np.testing.assert_array_equal(x[:4], q1)
+    np.testing.assert_array_equal(x[4:7], w1)
     np.testing.assert_array_equal(x[7:], 0.0)
 
 

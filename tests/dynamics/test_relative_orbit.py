@@ -20,12 +20,25 @@ from seff_gym.dynamics.relative_orbit import (
     hcw_stm,
     mean_motion,
     ou_step,
-    rk4_linear,
     ss_c,
     zoh_step,
 )
 
 N400 = mean_motion(400e3)
+
+
+def rk4_linear(a, b, x0, u, h, n_steps):
+    """The oracle: classic RK4 of ``X' = A X + B u`` with ``u`` held, ``n_steps`` of ``h``
+    (plain numpy, independent of the exact discretisation under test)."""
+    x = np.array(x0, dtype=np.float64)
+    bu = b @ u
+    for _ in range(n_steps):
+        k1 = a @ x + bu
+        k2 = a @ (x + 0.5 * h * k1) + bu
+        k3 = a @ (x + 0.5 * h * k2) + bu
+        k4 = a @ (x + h * k3) + bu
+        x = x + h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+    return x
 
 
 @nb.njit
