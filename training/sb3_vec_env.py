@@ -1,5 +1,6 @@
-"""Stable-Baselines3 ``VecEnv`` over the native batched :class:`~seff_gym.envs.SeffVectorEnv`
-(and the formation env's :class:`~seff_gym.envs.formation.vector.FormationVectorEnv`).
+"""Stable-Baselines3 ``VecEnv`` over a native batched env
+(:class:`~seff_gym.envs.shell.ModelVectorEnv`: :class:`~seff_gym.envs.SeffVectorEnv`, the
+formation env's :class:`~seff_gym.envs.formation.vector.FormationVectorEnv`, any other).
 
 SB3 does not accept a Gymnasium ``VectorEnv``: it has its own ``VecEnv`` interface with
 another end-of-episode convention. :class:`SeffSb3VecEnv` translates:
@@ -41,26 +42,25 @@ from typing import Any
 import gymnasium as gym
 import numba
 import numpy as np
+from gymnasium.envs.registration import load_env_creator
+from gymnasium.vector import AutoresetMode
 from numpy.typing import NDArray
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices
 
-from seff_gym.envs import SeffVectorEnv
-from seff_gym.envs.formation.vector import FormationVectorEnv
-
-NATIVE_VECTOR_ENVS: tuple[type, ...] = (SeffVectorEnv, FormationVectorEnv)
-"""The native batched envs the adapter wraps (NEXT_STEP autoreset with ``reset_mask``)."""
+from seff_gym.envs.shell import ModelVectorEnv
 
 __all__ = ["SeffSb3VecEnv", "make_sb3_vec_env"]
 
 
 class SeffSb3VecEnv(VecEnv):
-    """SB3 ``VecEnv`` adapter over one :class:`SeffVectorEnv` (see the module docstring).
+    """SB3 ``VecEnv`` adapter over one native batched env (see the module docstring).
 
     Parameters
     ----------
-    venv : SeffVectorEnv
+    venv : ModelVectorEnv
         The native batched env (not reset yet, or reset: the adapter resets it at
-        ``reset()``).
+        ``reset()``), in autoreset mode ``NEXT_STEP`` or ``DISABLED`` (the adapter resets
+        ended sub-envs itself, with ``reset_mask``).
     env_info : bool
         Put the single env's info keys (``S_eff``, ``e_e``, ``torque``, ...) in every
         step's infos, as ``DummyVecEnv`` over ``SeffEnv`` does (default). False keeps only
@@ -81,16 +81,20 @@ class SeffSb3VecEnv(VecEnv):
 
     def __init__(
         self,
-        venv: SeffVectorEnv,
+        venv: ModelVectorEnv,
         *,
         env_info: bool = True,
         monitor_file: str | Path | None = None,
         num_threads: int | None = None,
         append_monitor: bool = False,
     ) -> None:
-        if not isinstance(venv, NATIVE_VECTOR_ENVS):
-            names = " or ".join(c.__name__ for c in NATIVE_VECTOR_ENVS)
-            raise ValueError(f"venv must be a {names}, got {type(venv).__name__}")
+        if not isinstance(venv, ModelVectorEnv):
+            raise ValueError(f"venv must be a ModelVectorEnv, got {type(venv).__name__}")
+        if venv.autoreset_mode == AutoresetMode.SAME_STEP:
+            raise ValueError(
+                "venv.autoreset_mode must be NEXT_STEP or DISABLED (the adapter resets "
+                "ended sub-envs itself), got SAME_STEP"
+            )
         if num_threads is not None:
             limit = numba.config.NUMBA_NUM_THREADS
             if (
@@ -314,10 +318,11 @@ def make_sb3_vec_env(
     if env_id not in gym.registry:
         raise ValueError(f"unknown env id {env_id!r}")
     spec = gym.registry[env_id]
-    native_cls = {f"{c.__module__}:{c.__name__}": c for c in NATIVE_VECTOR_ENVS}.get(
-        str(spec.vector_entry_point)
-    )
-    if native_cls is None:
+    entry = spec.vector_entry_point
+    native_cls = None
+    if entry is not None:
+        native_cls = load_env_creator(entry) if isinstance(entry, str) else entry
+    if not (isinstance(native_cls, type) and issubclass(native_cls, ModelVectorEnv)):
         raise ValueError(f"{env_id!r} has no native (seff-gym) vector entry point")
     kwargs = {**(spec.kwargs or {}), **(env_kwargs or {})}
     max_steps = kwargs.pop("max_episode_steps", spec.max_episode_steps)

@@ -303,7 +303,7 @@ def _attitude_check(baselines, hours: float, env_kwargs) -> dict[str, Any]:
             ),
             "max_area_difference_cm2": float(np.max(np.abs(si[:, 3] - sa[:, 3])) * 1e4),
             "attitude_step_wall_s": wall / steps,
-            "torque_saturations": int(e_a["info"].get("saturated", 0)),
+            "torque_saturations": int(e_a["info"].get("inner_saturated", 0)),
         }
     return out
 

@@ -23,6 +23,7 @@ from stable_baselines3.common.vec_env import (  # noqa: E402
 )
 
 from seff_gym.envs import SeffVectorEnv  # noqa: E402
+from seff_gym.envs.formation.vector import FormationVectorEnv  # noqa: E402
 from training.sb3_vec_env import SeffSb3VecEnv, make_sb3_vec_env  # noqa: E402
 
 TRACK = "seff_gym/SeffTracking-v0"
@@ -156,12 +157,32 @@ def test_custom_calls_and_spaces():
         assert venv.render() is None
     with pytest.raises(ValueError, match="step_async"):
         venv.step_wait()
-    with pytest.raises(ValueError, match="SeffVectorEnv"):
+    with pytest.raises(ValueError, match="ModelVectorEnv"):
         SeffSb3VecEnv(object())  # type: ignore[arg-type]
     with pytest.raises(ValueError, match="unknown env id"):
         make_sb3_vec_env("seff_gym/Nope-v0", 2)
     with pytest.raises(TypeError, match="unexpected keyword argument 'bogus'"):
         make_sb3_vec_env(TRACK, 2, env_kwargs={"bogus": 1})
+
+
+def test_any_model_vector_env_in_next_step_or_disabled_mode():
+    """The adapter takes any native shell (here the formation env's) and resets ended
+    sub-envs itself: NEXT_STEP and DISABLED give the same trajectory, SAME_STEP is refused."""
+    fshort = {"control_period": 600.0, "episode_seconds": 3000.0, "task": "mixed"}
+    runs = []
+    for mode in ("NextStep", "Disabled"):
+        venv = SeffSb3VecEnv(FormationVectorEnv(2, autoreset_mode=mode, **fshort))
+        venv.seed(3)
+        out = [venv.reset()]
+        for k in range(12):
+            obs, rew, done, infos = venv.step(np.full((2, 1), np.cos(k), np.float32))
+            out += [obs, rew, done.astype(np.float64)]
+            if done.any():
+                assert "terminal_observation" in infos[0] and infos[0]["saturated"] == 0
+        runs.append(np.concatenate([np.ravel(x) for x in out]))
+    np.testing.assert_array_equal(runs[0], runs[1])
+    with pytest.raises(ValueError, match="autoreset_mode"):
+        SeffSb3VecEnv(SeffVectorEnv(2, autoreset_mode="SameStep"))
 
 
 def test_env_info_off_keeps_sb3_keys_and_trajectory():

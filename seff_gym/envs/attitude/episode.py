@@ -30,39 +30,32 @@ from seff_gym.envs.attitude.references import (
     draw_sinusoids,
     paper_reference,
 )
+from seff_gym.envs.shell import OptionCheck, check_options
 
 _PAPER: dict[int, tuple[NDArray[np.float64], Callable[[], Reference]]] = {}
 
 __all__ = [
+    "RESET_OPTIONS",
     "RESET_OPTION_KEYS",
     "check_reset_options",
     "draw_reference",
     "sample_initial_state",
 ]
 
-RESET_OPTION_KEYS: tuple[str, ...] = ("initial_state", "reference")
-"""Keys accepted in ``reset(options=...)``; values as the :class:`EnvConfig` fields."""
+RESET_OPTIONS: dict[str, OptionCheck] = {
+    "initial_state": check_initial_state,
+    "reference": check_reference,
+}
+"""Accepted ``reset(options=...)`` keys and their validators; values as the
+:class:`EnvConfig` fields of the same names."""
+
+RESET_OPTION_KEYS: tuple[str, ...] = tuple(RESET_OPTIONS)
+"""Keys accepted in ``reset(options=...)``."""
 
 
 def check_reset_options(options: dict[str, Any] | None) -> dict[str, Any]:
     """Validate ``reset`` options; returns a dict of the given keys (ValueError otherwise)."""
-    if options is None:
-        return {}
-    if not isinstance(options, dict):
-        raise ValueError(f"options must be a dict or None, got {options!r}")
-    unknown = set(options) - set(RESET_OPTION_KEYS)
-    if unknown:
-        raise ValueError(
-            f"unknown reset option(s) {sorted(unknown)}; accepted: {list(RESET_OPTION_KEYS)}"
-        )
-    out: dict[str, Any] = {}
-    if "initial_state" in options:
-        out["initial_state"] = check_initial_state(
-            "options['initial_state']", options["initial_state"]
-        )
-    if "reference" in options:
-        out["reference"] = check_reference("options['reference']", options["reference"])
-    return out
+    return check_options(RESET_OPTIONS, options)
 
 
 def _same(ref: Reference) -> Reference:

@@ -25,11 +25,11 @@ from seff_gym.engine.area import packed
 from seff_gym.engine.geometry import Satellite
 from seff_gym.envs.attitude import kernel
 from seff_gym.envs.attitude.config import EnvConfig, achievable_area_range
-from seff_gym.envs.attitude.episode import draw_reference, sample_initial_state
+from seff_gym.envs.attitude.episode import RESET_OPTIONS, draw_reference, sample_initial_state
 from seff_gym.envs.attitude.layout import MAX_WHEELS, OBSERVATION, OUTPUTS, PARAMS, STATE
 from seff_gym.envs.attitude.references import Reference
 
-__all__ = ["Model", "PARALLEL_MIN_ROWS"]
+__all__ = ["Episode", "Model", "PARALLEL_MIN_ROWS", "Rows"]
 
 PARALLEL_MIN_ROWS: int = 32
 """Below this many rows a batch steps on the calling thread (waking the thread pool costs
@@ -301,3 +301,143 @@ class Model:
         for key in _REWARD_INFO:
             info[key] = out[:, getattr(OUT, key)].copy()
         return info
+
+    # ------------------------------------------------------------------ the shells' protocol
+    # (seff_gym.envs.shell.EnvModel: SeffEnv and SeffVectorEnv are ModelEnv/ModelVectorEnv)
+    action_dim: int = 3
+    """Length of an action (body torque over ``torque_limit``)."""
+
+    reset_options = RESET_OPTIONS
+    """Accepted reset options and their validators."""
+
+    def new_episode(self) -> Episode:
+        """One environment's buffers at the paper's start (nothing drawn)."""
+        episode = Episode(self)
+        drawn = self.draw_episode(None, {"initial_state": "paper", "reference": "paper"})
+        self._start(episode, drawn, None)
+        return episode
+
+    def start_episode(
+        self, episode: Episode, rng: np.random.Generator, options: dict[str, Any]
+    ) -> None:
+        """Draw an episode (reference, initial state, then the plant) and observe it."""
+        drawn = self.draw_episode(rng, options)
+        self._start(episode, drawn, self.draw_plant(rng))
+
+    def _start(
+        self,
+        episode: Episode,
+        drawn: tuple[
+            NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], Callable[[], Reference]
+        ],
+        plant: dict[str, Any] | None,
+    ) -> None:
+        q0, w0, packed_ref, build = drawn
+        e = episode
+        e.ref, e.build_reference, e.reference = packed_ref, build, None
+        e.plant = plant if plant is not None else self.draw_plant(None)
+        self.write_start(e.state, q0, w0, e.plant)
+        self.observe_reset(e.state, e.ref, e.scratch, e.obs, e.out)
+        e.hist[:, 0] = e.out[OUT.t], e.out[OUT.S_eff], e.out[OUT.S_d]
+
+    def step_episode(self, episode: Episode, action: NDArray[Any]) -> bool:
+        """One control period of ``(3,)`` ``action`` (False, nothing changed, when it is
+        not finite)."""
+        e = episode
+        a = np.asarray(action, dtype=np.float64)
+        return self.step_single(e.state, a, e.ref, e.scratch, e.obs, e.out, e.hist)
+
+    @staticmethod
+    def episode_observation(episode: Episode) -> NDArray[np.float32]:
+        """A copy of the observation."""
+        return episode.obs.copy()
+
+    @staticmethod
+    def episode_outcome(episode: Episode) -> tuple[float, bool, bool]:
+        """``(reward, terminated, truncated)`` of the last step."""
+        out = episode.out
+        return float(out[OUT.reward]), bool(out[OUT.tumbled] > 0.0), bool(out[OUT.truncated] > 0.0)
+
+    def episode_info(self, episode: Episode) -> dict[str, Any]:
+        """:meth:`info` and :meth:`flight_info` of the last step or start."""
+        info = self.info(episode.out)
+        info.update(self.flight_info(episode.out))
+        return info
+
+    def new_rows(self, n: int) -> Rows:
+        """Buffers of ``n`` sub-environments (zero states until drawn)."""
+        return Rows(self, n)
+
+    def draw_row(
+        self, rows: Rows, i: int, rng: np.random.Generator, options: dict[str, Any]
+    ) -> None:
+        """Row ``i``'s next episode, drawn as :meth:`start_episode` draws (not observed)."""
+        q0, w0, packed_ref, build = self.draw_episode(rng, options)
+        if packed_ref.size > rows.refs.shape[1]:
+            grown = np.zeros((rows.refs.shape[0], packed_ref.size))
+            grown[:, : rows.refs.shape[1]] = rows.refs
+            rows.refs = grown
+        rows.refs[i, : packed_ref.size] = packed_ref
+        rows.builders[i] = build
+        rows.references[i] = None
+        self.write_start(rows.states[i], q0, w0, self.draw_plant(rng))
+
+    def run_rows(
+        self,
+        rows: Rows,
+        actions: NDArray[np.float64],
+        reset_mask: NDArray[np.bool_],
+        step_others: bool,
+    ) -> None:
+        """:meth:`step_rows` on the rows' buffers."""
+        self.step_rows(rows.states, actions, rows.refs, rows.obs, rows.out, reset_mask, step_others)
+
+    @staticmethod
+    def rows_observation(rows: Rows) -> NDArray[np.float32]:
+        """A copy of the observations."""
+        return rows.obs.copy()
+
+    @staticmethod
+    def rows_outcome(
+        rows: Rows,
+    ) -> tuple[NDArray[np.float64], NDArray[np.bool_], NDArray[np.bool_]]:
+        """``(rewards, terminated, truncated)`` of the last run."""
+        o = rows.out
+        return o[:, OUT.reward].copy(), o[:, OUT.tumbled] > 0.0, o[:, OUT.truncated] > 0.0
+
+    def rows_info(self, rows: Rows) -> dict[str, Any]:
+        """:meth:`batch_info` and :meth:`flight_info` of every row."""
+        info = self.batch_info(rows.out)
+        info.update(self.flight_info(rows.out))
+        return info
+
+
+class Episode:
+    """One environment's buffers: state, packed reference, outputs, observation, the
+    per-thread scratch, the ``[t, S_eff, S_d]`` history, the reference (built on demand)
+    and, in the flight tier, the episode's plant."""
+
+    def __init__(self, model: Model) -> None:
+        self.state = np.zeros(STATE.size)
+        self.obs = np.zeros(model.obs_dim, np.float32)
+        self.out = np.zeros(OUT.size)
+        self.scratch = model.scratch()
+        self.hist = np.zeros((3, model.config.max_episode_steps + 1))
+        self.ref = np.zeros(0)
+        self.build_reference: Callable[[], Reference] | None = None
+        self.reference: Reference | None = None
+        self.plant: dict[str, Any] | None = None
+
+
+class Rows:
+    """Buffers of ``n`` sub-environments: states ``(n, STATE.size)``, packed references
+    ``(n, R)`` (widened when a reference needs more), observations, outputs, and each row's
+    reference builder and (built on demand) reference."""
+
+    def __init__(self, model: Model, n: int) -> None:
+        self.states = np.zeros((n, STATE.size))
+        self.refs = np.zeros((n, model.reference_width()))
+        self.obs = np.zeros((n, model.obs_dim), np.float32)
+        self.out = np.zeros((n, OUT.size))
+        self.builders: list[Callable[[], Reference] | None] = [None] * n
+        self.references: list[Reference | None] = [None] * n

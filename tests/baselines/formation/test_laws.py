@@ -90,7 +90,7 @@ def test_ideal_and_attitude_loops_agree_on_a_slow_command():
         assert abs(ii["S_eff"] - ia["S_eff"]) < 1e-4 * IDEAL_LAG_S
         assert abs(ii["S_mean"] - ia["S_mean"]) < 1e-4 * IDEAL_LAG_S
     np.testing.assert_allclose(att.state, ideal.state, rtol=1e-5, atol=1e-4)
-    assert "saturated" in ia
+    assert "inner_saturated" in ia
 
 
 def test_attitude_mode_controller_resolution():

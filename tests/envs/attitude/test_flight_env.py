@@ -49,7 +49,8 @@ def test_flight_observation_info_and_plant():
     env = gym.make(SUN_TRACKING_FLIGHT_ID)
     obs, info = env.reset(seed=3)
     assert obs.shape == (16,) == env.observation_space.shape  # 12 + eclipse + 3 wheels
-    plant = info["plant"]
+    assert "plant" not in info  # an attribute: step infos have no such key (Minari)
+    plant = env.unwrapped.plant
     ranges = env.unwrapped.config.flight.randomization.ranges()
     for name, (lo, hi) in ranges.items():
         assert np.all((lo <= plant["randomization"][name]) & (plant["randomization"][name] <= hi))
@@ -267,7 +268,7 @@ def test_drag_torque_through_the_silhouette_centroid():
         pytest.skip("pending Satellite.silhouette_centroid (the area engine)")
     env = gym.make(SUN_TRACKING_FLIGHT_ID)
     _, info = env.reset(seed=2)
-    plant = info["plant"]
+    plant = env.unwrapped.plant
     for _ in range(5):
         _, _, _, _, info = env.step(np.array([0.5, -0.3, 0.8], np.float32))
     orbit = env.unwrapped.config.flight.orbit

@@ -50,11 +50,21 @@ def test_bad_config_names_the_field(kwargs, field):
 
 
 def test_unknown_kwarg_and_bad_actions():
-    with pytest.raises(TypeError, match="altitude"):
+    with pytest.raises(
+        TypeError, match="FormationEnv got an unexpected keyword argument 'altitude'"
+    ):
         FormationEnv(altitude=400e3)
     env = FormationEnv(**SHORT)
+    ref = FormationEnv(**SHORT)
     env.reset(seed=0)
-    for bad in (np.array([1.5], np.float32), np.array([np.nan]), np.array([-1.01])):
+    ref.reset(seed=0)
+    for big, clipped in ((1.5, 1.0), (-1.01, -1.0)):  # clipped and counted
+        o, r, _, _, info = env.step(np.array([big], np.float32))
+        o_ref, r_ref, _, _, info_ref = ref.step(np.array([clipped], np.float32))
+        np.testing.assert_array_equal(o, o_ref)
+        assert r == r_ref and info["saturated"] == 1 and info_ref["saturated"] == 0
+        assert info["S_cmd"] == info_ref["S_cmd"]
+    for bad in (np.array([np.nan]), np.array([-np.inf]), "left"):
         with pytest.raises(ValueError, match="action"):
             env.step(bad)
     with pytest.raises(ValueError, match="action"):
@@ -63,6 +73,10 @@ def test_unknown_kwarg_and_bad_actions():
         env.reset(options={"speed": 1})
     with pytest.raises(ValueError, match="initial_state"):
         env.reset(options={"initial_state": [0, 1, 2]})
+    with pytest.raises(ValueError, match="target"):
+        env.reset(options={"target": "far"})
+    with pytest.raises(ValueError, match="task"):
+        env.reset(options={"task": "docking"})
 
 
 def _rollout(env, seed, steps=200):
@@ -152,12 +166,13 @@ def test_vector_env_matches_single_envs():
             o, r, te, tr, inf = e.step(acts[i])
             np.testing.assert_array_equal(obs[i], o)
             assert rew[i] == r and term[i] == te and trunc[i] == tr
-            assert info["density_factor"][i] == inf["density_factor"]
+            for key, value in inf.items():
+                assert info[key][i] == value, key
     assert trunc.all()
     obs, rew, term, trunc, _ = venv.step(np.zeros((n, 1), np.float32))  # autoreset step
     assert np.all(rew == 0) and not term.any() and not trunc.any()
     with pytest.raises(ValueError, match="actions"):
-        venv.step(np.full((n, 1), 2.0, np.float32))
+        venv.step(np.full((n, 1), np.nan, np.float32))
     make_vec = gym.make_vec(ENV_ID, 2, vectorization_mode="vector_entry_point", **SHORT)
     assert make_vec.reset(seed=0)[0].shape == (2, 9)
 
