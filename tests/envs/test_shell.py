@@ -105,6 +105,15 @@ def test_bad_construction_values_name_the_argument(env_id):
         gym.make(env_id, render_mode="ascii")
 
 
+@pytest.mark.parametrize("env_id", ALL_IDS)
+def test_max_episode_steps_caps_the_single_env_too(env_id):
+    cls = type(gym.make(env_id).unwrapped)
+    env = cls(max_episode_steps=3, **{**gym.spec(env_id).kwargs, **_short(env_id)})
+    env.reset(seed=0)
+    zero = np.zeros(_dim(env), np.float32)
+    assert [env.step(zero)[3] for _ in range(3)] == [False, False, True]
+
+
 @pytest.mark.parametrize("mode", AUTORESET_MODES)
 @pytest.mark.parametrize("env_id", ALL_IDS)
 def test_make_vec_takes_every_autoreset_mode_as_a_keyword(env_id, mode):
