@@ -288,6 +288,8 @@ from seff_gym.envs.attitude import flight_kernel, rollout
 e = gym.make("seff_gym/SeffTrackingFlight-v0"); e.reset(seed=0); e.step(e.action_space.sample())
 v = SeffVectorEnv(40, e.unwrapped.config)
 v.reset(seed=0); v.step(np.zeros((40, 3), np.float32))
+v = SeffVectorEnv(2, e.unwrapped.config)  # below PARALLEL_MIN_ROWS: the serial driver
+v.reset(seed=0); v.step(np.zeros((2, 3), np.float32))
 m = e.unwrapped.model
 for n in (1, 40):
     q = np.tile([1.0, 0, 0, 0], (n, 1))

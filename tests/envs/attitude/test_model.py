@@ -96,7 +96,7 @@ tiers += list(rollout._drivers(flight_kernel.FLIGHT).values())
 compiled = [d.py_func.__qualname__ for d in flight_only + tiers if d.signatures]
 assert not compiled, compiled
 ideal = kernel.IDEAL
-assert all(d.signatures for d in (ideal.step_single, ideal.step_rows_parallel, ideal.step_one))
+assert all(d.signatures for d in (ideal.step_single, ideal.step_rows_parallel))  # entry points
 print("ok", len(flight_only + tiers))
 """
 
