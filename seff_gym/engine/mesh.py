@@ -239,7 +239,7 @@ class MeshGeometry:
     @cached_property
     def kernel_arrays(self) -> mesh_area.MeshArrays:
         """The arrays and scratch of the area kernels (:func:`mesh_area.pack_mesh`)."""
-        return mesh_area.pack_mesh(self.vertices, self.normals, self.edges)
+        return mesh_area.pack_mesh(self.vertices, self.faces, self.normals, self.edges)
 
     def component_faces(self, k: int) -> np.ndarray:
         """Faces (m, 3) of component k."""

@@ -6,7 +6,14 @@ to u. For each direction (no rasterising or sampling, no tolerance):
 1. **Facing.** ``side[f] = +1`` if ``n_f . u >= 0`` else ``-1``. With the plane basis
    (e1, e2) such that (e1, e2, u) is right-handed, face f projects counter-clockwise
    exactly when ``n_f . u > 0``: "front-facing" means facing the viewer at +u, looking
-   along -u (S(u) = S(-u), so the choice of sign does not matter).
+   along -u (S(u) = S(-u), so the choice of sign does not matter). The faces are grouped
+   into *patches* (neighbouring faces whose normals lie in a cone of half-angle at most
+   :data:`PATCH_MAX_ANGLE`): a patch whose cone lies (with a margin far above rounding)
+   on one side of the plane normal to u has all its faces on that side, so neither its
+   faces nor the edges inside it are looked at. This culling gives the same ``side`` as
+   testing every face; per direction, the work is one test per patch plus the faces of
+   the patches that the contour runs through, O(N^(2/3)) in all for a smooth mesh of N
+   faces rather than O(N).
 2. **Chain.** Every face is taken as double-sided: the projected face, oriented
    counter-clockwise, covers its interior once, so the covering number w(p) (how many
    projected faces cover p) is the winding number of the 1-cycle
@@ -37,8 +44,9 @@ wrong involves a point within rounding distance of a line, and misplacing it cha
 area by about rounding times the mesh's size squared. A vertical edge spans no slab and
 adds nothing to the area, but G needs it: the plane basis is turned about u by a fixed odd
 angle (axis-aligned CAD edges would otherwise project exactly vertical), and turned again
-in the rare case that a chain edge is still exactly vertical. An almost edge-on face whose computed ``n . u`` has the wrong sign covers a
-sliver of near-zero area with the wrong sign, likewise harmless.
+in the rare case that a chain edge is still exactly vertical. An almost edge-on face whose
+computed ``n . u`` has the wrong sign covers a sliver of near-zero area with the wrong
+sign, likewise harmless.
 
 G (S' = G w for body rate w, v^i fixed) holds the face-visibility mode (the chain and the
 boundary pieces) fixed and moves the pieces with the body: a piece [s0, s1] of the edge
@@ -48,13 +56,15 @@ s0^2)/2 and beta = (s1^2 - s0^2)/2, as in :mod:`seff_gym.engine.area`; the cut p
 slide along the boundary and add nothing at first order. On a switching surface (a face
 edge-on, coincident edges) G is a one-sided derivative. G' is not implemented for meshes.
 
-The kernels read the arrays of :func:`pack_mesh` (cached as
-``MeshGeometry.kernel_arrays``); the public functions take a
+The kernels read the two flat buffers of :func:`pack_mesh` (cached as
+``MeshGeometry.kernel_arrays``: few arguments keep numba's call overhead low), cut into
+named views by :func:`_views`; the public functions take a
 :class:`~seff_gym.engine.mesh.MeshGeometry`.
 """
 
 from __future__ import annotations
 
+from collections import namedtuple
 from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
@@ -64,9 +74,9 @@ if TYPE_CHECKING:  # the mesh module imports this one, never the other way round
     from seff_gym.engine.mesh import MeshGeometry
 
 __all__ = [
+    "CHAIN_INV_DX",
     "CHAIN_LEFT",
     "CHAIN_RIGHT",
-    "CHAIN_WEIGHT",
     "CHAIN_X0",
     "CHAIN_X1",
     "CHAIN_Y0",
@@ -77,6 +87,7 @@ __all__ = [
     "EDGE_FACE2",
     "EDGE_FACE2_SIGN",
     "EDGE_SIZE",
+    "PATCH_MAX_ANGLE",
     "RESULT_AREA",
     "RESULT_CENTROID",
     "RESULT_G",
@@ -87,9 +98,10 @@ __all__ = [
     "mesh_effective_area",
     "mesh_silhouette_centroid",
     "pack_mesh",
+    "patch_size_limit",
 ]
 
-# The edge table (built by seff_gym.engine.mesh): one int32 row per undirected edge.
+# The edge table of seff_gym.engine.mesh: one int32 row per undirected edge.
 #: first and second vertex of the edge
 EDGE_A, EDGE_B = 0, 1
 #: the face that runs along the edge from EDGE_A to EDGE_B
@@ -101,14 +113,17 @@ EDGE_FACE2 = 3
 EDGE_FACE2_SIGN = 4
 EDGE_SIZE = 5
 
-#: A projected chain edge, float record (chain_f): its left end (x0, y0) and right end
-#: (x1, y1), x0 < x1.
-CHAIN_X0, CHAIN_Y0, CHAIN_X1, CHAIN_Y1 = 0, 1, 2, 3
-_CHAIN_FSIZE = 4
-#: ... and int record (chain_i): its weight k = w above - w below, and the vertex ids of
-#: its left and right ends.
-CHAIN_WEIGHT, CHAIN_LEFT, CHAIN_RIGHT = 0, 1, 2
-_CHAIN_ISIZE = 3
+#: Largest half-angle [rad] of the normal cone of a patch.
+PATCH_MAX_ANGLE = np.pi / 6
+#: A patch is all on one side when |axis . u| exceeds sin(its half-angle) by this much:
+#: far above the rounding of the dot products (about 1e-16), far below any real margin.
+_CONE_MARGIN = 1e-10
+
+#: A projected chain edge (float record of chain_f): its left end (x0, y0), right end
+#: (x1, y1) with x0 < x1, 1 / (x1 - x0), and the 3-D (centred) points of its left and
+#: right ends (3 floats each, for G). Its weight (w above - w below) is in chain_k.
+CHAIN_X0, CHAIN_Y0, CHAIN_X1, CHAIN_Y1, CHAIN_INV_DX, CHAIN_LEFT, CHAIN_RIGHT = 0, 1, 2, 3, 4, 5, 8
+_CHAIN_SIZE = 11
 
 #: A result row (one direction): S_eff, the silhouette centroid (3, body axes), G (3).
 RESULT_AREA, RESULT_CENTROID, RESULT_G, RESULT_SIZE = 0, 1, 4, 7
@@ -123,37 +138,243 @@ _TURN_OFFSET, _TURN_ANGLE, _MAX_TURNS = 0.5235987755982988 + 0.0123456789, 2.399
 _PARALLEL_MIN = 64
 
 
+# --------------------------------------------------------------------------- packing
+# ibuf (int64) = [header (_HEADER_SIZE) | patch_face_start (P + 1) | patch_edge_start (P + 1)
+#                 | pair_patches (2 Q) | pair_edge_start (Q + 1) | face_patch (F + 1)
+#                 | edges (E, _EDGE_REC)]
+# fbuf (float64) = [vertices (V, 3) centred | normals (F, 3) | cones (P, _CONE_SIZE) | centre]
+# scratch (int64) = [side (F + 1) | status (P + 1) | picked (E) | weight (E)]
+# Faces are numbered patch by patch, vertices in the order the faces first use them; edges
+# come as [inside a patch, by patch | between two patches, by pair | the rest]. Face F and
+# patch P are dummies (side 0) for boundary edges.
+_H_VERTICES, _H_FACES, _H_PATCHES, _H_EDGES, _H_PAIRS, _H_LOOSE_START, _HEADER_SIZE = range(7)
+#: an edge record in ibuf: vertices a, b, the face running a -> b, the other face (F: none),
+#: the sign of the other face's run (:data:`EDGE_FACE2_SIGN`)
+_E_A, _E_B, _E_FACE1, _E_FACE2, _E_SIGN2, _EDGE_REC = range(6)
+#: a patch's normal cone in fbuf: unit axis (3) and threshold sin(half-angle) + margin
+_CONE_AXIS, _CONE_THRESHOLD, _CONE_SIZE = 0, 3, 4
+
+Mesh = namedtuple(
+    "Mesh",
+    "vertices normals cones centre patch_face_start patch_edge_start pair_patches "
+    "pair_edge_start face_patch edges loose_start",
+)
+Mesh.__doc__ = """Views of the packed mesh (see the layout above :data:`_H_VERTICES`)."""
+Scratch = namedtuple("Scratch", "side status picked weight")
+Scratch.__doc__ = """Views of one evaluation's scratch: side (+1/-1 per face of a mixed
+patch, 0 for the dummy face), status (+1/-1 for a patch all on one side, 0 mixed), the
+chain's edges (picked) and their weights."""
+
+
 class MeshArrays(NamedTuple):
-    """The kernels' view of a mesh (:func:`pack_mesh`) and its scratch for calls from Python."""
+    """A mesh packed for the kernels (:func:`pack_mesh`), and scratch for calls from Python."""
 
-    #: (V, 3) vertices [m], centred on the bounding box's centre
-    vertices: np.ndarray
-    #: (F, 3) unit face normals
-    normals: np.ndarray
-    #: (E, 5) int32 edge table (:data:`EDGE_A`, ... columns)
-    edges: np.ndarray
-    #: (3,) the centre subtracted from the vertices
-    centre: np.ndarray
-    #: scratch: (F,) int8 side of each face, (E,) int32 chain edges, (E,) int8 their weights
-    side: np.ndarray
-    picked: np.ndarray
-    weight: np.ndarray
+    fbuf: np.ndarray
+    ibuf: np.ndarray
+    scratch: np.ndarray
+    #: patches (for the figures): their number and the largest one's faces
+    n_patches: int
+    patch_faces_max: int
 
 
-def pack_mesh(vertices: np.ndarray, normals: np.ndarray, edges: np.ndarray) -> MeshArrays:
-    """The kernels' arrays for a mesh (vertices [m], unit normals, edge table)."""
-    v = np.asarray(vertices, dtype=np.float64)
-    centre = 0.5 * (v.min(axis=0) + v.max(axis=0))
-    e = np.ascontiguousarray(edges, dtype=np.int32)
-    return MeshArrays(
-        np.ascontiguousarray(v - centre),
-        np.ascontiguousarray(normals, dtype=np.float64),
-        e,
-        centre,
-        np.zeros(normals.shape[0], np.int8),
-        np.zeros(e.shape[0], np.int32),
-        np.zeros(e.shape[0], np.int8),
+def patch_size_limit(n_faces: int) -> int:
+    """Most faces in a patch: about 4 N^(1/3), which balances the per-patch tests (N / size)
+    against the faces of the patches on the contour (about sqrt(N size))."""
+    return int(np.clip(4.0 * n_faces ** (1.0 / 3.0), 16, 1024))
+
+
+@njit(cache=True)
+def _grow_patches(normals, adj_start, adj, max_size, cos_max):
+    """Patch id of each face: breadth-first growth from the lowest unassigned face over
+    shared edges, taking a neighbour whose normal is within acos(cos_max) of the seed's,
+    up to max_size faces."""
+    n_faces = normals.shape[0]
+    patch = np.full(n_faces, -1, np.int64)
+    queue = np.empty(n_faces, np.int64)
+    n_patches = 0
+    for seed in range(n_faces):
+        if patch[seed] >= 0:
+            continue
+        sx, sy, sz = normals[seed, 0], normals[seed, 1], normals[seed, 2]
+        patch[seed] = n_patches
+        queue[0] = seed
+        head, tail = 0, 1
+        while head < tail and tail < max_size:
+            f = queue[head]
+            head += 1
+            for q in range(adj_start[f], adj_start[f + 1]):
+                g = adj[q]
+                if patch[g] >= 0 or tail >= max_size:
+                    continue
+                if normals[g, 0] * sx + normals[g, 1] * sy + normals[g, 2] * sz >= cos_max:
+                    patch[g] = n_patches
+                    queue[tail] = g
+                    tail += 1
+        n_patches += 1
+    return patch, n_patches
+
+
+def _cones(normals: np.ndarray, patch: np.ndarray, n_patches: int) -> np.ndarray:
+    """(P, _CONE_SIZE): each patch's unit mean normal and sin(half-angle) + margin."""
+    axis = np.zeros((n_patches, 3))
+    np.add.at(axis, patch, normals)
+    axis /= np.linalg.norm(axis, axis=1)[:, None]
+    a = axis[patch]
+    sin_f = np.linalg.norm(np.cross(a, normals), axis=1)
+    cos_f = np.sum(a * normals, axis=1)
+    sin_max = np.zeros(n_patches)
+    np.maximum.at(sin_max, patch, np.where(cos_f > 0.0, sin_f, np.inf))
+    cones = np.empty((n_patches, _CONE_SIZE))
+    cones[:, _CONE_AXIS : _CONE_AXIS + 3] = axis
+    cones[:, _CONE_THRESHOLD] = sin_max + _CONE_MARGIN  # inf: never all on one side
+    return cones
+
+
+def pack_mesh(
+    vertices: np.ndarray, faces: np.ndarray, normals: np.ndarray, edges: np.ndarray
+) -> MeshArrays:
+    """The kernels' buffers for a mesh: vertices [m], faces, unit normals, the edge table
+    (:data:`EDGE_A`, ... columns); see the layout above :data:`_H_VERTICES`."""
+    n_faces = faces.shape[0]
+    e = np.asarray(edges, dtype=np.int64)
+    # patches, grown over the face adjacency
+    shared = e[:, EDGE_FACE2] >= 0
+    f1, f2 = e[shared, EDGE_FACE1], e[shared, EDGE_FACE2]
+    src, dst = np.concatenate([f1, f2]), np.concatenate([f2, f1])
+    by_src = np.argsort(src, kind="stable")
+    adj = dst[by_src]
+    adj_start = np.searchsorted(src[by_src], np.arange(n_faces + 1))
+    normals = np.ascontiguousarray(normals, dtype=np.float64)
+    patch, n_patches = _grow_patches(
+        normals, adj_start, adj, patch_size_limit(n_faces), np.cos(PATCH_MAX_ANGLE)
     )
+    # faces patch by patch, vertices in first use
+    face_order = np.argsort(patch, kind="stable")
+    new_face = np.empty(n_faces, np.int64)
+    new_face[face_order] = np.arange(n_faces)
+    patch_sorted = patch[face_order]
+    used, first = np.unique(faces[face_order].reshape(-1), return_index=True)
+    vertex_order = used[np.argsort(first)]
+    new_vertex = np.full(vertices.shape[0], -1, np.int64)
+    new_vertex[vertex_order] = np.arange(vertex_order.size)
+    v = np.asarray(vertices, dtype=np.float64)[vertex_order]
+    centre = 0.5 * (v.min(axis=0) + v.max(axis=0))
+    # the edge records, renumbered, grouped: inside a patch | between two | the rest
+    a, b = new_vertex[e[:, EDGE_A]], new_vertex[e[:, EDGE_B]]
+    g1 = new_face[e[:, EDGE_FACE1]]
+    g2 = np.where(shared, new_face[np.maximum(e[:, EDGE_FACE2], 0)], n_faces)
+    sign2 = e[:, EDGE_FACE2_SIGN]
+    p1 = patch_sorted[g1]
+    p2 = np.where(shared, patch_sorted[np.minimum(g2, n_faces - 1)], n_patches)
+    swap = shared & (p1 > p2)  # between two patches: face1 in the lower one
+    a, b = np.where(swap & (sign2 < 0), b, a), np.where(swap & (sign2 < 0), a, b)
+    g1, g2 = np.where(swap, g2, g1), np.where(swap, g1, g2)
+    p1, p2 = np.where(swap, p2, p1), np.where(swap, p1, p2)
+    consistent = shared & (sign2 < 0)
+    inside = consistent & (p1 == p2)
+    between = consistent & (p1 != p2)
+    group = np.where(inside, 0, np.where(between, 1, 2))
+    key_patch = np.where(group == 2, 0, p1)
+    key_pair = np.where(between, p2, 0)
+    order = np.lexsort((key_pair, key_patch, group))
+    a, b, g1, g2, sign2 = a[order], b[order], g1[order], g2[order], sign2[order]
+    p1, p2, group = p1[order], p2[order], group[order]
+    n_inside, n_between = int(np.sum(group == 0)), int(np.sum(group == 1))
+    patch_edge_start = np.searchsorted(p1[:n_inside], np.arange(n_patches + 1))
+    pair_rows = slice(n_inside, n_inside + n_between)
+    pair_key = p1[pair_rows] * (n_patches + 1) + p2[pair_rows]
+    heads = np.flatnonzero(np.r_[True, pair_key[1:] != pair_key[:-1]]) if n_between else []
+    heads = np.asarray(heads, dtype=np.int64)
+    pair_patches = np.stack([p1[pair_rows][heads], p2[pair_rows][heads]], axis=1).reshape(-1)
+    pair_edge_start = np.r_[heads, n_between] + n_inside
+    patch_face_start = np.searchsorted(patch_sorted, np.arange(n_patches + 1))
+    face_patch = np.r_[patch_sorted, n_patches]
+    records = np.stack([a, b, g1, g2, sign2], axis=1)
+    header = np.zeros(_HEADER_SIZE, np.int64)
+    header[_H_VERTICES], header[_H_FACES], header[_H_PATCHES] = v.shape[0], n_faces, n_patches
+    header[_H_EDGES], header[_H_PAIRS] = e.shape[0], heads.size
+    header[_H_LOOSE_START] = n_inside + n_between
+    ibuf = np.concatenate(
+        [
+            header,
+            patch_face_start,
+            patch_edge_start,
+            pair_patches,
+            pair_edge_start,
+            face_patch,
+            records.reshape(-1),
+        ]
+    ).astype(np.int64)
+    fbuf = np.concatenate(
+        [
+            (v - centre).reshape(-1),
+            normals[face_order].reshape(-1),
+            _cones(normals[face_order], patch_sorted, n_patches).reshape(-1),
+            centre,
+        ]
+    )
+    return MeshArrays(
+        fbuf,
+        ibuf,
+        np.zeros(_scratch_size(ibuf), np.int64),
+        int(n_patches),
+        int(np.max(np.diff(patch_face_start))),
+    )
+
+
+@njit(cache=True, inline="always")
+def _take(buf, start, n):
+    """The view buf[start : start + n] and the offset after it."""
+    return buf[start : start + n], start + n
+
+
+@njit(cache=True, inline="always")
+def _views(fbuf, ibuf):
+    """The named views (:class:`Mesh`) of the packed buffers."""
+    nv, nf, n_patches = ibuf[_H_VERTICES], ibuf[_H_FACES], ibuf[_H_PATCHES]
+    n_edges, n_pairs = ibuf[_H_EDGES], ibuf[_H_PAIRS]
+    at = _HEADER_SIZE
+    patch_face_start, at = _take(ibuf, at, n_patches + 1)
+    patch_edge_start, at = _take(ibuf, at, n_patches + 1)
+    pair_patches, at = _take(ibuf, at, 2 * n_pairs)
+    pair_edge_start, at = _take(ibuf, at, n_pairs + 1)
+    face_patch, at = _take(ibuf, at, nf + 1)
+    edges, at = _take(ibuf, at, _EDGE_REC * n_edges)
+    vertices, at = _take(fbuf, 0, 3 * nv)
+    normals, at = _take(fbuf, at, 3 * nf)
+    cones, at = _take(fbuf, at, _CONE_SIZE * n_patches)
+    centre, at = _take(fbuf, at, 3)
+    return Mesh(
+        vertices.reshape((nv, 3)),
+        normals.reshape((nf, 3)),
+        cones.reshape((n_patches, _CONE_SIZE)),
+        centre,
+        patch_face_start,
+        patch_edge_start,
+        pair_patches,
+        pair_edge_start,
+        face_patch,
+        edges.reshape((n_edges, _EDGE_REC)),
+        ibuf[_H_LOOSE_START],
+    )
+
+
+@njit(cache=True, inline="always")
+def _scratch_views(ibuf, scratch):
+    """The named views (:class:`Scratch`) of one evaluation's scratch, and its size."""
+    nf, n_patches, n_edges = ibuf[_H_FACES], ibuf[_H_PATCHES], ibuf[_H_EDGES]
+    side, at = _take(scratch, 0, nf + 1)
+    status, at = _take(scratch, at, n_patches + 1)
+    picked, at = _take(scratch, at, n_edges)
+    weight, at = _take(scratch, at, n_edges)
+    return Scratch(side, status, picked, weight), at
+
+
+@njit(cache=True)
+def _scratch_size(ibuf):
+    """Scratch ints one evaluation needs for this packed mesh."""
+    _, n = _scratch_views(ibuf, np.empty(0, np.int64))
+    return n
 
 
 # --------------------------------------------------------------------------- small helpers
@@ -166,8 +387,8 @@ def _cross3(a0, a1, a2, b0, b1, b2):
 def _plane_basis(ux, uy, uz, turn):
     """(e1, e2) as 6 floats, with (e1, e2, u) orthonormal and right-handed.
 
-    The basis is turned about u by ``turn`` times :data:`_TURN_ANGLE` plus a fixed offset,
-    so that the edges of axis-aligned meshes (CAD) are not projected exactly vertical.
+    The basis is turned about u by ``_TURN_OFFSET + turn * _TURN_ANGLE``, so that the
+    edges of axis-aligned meshes (CAD) are not projected exactly vertical.
     """
     ax, ay, az = abs(ux), abs(uy), abs(uz)
     if ax <= ay and ax <= az:
@@ -187,14 +408,6 @@ def _plane_basis(ux, uy, uz, turn):
 
 
 @njit(cache=True, inline="always")
-def _project(vertices, g, basis):
-    """Plane coordinates (x, y) of vertex g."""
-    e1x, e1y, e1z, e2x, e2y, e2z = basis
-    px, py, pz = vertices[g, 0], vertices[g, 1], vertices[g, 2]
-    return e1x * px + e1y * py + e1z * pz, e2x * px + e2y * py + e2z * pz
-
-
-@njit(cache=True, inline="always")
 def _orient(ax, ay, bx, by, cx, cy):
     """Twice the signed area of the triangle a, b, c (> 0: c left of a->b)."""
     return (bx - ax) * (cy - ay) - (by - ay) * (cx - ax)
@@ -209,8 +422,8 @@ def _opposite(s, t):
 @njit(cache=True, inline="always")
 def _height(chain_f, e, x):
     """Height of chain edge e at abscissa x, and its parameter s there (0 at the left end)."""
-    x0, y0 = chain_f[e, CHAIN_X0], chain_f[e, CHAIN_Y0]
-    s = (x - x0) / (chain_f[e, CHAIN_X1] - x0)
+    s = (x - chain_f[e, CHAIN_X0]) * chain_f[e, CHAIN_INV_DX]
+    y0 = chain_f[e, CHAIN_Y0]
     return y0 + s * (chain_f[e, CHAIN_Y1] - y0), s
 
 
@@ -229,44 +442,91 @@ def _unit(vx, vy, vz):
 
 
 # --------------------------------------------------------------------------- the steps
+# The kernels below take plain arrays: numba reference-counts an array each time it is
+# fetched from a named tuple, which inside a loop cost ten times the loop's own work here.
 @njit(cache=True, inline="always")
-def _facing(normals, ux, uy, uz, side):
-    """side[f] = +1 if face f's normal has n . u >= 0, else -1 (step 1)."""
-    for f in range(normals.shape[0]):
-        d = normals[f, 0] * ux + normals[f, 1] * uy + normals[f, 2] * uz
-        side[f] = 1 if d >= 0.0 else -1
+def _facing(cones, normals, patch_face_start, status, side, ux, uy, uz):
+    """Step 1: status of every patch (+1/-1: all its faces on that side, 0: mixed) and
+    ``side`` of the faces of the mixed patches."""
+    n_patches = cones.shape[0]
+    for p in range(n_patches):
+        d = (
+            cones[p, _CONE_AXIS] * ux
+            + cones[p, _CONE_AXIS + 1] * uy
+            + cones[p, _CONE_AXIS + 2] * uz
+        )
+        threshold = cones[p, _CONE_THRESHOLD]
+        if d > threshold:
+            status[p] = 1
+        elif d < -threshold:
+            status[p] = -1
+        else:
+            status[p] = 0
+            for f in range(patch_face_start[p], patch_face_start[p + 1]):
+                dn = normals[f, 0] * ux + normals[f, 1] * uy + normals[f, 2] * uz
+                side[f] = 1 if dn >= 0.0 else -1
+    status[n_patches] = 0  # the dummy patch and face of boundary edges
+    side[normals.shape[0]] = 0
 
 
 @njit(cache=True, inline="always")
-def _pick_chain(edges, side, picked, weight):
-    """The edges of non-zero weight in the cycle (step 2) into picked, weight; their number."""
+def _pick_chain(mesh, status, side, picked, weight):
+    """Step 2: the edges of non-zero weight in the cycle, into picked / weight; returns
+    their number."""
+    edges, patch_edge_start = mesh.edges, mesh.patch_edge_start
+    pair_patches, pair_edge_start, face_patch = (
+        mesh.pair_patches,
+        mesh.pair_edge_start,
+        mesh.face_patch,
+    )
     n = 0
-    for e in range(edges.shape[0]):
-        k = side[edges[e, EDGE_FACE1]]
-        f2 = edges[e, EDGE_FACE2]
-        if f2 >= 0:
-            k += edges[e, EDGE_FACE2_SIGN] * side[f2]
+    for p in range(status.shape[0] - 1):  # inside the mixed patches (consistent winding)
+        if status[p] == 0:
+            for e in range(patch_edge_start[p], patch_edge_start[p + 1]):
+                k = side[edges[e, _E_FACE1]] - side[edges[e, _E_FACE2]]
+                if k != 0:
+                    picked[n], weight[n] = e, k
+                    n += 1
+    for g in range(pair_edge_start.shape[0] - 1):  # between two patches
+        sp, sq = status[pair_patches[2 * g]], status[pair_patches[2 * g + 1]]
+        if sp == sq and sp != 0:
+            continue  # both patches wholly on the same side: every weight is 0
+        for e in range(pair_edge_start[g], pair_edge_start[g + 1]):
+            s1 = sp if sp != 0 else side[edges[e, _E_FACE1]]
+            s2 = sq if sq != 0 else side[edges[e, _E_FACE2]]
+            if s1 != s2:
+                picked[n], weight[n] = e, s1 - s2
+                n += 1
+    for e in range(mesh.loose_start, edges.shape[0]):  # boundary and inconsistent edges
+        f1, f2 = edges[e, _E_FACE1], edges[e, _E_FACE2]
+        s1 = status[face_patch[f1]]
+        s1 = s1 if s1 != 0 else side[f1]
+        s2 = status[face_patch[f2]]
+        s2 = s2 if s2 != 0 else side[f2]
+        k = s1 + edges[e, _E_SIGN2] * s2
         if k != 0:
-            picked[n] = e
-            weight[n] = k
+            picked[n], weight[n] = e, k
             n += 1
     return n
 
 
 @njit(cache=True, inline="always")
-def _project_chain(vertices, edges, picked, weight, n, basis, chain_f, chain_i):
+def _project_chain(vertices, edges, picked, weight, n, basis, chain_f, chain_k):
     """Project the n chain edges, left end first; (their number, vertical ones left out).
 
     An edge seen end-on (both ends at the same point) is dropped: it bounds nothing.
     """
+    e1x, e1y, e1z, e2x, e2y, e2z = basis
     m = 0
     n_vertical = 0
     for q in range(n):
         e = picked[q]
-        a, b = edges[e, EDGE_A], edges[e, EDGE_B]
-        xa, ya = _project(vertices, a, basis)
-        xb, yb = _project(vertices, b, basis)
-        k = np.int64(weight[q])
+        a, b = edges[e, _E_A], edges[e, _E_B]
+        xa = e1x * vertices[a, 0] + e1y * vertices[a, 1] + e1z * vertices[a, 2]
+        ya = e2x * vertices[a, 0] + e2y * vertices[a, 1] + e2z * vertices[a, 2]
+        xb = e1x * vertices[b, 0] + e1y * vertices[b, 1] + e1z * vertices[b, 2]
+        yb = e2x * vertices[b, 0] + e2y * vertices[b, 1] + e2z * vertices[b, 2]
+        k = weight[q]
         if xa == xb:
             if ya != yb:
                 n_vertical += 1
@@ -275,8 +535,11 @@ def _project_chain(vertices, edges, picked, weight, n, basis, chain_f, chain_i):
             xa, ya, xb, yb, a, b, k = xb, yb, xa, ya, b, a, -k
         chain_f[m, CHAIN_X0], chain_f[m, CHAIN_Y0] = xa, ya
         chain_f[m, CHAIN_X1], chain_f[m, CHAIN_Y1] = xb, yb
-        # left of a rightward edge is above it: k = w above - w below
-        chain_i[m, CHAIN_WEIGHT], chain_i[m, CHAIN_LEFT], chain_i[m, CHAIN_RIGHT] = k, a, b
+        chain_f[m, CHAIN_INV_DX] = 1.0 / (xb - xa)
+        for c in range(3):
+            chain_f[m, CHAIN_LEFT + c] = vertices[a, c]
+            chain_f[m, CHAIN_RIGHT + c] = vertices[b, c]
+        chain_k[m] = k  # left of a rightward edge is above it: k = w above - w below
         m += 1
     return m, n_vertical
 
@@ -300,142 +563,216 @@ def _crossing_x(chain_f, i, j):
     return min(max(x, max(ax, cx)), min(bx, dx))
 
 
+#: A bucket of the event sort holding more than this many events makes it sort them all
+#: with numpy's sort instead (clustered abscissae).
+_BUCKET_MAX = 64
+
+
 @njit(cache=True)
-def _slab_walls(chain_f, m, order):
-    """Sorted abscissae of every chain vertex and proper crossing (with repeats).
+def _sorted_ends(chain_f, m):
+    """The 2m ends of the chain edges sorted by abscissa: (x, code), code e for the left
+    end of edge e and m + e for its right end.
 
-    Sweep over the edges by left end (``order``): each edge is tested against the edges
-    whose x-range holds its left end, so every pair with overlapping x-ranges is tested
-    once.
+    A bucket sort (2m buckets over the x-range, then an insertion sort that moves each
+    end within its bucket): O(m) for spread-out abscissae.
     """
-    walls = np.empty(2 * m + 16)
-    n_w = 0
+    n = 2 * m
+    x = np.empty(n)
+    code = np.empty(n, np.int64)
+    lo, hi = np.inf, -np.inf
     for e in range(m):
-        walls[n_w] = chain_f[e, CHAIN_X0]
-        walls[n_w + 1] = chain_f[e, CHAIN_X1]
-        n_w += 2
-    active = np.empty(m, np.int64)
-    n_act = 0
-    for p in range(m):
-        j = order[p]
-        x = chain_f[j, CHAIN_X0]
-        q = 0
-        while q < n_act:  # retire the edges that end at or before x
-            if chain_f[active[q], CHAIN_X1] <= x:
-                n_act -= 1
-                active[q] = active[n_act]
-            else:
-                q += 1
-        for q in range(n_act):
-            xc = _crossing_x(chain_f, active[q], j)
-            if xc == xc:  # not NaN
-                if n_w == walls.shape[0]:
-                    grown = np.empty(2 * walls.shape[0])
-                    grown[:n_w] = walls
-                    walls = grown
-                walls[n_w] = xc
-                n_w += 1
-        active[n_act] = j
-        n_act += 1
-    return np.sort(walls[:n_w])
-
-
-@njit(cache=True, inline="always")
-def _sort_by_height(active, height, n_act):
-    """Insertion sort of active[:n_act] by height (almost sorted from the last slab)."""
-    for q in range(1, n_act):
-        e, h = active[q], height[q]
-        r = q - 1
-        while r >= 0 and height[r] > h:
-            active[r + 1], height[r + 1] = active[r], height[r]
+        x[2 * e], code[2 * e] = chain_f[e, CHAIN_X0], e
+        x[2 * e + 1], code[2 * e + 1] = chain_f[e, CHAIN_X1], m + e
+        lo, hi = min(lo, chain_f[e, CHAIN_X0]), max(hi, chain_f[e, CHAIN_X1])
+    if n == 0 or not hi > lo:
+        return x, code
+    scale = (n - 1) / (hi - lo)
+    start = np.zeros(n + 1, np.int64)
+    for i in range(n):
+        start[min(int((x[i] - lo) * scale), n - 1) + 1] += 1
+    fullest = 0
+    for b in range(n):
+        fullest = max(fullest, start[b + 1])
+        start[b + 1] += start[b]
+    if fullest > _BUCKET_MAX:
+        order = np.argsort(x)
+        return x[order], code[order]
+    xs = np.empty(n)
+    cs = np.empty(n, np.int64)
+    for i in range(n):
+        b = min(int((x[i] - lo) * scale), n - 1)
+        xs[start[b]], cs[start[b]] = x[i], code[i]
+        start[b] += 1
+    for i in range(1, n):  # each end is at most its bucket's size from its place
+        xi, ci = xs[i], cs[i]
+        r = i - 1
+        while r >= 0 and xs[r] > xi:
+            xs[r + 1], cs[r + 1] = xs[r], cs[r]
             r -= 1
-        active[r + 1], height[r + 1] = e, h
+        xs[r + 1], cs[r + 1] = xi, ci
+    return xs, cs
 
 
 @njit(cache=True, inline="always")
-def _piece_jacobian(vertices, a, b, dx, dy, s0, s1, basis):
-    """G of the piece [s0, s1] of edge a->b (plane direction (dx, dy)), silhouette on its
-    left: ``alpha A x m + beta B x m`` (see the module docstring)."""
+def _heights_sorted(chain_f, active, n_act, xa, xb, h_a, h_b):
+    """Heights of the active edges at xa and xb, and active sorted by their mean (the
+    height at the slab's middle): an insertion sort, the order being almost that of the
+    last slab."""
+    for q in range(n_act):
+        h_a[q], _ = _height(chain_f, active[q], xa)
+        h_b[q], _ = _height(chain_f, active[q], xb)
+    for q in range(1, n_act):
+        e, ha, hb = active[q], h_a[q], h_b[q]
+        r = q - 1
+        while r >= 0 and h_a[r] + h_b[r] > ha + hb:
+            active[r + 1], h_a[r + 1], h_b[r + 1] = active[r], h_a[r], h_b[r]
+            r -= 1
+        active[r + 1], h_a[r + 1], h_b[r + 1] = e, ha, hb
+
+
+@njit(cache=True, inline="always")
+def _piece_jacobian(chain_f, e, s0, s1, basis):
+    """G of the piece [s0, s1] of chain edge e, run left to right with the silhouette on
+    its left (above): ``alpha A x m + beta B x m`` (see the module docstring)."""
     e1x, e1y, e1z, e2x, e2y, e2z = basis
+    dx = chain_f[e, CHAIN_X1] - chain_f[e, CHAIN_X0]
+    dy = chain_f[e, CHAIN_Y1] - chain_f[e, CHAIN_Y0]
     alpha = (s1 - s0) - 0.5 * (s1 * s1 - s0 * s0)
     beta = 0.5 * (s1 * s1 - s0 * s0)
     mx, my, mz = dy * e1x - dx * e2x, dy * e1y - dx * e2y, dy * e1z - dx * e2z
-    c1x, c1y, c1z = _cross3(vertices[a, 0], vertices[a, 1], vertices[a, 2], mx, my, mz)
-    c2x, c2y, c2z = _cross3(vertices[b, 0], vertices[b, 1], vertices[b, 2], mx, my, mz)
+    a, b = CHAIN_LEFT, CHAIN_RIGHT
+    c1x, c1y, c1z = _cross3(chain_f[e, a], chain_f[e, a + 1], chain_f[e, a + 2], mx, my, mz)
+    c2x, c2y, c2z = _cross3(chain_f[e, b], chain_f[e, b + 1], chain_f[e, b + 2], mx, my, mz)
     return alpha * c1x + beta * c2x, alpha * c1y + beta * c2y, alpha * c1z + beta * c2z
 
 
-@njit(cache=True)
-def _silhouette(vertices, chain_f, chain_i, m, basis):
-    """(area, first moments x and y in the plane, G (3)) of {w > 0} of the m chain edges
-    (steps 3 and 4)."""
-    order = np.argsort(chain_f[:m, CHAIN_X0])
-    walls = _slab_walls(chain_f, m, order)
-    active = np.empty(m, np.int64)
-    height = np.empty(m)
-    n_act = 0
-    nxt = 0  # next edge (in order) to enter the sweep
-    area = moment_x = moment_y = 0.0
-    gx = gy = gz = 0.0
-    xa = walls[0] if walls.shape[0] > 0 else 0.0
-    for s in range(1, walls.shape[0]):
-        xb = walls[s]
-        if xb <= xa:
-            continue  # a repeated wall
-        # the slab [xa, xb]: retire the edges that end at xa, admit those that start there
-        kept = 0
-        for q in range(n_act):
-            if chain_f[active[q], CHAIN_X1] > xa:
-                active[kept] = active[q]
-                kept += 1
-        n_act = kept
-        while nxt < m and chain_f[order[nxt], CHAIN_X0] <= xa:
-            active[n_act] = order[nxt]
-            n_act += 1
-            nxt += 1
-        xm = 0.5 * (xa + xb)
-        for q in range(n_act):
-            height[q], _ = _height(chain_f, active[q], xm)
-        _sort_by_height(active, height, n_act)
-        w = 0  # covering number below the current edge
-        for q in range(n_act):
-            e = active[q]
-            inside_below = w > 0
-            w += chain_i[e, CHAIN_WEIGHT]
-            if inside_below == (w > 0):
-                continue
-            # a boundary piece: sigma = +1 with the silhouette below it (its top), -1 above
-            sigma = 1.0 if inside_below else -1.0
-            ya, s0 = _height(chain_f, e, xa)
-            yb, s1 = _height(chain_f, e, xb)
-            width = xb - xa
-            area += sigma * width * (ya + yb) * 0.5  # -integral of y dx, counter-clockwise
-            moment_x += sigma * width * (xa * (2.0 * ya + yb) + xb * (ya + 2.0 * yb))
-            moment_y += sigma * width * (ya * ya + ya * yb + yb * yb)
-            dx = chain_f[e, CHAIN_X1] - chain_f[e, CHAIN_X0]
-            dy = chain_f[e, CHAIN_Y1] - chain_f[e, CHAIN_Y0]
-            pg = _piece_jacobian(
-                vertices, chain_i[e, CHAIN_LEFT], chain_i[e, CHAIN_RIGHT], dx, dy, s0, s1, basis
-            )
-            # run left to right, the silhouette is on the piece's left when it is above
-            gx -= sigma * pg[0]
-            gy -= sigma * pg[1]
-            gz -= sigma * pg[2]
-        xa = xb
-    return area, moment_x / 6.0, moment_y / 6.0, gx, gy, gz
+#: The sums of the sweep (acc): area, 6 times the first moments (x, y), G (3).
+_ACC_AREA, _ACC_MOMENT_X, _ACC_MOMENT_Y, _ACC_G, _ACC_SIZE = 0, 1, 2, 3, 6
 
 
 @njit(cache=True, inline="always")
-def _centroid_in_body(moment_x, moment_y, area, basis, centre, ux, uy, uz):
-    """The silhouette's centroid in body axes, on the plane through the origin normal to u.
+def _walk(chain_f, chain_k, active, n_act, h_a, h_b, xa, xb, basis, acc):
+    """Step 3 and 4 in a crossing-free slab [xa, xb] with active sorted by height: w is 0
+    below every edge and grows by each one's weight; an edge with w > 0 on exactly one
+    side is a piece of the silhouette's boundary, added to ``acc`` (Green's theorem)."""
+    w = 0  # covering number below the current edge
+    width = xb - xa
+    for q in range(n_act):
+        e = active[q]
+        inside_below = w > 0
+        w += chain_k[e]
+        if inside_below == (w > 0):
+            continue
+        # sigma = +1 with the silhouette below the piece (its top), -1 above (its bottom)
+        sigma = 1.0 if inside_below else -1.0
+        ya, yb = h_a[q], h_b[q]
+        acc[_ACC_AREA] += sigma * width * (ya + yb) * 0.5  # -integral of y dx
+        acc[_ACC_MOMENT_X] += sigma * width * (xa * (2.0 * ya + yb) + xb * (ya + 2.0 * yb))
+        acc[_ACC_MOMENT_Y] += sigma * width * (ya * ya + ya * yb + yb * yb)
+        inv = chain_f[e, CHAIN_INV_DX]
+        s0 = (xa - chain_f[e, CHAIN_X0]) * inv
+        s1 = (xb - chain_f[e, CHAIN_X0]) * inv
+        gx, gy, gz = _piece_jacobian(chain_f, e, s0, s1, basis)
+        acc[_ACC_G] -= sigma * gx  # the silhouette is on the piece's left when above it
+        acc[_ACC_G + 1] -= sigma * gy
+        acc[_ACC_G + 2] -= sigma * gz
+
+
+@njit(cache=True)
+def _split_slab(chain_f, chain_k, active, n_act, h_a, h_b, xa, xb, basis, acc):
+    """A slab in which active edges cross: cut it at every crossing of two of them and walk
+    each piece (O(n_act^2), only where edges cross)."""
+    cuts = np.empty(n_act * (n_act - 1) // 2 + 1)
+    n_cuts = 0
+    for q in range(n_act):
+        for r in range(q + 1, n_act):
+            xc = _crossing_x(chain_f, active[q], active[r])
+            if xa < xc < xb:
+                cuts[n_cuts] = xc
+                n_cuts += 1
+    cuts[n_cuts] = xb
+    cuts = np.sort(cuts[: n_cuts + 1])
+    x0 = xa
+    for c in range(n_cuts + 1):
+        x1 = cuts[c]
+        if x1 > x0:
+            _heights_sorted(chain_f, active, n_act, x0, x1, h_a, h_b)
+            _walk(chain_f, chain_k, active, n_act, h_a, h_b, x0, x1, basis, acc)
+            x0 = x1
+
+
+@njit(cache=True)
+def _silhouette(chain_f, chain_k, m, basis):
+    """Steps 3 and 4: (area, centroid x and y in the plane, G (3)) of {w > 0} for the m
+    chain edges.
+
+    A sweep over the edges' ends in x order. Between two consecutive abscissae the active
+    edges (those spanning the slab) are sorted by height at its middle; if their order at
+    either wall differs (an adjacent pair out of order: two edges cross inside), the slab
+    is cut at the crossings first (:func:`_split_slab`).
+    """
+    ends_x, ends_code = _sorted_ends(chain_f, m)
+    active = np.empty(m, np.int64)
+    h_a = np.empty(m)
+    h_b = np.empty(m)
+    ending = np.zeros(m, np.bool_)
+    acc = np.zeros(_ACC_SIZE)
+    n_act = 0
+    i = 0
+    xa = 0.0
+    while i < 2 * m:
+        xb = ends_x[i]
+        if n_act > 0 and xb > xa:  # the slab [xa, xb]
+            _heights_sorted(chain_f, active, n_act, xa, xb, h_a, h_b)
+            crossed = False
+            for q in range(n_act - 1):
+                if h_a[q] > h_a[q + 1] or h_b[q] > h_b[q + 1]:
+                    crossed = True
+                    break
+            if crossed:
+                _split_slab(chain_f, chain_k, active, n_act, h_a, h_b, xa, xb, basis, acc)
+            else:
+                _walk(chain_f, chain_k, active, n_act, h_a, h_b, xa, xb, basis, acc)
+        # the ends at xb: retire the edges ending there, admit those starting there
+        j = i
+        while j < 2 * m and ends_x[j] == xb:
+            if ends_code[j] >= m:
+                ending[ends_code[j] - m] = True
+            j += 1
+        kept = 0
+        for q in range(n_act):
+            if not ending[active[q]]:
+                active[kept] = active[q]
+                kept += 1
+        n_act = kept
+        for q in range(i, j):
+            if ends_code[q] < m:
+                active[n_act] = ends_code[q]
+                n_act += 1
+        i = j
+        xa = xb
+    px = py = 0.0  # the centroid in the plane
+    if acc[_ACC_AREA] > 0.0:
+        # clamped to the chain's bounding box: a silhouette of area near rounding (a sheet
+        # seen edge-on) has moments near rounding too, and their ratio means nothing
+        ylo, yhi = np.inf, -np.inf
+        for e in range(m):
+            ylo = min(ylo, chain_f[e, CHAIN_Y0], chain_f[e, CHAIN_Y1])
+            yhi = max(yhi, chain_f[e, CHAIN_Y0], chain_f[e, CHAIN_Y1])
+        px = min(max(acc[_ACC_MOMENT_X] / (6.0 * acc[_ACC_AREA]), ends_x[0]), ends_x[2 * m - 1])
+        py = min(max(acc[_ACC_MOMENT_Y] / (6.0 * acc[_ACC_AREA]), ylo), yhi)
+    return acc[_ACC_AREA], px, py, acc[_ACC_G], acc[_ACC_G + 1], acc[_ACC_G + 2]
+
+
+@njit(cache=True, inline="always")
+def _centroid_in_body(px, py, basis, centre, ux, uy, uz):
+    """The silhouette's centroid (px, py in the plane) in body axes, on the plane through
+    the origin normal to u.
 
     The plane coordinates are those of the centred vertices; the centre's own projection,
     ``c - (c . u) u``, is added back (and is the answer when the area is zero).
     """
     e1x, e1y, e1z, e2x, e2y, e2z = basis
-    px = py = 0.0
-    if area > 0.0:
-        px, py = moment_x / area, moment_y / area
     cu = centre[0] * ux + centre[1] * uy + centre[2] * uz
     return (
         px * e1x + py * e2x + centre[0] - cu * ux,
@@ -445,25 +782,30 @@ def _centroid_in_body(moment_x, moment_y, area, basis, centre, ux, uy, uz):
 
 
 @njit(cache=True)
-def _direction(vertices, normals, edges, centre, side, picked, weight, vx, vy, vz, out):
-    """One direction v (any non-zero length) into the result row ``out`` (RESULT_* columns);
-    False (row of NaN) when v is zero or not finite."""
+def _direction(mesh, sc, vx, vy, vz, out):
+    """One direction v (any non-zero length) into the result row ``out`` (RESULT_*
+    columns); False (a row of NaN) when v is zero or not finite."""
     ux, uy, uz, ok = _unit(vx, vy, vz)
     if not ok:
         for k in range(RESULT_SIZE):
             out[k] = np.nan
         return False
-    _facing(normals, ux, uy, uz, side)
-    n = _pick_chain(edges, side, picked, weight)
-    chain_f = np.empty((n, _CHAIN_FSIZE))
-    chain_i = np.empty((n, _CHAIN_ISIZE), np.int64)
+    status, side, picked, weight = sc.status, sc.side, sc.picked, sc.weight
+    _facing(mesh.cones, mesh.normals, mesh.patch_face_start, status, side, ux, uy, uz)
+    n = _pick_chain(mesh, status, side, picked, weight)
+    chain_f = np.empty((n, _CHAIN_SIZE))
+    chain_k = np.empty(n, np.int64)
+    basis = _plane_basis(ux, uy, uz, 0)
+    m = 0
     for turn in range(_MAX_TURNS):  # a basis in which no chain edge is vertical
         basis = _plane_basis(ux, uy, uz, turn)
-        m, n_vertical = _project_chain(vertices, edges, picked, weight, n, basis, chain_f, chain_i)
+        m, n_vertical = _project_chain(
+            mesh.vertices, mesh.edges, picked, weight, n, basis, chain_f, chain_k
+        )
         if n_vertical == 0:
             break
-    area, moment_x, moment_y, gx, gy, gz = _silhouette(vertices, chain_f, chain_i, m, basis)
-    cx, cy, cz = _centroid_in_body(moment_x, moment_y, area, basis, centre, ux, uy, uz)
+    area, px, py, gx, gy, gz = _silhouette(chain_f, chain_k, m, basis)
+    cx, cy, cz = _centroid_in_body(px, py, basis, mesh.centre, ux, uy, uz)
     out[RESULT_AREA] = area
     out[RESULT_CENTROID], out[RESULT_CENTROID + 1], out[RESULT_CENTROID + 2] = cx, cy, cz
     out[RESULT_G], out[RESULT_G + 1], out[RESULT_G + 2] = gx, gy, gz
@@ -471,42 +813,28 @@ def _direction(vertices, normals, edges, centre, side, picked, weight, vx, vy, v
 
 
 @njit(cache=True)
-def _rows_serial(vertices, normals, edges, centre, side, picked, weight, vf, out):
+def _rows_serial(fbuf, ibuf, scratch, vf, out):
     """Rows of the (N, 3) directions vf into out (N, RESULT_SIZE); the first bad row or -1."""
+    mesh = _views(fbuf, ibuf)
+    sc, _ = _scratch_views(ibuf, scratch)
     bad = -1
     for r in range(vf.shape[0]):
-        ok = _direction(
-            vertices,
-            normals,
-            edges,
-            centre,
-            side,
-            picked,
-            weight,
-            vf[r, 0],
-            vf[r, 1],
-            vf[r, 2],
-            out[r],
-        )
-        if not ok and bad < 0:
+        if not _direction(mesh, sc, vf[r, 0], vf[r, 1], vf[r, 2], out[r]) and bad < 0:
             bad = r
     return bad
 
 
 @njit(cache=True, parallel=True)
-def _rows_parallel(vertices, normals, edges, centre, vf, out):
+def _rows_parallel(fbuf, ibuf, vf, out):
     """:func:`_rows_serial` in parallel chunks, each with its own scratch."""
     n = vf.shape[0]
     n_chunks = min(n, 64)
+    n_scratch = _scratch_size(ibuf)
     bad = np.full(n_chunks, -1, np.int64)
     for ch in prange(n_chunks):
-        side = np.empty(normals.shape[0], np.int8)
-        picked = np.empty(edges.shape[0], np.int32)
-        weight = np.empty(edges.shape[0], np.int8)
+        scratch = np.empty(n_scratch, np.int64)
         lo, hi = (ch * n) // n_chunks, ((ch + 1) * n) // n_chunks
-        bad[ch] = _rows_serial(
-            vertices, normals, edges, centre, side, picked, weight, vf[lo:hi], out[lo:hi]
-        )
+        bad[ch] = _rows_serial(fbuf, ibuf, scratch, vf[lo:hi], out[lo:hi])
         if bad[ch] >= 0:
             bad[ch] += lo
     for ch in range(n_chunks):
@@ -516,9 +844,6 @@ def _rows_parallel(vertices, normals, edges, centre, vf, out):
 
 
 # --------------------------------------------------------------------------- public API
-_F64 = np.dtype(np.float64)
-
-
 def mesh_area_rows(geom: MeshGeometry, v_body: Any) -> np.ndarray:
     """Raw results, (RESULT_SIZE,) for a direction (3,) or (N, RESULT_SIZE) for (N, 3):
     S_eff at RESULT_AREA, the centroid from RESULT_CENTROID, G from RESULT_G.
@@ -529,18 +854,7 @@ def mesh_area_rows(geom: MeshGeometry, v_body: Any) -> np.ndarray:
     v = np.asarray(v_body, dtype=np.float64)
     if v.shape == (3,):
         out = np.empty((1, RESULT_SIZE))
-        bad = _rows_serial(
-            k.vertices,
-            k.normals,
-            k.edges,
-            k.centre,
-            k.side,
-            k.picked,
-            k.weight,
-            v.reshape(1, 3),
-            out,
-        )
-        if bad >= 0:
+        if _rows_serial(k.fbuf, k.ibuf, k.scratch, v.reshape(1, 3), out) >= 0:
             raise ValueError(f"v_body must be finite and non-zero, got {v}")
         return out[0]
     if v.ndim != 2 or v.shape[1] != 3:
@@ -550,11 +864,9 @@ def mesh_area_rows(geom: MeshGeometry, v_body: Any) -> np.ndarray:
     if v.shape[0] == 0:
         return out
     if v.shape[0] < _PARALLEL_MIN:  # waking the thread pool costs more than it saves
-        bad = _rows_serial(
-            k.vertices, k.normals, k.edges, k.centre, k.side, k.picked, k.weight, v, out
-        )
+        bad = _rows_serial(k.fbuf, k.ibuf, k.scratch, v, out)
     else:
-        bad = _rows_parallel(k.vertices, k.normals, k.edges, k.centre, v, out)
+        bad = _rows_parallel(k.fbuf, k.ibuf, v, out)
     if bad >= 0:
         raise ValueError(f"v_body[{bad}] must be finite and non-zero, got {v[bad]}")
     return out
