@@ -453,8 +453,10 @@ def load_mesh(
     allow_non_manifold : accept edges shared by more than two faces (see
         :meth:`MeshGeometry.from_arrays`).
 
-    Each part of the file (object, mesh node) keeps its own vertices: coincident vertices are
-    merged within a part, never across parts. ValueError, naming the file and the problem,
+    Each part of the file (an OBJ object, a glTF mesh node; an STL or PLY file is one
+    part) keeps its own vertices: coincident vertices are merged within a part, never
+    across parts, so that parts touching along an edge (a panel flush with the hull) do not
+    make the mesh non-manifold. ValueError, naming the file and the problem,
     for: a file that is not a mesh or an empty one, NaN/inf vertices, degenerate faces,
     non-manifold edges, inconsistent winding of a closed component, a file or a mesh over
     the size limits, an unknown unit. ImportError if trimesh is not installed.
@@ -475,8 +477,10 @@ def load_mesh(
         if n_bytes == 0:
             raise ValueError(f"{name}: empty file, not a mesh")
         trimesh = _import_trimesh()
+        # an OBJ file's objects ("o" lines) are its parts
+        options = {"split_objects": True} if path.suffix.lower() == ".obj" else {}
         try:
-            obj = trimesh.load(str(path), process=False, force="scene")
+            obj = trimesh.load(str(path), process=False, force="scene", **options)
         except Exception as exc:  # trimesh raises many kinds for unreadable files
             raise ValueError(f"{name}: not a mesh file trimesh can read ({exc})") from None
     else:
@@ -487,7 +491,11 @@ def load_mesh(
                 f"load_mesh: expected a file path or a trimesh Trimesh/Scene, got {name}"
             )
         obj = path_or_trimesh
-    parts = [_merge_exact(v, f) for v, f in _parts_of(obj, name)]
+    raw = _parts_of(obj, name)
+    finite = np.concatenate([np.isfinite(np.asarray(v, float)).all(axis=1) for v, _ in raw])
+    if not finite.all():  # before merging: the ids are the file's
+        raise ValueError(f"{name}: vertices {_shown(np.flatnonzero(~finite))} are NaN or inf")
+    parts = [_merge_exact(v, f) for v, f in raw]
     n_faces = sum(len(f) for _, f in parts)
     if n_faces > max_faces:
         raise ValueError(
