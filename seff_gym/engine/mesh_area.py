@@ -121,7 +121,8 @@ _CONE_MARGIN = 1e-10
 
 #: A projected chain edge (float record of chain_f): its left end (x0, y0), right end
 #: (x1, y1) with x0 < x1, 1 / (x1 - x0), and the 3-D (centred) points of its left and
-#: right ends (3 floats each, for G). Its weight (w above - w below) is in chain_k.
+#: right ends (3 floats each, for G). Its weight (w above - w below) is in the sweep's
+#: workspace (:func:`_sweep_int_views`).
 CHAIN_X0, CHAIN_Y0, CHAIN_X1, CHAIN_Y1, CHAIN_INV_DX, CHAIN_LEFT, CHAIN_RIGHT = 0, 1, 2, 3, 4, 5, 8
 _CHAIN_SIZE = 11
 
@@ -178,9 +179,10 @@ class MeshArrays(NamedTuple):
 
 
 def patch_size_limit(n_faces: int) -> int:
-    """Most faces in a patch: about 4 N^(1/3), which balances the per-patch tests (N / size)
-    against the faces of the patches on the contour (about sqrt(N size))."""
-    return int(np.clip(4.0 * n_faces ** (1.0 / 3.0), 16, 1024))
+    """Most faces in a patch: about 2 N^(1/3), which balances the per-patch tests (N / size)
+    against the faces of the patches on the contour (about sqrt(N size)); the optimum is
+    flat (icospheres of 1e3 to 1e5 faces: within 10 % from 32 to 256 faces)."""
+    return int(np.clip(2.0 * n_faces ** (1.0 / 3.0), 16, 1024))
 
 
 @njit(cache=True)
@@ -563,64 +565,100 @@ def _crossing_x(chain_f, i, j):
     return min(max(x, max(ax, cx)), min(bx, dx))
 
 
-#: A bucket of the event sort holding more than this many events makes it sort them all
-#: with numpy's sort instead (clustered abscissae).
+#: A bucket of the sort of the chain's ends holding more than this many ends makes it sort
+#: them all with numpy's sort instead (clustered abscissae).
 _BUCKET_MAX = 64
+
+#: The sweep's workspace: ints per chain edge (its weight 1, the sorted ends' codes 2, the
+#: bucket sort's codes 2 and bucket starts 2, the active edges 1, the ending flags 1; plus
+#: one bucket start) ...
+_INTS_PER_EDGE = 9
+#: ... and floats per chain edge (the sorted ends' abscissae 2, the bucket sort's 2, the
+#: active edges' heights at a slab's two walls 2, the cuts of a slab where edges cross 1;
+#: plus one cut), in views made by :func:`_sweep_int_views` and :func:`_sweep_float_views`.
+_FLOATS_PER_EDGE = 7
+
+
+@njit(cache=True, inline="always")
+def _sweep_int_views(iwork, m):
+    """(weight, end_code, tmp_code, bucket_start, active, ending): the int views of the
+    sweep's workspace for m chain edges."""
+    weight, i = _take(iwork, 0, m)
+    end_code, i = _take(iwork, i, 2 * m)
+    tmp_code, i = _take(iwork, i, 2 * m)
+    bucket_start, i = _take(iwork, i, 2 * m + 1)
+    active, i = _take(iwork, i, m)
+    ending, i = _take(iwork, i, m)
+    return weight, end_code, tmp_code, bucket_start, active, ending
+
+
+@njit(cache=True, inline="always")
+def _sweep_float_views(fwork, m):
+    """(end_x, tmp_x, h_a, h_b, cuts): the float views of the sweep's workspace."""
+    end_x, f = _take(fwork, 0, 2 * m)
+    tmp_x, f = _take(fwork, f, 2 * m)
+    h_a, f = _take(fwork, f, m)
+    h_b, f = _take(fwork, f, m)
+    cuts, f = _take(fwork, f, m + 1)
+    return end_x, tmp_x, h_a, h_b, cuts
 
 
 @njit(cache=True)
-def _sorted_ends(chain_f, m):
-    """The 2m ends of the chain edges sorted by abscissa: (x, code), code e for the left
-    end of edge e and m + e for its right end.
+def _sort_ends(chain_f, m, end_x, end_code, tmp_x, tmp_code, bucket_start):
+    """The 2m ends of the chain edges sorted by abscissa into end_x, end_code: code e for
+    the left end of edge e, m + e for its right end.
 
     A bucket sort (2m buckets over the x-range, then an insertion sort that moves each
     end within its bucket): O(m) for spread-out abscissae.
     """
     n = 2 * m
-    x = np.empty(n)
-    code = np.empty(n, np.int64)
     lo, hi = np.inf, -np.inf
     for e in range(m):
-        x[2 * e], code[2 * e] = chain_f[e, CHAIN_X0], e
-        x[2 * e + 1], code[2 * e + 1] = chain_f[e, CHAIN_X1], m + e
+        tmp_x[2 * e], tmp_code[2 * e] = chain_f[e, CHAIN_X0], e
+        tmp_x[2 * e + 1], tmp_code[2 * e + 1] = chain_f[e, CHAIN_X1], m + e
         lo, hi = min(lo, chain_f[e, CHAIN_X0]), max(hi, chain_f[e, CHAIN_X1])
-    if n == 0 or not hi > lo:
-        return x, code
+    if n == 0:
+        return
     scale = (n - 1) / (hi - lo)
-    start = np.zeros(n + 1, np.int64)
+    for b in range(n + 1):
+        bucket_start[b] = 0
     for i in range(n):
-        start[min(int((x[i] - lo) * scale), n - 1) + 1] += 1
+        bucket_start[min(int((tmp_x[i] - lo) * scale), n - 1) + 1] += 1
     fullest = 0
     for b in range(n):
-        fullest = max(fullest, start[b + 1])
-        start[b + 1] += start[b]
+        fullest = max(fullest, bucket_start[b + 1])
+        bucket_start[b + 1] += bucket_start[b]
     if fullest > _BUCKET_MAX:
-        order = np.argsort(x)
-        return x[order], code[order]
-    xs = np.empty(n)
-    cs = np.empty(n, np.int64)
+        order = np.argsort(tmp_x[:n])
+        for i in range(n):
+            end_x[i], end_code[i] = tmp_x[order[i]], tmp_code[order[i]]
+        return
     for i in range(n):
-        b = min(int((x[i] - lo) * scale), n - 1)
-        xs[start[b]], cs[start[b]] = x[i], code[i]
-        start[b] += 1
+        b = min(int((tmp_x[i] - lo) * scale), n - 1)
+        end_x[bucket_start[b]], end_code[bucket_start[b]] = tmp_x[i], tmp_code[i]
+        bucket_start[b] += 1
     for i in range(1, n):  # each end is at most its bucket's size from its place
-        xi, ci = xs[i], cs[i]
+        xi, ci = end_x[i], end_code[i]
         r = i - 1
-        while r >= 0 and xs[r] > xi:
-            xs[r + 1], cs[r + 1] = xs[r], cs[r]
+        while r >= 0 and end_x[r] > xi:
+            end_x[r + 1], end_code[r + 1] = end_x[r], end_code[r]
             r -= 1
-        xs[r + 1], cs[r + 1] = xi, ci
-    return xs, cs
+        end_x[r + 1], end_code[r + 1] = xi, ci
 
 
 @njit(cache=True, inline="always")
-def _heights_sorted(chain_f, active, n_act, xa, xb, h_a, h_b):
-    """Heights of the active edges at xa and xb, and active sorted by their mean (the
-    height at the slab's middle): an insertion sort, the order being almost that of the
-    last slab."""
+def _heights(chain_f, active, n_act, xa, xb, h_a, h_b):
+    """Heights of the active edges at the walls xa and xb of a slab."""
     for q in range(n_act):
         h_a[q], _ = _height(chain_f, active[q], xa)
         h_b[q], _ = _height(chain_f, active[q], xb)
+
+
+@njit(cache=True, inline="always")
+def _sort_by_middle(active, n_act, h_a, h_b):
+    """Insertion sort of the active edges by height at the slab's middle, (h_a + h_b) / 2
+    (the order is almost that of the last slab). Robust where two edges cross at a wall,
+    unlike the order at the wall itself, which rounding decides there."""
     for q in range(1, n_act):
         e, ha, hb = active[q], h_a[q], h_b[q]
         r = q - 1
@@ -628,6 +666,28 @@ def _heights_sorted(chain_f, active, n_act, xa, xb, h_a, h_b):
             active[r + 1], h_a[r + 1], h_b[r + 1] = active[r], h_a[r], h_b[r]
             r -= 1
         active[r + 1], h_a[r + 1], h_b[r + 1] = e, ha, hb
+
+
+@njit(cache=True, inline="always")
+def _sort_at_left_wall(active, n_act, h_a, h_b):
+    """Insertion sort of the active edges by (height at xa, height at xb)."""
+    for q in range(1, n_act):
+        e, ha, hb = active[q], h_a[q], h_b[q]
+        r = q - 1
+        while r >= 0 and (h_a[r] > ha or (h_a[r] == ha and h_b[r] > hb)):
+            active[r + 1], h_a[r + 1], h_b[r + 1] = active[r], h_a[r], h_b[r]
+            r -= 1
+        active[r + 1], h_a[r + 1], h_b[r + 1] = e, ha, hb
+
+
+@njit(cache=True, inline="always")
+def _out_of_order(h_a, h_b, n_act):
+    """Whether the heights at either wall are out of the middle's order: two active edges
+    may cross inside the slab."""
+    for q in range(n_act - 1):
+        if h_a[q] > h_a[q + 1] or h_b[q] > h_b[q + 1]:
+            return True
+    return False
 
 
 @njit(cache=True, inline="always")
@@ -651,16 +711,17 @@ _ACC_AREA, _ACC_MOMENT_X, _ACC_MOMENT_Y, _ACC_G, _ACC_SIZE = 0, 1, 2, 3, 6
 
 
 @njit(cache=True, inline="always")
-def _walk(chain_f, chain_k, active, n_act, h_a, h_b, xa, xb, basis, acc):
-    """Step 3 and 4 in a crossing-free slab [xa, xb] with active sorted by height: w is 0
+def _walk(chain_f, weight, active, n_act, h_a, h_b, xa, xb, basis, with_g, acc):
+    """Steps 3 and 4 in a crossing-free slab [xa, xb], active sorted by height: w is 0
     below every edge and grows by each one's weight; an edge with w > 0 on exactly one
-    side is a piece of the silhouette's boundary, added to ``acc`` (Green's theorem)."""
+    side is a piece of the silhouette's boundary, added to ``acc`` (Green's theorem; G
+    only ``with_g``)."""
     w = 0  # covering number below the current edge
     width = xb - xa
     for q in range(n_act):
         e = active[q]
         inside_below = w > 0
-        w += chain_k[e]
+        w += weight[e]
         if inside_below == (w > 0):
             continue
         # sigma = +1 with the silhouette below the piece (its top), -1 above (its bottom)
@@ -669,6 +730,8 @@ def _walk(chain_f, chain_k, active, n_act, h_a, h_b, xa, xb, basis, acc):
         acc[_ACC_AREA] += sigma * width * (ya + yb) * 0.5  # -integral of y dx
         acc[_ACC_MOMENT_X] += sigma * width * (xa * (2.0 * ya + yb) + xb * (ya + 2.0 * yb))
         acc[_ACC_MOMENT_Y] += sigma * width * (ya * ya + ya * yb + yb * yb)
+        if not with_g:
+            continue
         inv = chain_f[e, CHAIN_INV_DX]
         s0 = (xa - chain_f[e, CHAIN_X0]) * inv
         s1 = (xb - chain_f[e, CHAIN_X0]) * inv
@@ -679,75 +742,94 @@ def _walk(chain_f, chain_k, active, n_act, h_a, h_b, xa, xb, basis, acc):
 
 
 @njit(cache=True)
-def _split_slab(chain_f, chain_k, active, n_act, h_a, h_b, xa, xb, basis, acc):
-    """A slab in which active edges cross: cut it at every crossing of two of them and walk
-    each piece (O(n_act^2), only where edges cross)."""
-    cuts = np.empty(n_act * (n_act - 1) // 2 + 1)
+def _split_slab(chain_f, weight, active, n_act, h_a, h_b, cuts, xa, xb, basis, with_g, acc):
+    """A slab in which active edges cross: cut it where they do and walk each piece.
+
+    The crossing pairs are the pairs whose order at xb differs from that at xa: the swaps
+    of an insertion sort by height at xb from the order at xa, O(n_act + crossings). (A
+    pair that rounding puts out of order at a wall where it crosses gives a cut outside
+    the slab, which is dropped; the pieces are sorted by their middles.)
+    """
+    _sort_at_left_wall(active, n_act, h_a, h_b)
     n_cuts = 0
-    for q in range(n_act):
-        for r in range(q + 1, n_act):
-            xc = _crossing_x(chain_f, active[q], active[r])
+    for q in range(1, n_act):
+        e, ha, hb = active[q], h_a[q], h_b[q]
+        r = q - 1
+        while r >= 0 and h_b[r] > hb:
+            xc = _crossing_x(chain_f, active[r], e)
             if xa < xc < xb:
+                if n_cuts == cuts.shape[0] - 1:
+                    grown = np.empty(2 * cuts.shape[0])
+                    grown[:n_cuts] = cuts[:n_cuts]
+                    cuts = grown
                 cuts[n_cuts] = xc
                 n_cuts += 1
+            active[r + 1], h_a[r + 1], h_b[r + 1] = active[r], h_a[r], h_b[r]
+            r -= 1
+        active[r + 1], h_a[r + 1], h_b[r + 1] = e, ha, hb
     cuts[n_cuts] = xb
-    cuts = np.sort(cuts[: n_cuts + 1])
+    for c in range(1, n_cuts + 1):  # insertion sort: few cuts
+        xc = cuts[c]
+        r = c - 1
+        while r >= 0 and cuts[r] > xc:
+            cuts[r + 1] = cuts[r]
+            r -= 1
+        cuts[r + 1] = xc
     x0 = xa
     for c in range(n_cuts + 1):
         x1 = cuts[c]
         if x1 > x0:
-            _heights_sorted(chain_f, active, n_act, x0, x1, h_a, h_b)
-            _walk(chain_f, chain_k, active, n_act, h_a, h_b, x0, x1, basis, acc)
+            _heights(chain_f, active, n_act, x0, x1, h_a, h_b)
+            _sort_by_middle(active, n_act, h_a, h_b)
+            _walk(chain_f, weight, active, n_act, h_a, h_b, x0, x1, basis, with_g, acc)
             x0 = x1
 
 
 @njit(cache=True)
-def _silhouette(chain_f, chain_k, m, basis):
+def _silhouette(chain_f, m, basis, with_g, iwork, fwork):
     """Steps 3 and 4: (area, centroid x and y in the plane, G (3)) of {w > 0} for the m
-    chain edges.
+    chain edges (weights in the workspace, :func:`_sweep_int_views`).
 
-    A sweep over the edges' ends in x order. Between two consecutive abscissae the active
-    edges (those spanning the slab) are sorted by height at its middle; if their order at
-    either wall differs (an adjacent pair out of order: two edges cross inside), the slab
-    is cut at the crossings first (:func:`_split_slab`).
+    A sweep over the edges' ends in x order. Between two consecutive abscissae, the active
+    edges (those spanning the slab) are sorted by height at the slab's middle; if their
+    order at either wall differs, two of them may cross inside, and the slab is cut at the
+    crossings first (:func:`_split_slab`).
     """
-    ends_x, ends_code = _sorted_ends(chain_f, m)
-    active = np.empty(m, np.int64)
-    h_a = np.empty(m)
-    h_b = np.empty(m)
-    ending = np.zeros(m, np.bool_)
+    weight, end_code, tmp_code, bucket_start, active, ending = _sweep_int_views(iwork, m)
+    end_x, tmp_x, h_a, h_b, cuts = _sweep_float_views(fwork, m)
+    _sort_ends(chain_f, m, end_x, end_code, tmp_x, tmp_code, bucket_start)
     acc = np.zeros(_ACC_SIZE)
+    for e in range(m):
+        ending[e] = 0
     n_act = 0
     i = 0
     xa = 0.0
     while i < 2 * m:
-        xb = ends_x[i]
+        xb = end_x[i]
         if n_act > 0 and xb > xa:  # the slab [xa, xb]
-            _heights_sorted(chain_f, active, n_act, xa, xb, h_a, h_b)
-            crossed = False
-            for q in range(n_act - 1):
-                if h_a[q] > h_a[q + 1] or h_b[q] > h_b[q + 1]:
-                    crossed = True
-                    break
-            if crossed:
-                _split_slab(chain_f, chain_k, active, n_act, h_a, h_b, xa, xb, basis, acc)
+            _heights(chain_f, active, n_act, xa, xb, h_a, h_b)
+            _sort_by_middle(active, n_act, h_a, h_b)
+            if _out_of_order(h_a, h_b, n_act):
+                _split_slab(
+                    chain_f, weight, active, n_act, h_a, h_b, cuts, xa, xb, basis, with_g, acc
+                )
             else:
-                _walk(chain_f, chain_k, active, n_act, h_a, h_b, xa, xb, basis, acc)
+                _walk(chain_f, weight, active, n_act, h_a, h_b, xa, xb, basis, with_g, acc)
         # the ends at xb: retire the edges ending there, admit those starting there
         j = i
-        while j < 2 * m and ends_x[j] == xb:
-            if ends_code[j] >= m:
-                ending[ends_code[j] - m] = True
+        while j < 2 * m and end_x[j] == xb:
+            if end_code[j] >= m:
+                ending[end_code[j] - m] = 1
             j += 1
         kept = 0
         for q in range(n_act):
-            if not ending[active[q]]:
+            if ending[active[q]] == 0:
                 active[kept] = active[q]
                 kept += 1
         n_act = kept
         for q in range(i, j):
-            if ends_code[q] < m:
-                active[n_act] = ends_code[q]
+            if end_code[q] < m:
+                active[n_act] = end_code[q]
                 n_act += 1
         i = j
         xa = xb
@@ -759,7 +841,7 @@ def _silhouette(chain_f, chain_k, m, basis):
         for e in range(m):
             ylo = min(ylo, chain_f[e, CHAIN_Y0], chain_f[e, CHAIN_Y1])
             yhi = max(yhi, chain_f[e, CHAIN_Y0], chain_f[e, CHAIN_Y1])
-        px = min(max(acc[_ACC_MOMENT_X] / (6.0 * acc[_ACC_AREA]), ends_x[0]), ends_x[2 * m - 1])
+        px = min(max(acc[_ACC_MOMENT_X] / (6.0 * acc[_ACC_AREA]), end_x[0]), end_x[2 * m - 1])
         py = min(max(acc[_ACC_MOMENT_Y] / (6.0 * acc[_ACC_AREA]), ylo), yhi)
     return acc[_ACC_AREA], px, py, acc[_ACC_G], acc[_ACC_G + 1], acc[_ACC_G + 2]
 
@@ -782,7 +864,7 @@ def _centroid_in_body(px, py, basis, centre, ux, uy, uz):
 
 
 @njit(cache=True)
-def _direction(mesh, sc, vx, vy, vz, out):
+def _direction(mesh, sc, vx, vy, vz, with_g, out):
     """One direction v (any non-zero length) into the result row ``out`` (RESULT_*
     columns); False (a row of NaN) when v is zero or not finite."""
     ux, uy, uz, ok = _unit(vx, vy, vz)
@@ -794,7 +876,9 @@ def _direction(mesh, sc, vx, vy, vz, out):
     _facing(mesh.cones, mesh.normals, mesh.patch_face_start, status, side, ux, uy, uz)
     n = _pick_chain(mesh, status, side, picked, weight)
     chain_f = np.empty((n, _CHAIN_SIZE))
-    chain_k = np.empty(n, np.int64)
+    iwork = np.empty(_INTS_PER_EDGE * n + 1, np.int64)
+    fwork = np.empty(_FLOATS_PER_EDGE * n)
+    chain_k = iwork[:n]  # the weights: the first view of _sweep_int_views
     basis = _plane_basis(ux, uy, uz, 0)
     m = 0
     for turn in range(_MAX_TURNS):  # a basis in which no chain edge is vertical
@@ -804,28 +888,30 @@ def _direction(mesh, sc, vx, vy, vz, out):
         )
         if n_vertical == 0:
             break
-    area, px, py, gx, gy, gz = _silhouette(chain_f, chain_k, m, basis)
+    area, px, py, gx, gy, gz = _silhouette(chain_f, m, basis, with_g, iwork, fwork)
     cx, cy, cz = _centroid_in_body(px, py, basis, mesh.centre, ux, uy, uz)
     out[RESULT_AREA] = area
     out[RESULT_CENTROID], out[RESULT_CENTROID + 1], out[RESULT_CENTROID + 2] = cx, cy, cz
+    if not with_g:
+        gx = gy = gz = np.nan
     out[RESULT_G], out[RESULT_G + 1], out[RESULT_G + 2] = gx, gy, gz
     return True
 
 
 @njit(cache=True)
-def _rows_serial(fbuf, ibuf, scratch, vf, out):
+def _rows_serial(fbuf, ibuf, scratch, vf, with_g, out):
     """Rows of the (N, 3) directions vf into out (N, RESULT_SIZE); the first bad row or -1."""
     mesh = _views(fbuf, ibuf)
     sc, _ = _scratch_views(ibuf, scratch)
     bad = -1
     for r in range(vf.shape[0]):
-        if not _direction(mesh, sc, vf[r, 0], vf[r, 1], vf[r, 2], out[r]) and bad < 0:
+        if not _direction(mesh, sc, vf[r, 0], vf[r, 1], vf[r, 2], with_g, out[r]) and bad < 0:
             bad = r
     return bad
 
 
 @njit(cache=True, parallel=True)
-def _rows_parallel(fbuf, ibuf, vf, out):
+def _rows_parallel(fbuf, ibuf, vf, with_g, out):
     """:func:`_rows_serial` in parallel chunks, each with its own scratch."""
     n = vf.shape[0]
     n_chunks = min(n, 64)
@@ -834,7 +920,7 @@ def _rows_parallel(fbuf, ibuf, vf, out):
     for ch in prange(n_chunks):
         scratch = np.empty(n_scratch, np.int64)
         lo, hi = (ch * n) // n_chunks, ((ch + 1) * n) // n_chunks
-        bad[ch] = _rows_serial(fbuf, ibuf, scratch, vf[lo:hi], out[lo:hi])
+        bad[ch] = _rows_serial(fbuf, ibuf, scratch, vf[lo:hi], with_g, out[lo:hi])
         if bad[ch] >= 0:
             bad[ch] += lo
     for ch in range(n_chunks):
@@ -844,9 +930,10 @@ def _rows_parallel(fbuf, ibuf, vf, out):
 
 
 # --------------------------------------------------------------------------- public API
-def mesh_area_rows(geom: MeshGeometry, v_body: Any) -> np.ndarray:
+def mesh_area_rows(geom: MeshGeometry, v_body: Any, with_g: bool = True) -> np.ndarray:
     """Raw results, (RESULT_SIZE,) for a direction (3,) or (N, RESULT_SIZE) for (N, 3):
-    S_eff at RESULT_AREA, the centroid from RESULT_CENTROID, G from RESULT_G.
+    S_eff at RESULT_AREA, the centroid from RESULT_CENTROID, G from RESULT_G (NaN unless
+    ``with_g``: the area and the centroid alone cost less).
 
     Only the direction of ``v_body`` matters; zero, NaN or inf raises ValueError.
     """
@@ -854,7 +941,7 @@ def mesh_area_rows(geom: MeshGeometry, v_body: Any) -> np.ndarray:
     v = np.asarray(v_body, dtype=np.float64)
     if v.shape == (3,):
         out = np.empty((1, RESULT_SIZE))
-        if _rows_serial(k.fbuf, k.ibuf, k.scratch, v.reshape(1, 3), out) >= 0:
+        if _rows_serial(k.fbuf, k.ibuf, k.scratch, v.reshape(1, 3), with_g, out) >= 0:
             raise ValueError(f"v_body must be finite and non-zero, got {v}")
         return out[0]
     if v.ndim != 2 or v.shape[1] != 3:
@@ -864,9 +951,9 @@ def mesh_area_rows(geom: MeshGeometry, v_body: Any) -> np.ndarray:
     if v.shape[0] == 0:
         return out
     if v.shape[0] < _PARALLEL_MIN:  # waking the thread pool costs more than it saves
-        bad = _rows_serial(k.fbuf, k.ibuf, k.scratch, v, out)
+        bad = _rows_serial(k.fbuf, k.ibuf, k.scratch, v, with_g, out)
     else:
-        bad = _rows_parallel(k.fbuf, k.ibuf, v, out)
+        bad = _rows_parallel(k.fbuf, k.ibuf, v, with_g, out)
     if bad >= 0:
         raise ValueError(f"v_body[{bad}] must be finite and non-zero, got {v[bad]}")
     return out
@@ -877,7 +964,7 @@ def mesh_effective_area(geom: MeshGeometry, v_body: Any) -> float | np.ndarray:
 
     Exact: the area of the union of the projections of all faces (module docstring).
     """
-    out = mesh_area_rows(geom, v_body)
+    out = mesh_area_rows(geom, v_body, with_g=False)
     return float(out[RESULT_AREA]) if out.ndim == 1 else out[:, RESULT_AREA].copy()
 
 
@@ -887,7 +974,7 @@ def mesh_silhouette_centroid(geom: MeshGeometry, v_body: Any) -> np.ndarray:
     On the plane through the body origin normal to ``v_body`` (as
     :func:`seff_gym.engine.area.silhouette_centroid`).
     """
-    out = mesh_area_rows(geom, v_body)
+    out = mesh_area_rows(geom, v_body, with_g=False)
     cols = slice(RESULT_CENTROID, RESULT_CENTROID + 3)
     return out[cols].copy() if out.ndim == 1 else out[:, cols].copy()
 

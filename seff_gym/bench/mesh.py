@@ -1,0 +1,237 @@
+"""Speed figures of the mesh S_eff engine (``python -m seff_gym.bench.mesh [--quick]``).
+
+Rows in the format of :mod:`seff_gym.bench.core`, each against a reference measured in
+the same run (ratio = reference time / engine time, so > 1 means faster):
+
+* S_eff for one direction per call on icospheres of 1,280, 20,480 and 81,920 faces and on
+  tori of 1,024, 10,000 and 99,856 faces (non-convex: self-shadowing, crossing contour
+  edges), against the floor ``normals @ u`` (numpy; the facing test alone, which any
+  method that looks at every face pays), and at 1k-10k faces against a shapely union of
+  the front-facing triangles;
+* a batch of directions (parallel over directions);
+* a scaling table, icospheres of 80 to 1,310,720 faces, with the exponents of time ~ N^p
+  fitted to the engine and to the floor (from 1,280 faces up).
+
+Targets (the issue's): 100k faces <= 0.5 ms per direction on one core and within 10x the
+floor; 1,000 faces <= 10 us; >= 1,000x shapely at 10k faces. The meshes are built here
+with numpy (the package reads files through trimesh only in :mod:`seff_gym.engine.mesh`).
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+
+from seff_gym.bench.core import best_time, figure_row
+
+__all__ = ["icosphere", "mesh_figures", "main", "torus"]
+
+
+def icosphere(subdivisions: int) -> tuple[np.ndarray, np.ndarray]:
+    """A unit icosphere: (vertices, faces) with 20 * 4**subdivisions outward faces."""
+    t = (1.0 + 5.0**0.5) / 2.0
+    v = np.array(
+        [[-1, t, 0], [1, t, 0], [-1, -t, 0], [1, -t, 0], [0, -1, t], [0, 1, t],
+         [0, -1, -t], [0, 1, -t], [t, 0, -1], [t, 0, 1], [-t, 0, -1], [-t, 0, 1]],
+        float,
+    )  # fmt: skip
+    f = np.array(
+        [[0, 11, 5], [0, 5, 1], [0, 1, 7], [0, 7, 10], [0, 10, 11], [1, 5, 9], [5, 11, 4],
+         [11, 10, 2], [10, 7, 6], [7, 1, 8], [3, 9, 4], [3, 4, 2], [3, 2, 6], [3, 6, 8],
+         [3, 8, 9], [4, 9, 5], [2, 4, 11], [6, 2, 10], [8, 6, 7], [9, 8, 1]],
+    )  # fmt: skip
+    v /= np.linalg.norm(v, axis=1, keepdims=True)
+    for _ in range(subdivisions):
+        edges = np.sort(np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]]), axis=1)
+        unique, inverse = np.unique(edges, axis=0, return_inverse=True)
+        mid = v[unique[:, 0]] + v[unique[:, 1]]
+        mid /= np.linalg.norm(mid, axis=1, keepdims=True)
+        m = inverse.reshape(3, -1) + len(v)  # midpoints of edges 01, 12, 20 of each face
+        v = np.concatenate([v, mid])
+        a, b, c = f[:, 0], f[:, 1], f[:, 2]
+        f = np.concatenate(
+            [np.stack(x, axis=1) for x in ((a, m[0], m[2]), (b, m[1], m[0]),
+                                           (c, m[2], m[1]), (m[0], m[1], m[2]))]
+        )  # fmt: skip
+    return v, f
+
+
+def torus(
+    n_major: int, n_minor: int, major: float = 1.0, minor: float = 0.35
+) -> tuple[np.ndarray, np.ndarray]:
+    """A torus about z: (vertices, faces), 2 * n_major * n_minor outward faces."""
+    i, j = np.meshgrid(np.arange(n_major), np.arange(n_minor), indexing="ij")
+    phi, theta = 2 * np.pi * i / n_major, 2 * np.pi * j / n_minor
+    r = major + minor * np.cos(theta)
+    v = np.stack([r * np.cos(phi), r * np.sin(phi), minor * np.sin(theta)], -1).reshape(-1, 3)
+    a = (i * n_minor + j).ravel()
+    b = (((i + 1) % n_major) * n_minor + j).ravel()
+    c = (((i + 1) % n_major) * n_minor + (j + 1) % n_minor).ravel()
+    d = (i * n_minor + (j + 1) % n_minor).ravel()
+    return v, np.concatenate([np.stack([a, b, c], 1), np.stack([a, c, d], 1)])
+
+
+def _shapely_union(geom, u: np.ndarray) -> float:
+    """Reference: a shapely union of the projected front-facing triangles (closed meshes)."""
+    from shapely import union_all
+    from shapely.geometry import Polygon
+
+    a = np.array([1.0, 0, 0]) if abs(u[0]) < 0.9 else np.array([0, 1.0, 0])
+    e1 = np.cross(u, a)
+    e1 /= np.linalg.norm(e1)
+    e2 = np.cross(u, e1)
+    tri = geom.vertices[geom.faces[geom.normals @ u > 0]]
+    return union_all([Polygon(np.stack([t @ e1, t @ e2], axis=1)) for t in tri]).area
+
+
+def _per_call(fn: Callable[[], Any], budget_s: float, repeat: int) -> float:
+    """best_time with as many calls per repeat as fit in about budget_s / repeat."""
+    t0 = time.perf_counter()
+    fn()
+    once = max(time.perf_counter() - t0, 1e-7)
+    number = int(max(1, min(20_000, budget_s / repeat / once)))
+    return best_time(fn, number, repeat)
+
+
+def _direction(seed: int) -> np.ndarray:
+    u = np.random.default_rng(seed).normal(size=3)
+    return u / np.linalg.norm(u)
+
+
+def mesh_figures(quick: bool = False) -> list[dict[str, Any]]:
+    """The figures of the mesh engine (module docstring); ``quick``: fewer repeats."""
+    from seff_gym.engine.mesh import MeshGeometry
+
+    repeat = 3 if quick else 5
+    budget = 0.3 if quick else 1.5
+    u = _direction(0)
+    rows: list[dict[str, Any]] = []
+    meshes = [
+        ("icosphere", icosphere(3)),
+        ("torus", torus(32, 16)),
+        ("icosphere", icosphere(5)),
+        ("torus", torus(100, 50)),
+        ("icosphere", icosphere(6)),
+        ("torus", torus(316, 158)),
+    ]
+    shapely_rows = []
+    for kind, (v, f) in meshes:
+        geom = MeshGeometry.from_arrays(v, f, name=kind)
+        normals = geom.normals
+        t_mesh = _per_call(lambda geom=geom: geom.effective_area(u), budget, repeat)
+        t_floor = _per_call(lambda normals=normals: normals @ u, budget, repeat)
+        n = geom.n_faces
+        if n <= 2_000:
+            target, met = "<= 10 us", t_mesh <= 10e-6
+        elif n >= 50_000:
+            target, met = "<= 500 us, >= 0.1x floor", t_mesh <= 5e-4 and t_floor / t_mesh >= 0.1
+        else:
+            target, met = ">= 0.1x floor", t_floor / t_mesh >= 0.1
+        rows.append(
+            figure_row(
+                f"S_eff, {kind} of {n:,} faces",
+                t_mesh * 1e6,
+                "us/direction",
+                "floor: normals @ u",
+                t_floor * 1e6,
+                t_floor / t_mesh,
+                target,
+                met=met,
+            )
+        )
+        if n <= 25_000:
+            shapely_rows.append((kind, geom, t_mesh))
+    # the batch, parallel over directions
+    v, f = icosphere(6)
+    geom = MeshGeometry.from_arrays(v, f, name="icosphere")
+    dirs = np.random.default_rng(1).normal(size=(2_000, 3))
+    t_batch = _per_call(lambda: geom.effective_area(dirs), 3 * budget, repeat) / len(dirs)
+    t_one = _per_call(lambda: geom.effective_area(u), budget, repeat)
+    rows.append(
+        figure_row(
+            f"S_eff, batch of {len(dirs):,}, {geom.n_faces:,} faces",
+            t_batch * 1e6,
+            "us/direction",
+            "one direction per call",
+            t_one * 1e6,
+            t_one / t_batch,
+            "(threads)",
+        )
+    )
+    # the scaling table
+    sizes, t_engine, t_numpy = [], [], []
+    for sub in range(1, 9 if not quick else 8):
+        v, f = icosphere(sub)
+        geom = MeshGeometry.from_arrays(v, f, name="icosphere")
+        normals = geom.normals
+        t_mesh = _per_call(lambda geom=geom: geom.effective_area(u), budget, repeat)
+        t_floor = _per_call(lambda normals=normals: normals @ u, budget, repeat)
+        sizes.append(geom.n_faces)
+        t_engine.append(t_mesh)
+        t_numpy.append(t_floor)
+        rows.append(
+            figure_row(
+                f"scaling: icosphere of {geom.n_faces:,} faces",
+                t_mesh * 1e6,
+                "us/direction",
+                "floor: normals @ u",
+                t_floor * 1e6,
+                t_floor / t_mesh,
+                "-",
+            )
+        )
+    big = np.array(sizes) >= 1_000
+    p_mesh = np.polyfit(np.log(np.array(sizes)[big]), np.log(np.array(t_engine)[big]), 1)[0]
+    p_floor = np.polyfit(np.log(np.array(sizes)[big]), np.log(np.array(t_numpy)[big]), 1)[0]
+    rows.append(
+        figure_row(
+            "scaling exponent p (time ~ N^p)",
+            p_mesh,
+            "",
+            "floor's exponent",
+            p_floor,
+            p_floor / p_mesh,
+            "< 1 (sublinear)",
+            met=p_mesh < 1.0,
+        )
+    )
+    # shapely last (a heap of GEOS unions slows what runs after it: bench.core)
+    try:
+        for kind, geom, t_mesh in shapely_rows:
+            assert abs(_shapely_union(geom, u) / geom.effective_area(u) - 1) < 1e-9
+            t_ref = _per_call(lambda geom=geom: _shapely_union(geom, u), budget, repeat)
+            rows.append(
+                figure_row(
+                    f"S_eff vs shapely, {kind} of {geom.n_faces:,}",
+                    t_mesh * 1e6,
+                    "us/direction",
+                    "shapely union_all",
+                    t_ref * 1e6,
+                    t_ref / t_mesh,
+                    ">= 1000x at 10k",
+                    met=(t_ref / t_mesh >= 1000) if geom.n_faces >= 5_000 else None,
+                )
+            )
+    except ImportError:
+        pass
+    return rows
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Print the mesh figures (in a fresh process, as ``seff-gym bench`` parts run)."""
+    from seff_gym.bench.core import main as core_main
+
+    parser = argparse.ArgumentParser(prog="python -m seff_gym.bench.mesh")
+    parser.add_argument("--quick", action="store_true", help="fewer repeats (noisier)")
+    parser.add_argument("--json", metavar="FILE", help="also write the figures as JSON")
+    args = parser.parse_args(argv)
+    extra = (["--quick"] if args.quick else []) + (["--json", args.json] if args.json else [])
+    return core_main(extra, parts={"mesh": "seff_gym.bench.mesh:mesh_figures"})
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
