@@ -5,9 +5,9 @@ the same run (ratio = reference time / engine time, so > 1 means faster):
 
 * S_eff for one direction per call on icospheres of 1,280, 20,480 and 81,920 faces and on
   tori of 1,024, 10,000 and 99,856 faces (non-convex: self-shadowing, crossing contour
-  edges), against the floor ``normals @ u`` (numpy; the facing test alone, which any
-  method that looks at every face pays), and at 1k-10k faces against a shapely union of
-  the front-facing triangles;
+  edges), against the floor ``normals @ u`` (numpy's BLAS, into a preallocated output:
+  the facing test alone, which any method that looks at every face pays), and at 1k-10k
+  faces against a shapely union of the front-facing triangles;
 * a batch of directions (parallel over directions);
 * a scaling table, icospheres of 80 to 1,310,720 faces, with the exponents of time ~ N^p
   fitted to the engine and to the floor (from 1,280 faces up).
@@ -97,6 +97,14 @@ def _per_call(fn: Callable[[], Any], budget_s: float, repeat: int) -> float:
     return best_time(fn, number, repeat)
 
 
+def _floor(geom, u: np.ndarray, budget_s: float, repeat: int) -> float:
+    """Seconds of the floor, ``normals @ u`` into a preallocated output (numpy's BLAS): the
+    facing test of every face, without the allocation of its result."""
+    normals = np.ascontiguousarray(geom.normals)
+    out = np.empty(len(normals))
+    return _per_call(lambda: np.matmul(normals, u, out=out), budget_s, repeat)
+
+
 def _direction(seed: int) -> np.ndarray:
     u = np.random.default_rng(seed).normal(size=3)
     return u / np.linalg.norm(u)
@@ -121,9 +129,8 @@ def mesh_figures(quick: bool = False) -> list[dict[str, Any]]:
     shapely_rows = []
     for kind, (v, f) in meshes:
         geom = MeshGeometry.from_arrays(v, f, name=kind)
-        normals = geom.normals
         t_mesh = _per_call(lambda geom=geom: geom.effective_area(u), budget, repeat)
-        t_floor = _per_call(lambda normals=normals: normals @ u, budget, repeat)
+        t_floor = _floor(geom, u, budget, repeat)
         n = geom.n_faces
         if n <= 2_000:
             target, met = "<= 10 us", t_mesh <= 10e-6
@@ -164,12 +171,11 @@ def mesh_figures(quick: bool = False) -> list[dict[str, Any]]:
     )
     # the scaling table
     sizes, t_engine, t_numpy = [], [], []
-    for sub in range(1, 9 if not quick else 8):
+    for sub in range(1, 9):
         v, f = icosphere(sub)
         geom = MeshGeometry.from_arrays(v, f, name="icosphere")
-        normals = geom.normals
         t_mesh = _per_call(lambda geom=geom: geom.effective_area(u), budget, repeat)
-        t_floor = _per_call(lambda normals=normals: normals @ u, budget, repeat)
+        t_floor = _floor(geom, u, budget, repeat)
         sizes.append(geom.n_faces)
         t_engine.append(t_mesh)
         t_numpy.append(t_floor)
