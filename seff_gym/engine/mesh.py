@@ -273,8 +273,8 @@ def _check_arrays(vertices: Any, faces: Any, name: str, max_faces: int):
     """Vertices as a finite float (V, 3) array and faces as int64 (F, 3) ids into them."""
     if isinstance(vertices, np.ndarray) and vertices.dtype.kind not in "iuf":
         raise ValueError(f"{name}: vertices must be numeric, got dtype {vertices.dtype}")
-    try:
-        v = np.ascontiguousarray(vertices, dtype=np.float64)
+    try:  # copies: the mesh's arrays are made read-only, the caller's stay as they were
+        v = np.array(vertices, dtype=np.float64, order="C", copy=True)
     except (TypeError, ValueError) as exc:
         raise ValueError(f"{name}: vertices are not an array of numbers ({exc})") from None
     if v.ndim != 2 or v.shape[1] != 3:
@@ -291,7 +291,7 @@ def _check_arrays(vertices: Any, faces: Any, name: str, max_faces: int):
             f"{name}: {f.shape[0]} faces, more than the limit max_faces = {max_faces} "
             "(decimate the mesh, or raise max_faces)"
         )
-    f = np.ascontiguousarray(f, dtype=np.int64)
+    f = np.array(f, dtype=np.int64, order="C", copy=True)
     out = np.flatnonzero((f < 0).any(axis=1) | (f >= v.shape[0]).any(axis=1))
     if out.size:
         raise ValueError(f"{name}: faces {_shown(out)} use vertex ids outside 0..{v.shape[0] - 1}")
@@ -565,12 +565,14 @@ class MeshSatellite:
                 f"{g.name}: {g.n_faces} faces, more than max_faces = {max_faces} for a "
                 "polygon Satellite (the polygon engine is not built for large meshes)"
             )
-        sat = Satellite.from_polygons(
-            list(g.vertices[g.faces]), self.inertia, panel_normal=self.panel_normal
+        return Satellite(
+            tuple(g.vertices[g.faces]),
+            np.full(g.n_faces, -1),
+            inertia=self.inertia,
+            mass=float(self.mass),
+            center_of_mass=np.array(self.center_of_mass, float),
+            panel_normal=np.array(self.panel_normal, float),
         )
-        object.__setattr__(sat, "mass", float(self.mass))
-        object.__setattr__(sat, "center_of_mass", np.array(self.center_of_mass, float))
-        return sat
 
 
 def _density_mass_properties(geom: MeshGeometry, density: float):

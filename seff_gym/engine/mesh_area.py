@@ -935,13 +935,16 @@ def mesh_area_rows(geom: MeshGeometry, v_body: Any, with_g: bool = True) -> np.n
     S_eff at RESULT_AREA, the centroid from RESULT_CENTROID, G from RESULT_G (NaN unless
     ``with_g``: the area and the centroid alone cost less).
 
-    Only the direction of ``v_body`` matters; zero, NaN or inf raises ValueError.
+    Only the direction of ``v_body`` matters; zero, NaN or inf raises ValueError. Calls for
+    one direction or small batches use the mesh's own scratch (``kernel_arrays``): do not
+    call them for the same mesh from several Python threads at once.
     """
     k = geom.kernel_arrays
     v = np.asarray(v_body, dtype=np.float64)
     if v.shape == (3,):
         out = np.empty((1, RESULT_SIZE))
-        if _rows_serial(k.fbuf, k.ibuf, k.scratch, v.reshape(1, 3), with_g, out) >= 0:
+        v1 = np.ascontiguousarray(v).reshape(1, 3)
+        if _rows_serial(k.fbuf, k.ibuf, k.scratch, v1, with_g, out) >= 0:
             raise ValueError(f"v_body must be finite and non-zero, got {v}")
         return out[0]
     if v.ndim != 2 or v.shape[1] != 3:

@@ -314,3 +314,25 @@ def test_bad_directions_raise():
     with pytest.raises(ValueError, match="shape"):
         geom.effective_area(np.ones(4))
     assert geom.effective_area(np.zeros((0, 3))).shape == (0,)
+
+
+def test_the_bench_meshes_are_closed_and_outward():
+    from seff_gym.bench.mesh import icosphere, torus
+
+    for (v, f), n_faces in ((icosphere(2), 320), (torus(12, 6), 144)):
+        geom = MeshGeometry.from_arrays(v, f)
+        assert geom.n_faces == n_faces and geom.is_closed and geom.n_components == 1
+        assert trimesh.Trimesh(v, f, process=False).volume > 0
+    geom = MeshGeometry.from_arrays(*icosphere(2))
+    dirs = _directions(14, 50)
+    want = 0.5 * np.abs(dirs @ geom.normals.T) @ geom.areas
+    np.testing.assert_allclose(geom.effective_area(dirs), want, rtol=1e-12)
+
+
+def test_the_input_arrays_are_copied_not_frozen():
+    v, f = _l_prism()
+    geom = MeshGeometry.from_arrays(v, f)
+    assert v.flags.writeable and f.flags.writeable
+    assert not geom.vertices.flags.writeable and not geom.edges.flags.writeable
+    v[0] += 10.0  # the mesh keeps its own copy
+    assert geom.vertices[0, 0] == 0.0
