@@ -94,6 +94,30 @@ def cubesat_mesh(shared_vertices: bool = False) -> tuple[np.ndarray, np.ndarray]
     return v, f
 
 
+def _box(lo, hi) -> tuple[np.ndarray, np.ndarray]:
+    b = trimesh.creation.box(bounds=[lo, hi])
+    return b.vertices, b.faces
+
+
+#: Degenerate on purpose: faces coincident, edges collinear and overlapping, vertices on
+#: other components' edges (T-junctions), a plate lying on a face.
+ADVERSARIAL = {
+    "touching_boxes": lambda: _concatenate(_box([0, 0, 0], [1, 1, 1]), _box([1, 0, 0], [2, 1, 1])),
+    "stacked_boxes": lambda: _concatenate(
+        _box([0, 0, 0], [2, 2, 1]), _box([0.5, 0, 1], [1.5, 1, 2])
+    ),
+    "edge_sharing_boxes": lambda: _concatenate(
+        _box([0, 0, 0], [1, 1, 1]), _box([1, 1, 0], [2, 2, 1])
+    ),
+    "box_with_lid": lambda: _concatenate(
+        _box([0, 0, 0], [1, 1, 1]),
+        (
+            np.array([[0, 0, 1], [1, 0, 1], [1, 1, 1], [0, 1, 1.0]]),
+            np.array([[0, 1, 2], [0, 2, 3]]),
+        ),
+    ),
+}
+
 MESHES = {
     "box": lambda: _mesh(trimesh.creation.box(extents=(0.3, 0.2, 0.1)), "box"),
     "icosphere": lambda: _mesh(trimesh.creation.icosphere(subdivisions=2), "icosphere"),
@@ -172,6 +196,15 @@ def _special_directions() -> np.ndarray:
     """Axes, face diagonals and body diagonals: faces edge-on, edges coincident."""
     grid = np.array([[i, j, k] for i in (-1, 0, 1) for j in (-1, 0, 1) for k in (-1, 0, 1)])
     return grid[np.any(grid != 0, axis=1)].astype(float)
+
+
+@pytest.mark.parametrize("name", sorted(ADVERSARIAL))
+def test_coincident_and_collinear_edges_match_a_shapely_union(name):
+    geom = MeshGeometry.from_arrays(*ADVERSARIAL[name](), name=name)
+    extra = [[1, 2, 0], [2, 1, 1], [0, 1, 2], [1, 0, 2]]
+    dirs = _unit(np.concatenate([_special_directions(), extra, _directions(15, 8)]))
+    want = np.array([shapely_area(geom, u) for u in dirs])
+    np.testing.assert_allclose(geom.effective_area(dirs), want, rtol=1e-12, atol=0)
 
 
 def test_cubesat_mesh_equals_the_polygon_engine():
