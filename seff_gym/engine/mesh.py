@@ -268,6 +268,14 @@ class MeshGeometry:
         """G = dS/dw [m^2/rad]: :func:`mesh_area.mesh_area_jacobian`."""
         return mesh_area.mesh_area_jacobian(self, v_body)
 
+    def area_jacobian_rate(self, v_body: Any, w: Any) -> np.ndarray:
+        """G' along body rate ``w``: :func:`mesh_area.mesh_area_jacobian_rate`."""
+        return mesh_area.mesh_area_jacobian_rate(self, v_body, w)
+
+    def area_derivatives(self, v_body: Any, w: Any) -> tuple[Any, np.ndarray, np.ndarray]:
+        """(S, G, G') in one pass: :func:`mesh_area.mesh_area_derivatives`."""
+        return mesh_area.mesh_area_derivatives(self, v_body, w)
+
 
 def _check_arrays(vertices: Any, faces: Any, name: str, max_faces: int):
     """Vertices as a finite float (V, 3) array and faces as int64 (F, 3) ids into them."""
@@ -542,6 +550,14 @@ class MeshSatellite:
     def area_jacobian(self, v_body: Any) -> np.ndarray:
         """G with S' = G w (body rate w, inertially fixed flow)."""
         return mesh_area.mesh_area_jacobian(self.geometry, v_body)
+
+    def area_jacobian_rate(self, v_body: Any, w: Any) -> np.ndarray:
+        """G' = dG/dt along body rate ``w``."""
+        return mesh_area.mesh_area_jacobian_rate(self.geometry, v_body, w)
+
+    def area_derivatives(self, v_body: Any, w: Any) -> tuple[Any, np.ndarray, np.ndarray]:
+        """(S, G, G') in one pass: what the backstepping controllers need each step."""
+        return mesh_area.mesh_area_derivatives(self.geometry, v_body, w)
 
     @property
     def size(self) -> float:

@@ -1,4 +1,4 @@
-"""Exact S_eff of a triangle mesh, its silhouette centroid and G = dS/dw, compiled.
+"""Exact S_eff of a triangle mesh, its silhouette centroid, G = dS/dw and G', compiled.
 
 S_eff(u) is the area of the union of the projections of all faces onto the plane normal
 to u. For each direction (no rasterising or sampling, no tolerance):
@@ -31,7 +31,8 @@ to u. For each direction (no rasterising or sampling, no tolerance):
    In a slab, the edges spanning it are sorted by height at the slab's middle; w is 0
    below them all and grows by k across each; an edge with w > 0 on exactly one side is a
    piece of the silhouette's boundary.
-4. **Green's theorem** on the pieces gives the area, the first moments (centroid) and G.
+4. **Green's theorem** on the pieces gives the area, the first moments (centroid), G
+   and G'.
 
 Robustness (the paper's CubeSat: panels flush with the hull, coincident and collinear
 edges): nothing is decided with a tolerance. A vertex is projected once, so edges that
@@ -53,8 +54,13 @@ boundary pieces) fixed and moves the pieces with the body: a piece [s0, s1] of t
 A->B (silhouette on its left) adds ``alpha A x m + beta B x m`` (3-D vertices), with
 ``m = dy e1 - dx e2`` for the projected direction d = B - A, alpha = (s1 - s0) - (s1^2 -
 s0^2)/2 and beta = (s1^2 - s0^2)/2, as in :mod:`seff_gym.engine.area`; the cut points
-slide along the boundary and add nothing at first order. On a switching surface (a face
-edge-on, coincident edges) G is a one-sided derivative. G' is not implemented for meshes.
+slide along the boundary and add nothing at first order. G' = dG/dt along v^b' = v^b x w
+differentiates the same sum, the motion of the cut points included: only a cut where the
+piece's own edge crosses another chain edge moves along it (quotient rule), as the walls
+of the slabs that merely pass through a run of boundary add and take away the same rate
+on either side. On a switching surface (a face edge-on, coincident edges, two chain edges
+crossing at another chain vertex's abscissa) G and G' are one-sided derivatives of one of
+the adjacent smooth pieces (which one is not specified).
 
 The kernels read the two flat buffers of :func:`pack_mesh` (cached as
 ``MeshGeometry.kernel_arrays``: few arguments keep numba's call overhead low), cut into
@@ -88,12 +94,18 @@ __all__ = [
     "EDGE_FACE2_SIGN",
     "EDGE_SIZE",
     "PATCH_MAX_ANGLE",
+    "NEED_AREA",
+    "NEED_G",
+    "NEED_GDOT",
     "RESULT_AREA",
     "RESULT_CENTROID",
     "RESULT_G",
+    "RESULT_GDOT",
     "RESULT_SIZE",
     "MeshArrays",
+    "mesh_area_derivatives",
     "mesh_area_jacobian",
+    "mesh_area_jacobian_rate",
     "mesh_area_rows",
     "mesh_effective_area",
     "mesh_silhouette_centroid",
@@ -126,8 +138,10 @@ _CONE_MARGIN = 1e-10
 CHAIN_X0, CHAIN_Y0, CHAIN_X1, CHAIN_Y1, CHAIN_INV_DX, CHAIN_LEFT, CHAIN_RIGHT = 0, 1, 2, 3, 4, 5, 8
 _CHAIN_SIZE = 11
 
-#: A result row (one direction): S_eff, the silhouette centroid (3, body axes), G (3).
-RESULT_AREA, RESULT_CENTROID, RESULT_G, RESULT_SIZE = 0, 1, 4, 7
+#: A result row (one direction): S_eff, the silhouette centroid (3, body axes), G (3), G' (3).
+RESULT_AREA, RESULT_CENTROID, RESULT_G, RESULT_GDOT, RESULT_SIZE = 0, 1, 4, 7, 10
+#: What a call computes (``need``): the area and the centroid; and G; and G'.
+NEED_AREA, NEED_G, NEED_GDOT = 0, 1, 2
 
 #: Direction norms outside this range are computed after scaling by the largest component.
 _NORM_MIN, _NORM_MAX = 1e-150, 1e150
@@ -569,38 +583,39 @@ def _crossing_x(chain_f, i, j):
 #: them all with numpy's sort instead (clustered abscissae).
 _BUCKET_MAX = 64
 
-#: The sweep's workspace: ints per chain edge (its weight 1, the sorted ends' codes 2, the
-#: bucket sort's codes 2 and bucket starts 2, the active edges 1, the ending flags 1; plus
-#: one bucket start) ...
-_INTS_PER_EDGE = 9
-#: ... and floats per chain edge (the sorted ends' abscissae 2, the bucket sort's 2, the
-#: active edges' heights at a slab's two walls 2, the cuts of a slab where edges cross 1;
-#: plus one cut), in views made by :func:`_sweep_int_views` and :func:`_sweep_float_views`.
-_FLOATS_PER_EDGE = 7
-
 
 @njit(cache=True, inline="always")
 def _sweep_int_views(iwork, m):
-    """(weight, end_code, tmp_code, bucket_start, active, ending): the int views of the
-    sweep's workspace for m chain edges."""
+    """(weight, end_code, tmp_code, bucket_start, active, ending, cut_pair), the int views
+    of the sweep's workspace for m chain edges, and the ints they take."""
     weight, i = _take(iwork, 0, m)
     end_code, i = _take(iwork, i, 2 * m)
     tmp_code, i = _take(iwork, i, 2 * m)
     bucket_start, i = _take(iwork, i, 2 * m + 1)
     active, i = _take(iwork, i, m)
     ending, i = _take(iwork, i, m)
-    return weight, end_code, tmp_code, bucket_start, active, ending
+    cut_pair, i = _take(iwork, i, 2 * (m + 1))
+    return (weight, end_code, tmp_code, bucket_start, active, ending, cut_pair), i
 
 
 @njit(cache=True, inline="always")
 def _sweep_float_views(fwork, m):
-    """(end_x, tmp_x, h_a, h_b, cuts): the float views of the sweep's workspace."""
+    """(end_x, tmp_x, h_a, h_b, cuts), the float views of the sweep's workspace, and the
+    floats they take."""
     end_x, f = _take(fwork, 0, 2 * m)
     tmp_x, f = _take(fwork, f, 2 * m)
     h_a, f = _take(fwork, f, m)
     h_b, f = _take(fwork, f, m)
     cuts, f = _take(fwork, f, m + 1)
-    return end_x, tmp_x, h_a, h_b, cuts
+    return (end_x, tmp_x, h_a, h_b, cuts), f
+
+
+@njit(cache=True, inline="always")
+def _sweep_sizes(m):
+    """(ints, floats) of the sweep's workspace for m chain edges."""
+    _, n_int = _sweep_int_views(np.empty(0, np.int64), m)
+    _, n_float = _sweep_float_views(np.empty(0), m)
+    return n_int, n_float
 
 
 @njit(cache=True)
@@ -690,10 +705,62 @@ def _out_of_order(h_a, h_b, n_act):
     return False
 
 
+# --------------------------------------------------------------------------- G and G'
 @njit(cache=True, inline="always")
-def _piece_jacobian(chain_f, e, s0, s1, basis):
-    """G of the piece [s0, s1] of chain edge e, run left to right with the silhouette on
-    its left (above): ``alpha A x m + beta B x m`` (see the module docstring)."""
+def _end_velocity(chain_f, e, end, basis, w):
+    """Plane velocity of an end (CHAIN_LEFT or CHAIN_RIGHT) of chain edge e under body
+    rate w: the projection of w x p."""
+    e1x, e1y, e1z, e2x, e2y, e2z = basis
+    vx, vy, vz = _cross3(
+        w[0], w[1], w[2], chain_f[e, end], chain_f[e, end + 1], chain_f[e, end + 2]
+    )
+    return e1x * vx + e1y * vy + e1z * vz, e2x * vx + e2y * vy + e2z * vz
+
+
+@njit(cache=True, inline="always")
+def _crossing_rate(chain_f, e, f, basis, w):
+    """Rate of the parameter s on chain edge e (0 at its left end) of its crossing with
+    chain edge f: s = cross(C - A, D - C) / cross(B - A, D - C), differentiated."""
+    ax, ay = chain_f[e, CHAIN_X0], chain_f[e, CHAIN_Y0]
+    dx, dy = chain_f[e, CHAIN_X1] - ax, chain_f[e, CHAIN_Y1] - ay
+    cx, cy = chain_f[f, CHAIN_X0], chain_f[f, CHAIN_Y0]
+    fx, fy = chain_f[f, CHAIN_X1] - cx, chain_f[f, CHAIN_Y1] - cy
+    den = dx * fy - dy * fx
+    if den == 0.0:
+        return 0.0
+    adx, ady = _end_velocity(chain_f, e, CHAIN_LEFT, basis, w)
+    bdx, bdy = _end_velocity(chain_f, e, CHAIN_RIGHT, basis, w)
+    cdx, cdy = _end_velocity(chain_f, f, CHAIN_LEFT, basis, w)
+    ddx, ddy = _end_velocity(chain_f, f, CHAIN_RIGHT, basis, w)
+    s = ((cx - ax) * fy - (cy - ay) * fx) / den
+    fdx, fdy = ddx - cdx, ddy - cdy
+    num_rate = ((cdx - adx) * fy - (cdy - ady) * fx) + ((cx - ax) * fdy - (cy - ay) * fdx)
+    den_rate = ((bdx - adx) * fy - (bdy - ady) * fx) + (dx * fdy - dy * fdx)
+    return (num_rate - s * den_rate) / den
+
+
+@njit(cache=True, inline="always")
+def _wall_rate(chain_f, e, pair, basis, w):
+    """Rate of the parameter on edge e of a wall: that of its crossing with the other
+    edge when the wall is a crossing of e (``pair``), else 0. (Walls that only pass
+    through a run of boundary add and take away the same rate on either side.)"""
+    if pair[0] == e:
+        return _crossing_rate(chain_f, e, pair[1], basis, w)
+    if pair[1] == e:
+        return _crossing_rate(chain_f, e, pair[0], basis, w)
+    return 0.0
+
+
+@njit(cache=True, inline="always")
+def _piece_derivatives(chain_f, e, s0, s1, r0, r1, basis, w, need, acc, sign):
+    """G (and with NEED_GDOT, G') of the piece [s0, s1] of chain edge e run left to right
+    with the silhouette on its left, times ``sign``, into acc; r0, r1: the rates of s0, s1.
+
+    G: ``alpha A x m + beta B x m`` (module docstring). G': the same differentiated along
+    v^b' = v^b x w, as in :func:`seff_gym.engine.area.area_jacobian_rate`: the rates of
+    alpha and beta from r0, r1, and that of m = dy e1 - dx e2, the lift of the projected
+    edge's rate plus m x w (the basis turns with v^b).
+    """
     e1x, e1y, e1z, e2x, e2y, e2z = basis
     dx = chain_f[e, CHAIN_X1] - chain_f[e, CHAIN_X0]
     dy = chain_f[e, CHAIN_Y1] - chain_f[e, CHAIN_Y0]
@@ -701,28 +768,51 @@ def _piece_jacobian(chain_f, e, s0, s1, basis):
     beta = 0.5 * (s1 * s1 - s0 * s0)
     mx, my, mz = dy * e1x - dx * e2x, dy * e1y - dx * e2y, dy * e1z - dx * e2z
     a, b = CHAIN_LEFT, CHAIN_RIGHT
-    c1x, c1y, c1z = _cross3(chain_f[e, a], chain_f[e, a + 1], chain_f[e, a + 2], mx, my, mz)
-    c2x, c2y, c2z = _cross3(chain_f[e, b], chain_f[e, b + 1], chain_f[e, b + 2], mx, my, mz)
-    return alpha * c1x + beta * c2x, alpha * c1y + beta * c2y, alpha * c1z + beta * c2z
+    ax, ay, az = chain_f[e, a], chain_f[e, a + 1], chain_f[e, a + 2]
+    bx, by, bz = chain_f[e, b], chain_f[e, b + 1], chain_f[e, b + 2]
+    c1x, c1y, c1z = _cross3(ax, ay, az, mx, my, mz)
+    c2x, c2y, c2z = _cross3(bx, by, bz, mx, my, mz)
+    acc[_ACC_G] += sign * (alpha * c1x + beta * c2x)
+    acc[_ACC_G + 1] += sign * (alpha * c1y + beta * c2y)
+    acc[_ACC_G + 2] += sign * (alpha * c1z + beta * c2z)
+    if need < NEED_GDOT:
+        return
+    alpha_rate = (r1 - r0) - (s1 * r1 - s0 * r0)
+    beta_rate = s1 * r1 - s0 * r0
+    adx, ady = _end_velocity(chain_f, e, a, basis, w)
+    bdx, bdy = _end_velocity(chain_f, e, b, basis, w)
+    ddx, ddy = bdx - adx, bdy - ady
+    mwx, mwy, mwz = _cross3(mx, my, mz, w[0], w[1], w[2])
+    nx = ddy * e1x - ddx * e2x + mwx  # the rate of m
+    ny = ddy * e1y - ddx * e2y + mwy
+    nz = ddy * e1z - ddx * e2z + mwz
+    d1x, d1y, d1z = _cross3(ax, ay, az, nx, ny, nz)
+    d2x, d2y, d2z = _cross3(bx, by, bz, nx, ny, nz)
+    acc[_ACC_GDOT] += sign * (alpha_rate * c1x + beta_rate * c2x + alpha * d1x + beta * d2x)
+    acc[_ACC_GDOT + 1] += sign * (alpha_rate * c1y + beta_rate * c2y + alpha * d1y + beta * d2y)
+    acc[_ACC_GDOT + 2] += sign * (alpha_rate * c1z + beta_rate * c2z + alpha * d1z + beta * d2z)
 
 
-#: The sums of the sweep (acc): area, 6 times the first moments (x, y), G (3).
-_ACC_AREA, _ACC_MOMENT_X, _ACC_MOMENT_Y, _ACC_G, _ACC_SIZE = 0, 1, 2, 3, 6
+#: The sums of the sweep (acc): area, 6 times the first moments (x, y), G (3), G' (3).
+_ACC_AREA, _ACC_MOMENT_X, _ACC_MOMENT_Y, _ACC_G, _ACC_GDOT, _ACC_SIZE = 0, 1, 2, 3, 6, 9
+#: No crossing at a wall (the pair of chain edges that cross there).
+_NO_PAIR = (-1, -1)
 
 
 @njit(cache=True, inline="always")
-def _walk(chain_f, weight, active, n_act, h_a, h_b, xa, xb, basis, with_g, acc):
-    """Steps 3 and 4 in a crossing-free slab [xa, xb], active sorted by height: w is 0
-    below every edge and grows by each one's weight; an edge with w > 0 on exactly one
-    side is a piece of the silhouette's boundary, added to ``acc`` (Green's theorem; G
-    only ``with_g``)."""
-    w = 0  # covering number below the current edge
+def _walk(chain_f, weight, active, n_act, h_a, h_b, xa, xb, walls, basis, w, need, acc):
+    """Steps 3 and 4 in a crossing-free slab [xa, xb], active sorted by height: the
+    covering number is 0 below every edge and grows by each one's weight; an edge with
+    w > 0 on exactly one side is a piece of the silhouette's boundary, added to ``acc``
+    (Green's theorem; G with NEED_G, G' with NEED_GDOT). ``walls``: the crossing pairs at
+    xa and xb (:data:`_NO_PAIR` if none)."""
+    cover = 0  # covering number below the current edge
     width = xb - xa
     for q in range(n_act):
         e = active[q]
-        inside_below = w > 0
-        w += weight[e]
-        if inside_below == (w > 0):
+        inside_below = cover > 0
+        cover += weight[e]
+        if inside_below == (cover > 0):
             continue
         # sigma = +1 with the silhouette below the piece (its top), -1 above (its bottom)
         sigma = 1.0 if inside_below else -1.0
@@ -730,19 +820,23 @@ def _walk(chain_f, weight, active, n_act, h_a, h_b, xa, xb, basis, with_g, acc):
         acc[_ACC_AREA] += sigma * width * (ya + yb) * 0.5  # -integral of y dx
         acc[_ACC_MOMENT_X] += sigma * width * (xa * (2.0 * ya + yb) + xb * (ya + 2.0 * yb))
         acc[_ACC_MOMENT_Y] += sigma * width * (ya * ya + ya * yb + yb * yb)
-        if not with_g:
+        if need < NEED_G:
             continue
         inv = chain_f[e, CHAIN_INV_DX]
         s0 = (xa - chain_f[e, CHAIN_X0]) * inv
         s1 = (xb - chain_f[e, CHAIN_X0]) * inv
-        gx, gy, gz = _piece_jacobian(chain_f, e, s0, s1, basis)
-        acc[_ACC_G] -= sigma * gx  # the silhouette is on the piece's left when above it
-        acc[_ACC_G + 1] -= sigma * gy
-        acc[_ACC_G + 2] -= sigma * gz
+        r0 = r1 = 0.0
+        if need >= NEED_GDOT:
+            r0 = _wall_rate(chain_f, e, walls[0], basis, w)
+            r1 = _wall_rate(chain_f, e, walls[1], basis, w)
+        # the silhouette is on the piece's left (run left to right) when it is above
+        _piece_derivatives(chain_f, e, s0, s1, r0, r1, basis, w, need, acc, -sigma)
 
 
 @njit(cache=True)
-def _split_slab(chain_f, weight, active, n_act, h_a, h_b, cuts, xa, xb, basis, with_g, acc):
+def _split_slab(
+    chain_f, weight, active, n_act, h_a, h_b, cuts, cut_pair, xa, xb, basis, w, need, acc
+):
     """A slab in which active edges cross: cut it where they do and walk each piece.
 
     The crossing pairs are the pairs whose order at xb differs from that at xa: the swaps
@@ -759,44 +853,56 @@ def _split_slab(chain_f, weight, active, n_act, h_a, h_b, cuts, xa, xb, basis, w
             xc = _crossing_x(chain_f, active[r], e)
             if xa < xc < xb:
                 if n_cuts == cuts.shape[0] - 1:
-                    grown = np.empty(2 * cuts.shape[0])
+                    grown, grown_pair = (
+                        np.empty(2 * cuts.shape[0]),
+                        np.empty(4 * cuts.shape[0], np.int64),
+                    )
                     grown[:n_cuts] = cuts[:n_cuts]
-                    cuts = grown
+                    grown_pair[: 2 * n_cuts] = cut_pair[: 2 * n_cuts]
+                    cuts, cut_pair = grown, grown_pair
                 cuts[n_cuts] = xc
+                cut_pair[2 * n_cuts], cut_pair[2 * n_cuts + 1] = active[r], e
                 n_cuts += 1
             active[r + 1], h_a[r + 1], h_b[r + 1] = active[r], h_a[r], h_b[r]
             r -= 1
         active[r + 1], h_a[r + 1], h_b[r + 1] = e, ha, hb
-    cuts[n_cuts] = xb
-    for c in range(1, n_cuts + 1):  # insertion sort: few cuts
-        xc = cuts[c]
+    for c in range(1, n_cuts):  # insertion sort: few cuts
+        xc, pi, pj = cuts[c], cut_pair[2 * c], cut_pair[2 * c + 1]
         r = c - 1
         while r >= 0 and cuts[r] > xc:
             cuts[r + 1] = cuts[r]
+            cut_pair[2 * r + 2], cut_pair[2 * r + 3] = cut_pair[2 * r], cut_pair[2 * r + 1]
             r -= 1
         cuts[r + 1] = xc
-    x0 = xa
+        cut_pair[2 * r + 2], cut_pair[2 * r + 3] = pi, pj
+    x0, left = xa, _NO_PAIR
     for c in range(n_cuts + 1):
-        x1 = cuts[c]
+        x1, right = xb, _NO_PAIR
+        if c < n_cuts:
+            x1, right = cuts[c], (cut_pair[2 * c], cut_pair[2 * c + 1])
         if x1 > x0:
             _heights(chain_f, active, n_act, x0, x1, h_a, h_b)
             _sort_by_middle(active, n_act, h_a, h_b)
-            _walk(chain_f, weight, active, n_act, h_a, h_b, x0, x1, basis, with_g, acc)
-            x0 = x1
+            _walk(
+                chain_f, weight, active, n_act, h_a, h_b, x0, x1, (left, right), basis, w, need, acc
+            )
+            x0, left = x1, right
 
 
 @njit(cache=True)
-def _silhouette(chain_f, m, basis, with_g, iwork, fwork):
-    """Steps 3 and 4: (area, centroid x and y in the plane, G (3)) of {w > 0} for the m
-    chain edges (weights in the workspace, :func:`_sweep_int_views`).
+def _silhouette(chain_f, m, basis, w, need, iwork, fwork):
+    """Steps 3 and 4: (area, centroid x and y in the plane, G (3), G' (3)) of {w > 0}
+    for the m chain edges (weights in the workspace, :func:`_sweep_int_views`).
 
     A sweep over the edges' ends in x order. Between two consecutive abscissae, the active
     edges (those spanning the slab) are sorted by height at the slab's middle; if their
     order at either wall differs, two of them may cross inside, and the slab is cut at the
     crossings first (:func:`_split_slab`).
     """
-    weight, end_code, tmp_code, bucket_start, active, ending = _sweep_int_views(iwork, m)
-    end_x, tmp_x, h_a, h_b, cuts = _sweep_float_views(fwork, m)
+    ints, _ = _sweep_int_views(iwork, m)
+    weight, end_code, tmp_code, bucket_start, active, ending, cut_pair = ints
+    floats, _ = _sweep_float_views(fwork, m)
+    end_x, tmp_x, h_a, h_b, cuts = floats
     _sort_ends(chain_f, m, end_x, end_code, tmp_x, tmp_code, bucket_start)
     acc = np.zeros(_ACC_SIZE)
     for e in range(m):
@@ -811,10 +917,37 @@ def _silhouette(chain_f, m, basis, with_g, iwork, fwork):
             _sort_by_middle(active, n_act, h_a, h_b)
             if _out_of_order(h_a, h_b, n_act):
                 _split_slab(
-                    chain_f, weight, active, n_act, h_a, h_b, cuts, xa, xb, basis, with_g, acc
+                    chain_f,
+                    weight,
+                    active,
+                    n_act,
+                    h_a,
+                    h_b,
+                    cuts,
+                    cut_pair,
+                    xa,
+                    xb,
+                    basis,
+                    w,
+                    need,
+                    acc,
                 )
             else:
-                _walk(chain_f, weight, active, n_act, h_a, h_b, xa, xb, basis, with_g, acc)
+                _walk(
+                    chain_f,
+                    weight,
+                    active,
+                    n_act,
+                    h_a,
+                    h_b,
+                    xa,
+                    xb,
+                    (_NO_PAIR, _NO_PAIR),
+                    basis,
+                    w,
+                    need,
+                    acc,
+                )
         # the ends at xb: retire the edges ending there, admit those starting there
         j = i
         while j < 2 * m and end_x[j] == xb:
@@ -843,7 +976,7 @@ def _silhouette(chain_f, m, basis, with_g, iwork, fwork):
             yhi = max(yhi, chain_f[e, CHAIN_Y0], chain_f[e, CHAIN_Y1])
         px = min(max(acc[_ACC_MOMENT_X] / (6.0 * acc[_ACC_AREA]), end_x[0]), end_x[2 * m - 1])
         py = min(max(acc[_ACC_MOMENT_Y] / (6.0 * acc[_ACC_AREA]), ylo), yhi)
-    return acc[_ACC_AREA], px, py, acc[_ACC_G], acc[_ACC_G + 1], acc[_ACC_G + 2]
+    return acc[_ACC_AREA], px, py, acc[_ACC_G : _ACC_G + 3], acc[_ACC_GDOT : _ACC_GDOT + 3]
 
 
 @njit(cache=True, inline="always")
@@ -864,9 +997,10 @@ def _centroid_in_body(px, py, basis, centre, ux, uy, uz):
 
 
 @njit(cache=True)
-def _direction(mesh, sc, vx, vy, vz, with_g, out):
-    """One direction v (any non-zero length) into the result row ``out`` (RESULT_*
-    columns); False (a row of NaN) when v is zero or not finite."""
+def _direction(mesh, sc, vx, vy, vz, w, need, out):
+    """One direction v (any non-zero length) and body rate w (3-tuple) into the result row
+    ``out`` (RESULT_* columns; G and G' NaN when not in ``need``); False (a row of NaN)
+    when v is zero or not finite."""
     ux, uy, uz, ok = _unit(vx, vy, vz)
     if not ok:
         for k in range(RESULT_SIZE):
@@ -876,8 +1010,9 @@ def _direction(mesh, sc, vx, vy, vz, with_g, out):
     _facing(mesh.cones, mesh.normals, mesh.patch_face_start, status, side, ux, uy, uz)
     n = _pick_chain(mesh, status, side, picked, weight)
     chain_f = np.empty((n, _CHAIN_SIZE))
-    iwork = np.empty(_INTS_PER_EDGE * n + 1, np.int64)
-    fwork = np.empty(_FLOATS_PER_EDGE * n)
+    n_int, n_float = _sweep_sizes(n)
+    iwork = np.empty(n_int, np.int64)
+    fwork = np.empty(n_float)
     chain_k = iwork[:n]  # the weights: the first view of _sweep_int_views
     basis = _plane_basis(ux, uy, uz, 0)
     m = 0
@@ -888,30 +1023,34 @@ def _direction(mesh, sc, vx, vy, vz, with_g, out):
         )
         if n_vertical == 0:
             break
-    area, px, py, gx, gy, gz = _silhouette(chain_f, m, basis, with_g, iwork, fwork)
+    area, px, py, g, gdot = _silhouette(chain_f, m, basis, w, need, iwork, fwork)
     cx, cy, cz = _centroid_in_body(px, py, basis, mesh.centre, ux, uy, uz)
     out[RESULT_AREA] = area
     out[RESULT_CENTROID], out[RESULT_CENTROID + 1], out[RESULT_CENTROID + 2] = cx, cy, cz
-    if not with_g:
-        gx = gy = gz = np.nan
-    out[RESULT_G], out[RESULT_G + 1], out[RESULT_G + 2] = gx, gy, gz
+    for c in range(3):
+        out[RESULT_G + c] = g[c] if need >= NEED_G else np.nan
+        out[RESULT_GDOT + c] = gdot[c] if need >= NEED_GDOT else np.nan
     return True
 
 
 @njit(cache=True)
-def _rows_serial(fbuf, ibuf, scratch, vf, with_g, out):
-    """Rows of the (N, 3) directions vf into out (N, RESULT_SIZE); the first bad row or -1."""
+def _rows_serial(fbuf, ibuf, scratch, vf, wf, need, out):
+    """Rows of the (N, 3) directions vf with body rates wf ((N, 3), or (0, 3): w = 0) into
+    out (N, RESULT_SIZE); the first bad row or -1."""
     mesh = _views(fbuf, ibuf)
     sc, _ = _scratch_views(ibuf, scratch)
     bad = -1
+    w = (0.0, 0.0, 0.0)
     for r in range(vf.shape[0]):
-        if not _direction(mesh, sc, vf[r, 0], vf[r, 1], vf[r, 2], with_g, out[r]) and bad < 0:
+        if wf.shape[0] > 0:
+            w = (wf[r, 0], wf[r, 1], wf[r, 2])
+        if not _direction(mesh, sc, vf[r, 0], vf[r, 1], vf[r, 2], w, need, out[r]) and bad < 0:
             bad = r
     return bad
 
 
 @njit(cache=True, parallel=True)
-def _rows_parallel(fbuf, ibuf, vf, with_g, out):
+def _rows_parallel(fbuf, ibuf, vf, wf, need, out):
     """:func:`_rows_serial` in parallel chunks, each with its own scratch."""
     n = vf.shape[0]
     n_chunks = min(n, 64)
@@ -920,7 +1059,8 @@ def _rows_parallel(fbuf, ibuf, vf, with_g, out):
     for ch in prange(n_chunks):
         scratch = np.empty(n_scratch, np.int64)
         lo, hi = (ch * n) // n_chunks, ((ch + 1) * n) // n_chunks
-        bad[ch] = _rows_serial(fbuf, ibuf, scratch, vf[lo:hi], with_g, out[lo:hi])
+        w_rows = wf[lo:hi] if wf.shape[0] > 0 else wf
+        bad[ch] = _rows_serial(fbuf, ibuf, scratch, vf[lo:hi], w_rows, need, out[lo:hi])
         if bad[ch] >= 0:
             bad[ch] += lo
     for ch in range(n_chunks):
@@ -930,10 +1070,24 @@ def _rows_parallel(fbuf, ibuf, vf, with_g, out):
 
 
 # --------------------------------------------------------------------------- public API
-def mesh_area_rows(geom: MeshGeometry, v_body: Any, with_g: bool = True) -> np.ndarray:
+_NO_RATES = np.zeros((0, 3))
+
+
+def _rates(w: Any, shape: tuple[int, ...]) -> np.ndarray:
+    """The body rates as a (N, 3) float array matching the directions' shape."""
+    arr = np.ascontiguousarray(w, dtype=np.float64)
+    if arr.shape != shape:
+        raise ValueError(f"w must have shape {shape} to match v_body, got {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise ValueError("w must be finite")
+    return arr.reshape(-1, 3)
+
+
+def mesh_area_rows(geom: MeshGeometry, v_body: Any, w: Any = None, need: int = NEED_G):
     """Raw results, (RESULT_SIZE,) for a direction (3,) or (N, RESULT_SIZE) for (N, 3):
-    S_eff at RESULT_AREA, the centroid from RESULT_CENTROID, G from RESULT_G (NaN unless
-    ``with_g``: the area and the centroid alone cost less).
+    S_eff at RESULT_AREA, the centroid from RESULT_CENTROID, G from RESULT_G, G' from
+    RESULT_GDOT (NaN beyond ``need``: NEED_AREA, NEED_G or NEED_GDOT; the area and the
+    centroid alone cost less). ``w``: body rate(s) of the shape of ``v_body`` (G' only).
 
     Only the direction of ``v_body`` matters; zero, NaN or inf raises ValueError. Calls for
     one direction or small batches use the mesh's own scratch (``kernel_arrays``): do not
@@ -941,25 +1095,32 @@ def mesh_area_rows(geom: MeshGeometry, v_body: Any, with_g: bool = True) -> np.n
     """
     k = geom.kernel_arrays
     v = np.asarray(v_body, dtype=np.float64)
+    if v.ndim != 2 and v.shape != (3,) or v.ndim == 2 and v.shape[1] != 3:
+        raise ValueError(f"v_body must have shape (3,) or (N, 3), got {v.shape}")
+    wf = _NO_RATES if w is None else _rates(w, v.shape)
     if v.shape == (3,):
         out = np.empty((1, RESULT_SIZE))
         v1 = np.ascontiguousarray(v).reshape(1, 3)
-        if _rows_serial(k.fbuf, k.ibuf, k.scratch, v1, with_g, out) >= 0:
+        if _rows_serial(k.fbuf, k.ibuf, k.scratch, v1, wf, need, out) >= 0:
             raise ValueError(f"v_body must be finite and non-zero, got {v}")
         return out[0]
-    if v.ndim != 2 or v.shape[1] != 3:
-        raise ValueError(f"v_body must have shape (3,) or (N, 3), got {v.shape}")
     v = np.ascontiguousarray(v)
     out = np.empty((v.shape[0], RESULT_SIZE))
     if v.shape[0] == 0:
         return out
     if v.shape[0] < _PARALLEL_MIN:  # waking the thread pool costs more than it saves
-        bad = _rows_serial(k.fbuf, k.ibuf, k.scratch, v, with_g, out)
+        bad = _rows_serial(k.fbuf, k.ibuf, k.scratch, v, wf, need, out)
     else:
-        bad = _rows_parallel(k.fbuf, k.ibuf, v, with_g, out)
+        bad = _rows_parallel(k.fbuf, k.ibuf, v, wf, need, out)
     if bad >= 0:
         raise ValueError(f"v_body[{bad}] must be finite and non-zero, got {v[bad]}")
     return out
+
+
+def _columns(out: np.ndarray, start: int, n: int) -> np.ndarray | float:
+    if n == 1:
+        return float(out[start]) if out.ndim == 1 else out[:, start].copy()
+    return out[start : start + n].copy() if out.ndim == 1 else out[:, start : start + n].copy()
 
 
 def mesh_effective_area(geom: MeshGeometry, v_body: Any) -> float | np.ndarray:
@@ -967,8 +1128,7 @@ def mesh_effective_area(geom: MeshGeometry, v_body: Any) -> float | np.ndarray:
 
     Exact: the area of the union of the projections of all faces (module docstring).
     """
-    out = mesh_area_rows(geom, v_body, with_g=False)
-    return float(out[RESULT_AREA]) if out.ndim == 1 else out[:, RESULT_AREA].copy()
+    return _columns(mesh_area_rows(geom, v_body, need=NEED_AREA), RESULT_AREA, 1)
 
 
 def mesh_silhouette_centroid(geom: MeshGeometry, v_body: Any) -> np.ndarray:
@@ -977,9 +1137,7 @@ def mesh_silhouette_centroid(geom: MeshGeometry, v_body: Any) -> np.ndarray:
     On the plane through the body origin normal to ``v_body`` (as
     :func:`seff_gym.engine.area.silhouette_centroid`).
     """
-    out = mesh_area_rows(geom, v_body, with_g=False)
-    cols = slice(RESULT_CENTROID, RESULT_CENTROID + 3)
-    return out[cols].copy() if out.ndim == 1 else out[:, cols].copy()
+    return _columns(mesh_area_rows(geom, v_body, need=NEED_AREA), RESULT_CENTROID, 3)
 
 
 def mesh_area_jacobian(geom: MeshGeometry, v_body: Any) -> np.ndarray:
@@ -988,6 +1146,19 @@ def mesh_area_jacobian(geom: MeshGeometry, v_body: Any) -> np.ndarray:
     Exact within a face-visibility mode; G . v_body = 0 (rotation about the flow leaves
     the area unchanged).
     """
-    out = mesh_area_rows(geom, v_body)
-    cols = slice(RESULT_G, RESULT_G + 3)
-    return out[cols].copy() if out.ndim == 1 else out[:, cols].copy()
+    return _columns(mesh_area_rows(geom, v_body, need=NEED_G), RESULT_G, 3)
+
+
+def mesh_area_jacobian_rate(geom: MeshGeometry, v_body: Any, w: Any) -> np.ndarray:
+    """G' = dG/dt [m^2/rad/s] along v^b' = v^b x w (body rate w), exact within a mode."""
+    return _columns(mesh_area_rows(geom, v_body, w, need=NEED_GDOT), RESULT_GDOT, 3)
+
+
+def mesh_area_derivatives(geom: MeshGeometry, v_body: Any, w: Any):
+    """(S, G, G') in one pass, as :func:`seff_gym.engine.area.area_derivatives`."""
+    out = mesh_area_rows(geom, v_body, w, need=NEED_GDOT)
+    return (
+        _columns(out, RESULT_AREA, 1),
+        _columns(out, RESULT_G, 3),
+        _columns(out, RESULT_GDOT, 3),
+    )

@@ -305,6 +305,34 @@ def test_jacobian_matches_central_differences(name):
         np.testing.assert_allclose(g, fd, rtol=0, atol=1e-6 * geom.size**2)
 
 
+@pytest.mark.parametrize("name", ["torus", "cup", "wavy_sheet", "two_boxes"])
+def test_jacobian_rate_matches_central_differences_of_the_jacobian(name):
+    geom = MESHES[name]()
+    h = 1e-6
+    rng = np.random.default_rng(16)
+    for u in _directions(17, 6):
+        w = rng.normal(size=3)
+        s, g, gdot = geom.area_derivatives(u, w)
+        assert s == geom.effective_area(u)
+        np.testing.assert_array_equal(g, geom.area_jacobian(u))
+        np.testing.assert_array_equal(gdot, geom.area_jacobian_rate(u, w))
+        fd = geom.area_jacobian(_rotated(u, w, h)) - geom.area_jacobian(_rotated(u, w, -h))
+        np.testing.assert_allclose(gdot, fd / (2 * h), rtol=0, atol=1e-6 * geom.size**2)
+
+
+def test_cubesat_mesh_jacobian_rate_equals_the_polygon_engine():
+    geom = MESHES["cubesat"]()
+    dirs = _directions(18, 2000)
+    w = np.random.default_rng(19).normal(size=(2000, 3)) * 0.05
+    np.testing.assert_allclose(
+        geom.area_jacobian_rate(dirs, w), paper_cubesat().area_jacobian_rate(dirs, w), atol=1e-15
+    )
+    with pytest.raises(ValueError, match="w must have shape"):
+        geom.area_jacobian_rate(dirs, w[:3])
+    with pytest.raises(ValueError, match="w must be finite"):
+        geom.area_jacobian_rate(dirs[0], [np.nan, 0, 0])
+
+
 def test_edge_on_plate_has_no_area_and_a_bounded_centroid():
     geom = MESHES["plate"]()  # in the plane z = 0, centred at the origin
     for u in ([1.0, 0, 0], [0, 1.0, 0], [1.0, 1.0, 0], [1.0, 0.3, 0]):
