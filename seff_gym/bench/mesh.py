@@ -8,6 +8,7 @@ the same run (ratio = reference time / engine time, so > 1 means faster):
   edges), against the floor ``normals @ u`` (numpy's BLAS, into a preallocated output:
   the facing test alone, which any method that looks at every face pays), and at 1k-10k
   faces against a shapely union of the front-facing triangles;
+* S, G and G' of the paper's CubeSat as a mesh (14 triangles) against the polygon engine;
 * a batch of directions (parallel over directions);
 * a scaling table, icospheres of 80 to 1,310,720 faces, with the exponents of time ~ N^p
   fitted to the engine and to the floor (from 1,280 faces up).
@@ -152,6 +153,25 @@ def mesh_figures(quick: bool = False) -> list[dict[str, Any]]:
         )
         if n <= 25_000:
             shapely_rows.append((kind, geom, t_mesh))
+    # S, G, G' of the paper's CubeSat as a mesh, against the polygon engine
+    from seff_gym import paper_cubesat
+    from seff_gym.engine.mesh import paper_cubesat_mesh
+
+    cubesat, polygons = paper_cubesat_mesh(), paper_cubesat()
+    w = np.array([0.01, 0.02, -0.03])
+    t_mesh = _per_call(lambda: cubesat.area_derivatives(u, w), budget, repeat)
+    t_poly = _per_call(lambda: polygons.area_derivatives(u, w), budget, repeat)
+    rows.append(
+        figure_row(
+            "S, G, G' of the paper CubeSat mesh",
+            t_mesh * 1e6,
+            "us/call",
+            "polygon engine",
+            t_poly * 1e6,
+            t_poly / t_mesh,
+            "-",
+        )
+    )
     # the batch, parallel over directions
     v, f = icosphere(6)
     geom = MeshGeometry.from_arrays(v, f, name="icosphere")

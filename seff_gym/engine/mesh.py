@@ -64,7 +64,9 @@ __all__ = [
     "UNITS",
     "MeshGeometry",
     "MeshSatellite",
+    "box_mesh",
     "load_mesh",
+    "paper_cubesat_mesh",
     "satellite_mesh",
 ]
 
@@ -515,6 +517,35 @@ def load_mesh(
     faces = np.concatenate([f + o for (_, f), o in zip(parts, offsets, strict=False)])
     return MeshGeometry(
         vertices, faces, name, allow_non_manifold=allow_non_manifold, max_faces=max_faces
+    )
+
+
+def box_mesh(size: Sequence[float], center: Sequence[float] = (0.0, 0.0, 0.0)):
+    """(vertices (8, 3), faces (12, 3)) of an axis-aligned box, normals outward."""
+    h = 0.5 * np.asarray(size, dtype=float)
+    corners = np.array([[i, j, k] for i in (-1, 1) for j in (-1, 1) for k in (-1, 1)], float)
+    faces = np.array(
+        [[0, 1, 3], [0, 3, 2], [4, 6, 7], [4, 7, 5],  # -x, +x
+         [0, 4, 5], [0, 5, 1], [2, 3, 7], [2, 7, 6],  # -y, +y
+         [0, 2, 6], [0, 6, 4], [1, 5, 7], [1, 7, 3]],  # -z, +z
+    )  # fmt: skip
+    return corners * h + np.asarray(center, dtype=float), faces
+
+
+def paper_cubesat_mesh() -> MeshGeometry:
+    """The paper's CubeSat (:func:`seff_gym.engine.geometry.paper_cubesat`) as a mesh: the
+    10 x 10 x 15 cm hull (a closed box of 12 triangles) and the two 15 x 15 cm panels in
+    the plane x = +5 cm (open sheets of 2 triangles each, flush with the hull's +x face),
+    each part with its own vertices."""
+    parts = [box_mesh((0.10, 0.10, 0.15))]
+    for y0, y1 in ((0.05, 0.20), (-0.20, -0.05)):
+        quad = [[0.05, y0, -0.075], [0.05, y1, -0.075], [0.05, y1, 0.075], [0.05, y0, 0.075]]
+        parts.append((np.array(quad), np.array([[0, 1, 2], [0, 2, 3]])))
+    offsets = np.cumsum([0] + [len(v) for v, _ in parts])
+    return MeshGeometry.from_arrays(
+        np.concatenate([v for v, _ in parts]),
+        np.concatenate([f + o for (_, f), o in zip(parts, offsets, strict=False)]),
+        name="paper CubeSat",
     )
 
 

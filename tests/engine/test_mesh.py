@@ -15,7 +15,9 @@ from seff_gym.engine.mesh import (
     EDGE_FACE2,
     EDGE_FACE2_SIGN,
     MeshGeometry,
+    box_mesh,
     load_mesh,
+    paper_cubesat_mesh,
     satellite_mesh,
 )
 
@@ -76,6 +78,20 @@ def test_components_open_and_closed():
         (11, 8),
     }
     assert not geom.is_closed
+
+
+def test_box_mesh_and_the_paper_cubesat_mesh():
+    v, f = box_mesh((0.3, 0.2, 0.1), center=(1.0, 2.0, 3.0))
+    tm = trimesh.Trimesh(v, f, process=False)
+    assert tm.is_watertight and tm.is_winding_consistent
+    assert tm.volume == pytest.approx(0.3 * 0.2 * 0.1, rel=1e-12)  # outward normals
+    np.testing.assert_allclose(tm.center_mass, [1.0, 2.0, 3.0])
+    geom = paper_cubesat_mesh()
+    np.testing.assert_array_equal(geom.closed, [True, False, False])
+    dirs = _directions(3, 500)
+    np.testing.assert_allclose(
+        geom.effective_area(dirs), paper_cubesat().effective_area(dirs), rtol=1e-12
+    )
 
 
 # --------------------------------------------------------------------------- files
