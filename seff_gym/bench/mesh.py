@@ -248,8 +248,18 @@ def mesh_figures(quick: bool = False) -> list[dict[str, Any]]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Print the mesh figures (in a fresh process, as ``seff-gym bench`` parts run)."""
+    """Print the mesh figures (in a fresh process, as ``seff-gym bench`` parts run).
+
+    The process gets one BLAS thread (``OPENBLAS_NUM_THREADS=1`` unless set): the floor is
+    a one-core figure like the engine's, and on a loaded machine OpenBLAS's threaded
+    matrix-vector product (from a few 1e5 rows up) ran up to 80 times slower than its
+    single-threaded one here.
+    """
+    import os
+
     from seff_gym.bench.core import main as core_main
+
+    os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # read by the fresh process
 
     parser = argparse.ArgumentParser(prog="python -m seff_gym.bench.mesh")
     parser.add_argument("--quick", action="store_true", help="fewer repeats (noisier)")

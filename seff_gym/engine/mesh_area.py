@@ -108,6 +108,7 @@ __all__ = [
     "mesh_area_jacobian_rate",
     "mesh_area_rows",
     "mesh_effective_area",
+    "mesh_rows",
     "mesh_silhouette_centroid",
     "pack_mesh",
     "patch_size_limit",
@@ -195,7 +196,7 @@ class MeshArrays(NamedTuple):
 def patch_size_limit(n_faces: int) -> int:
     """Most faces in a patch: about 2 N^(1/3), which balances the per-patch tests (N / size)
     against the faces of the patches on the contour (about sqrt(N size)); the optimum is
-    flat (icospheres of 1e3 to 1e5 faces: within 10 % from 32 to 256 faces)."""
+    flat (icospheres of 1e3 to 1e5 faces: within 20 % from 32 to 256 faces)."""
     return int(np.clip(2.0 * n_faces ** (1.0 / 3.0), 16, 1024))
 
 
@@ -1034,9 +1035,15 @@ def _direction(mesh, sc, vx, vy, vz, w, need, out):
 
 
 @njit(cache=True)
-def _rows_serial(fbuf, ibuf, scratch, vf, wf, need, out):
+def mesh_rows(fbuf, ibuf, scratch, vf, wf, need, out):
     """Rows of the (N, 3) directions vf with body rates wf ((N, 3), or (0, 3): w = 0) into
-    out (N, RESULT_SIZE); the first bad row or -1."""
+    out (N, RESULT_SIZE); the first bad row or -1.
+
+    The entry point for other compiled kernels (an environment's step): ``fbuf``, ``ibuf``
+    from :func:`pack_mesh` (``MeshGeometry.kernel_arrays``), ``scratch`` of their size
+    (a caller running in parallel allocates its own), ``need`` one of NEED_AREA, NEED_G,
+    NEED_GDOT.
+    """
     mesh = _views(fbuf, ibuf)
     sc, _ = _scratch_views(ibuf, scratch)
     bad = -1
@@ -1051,7 +1058,7 @@ def _rows_serial(fbuf, ibuf, scratch, vf, wf, need, out):
 
 @njit(cache=True, parallel=True)
 def _rows_parallel(fbuf, ibuf, vf, wf, need, out):
-    """:func:`_rows_serial` in parallel chunks, each with its own scratch."""
+    """:func:`mesh_rows` in parallel chunks, each with its own scratch."""
     n = vf.shape[0]
     n_chunks = min(n, 64)
     n_scratch = _scratch_size(ibuf)
@@ -1060,7 +1067,7 @@ def _rows_parallel(fbuf, ibuf, vf, wf, need, out):
         scratch = np.empty(n_scratch, np.int64)
         lo, hi = (ch * n) // n_chunks, ((ch + 1) * n) // n_chunks
         w_rows = wf[lo:hi] if wf.shape[0] > 0 else wf
-        bad[ch] = _rows_serial(fbuf, ibuf, scratch, vf[lo:hi], w_rows, need, out[lo:hi])
+        bad[ch] = mesh_rows(fbuf, ibuf, scratch, vf[lo:hi], w_rows, need, out[lo:hi])
         if bad[ch] >= 0:
             bad[ch] += lo
     for ch in range(n_chunks):
@@ -1101,7 +1108,7 @@ def mesh_area_rows(geom: MeshGeometry, v_body: Any, w: Any = None, need: int = N
     if v.shape == (3,):
         out = np.empty((1, RESULT_SIZE))
         v1 = np.ascontiguousarray(v).reshape(1, 3)
-        if _rows_serial(k.fbuf, k.ibuf, k.scratch, v1, wf, need, out) >= 0:
+        if mesh_rows(k.fbuf, k.ibuf, k.scratch, v1, wf, need, out) >= 0:
             raise ValueError(f"v_body must be finite and non-zero, got {v}")
         return out[0]
     v = np.ascontiguousarray(v)
@@ -1109,7 +1116,7 @@ def mesh_area_rows(geom: MeshGeometry, v_body: Any, w: Any = None, need: int = N
     if v.shape[0] == 0:
         return out
     if v.shape[0] < _PARALLEL_MIN:  # waking the thread pool costs more than it saves
-        bad = _rows_serial(k.fbuf, k.ibuf, k.scratch, v, wf, need, out)
+        bad = mesh_rows(k.fbuf, k.ibuf, k.scratch, v, wf, need, out)
     else:
         bad = _rows_parallel(k.fbuf, k.ibuf, v, wf, need, out)
     if bad >= 0:
