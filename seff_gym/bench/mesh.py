@@ -1,12 +1,13 @@
-"""Speed figures of the mesh S_eff engine (``python -m seff_gym.bench.mesh [--quick]``).
+"""Speed figures of the mesh S_eff engine (``python -m seff_gym.bench.mesh [--quick]``, or
+the part ``mesh`` of ``seff-gym bench`` once registered).
 
 Rows in the format of :mod:`seff_gym.bench.core`, each against a reference measured in
 the same run (ratio = reference time / engine time, so > 1 means faster):
 
 * S_eff for one direction per call on icospheres of 1,280, 20,480 and 81,920 faces and on
   tori of 1,024, 10,000 and 99,856 faces (non-convex: self-shadowing, crossing contour
-  edges), against the floor ``normals @ u`` (numpy's BLAS, into a preallocated output:
-  the facing test alone, which any method that looks at every face pays), and at 1k-10k
+  edges), against the floor ``normals @ u`` (numpy, into a preallocated output: the
+  facing test alone, which any method that looks at every face pays), and at 1k-10k
   faces against a shapely union of the front-facing triangles;
 * S, G and G' of the paper's CubeSat as a mesh (14 triangles) against the polygon engine;
 * a batch of directions (parallel over directions);
@@ -99,11 +100,15 @@ def _per_call(fn: Callable[[], Any], budget_s: float, repeat: int) -> float:
 
 
 def _floor(geom, u: np.ndarray, budget_s: float, repeat: int) -> float:
-    """Seconds of the floor, ``normals @ u`` into a preallocated output (numpy's BLAS): the
-    facing test of every face, without the allocation of its result."""
+    """Seconds of the floor, ``normals @ u`` into a preallocated output: the facing test
+    of every face, without the allocation of its result. numpy's BLAS product, or its
+    einsum (one thread) where that is faster: a threaded BLAS can stall on a loaded
+    machine (see :func:`main`)."""
     normals = np.ascontiguousarray(geom.normals)
     out = np.empty(len(normals))
-    return _per_call(lambda: np.matmul(normals, u, out=out), budget_s, repeat)
+    t_blas = _per_call(lambda: np.matmul(normals, u, out=out), budget_s, repeat)
+    t_einsum = _per_call(lambda: np.einsum("ij,j->i", normals, u, out=out), budget_s, repeat)
+    return min(t_blas, t_einsum)
 
 
 def _direction(seed: int) -> np.ndarray:
@@ -247,26 +252,46 @@ def mesh_figures(quick: bool = False) -> list[dict[str, Any]]:
     return rows
 
 
+def _print_rows(rows: list[dict[str, Any]]) -> None:
+    """The rows as a table."""
+    print(f"{'figure':44s} {'value':>10s} {'unit':13s} {'reference':24s} {'ref value':>11s} "
+          f"{'ratio':>9s}  {'met':7s} target")  # fmt: skip
+    for r in rows:
+        met = {True: "met", False: "NOT met", None: "-"}[r.get("met")]
+        print(
+            f"{r['figure']:44s} {r['value']:10.3f} {r['unit']:13s} {r['reference']:24s} "
+            f"{r['reference_value']:11.3f} {r['ratio']:9.2f}  {met:7s} {r['target']}"
+        )
+
+
 def main(argv: list[str] | None = None) -> int:
-    """Print the mesh figures (in a fresh process, as ``seff-gym bench`` parts run).
+    """Print the mesh figures (``python -m seff_gym.bench.mesh [--quick] [--json FILE]``).
 
-    The process gets one BLAS thread (``OPENBLAS_NUM_THREADS=1`` unless set): the floor is
-    a one-core figure like the engine's, and on a loaded machine OpenBLAS's threaded
-    matrix-vector product (from a few 1e5 rows up) ran up to 80 times slower than its
-    single-threaded one here.
+    Without ``OPENBLAS_NUM_THREADS`` in the environment, it runs itself again in a fresh
+    process with one BLAS thread: the floor is a one-core figure like the engine's (on a
+    loaded machine OpenBLAS's threaded matrix-vector product, from a few 1e5 rows up, ran up
+    to 80 times slower than its single-threaded one here; :func:`_floor` also takes
+    numpy's einsum, single-threaded, when it is faster).
     """
+    import json
     import os
+    import subprocess
+    import sys
 
-    from seff_gym.bench.core import main as core_main
-
-    os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # read by the fresh process
-
+    argv = sys.argv[1:] if argv is None else list(argv)
     parser = argparse.ArgumentParser(prog="python -m seff_gym.bench.mesh")
     parser.add_argument("--quick", action="store_true", help="fewer repeats (noisier)")
     parser.add_argument("--json", metavar="FILE", help="also write the figures as JSON")
     args = parser.parse_args(argv)
-    extra = (["--quick"] if args.quick else []) + (["--json", args.json] if args.json else [])
-    return core_main(extra, parts={"mesh": "seff_gym.bench.mesh:mesh_figures"})
+    if "OPENBLAS_NUM_THREADS" not in os.environ:
+        env = dict(os.environ, OPENBLAS_NUM_THREADS="1")
+        return subprocess.call([sys.executable, "-m", "seff_gym.bench.mesh", *argv], env=env)
+    rows = mesh_figures(quick=args.quick)
+    _print_rows(rows)
+    if args.json:
+        with open(args.json, "w") as fh:
+            json.dump(rows, fh, indent=2)
+    return 0
 
 
 if __name__ == "__main__":
