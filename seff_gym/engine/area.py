@@ -943,6 +943,24 @@ def _rows(vf, wf, lo, hi, need, tol, geo, sc, outf):
 
 
 @njit(cache=True, error_model="numpy")
+def area_rows_chunk(vf, wf, lo, hi, need, fgeo, igeo, tol, fwork, iwork, outf):
+    """Rows lo..hi-1 of the flat directions vf into outf; first bad row or -1.
+
+    The one compiled copy of the engine's row loop: :func:`eval_one`, the single-direction
+    fast path and the parallel batch call it, so a cold start compiles the engine once.
+    """
+    geo, sc, _, _ = _views(fgeo, igeo, fwork, iwork)
+    return _rows(vf, wf, lo, hi, need, tol, geo, sc, outf)
+
+
+@njit(cache=True, inline="always")
+def _one_row(need):
+    """``(0, 1, need)`` as plain int64: a literal argument would make numba compile
+    :func:`area_rows_chunk` (the engine) a second time, for ``Literal[int]`` types."""
+    return np.int64(0), np.int64(1), np.int64(need)
+
+
+@njit(cache=True, error_model="numpy")
 def eval_one(v, w, need, fgeo, igeo, tol, fwork, iwork):
     """Evaluate direction v (3,) with body rate w (3,) into the end of fwork; False if v is bad.
 
@@ -951,8 +969,9 @@ def eval_one(v, w, need, fgeo, igeo, tol, fwork, iwork):
     ``- RESULT_GDOT``, the mode is at ``- RESULT_MODE``. With ``need | NEED_CENTROID`` the
     silhouette's centroid (body axes) is also written, from ``- RESULT_CENTROID``.
     """
-    geo, sc, _, _ = _views(fgeo, igeo, fwork, iwork)
-    return _rows(v, w, 0, 1, need, tol, geo, sc, sc.result) < 0
+    result = fwork[fwork.shape[0] - RESULT_SIZE :]
+    lo, hi, need = _one_row(need)
+    return area_rows_chunk(v, w, lo, hi, need, fgeo, igeo, tol, fwork, iwork, result) < 0
 
 
 @njit(cache=True, error_model="numpy")
@@ -961,18 +980,15 @@ def _area_single(v, f_all, i_all, nfg, nig, tol):
 
     ``f_all``, ``i_all``: the satellite's [geometry | scratch] buffers (:func:`pack_buffers`).
     """
-    geo, sc, _, _ = _views(f_all[:nfg], i_all[:nig], f_all[nfg:], i_all[nig:])
-    out = sc.result
-    if _rows(v, v[:0], 0, 1, NEED_AREA, tol, geo, sc, out) >= 0:
+    fwork, iwork = f_all[nfg:], i_all[nig:]
+    out = fwork[fwork.shape[0] - RESULT_SIZE :]
+    lo, hi, need = _one_row(NEED_AREA)
+    if (
+        area_rows_chunk(v, v[:0], lo, hi, need, f_all[:nfg], i_all[:nig], tol, fwork, iwork, out)
+        >= 0
+    ):
         return np.nan
     return out[RESULT_SIZE - RESULT_SEFF]
-
-
-@njit(cache=True, error_model="numpy")
-def area_rows_chunk(vf, wf, lo, hi, need, fgeo, igeo, tol, fwork, iwork, outf):
-    """Rows lo..hi-1 of the flat directions vf into outf; first bad row or -1."""
-    geo, sc, _, _ = _views(fgeo, igeo, fwork, iwork)
-    return _rows(vf, wf, lo, hi, need, tol, geo, sc, outf)
 
 
 @njit(cache=True, parallel=True)

@@ -19,10 +19,23 @@ import math
 import numba as nb
 import numpy as np
 
-from seff_gym.dynamics.relative_orbit import differential_drag_acceleration, ou_step, zoh_step
+from seff_gym.dynamics.relative_orbit import (
+    differential_drag_acceleration,
+    discretize,
+    ou_step,
+    zoh_step,
+)
 from seff_gym.envs.formation.config import OBS_BOUND, POS_SCALE, VEL_SCALE, FormationConfig
 
-__all__ = ["pack_parameters", "lag_slew_response", "ideal_step", "orbit_step", "ideal_batch"]
+__all__ = [
+    "INFO_KEYS",
+    "pack_parameters",
+    "lag_slew_response",
+    "clip_command",
+    "ideal_step",
+    "orbit_step",
+    "ideal_batch",
+]
 
 # parameter vector
 P_T, P_LAG, P_SLEW = 0, 1, 2  # control period, lag [s], slew rate [m^2/s]
@@ -34,7 +47,8 @@ P_N, P_L, P_WC, P_LOST = 8, 9, 10, 11  # mean motion, reward width, command weig
 P_SIGMA, P_TAU = 12, 13  # OU log-density factor
 P_DECAY = 14  # rho_nominal C_D sqrt(mu a): da/dt = -P_DECAY * factor * S / m
 P_MAXSTEPS = 15
-P_SIZE = 20
+P_AD, P_BD = 20, 56  # the exact zero-order-hold matrices A_d (6x6) and B_d (6x3), row-major
+P_SIZE = 74
 
 # state vector
 S_X = 0  # 6: x, y, z, x', y', z'
@@ -48,13 +62,29 @@ STATE_SIZE = 15
 # outputs
 O_REWARD, O_TERM, O_TRUNC, O_NONFINITE, O_LOST = 0, 1, 2, 3, 4
 O_AREA_MEAN, O_ACC, O_FACTOR, O_ERROR = 5, 6, 7, 8
-OUT_SIZE = 9
+O_SATURATED = 9  # 1.0 if the last command was outside [-1, 1] (and clipped)
+O_INFO = 10  # the float64 info values, in the order of INFO_KEYS (written by observe)
+INFO_KEYS = (
+    "S_eff",  # state[S_AREA], m^2
+    "S_cmd",  # the area commanded, m^2
+    "S_mean",  # mean S_eff over the last step, m^2
+    "acceleration",  # differential-drag acceleration, m/s^2
+    "density",  # nominal density x factor, kg/m^3
+    "density_factor",
+    "position_error",  # |r - r*|, m
+    "drift_rate",  # -3 (y' + 2 n x), m/s: the secular along-track drift
+    "altitude_loss_leader",  # m
+    "altitude_loss_follower",  # m
+    "t",  # s
+)
+OUT_SIZE = O_INFO + len(INFO_KEYS)
 
 _JIT = {"cache": True, "fastmath": False, "error_model": "numpy"}
 
 
 def pack_parameters(config: FormationConfig) -> np.ndarray:
-    """The parameter vector of a config."""
+    """The parameter vector of a config (with the discrete relative dynamics, so that a
+    step's compiled call takes few arguments: numba's dispatch cost grows with them)."""
     from seff_gym.dynamics.earth import MU_EARTH, R_EARTH
 
     p = np.zeros(P_SIZE)
@@ -75,6 +105,9 @@ def pack_parameters(config: FormationConfig) -> np.ndarray:
     p[P_TAU] = config.density_tau
     p[P_DECAY] = rho * config.drag_coefficient * math.sqrt(MU_EARTH * (R_EARTH + config.altitude_m))
     p[P_MAXSTEPS] = config.max_episode_steps
+    ad, bd = discretize(config.mean_motion, config.control_period, config.ss_c)
+    p[P_AD : P_AD + 36] = ad.ravel()
+    p[P_BD : P_BD + 18] = bd.ravel()
     return p
 
 
@@ -105,7 +138,7 @@ def lag_slew_response(s0, cmd, tau, rate, period):  # pragma: no cover (compiled
 
 
 @nb.njit(**_JIT)
-def orbit_step(state, cmd_norm, area_end, area_mean, par, ad, bd, noise, obs, out):
+def orbit_step(state, cmd_norm, area_end, area_mean, par, noise, obs, out):
     """Advance the relative orbit one outer step given the inner loop's area.
 
     ``cmd_norm`` is the normalised command in [-1, 1] (for the reward and the observation);
@@ -119,6 +152,8 @@ def orbit_step(state, cmd_norm, area_end, area_mean, par, ad, bd, noise, obs, ou
     u = np.zeros(3)
     u[1] = acc
     x_new = np.zeros(6)
+    ad = par[P_AD : P_AD + 36].reshape((6, 6))
+    bd = par[P_BD : P_BD + 18].reshape((6, 3))
     zoh_step(ad, bd, state[S_X : S_X + 6], u, x_new)
     dcmd = abs(cmd_norm - state[S_CMD])
     state[S_X : S_X + 6] = x_new
@@ -168,37 +203,70 @@ def observe(state, par, obs, out):  # pragma: no cover (compiled)
     obs[7] = state[S_CMD]
     bound = par[P_LOST] / POS_SCALE
     obs[8] = min(max(state[S_TARGET] / POS_SCALE, -bound), bound)
+    _write_info(state, par, out, math.sqrt(dist2), mid + state[S_CMD] * half)
 
 
 @nb.njit(inline="always", **_JIT)
-def _ideal(state, cmd_norm, par, ad, bd, noise, obs, out):  # pragma: no cover (compiled)
+def _write_info(state, par, out, distance, area_cmd):  # pragma: no cover (compiled)
+    """The float64 info values, ``out[O_INFO:]`` in the order of :data:`INFO_KEYS`."""
+    info = out[O_INFO:]
+    info[0] = state[S_AREA]
+    info[1] = area_cmd
+    info[2] = out[O_AREA_MEAN]
+    info[3] = out[O_ACC]
+    info[4] = par[P_RHO] * out[O_FACTOR]
+    info[5] = out[O_FACTOR]
+    info[6] = distance
+    info[7] = -3.0 * (state[S_X + 4] + 2.0 * par[P_N] * state[S_X])
+    info[8] = state[S_LOSS_L]
+    info[9] = state[S_LOSS_F]
+    info[10] = state[S_T]
+
+
+@nb.njit(**_JIT)
+def clip_command(cmd, out):  # pragma: no cover (compiled)
+    """``cmd`` clipped to [-1, 1]; ``out[O_SATURATED]`` says whether it was outside."""
+    out[O_SATURATED] = 1.0 if abs(cmd) > 1.0 else 0.0
+    return min(max(cmd, -1.0), 1.0)
+
+
+@nb.njit(inline="always", **_JIT)
+def _ideal(state, cmd, par, noise, obs, out):  # pragma: no cover (compiled)
+    """The ideal step of the raw command ``cmd``; returns the clipped command."""
+    cmd_norm = clip_command(cmd, out)
     half = 0.5 * (par[P_SMAX] - par[P_SMIN])
     mid = 0.5 * (par[P_SMAX] + par[P_SMIN])
     s_end, s_mean = lag_slew_response(
         state[S_AREA], mid + cmd_norm * half, par[P_LAG], par[P_SLEW], par[P_T]
     )
-    orbit_step(state, cmd_norm, s_end, s_mean, par, ad, bd, noise, obs, out)
+    orbit_step(state, cmd_norm, s_end, s_mean, par, noise, obs, out)
+    return cmd_norm
 
 
 @nb.njit(**_JIT)
-def ideal_step(state, cmd_norm, par, ad, bd, noises, obs, out, hist):  # pragma: no cover
-    """One outer step with the ``'ideal'`` inner loop; ``noises[k]`` is step ``k``'s OU
-    draw; row ``k + 1`` of ``hist`` gets ``(t, x, y, S_eff, S_cmd)``."""
+def ideal_step(state, cmd, par, noises, obs, out, hist):  # pragma: no cover
+    """One outer step with the ``'ideal'`` inner loop for the command ``cmd`` (clipped to
+    [-1, 1] and flagged, :func:`clip_command`); ``noises[k]`` is step ``k``'s OU draw; row
+    ``k + 1`` of ``hist`` gets ``(t, x, y, S_eff, S_cmd)``. A non-finite ``cmd`` changes
+    nothing and returns False."""
+    if not math.isfinite(cmd):
+        return False
     k = min(int(state[S_K]), noises.shape[0] - 1)
-    _ideal(state, cmd_norm, par, ad, bd, noises[k], obs, out)
+    cmd_norm = _ideal(state, cmd, par, noises[k], obs, out)
     row = min(k + 1, hist.shape[0] - 1)
     hist[row, 0] = state[S_T]
     hist[row, 1] = state[S_X]
     hist[row, 2] = state[S_X + 1]
     hist[row, 3] = state[S_AREA]
     hist[row, 4] = 0.5 * (par[P_SMAX] + par[P_SMIN]) + cmd_norm * 0.5 * (par[P_SMAX] - par[P_SMIN])
+    return True
 
 
 @nb.njit(**_JIT)
-def ideal_batch(states, cmds, active, par, ad, bd, noises, obs, out):  # pragma: no cover
+def ideal_batch(states, cmds, active, par, noises, obs, out):  # pragma: no cover
     """The ideal step for each row where ``active``; ``noises[i, k]`` is env ``i``'s draw
     at its step ``k``."""
     for i in range(states.shape[0]):
         if active[i]:
             k = min(int(states[i, S_K]), noises.shape[1] - 1)
-            _ideal(states[i], cmds[i], par, ad, bd, noises[i, k], obs[i], out[i])
+            _ideal(states[i], cmds[i], par, noises[i, k], obs[i], out[i])

@@ -15,7 +15,6 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from seff_gym.dynamics.relative_orbit import discretize
 from seff_gym.envs.formation import kernel as K
 from seff_gym.envs.formation.config import (
     OBS_BOUND,
@@ -125,8 +124,14 @@ def begin_state(
     state[K.S_TARGET] = target
 
 
-_FLAGS = [K.O_REWARD, K.O_TERM, K.O_TRUNC]
-"""Outputs a start zeroes: the reward and the end flags."""
+_FLAGS = [K.O_REWARD, K.O_TERM, K.O_TRUNC, K.O_SATURATED]
+"""Outputs a start zeroes: the reward, the end flags and the clipping flag."""
+
+_INFO_INDEX = tuple((key, K.O_INFO + j) for j, key in enumerate(K.INFO_KEYS))
+"""``(info key, output index)`` of the float64 info values."""
+
+_COUNTS = (np.int64(0), np.int64(1))
+"""``info['saturated']`` of a step (one action component: 0 or 1 clipped)."""
 
 
 def _start_outputs(out: NDArray[np.float64], log_scale: float, area: float) -> None:
@@ -139,7 +144,7 @@ def _start_outputs(out: NDArray[np.float64], log_scale: float, area: float) -> N
 class FormationEpisode:
     """One environment's buffers: kernel state, outputs, observation, the OU noises of the
     episode, its task, the ``(t, x, y, S_eff, S_cmd)`` history, the attitude inner loop
-    (``inner_loop='attitude'``) and the clipped action count of the last step."""
+    (``inner_loop='attitude'``)."""
 
     def __init__(self, config: FormationConfig, inner: AttitudeInnerLoop | None) -> None:
         self.state = np.zeros(K.STATE_SIZE)
@@ -149,20 +154,17 @@ class FormationEpisode:
         self.noise = np.zeros(config.max_episode_steps + 1)
         self.task: FormationTask = config.task
         self.inner = inner
-        self.saturated = 0
 
 
 class FormationRows:
     """Buffers of ``n`` sub-environments (``'ideal'`` inner loop): states, OU noises,
-    observations (float64, as the batched kernel writes them), outputs and the clipped
-    action count of each row's last step."""
+    observations (float64, as the batched kernel writes them) and outputs."""
 
     def __init__(self, config: FormationConfig, n: int) -> None:
         self.states = np.zeros((n, K.STATE_SIZE))
         self.noise = np.zeros((n, config.max_episode_steps + 1))
         self.obs = np.zeros((n, OBS_DIM))
         self.out = np.zeros((n, K.OUT_SIZE))
-        self.saturated = np.zeros(n, np.int64)
 
 
 class FormationEnvModel:
@@ -183,7 +185,6 @@ class FormationEnvModel:
     def __init__(self, config: FormationConfig) -> None:
         self.config = config
         self.params = K.pack_parameters(config)
-        self.ad, self.bd = discretize(config.mean_motion, config.control_period, config.ss_c)
         self.area0 = initial_area(config.inner)
         self.area_range: tuple[float, float] = config.area_range
         self.command_range: tuple[float, float] = config.command_range
@@ -237,7 +238,7 @@ class FormationEnvModel:
     ) -> None:
         area = e.inner.reset() if e.inner is not None else self.area0
         begin_state(e.state, x0, target, log_scale, area, self.command_range)
-        e.noise, e.task, e.saturated = noise, task, 0
+        e.noise, e.task = noise, task
         _start_outputs(e.out, log_scale, area)
         K.observe(e.state, self.params, e.obs, e.out)
         e.hist[0] = 0.0, x0[0], x0[1], area, area
@@ -247,18 +248,16 @@ class FormationEnvModel:
         a command outside [-1, 1] is clipped and counted (``info['saturated']``)."""
         e = episode
         cmd = float(action[0])
+        if e.inner is None:
+            return K.ideal_step(e.state, cmd, self.params, e.noise, e.obs, e.out, e.hist)
         if not math.isfinite(cmd):
             return False
-        e.saturated = int(abs(cmd) > 1.0)
-        cmd = min(max(cmd, -1.0), 1.0)
-        if e.inner is None:
-            K.ideal_step(e.state, cmd, self.params, self.ad, self.bd, e.noise, e.obs, e.out, e.hist)
-            return True
         s = e.state
         k = int(s[K.S_K])
         noise = e.noise[min(k, e.noise.shape[0] - 1)]
+        cmd = K.clip_command(cmd, e.out)
         s_end, s_mean, _ = e.inner.advance(self.command_area(cmd), self.config.control_period)
-        K.orbit_step(s, cmd, s_end, s_mean, self.params, self.ad, self.bd, noise, e.obs, e.out)
+        K.orbit_step(s, cmd, s_end, s_mean, self.params, noise, e.obs, e.out)
         row = min(k + 1, e.hist.shape[0] - 1)
         e.hist[row] = s[K.S_T], s[K.S_X], s[K.S_X + 1], s[K.S_AREA], self.command_area(cmd)
         return True
@@ -274,40 +273,19 @@ class FormationEnvModel:
         o = episode.out
         return float(o[K.O_REWARD]), bool(o[K.O_TERM] > 0.0), bool(o[K.O_TRUNC] > 0.0)
 
-    def episode_info(self, episode: FormationEpisode) -> dict[str, Any]:
-        """``info`` of the last step or start: numpy scalars (float64, bool, int64)."""
+    @staticmethod
+    def episode_info(episode: FormationEpisode) -> dict[str, Any]:
+        """``info`` of the last step or start: numpy scalars (float64, bool, int64); the
+        float64 values are the kernel's (``kernel.INFO_KEYS``)."""
         e = episode
-        o = e.out.tolist()
-        info = self._fields(e.state.tolist(), o, _python_root, np.float64)
-        info["lost"] = np.True_ if o[K.O_LOST] > 0.0 else np.False_
-        info["nonfinite"] = np.True_ if o[K.O_NONFINITE] > 0.0 else np.False_
-        info["saturated"] = np.int64(e.saturated)
+        out = e.out
+        info: dict[str, Any] = {key: out[k] for key, k in _INFO_INDEX}  # np.float64
+        info["lost"] = out[K.O_LOST] > 0.0  # np.bool_
+        info["nonfinite"] = out[K.O_NONFINITE] > 0.0
+        info["saturated"] = _COUNTS[1] if out[K.O_SATURATED] > 0.0 else _COUNTS[0]
         if e.inner is not None:
             info["inner_saturated"] = np.int64(e.inner.saturated)
         return info
-
-    def _fields(self, s: Any, o: Any, root: Any, wrap: Any) -> dict[str, Any]:
-        """The float64 ``info`` keys from a state ``s`` and outputs ``o`` indexed by the
-        kernel's constants: Python floats of one row, or the columns of many (``s =
-        states.T``), by the same operations in the same order (``root``: the square root
-        of a squared distance) so that both give the same numbers; ``wrap`` makes each
-        value a numpy scalar or a fresh contiguous array."""
-        lo, hi = self.command_range
-        x, y, z, vy = s[K.S_X], s[K.S_X + 1], s[K.S_X + 2], s[K.S_X + 4]
-        dy = y - s[K.S_TARGET]
-        return {
-            "S_eff": wrap(s[K.S_AREA]),
-            "S_cmd": wrap(0.5 * (lo + hi) + s[K.S_CMD] * 0.5 * (hi - lo)),
-            "S_mean": wrap(o[K.O_AREA_MEAN]),
-            "acceleration": wrap(o[K.O_ACC]),
-            "density": wrap(self.nominal_density * o[K.O_FACTOR]),
-            "density_factor": wrap(o[K.O_FACTOR]),
-            "position_error": wrap(root(x * x + dy * dy + z * z)),
-            "drift_rate": wrap(-3.0 * (vy + 2.0 * self.mean_motion * x)),
-            "altitude_loss_leader": wrap(s[K.S_LOSS_L]),
-            "altitude_loss_follower": wrap(s[K.S_LOSS_F]),
-            "t": wrap(s[K.S_T]),
-        }
 
     # ------------------------------------------------------------------ n environments
     def new_rows(self, n: int) -> FormationRows:
@@ -323,7 +301,6 @@ class FormationEnvModel:
         target, x0, log_scale, noise, _ = draw_episode(rng, self.config, options)
         begin_state(rows.states[i], x0, target, log_scale, self.area0, self.command_range)
         rows.noise[i] = noise
-        rows.saturated[i] = 0
         _start_outputs(rows.out[i], log_scale, self.area0)
 
     def run_rows(
@@ -339,19 +316,11 @@ class FormationEnvModel:
         for i in np.flatnonzero(reset_mask) if starting else ():
             K.observe(rows.states[i], self.params, rows.obs[i], rows.out[i])
         if step_others:
-            cmds = actions[:, 0]
-            clipped = np.clip(cmds, -1.0, 1.0)
-            saturated = clipped != cmds
-            if starting:
-                saturated[reset_mask] = False
-            rows.saturated[:] = saturated
             K.ideal_batch(
                 rows.states,
-                clipped,
+                np.ascontiguousarray(actions[:, 0]),
                 ~reset_mask,
                 self.params,
-                self.ad,
-                self.bd,
                 rows.noise,
                 rows.obs,
                 rows.out,
@@ -372,27 +341,12 @@ class FormationEnvModel:
         o = rows.out
         return o[:, K.O_REWARD].copy(), o[:, K.O_TERM] > 0.0, o[:, K.O_TRUNC] > 0.0
 
-    def rows_info(self, rows: FormationRows) -> dict[str, Any]:
+    @staticmethod
+    def rows_info(rows: FormationRows) -> dict[str, Any]:
         """:meth:`episode_info` of every row: arrays with a leading ``n``."""
-        info = self._fields(rows.states.T, rows.out.T, _rows_root, _fresh)
-        info["lost"] = rows.out[:, K.O_LOST] > 0.0
-        info["nonfinite"] = rows.out[:, K.O_NONFINITE] > 0.0
-        info["saturated"] = rows.saturated.copy()
+        out = rows.out
+        info = {key: out[:, K.O_INFO + j].copy() for j, key in enumerate(K.INFO_KEYS)}
+        info["lost"] = out[:, K.O_LOST] > 0.0
+        info["nonfinite"] = out[:, K.O_NONFINITE] > 0.0
+        info["saturated"] = (out[:, K.O_SATURATED] > 0.0).astype(np.int64)
         return info
-
-
-def _fresh(values: Any) -> NDArray[np.float64]:
-    """A float64 array not sharing memory with the buffers."""
-    if isinstance(values, list):
-        return np.array(values)
-    return values.copy() if values.base is not None else values
-
-
-def _python_root(d2: float) -> float:
-    return d2**0.5
-
-
-def _rows_root(d2: NDArray[np.float64]) -> list[float]:
-    """Python's ``** 0.5`` of each row, as one env computes it (an array's ``** 0.5`` is
-    ``np.sqrt``, which may differ in the last bit)."""
-    return [v**0.5 for v in d2.tolist()]
