@@ -943,35 +943,25 @@ def _rows(vf, wf, lo, hi, need, tol, geo, sc, outf):
 
 
 @njit(cache=True, error_model="numpy")
-def area_rows_chunk(vf, wf, lo, hi, need, fgeo, igeo, tol, fwork, iwork, outf):
-    """Rows lo..hi-1 of the flat directions vf into outf; first bad row or -1.
-
-    The one compiled copy of the engine's row loop: :func:`eval_one`, the single-direction
-    fast path and the parallel batch call it, so a cold start compiles the engine once.
-    """
+def _one_direction(v, w, need, fgeo, igeo, tol, fwork, iwork):
+    """:func:`eval_one`'s work: the one compiled copy of the engine for single directions
+    (``need`` an int64: a ``Literal[int]`` argument would compile it again)."""
     geo, sc, _, _ = _views(fgeo, igeo, fwork, iwork)
-    return _rows(vf, wf, lo, hi, need, tol, geo, sc, outf)
+    return _rows(v, w, 0, 1, need, tol, geo, sc, sc.result) < 0
 
 
 @njit(cache=True, inline="always")
-def _one_row(need):
-    """``(0, 1, need)`` as plain int64: a literal argument would make numba compile
-    :func:`area_rows_chunk` (the engine) a second time, for ``Literal[int]`` types."""
-    return np.int64(0), np.int64(1), np.int64(need)
-
-
-@njit(cache=True, error_model="numpy")
 def eval_one(v, w, need, fgeo, igeo, tol, fwork, iwork):
     """Evaluate direction v (3,) with body rate w (3,) into the end of fwork; False if v is bad.
 
     The entry point for other compiled kernels (one call per environment step): S_eff is
     ``fwork[fwork.shape[0] - RESULT_SEFF]``, G starts at ``- RESULT_G``, G' at
     ``- RESULT_GDOT``, the mode is at ``- RESULT_MODE``. With ``need | NEED_CENTROID`` the
-    silhouette's centroid (body axes) is also written, from ``- RESULT_CENTROID``.
+    silhouette's centroid (body axes) is also written, from ``- RESULT_CENTROID``. Inlined
+    into its caller, it calls one shared compiled function whatever the caller, so that a
+    cold start compiles the engine once.
     """
-    result = fwork[fwork.shape[0] - RESULT_SIZE :]
-    lo, hi, need = _one_row(need)
-    return area_rows_chunk(v, w, lo, hi, need, fgeo, igeo, tol, fwork, iwork, result) < 0
+    return _one_direction(v, w, np.int64(need), fgeo, igeo, tol, fwork, iwork)
 
 
 @njit(cache=True, error_model="numpy")
@@ -980,15 +970,20 @@ def _area_single(v, f_all, i_all, nfg, nig, tol):
 
     ``f_all``, ``i_all``: the satellite's [geometry | scratch] buffers (:func:`pack_buffers`).
     """
-    fwork, iwork = f_all[nfg:], i_all[nig:]
-    out = fwork[fwork.shape[0] - RESULT_SIZE :]
-    lo, hi, need = _one_row(NEED_AREA)
-    if (
-        area_rows_chunk(v, v[:0], lo, hi, need, f_all[:nfg], i_all[:nig], tol, fwork, iwork, out)
-        >= 0
-    ):
+    geo, sc, _, _ = _views(f_all[:nfg], i_all[:nig], f_all[nfg:], i_all[nig:])
+    out = sc.result
+    # its own copy of the engine, specialised for the area alone (no G, G' work): 10 %
+    # faster per call than eval_one's shared copy; environments never compile it
+    if _rows(v, v[:0], 0, 1, NEED_AREA, tol, geo, sc, out) >= 0:
         return np.nan
     return out[RESULT_SIZE - RESULT_SEFF]
+
+
+@njit(cache=True, error_model="numpy")
+def area_rows_chunk(vf, wf, lo, hi, need, fgeo, igeo, tol, fwork, iwork, outf):
+    """Rows lo..hi-1 of the flat directions vf into outf; first bad row or -1."""
+    geo, sc, _, _ = _views(fgeo, igeo, fwork, iwork)
+    return _rows(vf, wf, lo, hi, need, tol, geo, sc, outf)
 
 
 @njit(cache=True, parallel=True)

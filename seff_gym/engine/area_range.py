@@ -19,9 +19,10 @@ import math
 from typing import TYPE_CHECKING
 
 import numpy as np
+from numba import njit
 from numpy.typing import NDArray
 
-from seff_gym.engine.area import NEED_AREA, RESULT_SEFF, RESULT_SIZE, area_rows_chunk, packed
+from seff_gym.engine.area import NEED_AREA, RESULT_SEFF, eval_one, packed
 
 if TYPE_CHECKING:  # the geometry imports this module, never the other way round
     from seff_gym.engine.geometry import Satellite
@@ -80,15 +81,24 @@ def fibonacci_hemisphere(n: int) -> NDArray[np.float64]:
     return np.column_stack([r * np.cos(phi), r * np.sin(phi), z])
 
 
+@njit(cache=True, error_model="numpy")
+def _area_of_each(vf, fgeo, igeo, tol, fwork, iwork, out):  # pragma: no cover (compiled)
+    """S_eff of each direction ``vf[3 i : 3 i + 3]`` into ``out[i]`` (NaN if bad), through
+    :func:`~seff_gym.engine.area.eval_one`: the compiled engine an environment's step uses,
+    so that building an environment (which needs its satellite's range) compiles no other."""
+    no_rate = vf[:0]
+    for i in range(out.shape[0]):
+        ok = eval_one(vf[3 * i : 3 * i + 3], no_rate, NEED_AREA, fgeo, igeo, tol, fwork, iwork)
+        out[i] = fwork[fwork.shape[0] - RESULT_SEFF] if ok else np.nan
+
+
 def _areas(sat: Satellite, dirs: NDArray[np.float64]) -> NDArray[np.float64]:
     """S_eff of each row of ``dirs`` (unit vectors), on the calling thread."""
     fgeo, igeo, tol, fwork, iwork = packed(sat)
-    out = np.empty((dirs.shape[0], RESULT_SIZE))
+    out = np.empty(dirs.shape[0])
     vf = np.ascontiguousarray(dirs, dtype=np.float64).reshape(-1)
-    area_rows_chunk(
-        vf, vf[:0], 0, dirs.shape[0], NEED_AREA, fgeo, igeo, tol, fwork, iwork, out.reshape(-1)
-    )
-    return out[:, RESULT_SIZE - RESULT_SEFF]
+    _area_of_each(vf, fgeo, igeo, tol, fwork, iwork, out)
+    return out
 
 
 def _refine(sat: Satellite, u: NDArray[np.float64], sign: float) -> tuple[float, np.ndarray]:

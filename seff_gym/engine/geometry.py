@@ -55,6 +55,10 @@ SIMPLICITY_TOL = 1e-9
 MAX_FILE_BYTES = 16 * 2**20
 #: Most numbers a satellite description may hold once YAML aliases are expanded.
 MAX_VALUES = 2_000_000
+#: File suffixes read as triangle meshes (through trimesh) by :meth:`Satellite.from_file`.
+MESH_SUFFIXES = (".stl", ".obj", ".ply", ".glb", ".gltf", ".off")
+#: Most mesh faces :meth:`Satellite.from_mesh` turns into polygons (by default).
+MESH_POLYGON_LIMIT = 20_000
 
 
 def _real_array(value: Any, name: str) -> np.ndarray:
@@ -406,13 +410,56 @@ class Satellite:
         )
 
     @classmethod
-    def from_dict(cls, data: dict[str, Any]) -> Satellite:
-        """A satellite from plain data (the schema of :meth:`from_file`)."""
+    def from_mesh(
+        cls,
+        path_or_mesh: Any,
+        *,
+        mass: float | None = None,
+        inertia: Any = None,
+        center_of_mass: Sequence[float] | None = None,
+        density: float | None = None,
+        units: str = "m",
+        panel_normal: Sequence[float] = (1.0, 0.0, 0.0),
+        max_faces: int = MESH_POLYGON_LIMIT,
+    ) -> Satellite:
+        """A satellite from a triangle mesh: an OBJ, STL, PLY or glTF file, a trimesh
+        object or a :class:`~seff_gym.engine.mesh.MeshGeometry` (needs the ``[mesh]``
+        extra for files).
+
+        Closed components are bodies (convex ones as closed convex bodies, the others as
+        their faces), open components (panels, sails) two-sided sheets; the S_eff is
+        exact, as the polygon engine's always is. Mass properties: ``mass``, ``inertia``
+        and ``center_of_mass`` (CAD figures, about the centre of mass, body axes) or
+        ``density`` [kg/m^3] for trimesh's mass properties of the closed parts; a partial
+        set is a ValueError naming what is missing; none gives S_eff only. Meshes of up to
+        ``max_faces`` faces (the environments' compiled step uses this polygon form; for
+        large meshes outside an environment, :func:`seff_gym.engine.mesh.satellite_mesh`
+        has the mesh engine, whose cost grows with the outline, not the face count).
+        """
+        from seff_gym.engine.mesh import satellite_mesh
+
+        mesh_sat = satellite_mesh(
+            path_or_mesh,
+            mass=mass,
+            inertia=inertia,
+            center_of_mass=center_of_mass,
+            density=density,
+            units=units,
+            panel_normal=panel_normal,
+        )
+        return mesh_sat.to_satellite(max_faces)
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any], base: str | Path | None = None) -> Satellite:
+        """A satellite from plain data (the schema of :meth:`from_file`); a ``mesh`` file
+        is found relative to ``base`` (the geometry file's folder)."""
         if not isinstance(data, dict):
             raise ValueError("satellite file: top level must be a mapping")
-        unknown = set(data) - {"parts", "polygons", "inertia", "panel_normal"}
+        unknown = set(data) - {"parts", "polygons", "inertia", "panel_normal", "mesh"}
         if unknown:
             raise ValueError(f"satellite file: unknown keys {sorted(unknown)}")
+        if "mesh" in data:
+            return cls._from_mesh_entry(data, base)
         n_values = _count_values(data)
         if n_values > MAX_VALUES:
             raise ValueError(
@@ -443,6 +490,36 @@ class Satellite:
         )
 
     @classmethod
+    def _from_mesh_entry(cls, data: dict[str, Any], base: str | Path | None) -> Satellite:
+        """The ``mesh:`` form of a geometry file (alone, or with ``panel_normal``)."""
+        others = set(data) - {"mesh", "panel_normal"}
+        if others:
+            raise ValueError(
+                f"satellite file: 'mesh' describes the whole satellite; remove {sorted(others)}"
+            )
+        spec = data["mesh"]
+        if isinstance(spec, str):
+            spec = {"file": spec}
+        if not isinstance(spec, dict) or not isinstance(spec.get("file"), str):
+            raise ValueError(
+                "mesh: expected a file name or a mapping like {file: sat.stl, density: 2700}"
+            )
+        keys = {"file", "units", "mass", "inertia", "center_of_mass", "density", "max_faces"}
+        unknown = set(spec) - keys
+        if unknown:
+            raise ValueError(f"mesh: unknown keys {sorted(unknown)} (known: {sorted(keys)})")
+        file = Path(spec["file"])
+        if not file.is_absolute() and base is not None:
+            file = Path(base) / file
+        kwargs = {k: spec[k] for k in keys - {"file"} if k in spec}
+        try:
+            return cls.from_mesh(
+                file, panel_normal=data.get("panel_normal", (1.0, 0.0, 0.0)), **kwargs
+            )
+        except (TypeError, ValueError) as exc:
+            raise ValueError(f"mesh: {exc}") from None
+
+    @classmethod
     def from_file(cls, path: str | Path) -> Satellite:
         """Load a satellite from a YAML or JSON file.
 
@@ -454,8 +531,19 @@ class Satellite:
             polygons: [[[x, y, z], ...], ...]   # optional massless two-sided polygons
             inertia: [[Ixx, Ixy, Ixz], ...]     # optional override about the CoM
             panel_normal: [1, 0, 0]             # optional, solar-panel normal
+
+        or, for a CAD mesh (:meth:`from_mesh`; the file relative to this one)::
+
+            mesh: {file: sat.stl, units: mm, mass: 12.0, center_of_mass: [0, 0, 0],
+                   inertia: [[...], ...]}       # or density: 2700 instead of the three
+            panel_normal: [1, 0, 0]
+
+        A mesh file itself (``.stl``, ``.obj``, ``.ply``, ``.glb``, ``.gltf``) loads as
+        :meth:`from_mesh` with no mass properties (S_eff only).
         """
         path = Path(path)
+        if path.suffix.lower() in MESH_SUFFIXES:
+            return cls.from_mesh(path)
         n_bytes = path.stat().st_size
         if n_bytes > MAX_FILE_BYTES:
             raise ValueError(
@@ -478,7 +566,7 @@ class Satellite:
                 what = getattr(exc, "problem", None) or str(exc)
                 raise ValueError(f"{path}: {where}invalid YAML ({what})") from None
         try:
-            return cls.from_dict(data)
+            return cls.from_dict(data, base=path.parent)
         except ValueError as exc:
             raise ValueError(f"{path}: {exc}") from None
 

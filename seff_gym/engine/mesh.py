@@ -604,22 +604,62 @@ class MeshSatellite:
         return self.inertia
 
     def to_satellite(self, max_faces: int = 20_000) -> Satellite:
-        """The same shape as a polygon :class:`Satellite` (each face a two-sided plate, exact),
-        for code that needs one (the environments' compiled step); up to ``max_faces``."""
+        """The same shape as a polygon :class:`Satellite` (exact), for code that needs one
+        (the environments' compiled step); up to ``max_faces`` faces.
+
+        A closed convex component becomes a closed convex body of the polygon engine (its
+        triangles wound outward); every other face is a two-sided plate, which is exact for
+        concave closed parts too (a closed surface covers its silhouette twice).
+        """
         g = self.geometry
         if g.n_faces > max_faces:
             raise ValueError(
                 f"{g.name}: {g.n_faces} faces, more than max_faces = {max_faces} for a "
                 "polygon Satellite (the polygon engine is not built for large meshes)"
             )
+        triangles = g.vertices[g.faces]
+        body = np.full(g.n_faces, -1, np.int64)
+        n_bodies = 0
+        for k in np.flatnonzero(g.closed):
+            ids = np.flatnonzero(g.component == k)
+            outward = _convex_orientation(triangles[ids], g.size)
+            if outward == 0:
+                continue
+            if outward < 0:
+                triangles[ids] = triangles[ids][:, ::-1]
+            body[ids] = n_bodies
+            n_bodies += 1
         return Satellite(
-            tuple(g.vertices[g.faces]),
-            np.full(g.n_faces, -1),
+            tuple(triangles),
+            body,
             inertia=self.inertia,
             mass=float(self.mass),
             center_of_mass=np.array(self.center_of_mass, float),
             panel_normal=np.array(self.panel_normal, float),
         )
+
+
+#: Largest closed component (faces) that :meth:`MeshSatellite.to_satellite` tests for
+#: convexity (a test over faces x vertices); larger ones stay two-sided plates (exact).
+CONVEX_TEST_MAX_FACES = 2_000
+
+
+def _convex_orientation(triangles: np.ndarray, size: float) -> int:
+    """+1 if the closed surface ``triangles`` (T, 3, 3) bounds a convex solid with its
+    normals outward, -1 if convex with them inward, 0 if not convex (to ``1e-9 size``) or
+    larger than :data:`CONVEX_TEST_MAX_FACES`."""
+    if len(triangles) > CONVEX_TEST_MAX_FACES:
+        return 0
+    n = np.cross(triangles[:, 1] - triangles[:, 0], triangles[:, 2] - triangles[:, 0])
+    n /= np.linalg.norm(n, axis=1)[:, None]
+    pts = np.unique(triangles.reshape(-1, 3), axis=0)
+    height = pts @ n.T - np.einsum("tk,tk->t", triangles[:, 0], n)  # (P, T)
+    tol = 1e-9 * size
+    if np.all(height <= tol):
+        return 1
+    if np.all(height >= -tol):
+        return -1
+    return 0
 
 
 def _density_mass_properties(geom: MeshGeometry, density: float):

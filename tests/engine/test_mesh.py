@@ -7,7 +7,7 @@ import sys
 import numpy as np
 import pytest
 
-from seff_gym import Box, paper_cubesat
+from seff_gym import Box, Satellite, paper_cubesat
 from seff_gym.engine.mesh import (
     EDGE_A,
     EDGE_B,
@@ -284,3 +284,97 @@ def test_mesh_satellite_and_its_polygon_satellite_agree_with_the_paper():
     np.testing.assert_allclose(
         sat.area_jacobian(dirs), paper_cubesat().area_jacobian(dirs), atol=1e-14
     )
+
+
+# --------------------------------------------------------------------------- Satellite.from_mesh
+def test_from_mesh_makes_convex_closed_parts_bodies_and_equals_the_paper():
+    paper = paper_cubesat()
+    sat = Satellite.from_mesh(_cubesat_scene(), mass=3.0, inertia=paper.inertia,
+                              center_of_mass=[0.0, 0.0, 0.0])  # fmt: skip
+    # the hull's 12 triangles are one closed convex body, the panels' 4 two-sided plates
+    assert sat.n_polygons == 16
+    assert sorted(np.unique(sat.body, return_counts=True)[1].tolist()) == [4, 12]
+    dirs = np.concatenate([_directions(3, 400), np.eye(3), -np.eye(3)])
+    np.testing.assert_allclose(sat.effective_area(dirs), paper.effective_area(dirs), rtol=1e-12)
+    w = np.random.default_rng(4).normal(size=(len(dirs), 3))
+    for got, want in zip(
+        sat.area_derivatives(dirs, w), paper.area_derivatives(dirs, w), strict=True
+    ):
+        np.testing.assert_allclose(got, want, rtol=1e-9, atol=1e-14)
+    np.testing.assert_allclose(sat.silhouette_centroid(dirs), paper.silhouette_centroid(dirs),
+                               atol=1e-12)  # fmt: skip
+
+
+def test_from_mesh_turns_an_inside_out_box_outward_and_keeps_a_concave_one_as_plates():
+    v, f = box_mesh((0.2, 0.1, 0.3))
+    inside_out = Satellite.from_mesh(MeshGeometry.from_arrays(v, f[:, ::-1]))
+    assert np.all(inside_out.body == 0)
+    dirs = _directions(5, 200)
+    # a convex solid: S = 1/2 sum_i |n_i . u| A_i
+    want = np.abs(dirs) @ [0.1 * 0.3, 0.2 * 0.3, 0.2 * 0.1]
+    np.testing.assert_allclose(inside_out.effective_area(dirs), want, rtol=1e-12)
+    # an L-shaped prism: closed but not convex -> two-sided plates, the same S_eff
+    geom = MeshGeometry.from_arrays(*_l_prism(), name="L")
+    assert geom.is_closed
+    ell = Satellite.from_mesh(geom)
+    assert np.all(ell.body == -1)
+    np.testing.assert_allclose(ell.effective_area(dirs), geom.effective_area(dirs), rtol=1e-11)
+    # seen along z it is the L (3 unit squares of 0.1 m), along x a 0.2 x 0.1 rectangle
+    np.testing.assert_allclose(ell.effective_area(np.eye(3)), [0.02, 0.02, 0.03], rtol=1e-12)
+
+
+def _l_prism():
+    """A closed L-shaped prism (outline (0,0) (2,0) (2,1) (1,1) (1,2) (0,2) x 0.1 m, 0.1 m
+    tall), faces wound outward."""
+    xy = 0.1 * np.array([(0, 0), (2, 0), (2, 1), (1, 1), (1, 2), (0, 2)], float)
+    v = np.concatenate([np.c_[xy, np.zeros(6)], np.c_[xy, np.full(6, 0.1)]])
+    cap = [(0, 1, 2), (0, 2, 3), (0, 3, 4), (0, 4, 5)]  # counter-clockwise seen from +z
+    faces = [(c, b, a) for a, b, c in cap] + [(a + 6, b + 6, c + 6) for a, b, c in cap]
+    for i in range(6):
+        j = (i + 1) % 6
+        faces += [(i, j, j + 6), (i, j + 6, i + 6)]
+    return v, np.array(faces)
+
+
+def test_from_mesh_needs_complete_mass_properties_and_a_small_enough_mesh():
+    with pytest.raises(ValueError, match="missing inertia, center_of_mass"):
+        Satellite.from_mesh(_cubesat_scene(), mass=3.0)
+    with pytest.raises(ValueError, match="more than max_faces = 10"):
+        Satellite.from_mesh(_cubesat_scene(), max_faces=10)
+    bare = Satellite.from_mesh(_cubesat_scene())
+    with pytest.raises(ValueError, match="inertia"):
+        bare.require_inertia()
+
+
+def test_geometry_files_name_a_mesh(tmp_path):
+    paper = paper_cubesat()
+    (tmp_path / "parts").mkdir()
+    _cubesat_scene().export(str(tmp_path / "parts" / "cubesat.obj"))
+    inertia = paper.inertia.tolist()
+    (tmp_path / "sat.yaml").write_text(
+        "mesh:\n  file: parts/cubesat.obj\n  mass: 3.0\n  center_of_mass: [0, 0, 0]\n"
+        f"  inertia: {inertia}\npanel_normal: [1, 0, 0]\n"
+    )
+    sat = Satellite.from_file(tmp_path / "sat.yaml")
+    dirs = _directions(6, 200)
+    np.testing.assert_allclose(sat.effective_area(dirs), paper.effective_area(dirs), rtol=1e-12)
+    np.testing.assert_array_equal(sat.inertia, paper.inertia)
+    # units, density and a bare mesh file
+    _cubesat_scene().apply_scale(1000.0).export(str(tmp_path / "mm.obj"))
+    (tmp_path / "dense.json").write_text(
+        '{"mesh": {"file": "mm.obj", "units": "mm", "density": 2700}}'
+    )
+    dense = Satellite.from_file(tmp_path / "dense.json")
+    assert dense.mass == pytest.approx(2700 * 0.1 * 0.1 * 0.15)
+    np.testing.assert_allclose(dense.effective_area(dirs), paper.effective_area(dirs), rtol=1e-9)
+    assert Satellite.from_file(tmp_path / "mm.obj").inertia is None
+    for text, match in (
+        ("mesh: {file: parts/cubesat.obj, colour: red}", r"mesh: unknown keys \['colour'\]"),
+        ("mesh: {file: parts/cubesat.obj}\nparts: []", r"remove \['parts'\]"),
+        ("mesh: [1, 2]", "mesh: expected a file name or a mapping"),
+        ("mesh: {file: nowhere.stl}", "nowhere.stl: no such file"),
+        ("mesh: {file: parts/cubesat.obj, mass: 1.0}", "missing inertia, center_of_mass"),
+    ):
+        (tmp_path / "bad.yaml").write_text(text)
+        with pytest.raises(ValueError, match=match):
+            Satellite.from_file(tmp_path / "bad.yaml")

@@ -49,6 +49,7 @@ from seff_gym.envs.attitude.references import (
     SmoothStepReference,
     SumOfSinusoidsReference,
 )
+from seff_gym.gallery import GALLERY, gallery_file
 from seff_gym.paper import DURATION_S, PAPER_Q0, STEP_S, SUN_INERTIAL, VELOCITY_INERTIAL
 from seff_gym.validation import finite as _finite
 from seff_gym.validation import positive as _positive
@@ -305,8 +306,9 @@ class EnvConfig:
         point the panels at the Sun); changes the paper reference (case 2) and the reward.
     satellite : None, str, Path or Satellite
         None: the paper's CubeSat (:func:`~seff_gym.engine.geometry.paper_cubesat`); a path to a
-        YAML/JSON satellite file (:meth:`Satellite.from_file`); or a Satellite. It needs an
-        inertia.
+        YAML/JSON satellite file (:meth:`Satellite.from_file`, which may name a CAD mesh
+        with its mass properties); a gallery name (:data:`seff_gym.gallery.GALLERY`, e.g.
+        ``"12u-dish"``); or a Satellite. It needs an inertia.
     panel_normal : 3-vector or None
         Solar-panel normal in body axes; None uses the satellite's (paper CubeSat: +x_b,
         the face pointing away from the hull, docs/physics.md).
@@ -562,6 +564,8 @@ class EnvConfig:
             sat = paper_cubesat()
         elif not isinstance(sat, Satellite):
             try:
+                if isinstance(sat, str) and sat in GALLERY:
+                    sat = gallery_file(sat)
                 sat = Satellite.from_file(sat)
             except (OSError, KeyError, TypeError) as exc:
                 raise ValueError(f"satellite: cannot load {self.satellite!r}: {exc}") from exc

@@ -286,7 +286,7 @@ class Model:
         info: dict[str, Any] = {key: out[k] for key, k in _FLOAT_INDEX}  # np.float64
         info["torque"] = out[OUT.torque : OUT.torque + 3].copy()
         for key, k in _INT_INDEX:
-            info[key] = np.int64(int(out[k]))
+            info[key] = np.int64(out[k])  # whole numbers, exact
         for key, k in _BOOL_INDEX:
             info[key] = out[k] > 0.0  # np.bool_
         for key, k in _REWARD_INDEX:
@@ -367,7 +367,8 @@ class Model:
     def episode_info(self, episode: Episode) -> dict[str, Any]:
         """:meth:`info` and :meth:`flight_info` of the last step or start."""
         info = self.info(episode.out)
-        info.update(self.flight_info(episode.out))
+        if self._flight_vectors:  # the flight tier
+            info.update(self.flight_info(episode.out))
         return info
 
     def new_rows(self, n: int) -> Rows:

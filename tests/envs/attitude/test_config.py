@@ -172,3 +172,32 @@ def test_observation_layout_constants_and_decoding():
     assert np.allclose(d["w"], np.array([4, 5, 6]) * 0.1)
     assert "S_d" not in decode_observation(obs[:9])
     assert decode_observation(np.zeros((5, 12)))["q"].shape == (5, 4)
+
+
+def test_an_env_flies_a_mesh_named_by_its_geometry_file(tmp_path):
+    trimesh = pytest.importorskip("trimesh")
+    import gymnasium as gym
+
+    scene = trimesh.Scene()
+    scene.add_geometry(trimesh.creation.box(extents=(0.10, 0.10, 0.15)), geom_name="hull")
+    for name, (y0, y1) in (("wing_plus", (0.05, 0.20)), ("wing_minus", (-0.20, -0.05))):
+        q = [[0.05, y0, -0.075], [0.05, y1, -0.075], [0.05, y1, 0.075], [0.05, y0, 0.075]]
+        scene.add_geometry(
+            trimesh.Trimesh(q, [[0, 1, 2], [0, 2, 3]], process=False), geom_name=name
+        )
+    scene.export(str(tmp_path / "cubesat.obj"))
+    inertia = paper_cubesat().inertia.tolist()
+    (tmp_path / "sat.yaml").write_text(
+        f"mesh: {{file: cubesat.obj, mass: 3.0, center_of_mass: [0, 0, 0], inertia: {inertia}}}\n"
+    )
+    runs = []
+    for satellite in (None, str(tmp_path / "sat.yaml")):
+        env = gym.make("seff_gym/SeffTracking-v0", satellite=satellite)
+        obs, _ = env.reset(seed=3)
+        trace = [obs]
+        for _ in range(20):
+            obs, *_ = env.step(np.array([0.3, -0.2, 0.1], np.float32))
+            trace.append(obs)
+        runs.append(np.array(trace))
+    # the same shape (hull triangles a convex body, the wings plates): the same flight
+    np.testing.assert_allclose(runs[1], runs[0], rtol=1e-5, atol=1e-6)
