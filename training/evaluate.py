@@ -130,6 +130,7 @@ class EvalConfig:
     plots: bool = True
     quiet: bool = False
     extra_agents: list[ShippedAgent] = field(default_factory=list)
+    satellite: str | None = None
 
 
 def resolve_env_id(env_id: str) -> str:
@@ -154,8 +155,11 @@ def _sb3_missing() -> str | None:
     return None
 
 
-def _env_kwargs(episode_seconds: float | None) -> dict[str, Any]:
-    """Env kwargs of the evaluation: the defaults, or shorter episodes (smoke tests)."""
+def _env_kwargs(episode_seconds: float | None, satellite: str | None = None) -> dict[str, Any]:
+    """Env kwargs of the evaluation: the defaults, or shorter episodes (smoke tests), with
+    the ``satellite`` asked for (a gallery name or a geometry file)."""
+    if satellite is not None:
+        return {**_env_kwargs(episode_seconds), "satellite": satellite}
     if episode_seconds is None:
         return {}
     default = EnvConfig()
@@ -223,6 +227,32 @@ def _heldout_specs(env_ids: tuple[str, ...]) -> list[EpisodeSpec]:
         EpisodeSpec(k, e.seed, dict(e.options), e.name == PAPER_EPISODE)
         for k, e in enumerate(sets[0])
     ]
+
+
+def _on_another_satellite(
+    config: EvalConfig, specs: list[EpisodeSpec], notes: list[str]
+) -> tuple[EvalConfig, list[EpisodeSpec]]:
+    """The evaluation on ``config.satellite``: the attitude ids only, no shipped agent
+    (they flew the paper's CubeSat), and the paper's S_d (cm^2 of that CubeSat) replaced
+    by a random reference drawn in this satellite's range (its paper_case_* figures NaN)."""
+    name = config.satellite
+    try:
+        sat = EnvConfig(satellite=name).satellite_model
+    except ValueError as exc:
+        raise ValueError(f"--satellite: {exc}") from None
+    lo, hi = sat.area_range
+    notes.append(
+        f"satellite {name}: S_eff range {lo * 1e4:.2f}-{hi * 1e4:.2f} cm^2; every episode has "
+        "a random reference in that range (the paper's case is the paper CubeSat's), and "
+        "the shipped agents and the formation env are not scored (the paper's CubeSat)"
+    )
+    envs = tuple(e for e in config.envs if e != FORMATION_ID)
+    policies = tuple(p for p in config.policies if p not in ALGOS)
+    first = specs[0]
+    if first.paper_case:
+        options = {"initial_state": "paper", "reference": config.reference}
+        specs = [dataclasses.replace(first, options=options, paper_case=False), *specs[1:]]
+    return dataclasses.replace(config, envs=envs, policies=policies), specs
 
 
 def _select_agents(config: EvalConfig, notes: list[str]) -> list[ShippedAgent]:
@@ -312,10 +342,12 @@ def evaluate(config: EvalConfig) -> dict[str, Any]:
         cannot be scored, an unreadable or altered shipped agent, an unusable output folder.
     """
     specs = _check(config)
-    env_kwargs = _env_kwargs(config.episode_seconds)
+    env_kwargs = _env_kwargs(config.episode_seconds, config.satellite)
     if config.out is not None:
         check_output_dir(config.out)
     notes: list[str] = []
+    if config.satellite is not None:
+        config, specs = _on_another_satellite(config, specs, notes)
     agents = _select_agents(config, notes)
     rows: list[dict[str, Any]] = []
     episodes: list[dict[str, Any]] = []
@@ -483,6 +515,13 @@ def build_parser() -> argparse.ArgumentParser:
         default=d.n_boot,
         help=f"bootstrap replicates of the intervals (default {d.n_boot})",
     )
+    p.add_argument(
+        "--satellite",
+        default=None,
+        metavar="NAME",
+        help="score the model-based policies on another satellite: a gallery name "
+        "(6u-wings, 12u-dish, broadband-flat, 3u-drag-sail) or a geometry file",
+    )
     p.add_argument("--no-plots", dest="plots", action="store_false", help="skip the figures")
     p.add_argument("--quiet", action="store_true", help="print neither progress nor table")
     return p
@@ -524,6 +563,8 @@ def _out_folder(args: argparse.Namespace) -> Path:
             raise ValueError("--update-committed needs a source checkout of seff-gym")
         if args.out is not None and args.out.resolve() != COMMITTED_RESULTS:
             raise ValueError("--update-committed writes the committed results; drop --out")
+        if args.satellite is not None:
+            raise ValueError("--update-committed scores the paper's CubeSat; drop --satellite")
         return COMMITTED_RESULTS
     out = DEFAULT_OUT if args.out is None else args.out
     if out.resolve() == COMMITTED_RESULTS:
@@ -552,6 +593,7 @@ def main(argv: list[str] | None = None) -> int:
         plots=args.plots,
         quiet=args.quiet,
         extra_agents=extra,
+        satellite=args.satellite,
     )
     from training.threads import set_torch_threads
 

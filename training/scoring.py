@@ -103,8 +103,8 @@ def score_rows(
     row: dict[str, Any] = {"env": env_id, "policy": policy, "seed": seed}
     for key in ROW_METRICS:
         row[key] = nan_mean([f[key] for f in figs])
-    for key in ROW_METRICS:
-        row[f"paper_case_{key}"] = figs[0][key]
+    for key in ROW_METRICS:  # NaN when the set has no paper case (another satellite)
+        row[f"paper_case_{key}"] = figs[0][key] if specs[0].paper_case else float("nan")
     row["episodes"] = len(specs)
     episodes = [
         {

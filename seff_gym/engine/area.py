@@ -943,25 +943,16 @@ def _rows(vf, wf, lo, hi, need, tol, geo, sc, outf):
 
 
 @njit(cache=True, error_model="numpy")
-def _one_direction(v, w, need, fgeo, igeo, tol, fwork, iwork):
-    """:func:`eval_one`'s work: the one compiled copy of the engine for single directions
-    (``need`` an int64: a ``Literal[int]`` argument would compile it again)."""
-    geo, sc, _, _ = _views(fgeo, igeo, fwork, iwork)
-    return _rows(v, w, 0, 1, need, tol, geo, sc, sc.result) < 0
-
-
-@njit(cache=True, inline="always")
 def eval_one(v, w, need, fgeo, igeo, tol, fwork, iwork):
     """Evaluate direction v (3,) with body rate w (3,) into the end of fwork; False if v is bad.
 
     The entry point for other compiled kernels (one call per environment step): S_eff is
     ``fwork[fwork.shape[0] - RESULT_SEFF]``, G starts at ``- RESULT_G``, G' at
     ``- RESULT_GDOT``, the mode is at ``- RESULT_MODE``. With ``need | NEED_CENTROID`` the
-    silhouette's centroid (body axes) is also written, from ``- RESULT_CENTROID``. Inlined
-    into its caller, it calls one shared compiled function whatever the caller, so that a
-    cold start compiles the engine once.
+    silhouette's centroid (body axes) is also written, from ``- RESULT_CENTROID``.
     """
-    return _one_direction(v, w, np.int64(need), fgeo, igeo, tol, fwork, iwork)
+    geo, sc, _, _ = _views(fgeo, igeo, fwork, iwork)
+    return _rows(v, w, 0, 1, need, tol, geo, sc, sc.result) < 0
 
 
 @njit(cache=True, error_model="numpy")
@@ -972,8 +963,6 @@ def _area_single(v, f_all, i_all, nfg, nig, tol):
     """
     geo, sc, _, _ = _views(f_all[:nfg], i_all[:nig], f_all[nfg:], i_all[nig:])
     out = sc.result
-    # its own copy of the engine, specialised for the area alone (no G, G' work): 10 %
-    # faster per call than eval_one's shared copy; environments never compile it
     if _rows(v, v[:0], 0, 1, NEED_AREA, tol, geo, sc, out) >= 0:
         return np.nan
     return out[RESULT_SIZE - RESULT_SEFF]

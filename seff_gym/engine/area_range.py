@@ -84,8 +84,9 @@ def fibonacci_hemisphere(n: int) -> NDArray[np.float64]:
 @njit(cache=True, error_model="numpy")
 def _area_of_each(vf, fgeo, igeo, tol, fwork, iwork, out):  # pragma: no cover (compiled)
     """S_eff of each direction ``vf[3 i : 3 i + 3]`` into ``out[i]`` (NaN if bad), through
-    :func:`~seff_gym.engine.area.eval_one`: the compiled engine an environment's step uses,
-    so that building an environment (which needs its satellite's range) compiles no other."""
+    :func:`~seff_gym.engine.area.eval_one` with the argument types of the ideal step's call
+    (``NEED_AREA``, a literal to numba): the compiled engine an ideal environment steps
+    with, so that building one (which needs its satellite's range) compiles no other."""
     no_rate = vf[:0]
     for i in range(out.shape[0]):
         ok = eval_one(vf[3 * i : 3 * i + 3], no_rate, NEED_AREA, fgeo, igeo, tol, fwork, iwork)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import math
 import shutil
 from pathlib import Path
 
@@ -12,6 +13,7 @@ import pytest
 
 pytest.importorskip("stable_baselines3")
 
+from seff_gym.envs.registration import FORMATION_ID  # noqa: E402
 from training.evaluate import (  # noqa: E402
     ENV_IDS,
     POLICY_NAMES,
@@ -585,3 +587,29 @@ def test_shipped_manifest_lists_every_shipped_file() -> None:
     assert len(files) == len(SHIPPED_FILES) * len(agents) and sorted(manifest) == files
     assert all(sha256_file(DEFAULT_AGENTS_DIR / f) == h for f, h in manifest.items())
     assert not list(DEFAULT_AGENTS_DIR.rglob("*.pkl"))
+
+
+def test_evaluate_scores_the_model_based_policies_on_a_gallery_satellite():
+    pytest.importorskip("trimesh")
+    cfg = EvalConfig(
+        out=None,
+        envs=("seff_gym/SeffTracking-v0", FORMATION_ID),
+        policies=("backstepping-tracking", "mppi", "ppo", "zero"),
+        satellite="6u-wings",
+        plots=False,
+        **TINY,
+    )
+    result = evaluate(cfg)
+    rows = result["rows"]
+    assert {(r["env"], r["policy"]) for r in rows} == {
+        ("seff_gym/SeffTracking-v0", p) for p in ("backstepping-tracking", "mppi", "zero")
+    }
+    assert result["formation"] is None
+    assert any("satellite 6u-wings" in n for n in result["notes"])
+    assert all(math.isnan(r["paper_case_rms_e_e_cm2"]) for r in rows)
+    assert all(not e["paper_case"] for e in result["episodes"])
+    assert all(math.isfinite(r["rms_e_e_cm2"]) for r in rows)
+    with pytest.raises(ValueError, match="--satellite: .*unknown gallery name"):
+        evaluate(dataclasses.replace(cfg, satellite="no-such-sat"))
+    with pytest.raises(ValueError, match="drop --satellite"):
+        main(["--update-committed", "--satellite", "6u-wings"])

@@ -46,7 +46,7 @@ from numpy.typing import NDArray
 from seff_gym.dynamics.attitude import rk4_hold, rotate_to_body
 from seff_gym.dynamics.earth import R_EARTH
 from seff_gym.dynamics.sensors import NOISE_SIZE
-from seff_gym.engine.area import eval_one
+from seff_gym.engine.area import NEED_AREA, RESULT_MODE, RESULT_SEFF, eval_one
 from seff_gym.engine.sun import sun_error_scalar
 from seff_gym.envs.attitude.config import (
     AREA_ACC_SCALE,
@@ -325,9 +325,8 @@ def observe(state, par, ref, fgeo, igeo, fwork, iwork, buf, obs, out):
     n0, n1, n2 = par[P.panel_normal], par[P.panel_normal + 1], par[P.panel_normal + 2]
     buf[0], buf[1], buf[2] = v0, v1, v2
     buf[3], buf[4], buf[5] = 0.0, 0.0, 0.0
-    eval_one(buf[0:3], buf[3:6], 0, fgeo, igeo, par[P.area_tol], fwork, iwork)
-    result = fwork.shape[0] - 8
-    s_eff = fwork[result]
+    eval_one(buf[0:3], buf[3:6], NEED_AREA, fgeo, igeo, par[P.area_tol], fwork, iwork)
+    s_eff = fwork[fwork.shape[0] - RESULT_SEFF]
     s_d, s_d_dot, s_d_ddot = reference_values(ref, t)
     e_e = s_d - s_eff
     e_s = sun_error_scalar(v0, v1, v2, k0, k1, k2, n0, n1, n2)
@@ -338,7 +337,7 @@ def observe(state, par, ref, fgeo, igeo, fwork, iwork, buf, obs, out):
     out[OUT.e_e] = e_e
     out[OUT.e_s] = e_s
     out[OUT.sun_projection] = n0 * k0 + n1 * k1 + n2 * k2
-    out[OUT.mode] = fwork[result + 7]
+    out[OUT.mode] = fwork[fwork.shape[0] - RESULT_MODE]
     out[OUT.t] = t
     out[OUT.non_finite] = 0.0
     out[OUT.tumbled] = 1.0 if math.sqrt(w0 * w0 + w1 * w1 + w2 * w2) > par[P.max_rate] else 0.0
