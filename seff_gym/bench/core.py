@@ -275,7 +275,7 @@ def rollout_figures(quick: bool = False) -> list[dict[str, Any]]:
     model = Model.from_config(EnvConfig())
     venv = SeffVectorEnv(n_rows, EnvConfig())
     venv.reset(seed=0)
-    states, refs = venv._states.copy(), venv._refs.copy()
+    states, refs = venv.rows.states.copy(), venv.rows.refs.copy()
     actions = np.random.default_rng(0).uniform(-1, 1, (n_rows, horizon, 3))
     t_roll = best_time(lambda: rollout(model, states, refs, actions), 1, 3 if quick else 7)
 

@@ -6,7 +6,11 @@
 * :mod:`~seff_gym.engine.area`: the exact S_eff, its centroid, G = dS/dw and G' (the
   paper's Proposition 1), compiled;
 * :mod:`~seff_gym.engine.area_range`: the achievable range ``[S_min, S_max]``;
-* :mod:`~seff_gym.engine.sun`: the Sun-pointing error e_s and its rate H (Section 4.3).
+* :mod:`~seff_gym.engine.sun`: the Sun-pointing error e_s and its rate H (Section 4.3);
+* :mod:`~seff_gym.engine.mesh`: triangle meshes (CAD files through trimesh, the ``[mesh]``
+  extra) as satellites, :class:`~seff_gym.engine.mesh.MeshSatellite`;
+* :mod:`~seff_gym.engine.mesh_area`: the exact S_eff of a mesh from its contour edges
+  (work growing with the silhouette's outline, not the face count).
 """
 
 from seff_gym.engine.area import (

@@ -77,7 +77,7 @@ def test_non_finite_state_ends_the_episode_and_is_flagged():
     assert np.isfinite(obs).all() and not obs.any()
     venv = SeffVectorEnv(3)
     venv.reset(seed=0)
-    venv._states[1, STATE.q] = np.nan
+    venv.rows.states[1, STATE.q] = np.nan
     obs, r, term, trunc, info = venv.step(np.zeros((3, 3), np.float32))
     assert term.tolist() == [False, True, False] and info["non_finite"].tolist()[1]
     assert np.isfinite(obs).all() and np.isfinite(r).all()

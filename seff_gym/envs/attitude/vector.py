@@ -11,8 +11,6 @@ same order), so references and initial states differ between sub-environments un
 
 from __future__ import annotations
 
-from numpy.typing import NDArray
-
 from seff_gym.engine.geometry import Satellite
 from seff_gym.envs.attitude.config import EnvConfig
 from seff_gym.envs.attitude.model import Model
@@ -68,13 +66,3 @@ class SeffVectorEnv(ModelVectorEnv):
             if rows.references[i] is None and build is not None:
                 rows.references[i] = build()
         return list(rows.references)
-
-    @property
-    def _states(self) -> NDArray:
-        """The state rows themselves (``rows.states``; read by the bench)."""
-        return self.rows.states
-
-    @property
-    def _refs(self) -> NDArray:
-        """The packed reference rows (``rows.refs``; read by the bench)."""
-        return self.rows.refs

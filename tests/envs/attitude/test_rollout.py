@@ -46,12 +46,12 @@ def test_batched_rows_equal_vector_env_steps_after_resets(n):
     mask = np.zeros(n, bool)
     mask[::2] = True
     venv.reset(seed=[100 + i for i in range(n)], options={"reset_mask": mask})
-    start, refs = venv._states.copy(), venv._refs.copy()
+    start, refs = venv.rows.states.copy(), venv.rows.refs.copy()
     actions = np.random.default_rng(1).uniform(-1, 1, size=(n, 12, 3))
     steps = [venv.step(actions[:, k])[0] for k in range(12)]
     r = rollout(venv.model, start, refs, actions)
     np.testing.assert_array_equal(r.obs, np.stack(steps, axis=1))
-    np.testing.assert_array_equal(r.states[:, -1], venv._states)
+    np.testing.assert_array_equal(r.states[:, -1], venv.rows.states)
 
 
 def test_terminated_rows_freeze_and_flag():

@@ -165,9 +165,9 @@ def test_partial_reset_with_mask():
     venv.reset(seed=0)
     for _ in range(5):
         venv.step(np.full((3, 3), 0.5))
-    before = venv._states.copy()
+    before = venv.rows.states.copy()
     obs, info = venv.reset(options={"reset_mask": np.array([False, True, False])})
-    assert np.array_equal(venv._states[[0, 2]], before[[0, 2]])
+    assert np.array_equal(venv.rows.states[[0, 2]], before[[0, 2]])
     assert info["t"][1] == 0.0 and info["t"][0] > 0.0
 
 
