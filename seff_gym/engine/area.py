@@ -961,11 +961,11 @@ def _area_single(v, f_all, i_all, nfg, nig, tol):
 
     ``f_all``, ``i_all``: the satellite's [geometry | scratch] buffers (:func:`pack_buffers`).
     """
-    geo, sc, _, _ = _views(f_all[:nfg], i_all[:nig], f_all[nfg:], i_all[nig:])
-    out = sc.result
-    if _rows(v, v[:0], 0, 1, NEED_AREA, tol, geo, sc, out) >= 0:
+    fwork = f_all[nfg:]
+    # the environments' compiled copy of the engine (eval_one for NEED_AREA), not one more
+    if not eval_one(v, v[:0], NEED_AREA, f_all[:nfg], i_all[:nig], tol, fwork, i_all[nig:]):
         return np.nan
-    return out[RESULT_SIZE - RESULT_SEFF]
+    return fwork[fwork.shape[0] - RESULT_SEFF]
 
 
 @njit(cache=True, error_model="numpy")

@@ -110,3 +110,30 @@ def test_every_attitude_env_flies_a_gallery_satellite(name):
 def test_an_unknown_gallery_name_is_named():
     with pytest.raises(ValueError, match="unknown gallery name 'cube'"):
         gallery_file("cube")
+
+
+def test_the_docs_page_shows_what_the_code_computes():
+    """docs/gallery.md (python -m seff_gym.gallery.maps) against a fresh computation: its
+    figures are printed to 2 decimals, which other CPUs reproduce (the ranges agree to
+    ~1e-12 relative)."""
+    from pathlib import Path
+
+    from seff_gym.gallery.maps import gallery_rows, page
+
+    docs = Path(__file__).resolve().parents[2] / "docs"
+    assert (docs / "gallery.md").read_text() == page(gallery_rows())
+    for name in GALLERY:
+        assert (docs / "gallery" / f"{name}.png").stat().st_size > 10_000
+
+
+def test_the_equal_area_grid_averages_to_cauchys_mean_projected_area():
+    from seff_gym import Box, Satellite
+    from seff_gym.gallery.maps import equal_area_grid
+
+    az, z, dirs = equal_area_grid(120, 60)
+    assert dirs.shape == (60, 120, 3) and az.shape == (120,) and z.shape == (60,)
+    np.testing.assert_allclose(np.linalg.norm(dirs, axis=-1), 1.0)
+    box = Satellite.from_parts([Box(size=(0.1, 0.2, 0.3), mass=1.0)])
+    mean = box.effective_area(dirs.reshape(-1, 3)).mean()
+    surface = 2 * (0.1 * 0.2 + 0.1 * 0.3 + 0.2 * 0.3)
+    assert mean == pytest.approx(surface / 4, rel=2e-3)  # convex: mean projection = A / 4

@@ -606,10 +606,10 @@ def test_evaluate_scores_the_model_based_policies_on_a_gallery_satellite():
     }
     assert result["formation"] is None
     assert any("satellite 6u-wings" in n for n in result["notes"])
-    assert all(math.isnan(r["paper_case_rms_e_e_cm2"]) for r in rows)
+    assert all(r["paper_case_rms_e_e_cm2"] is None for r in rows)  # NaN, cleaned for JSON
     assert all(not e["paper_case"] for e in result["episodes"])
     assert all(math.isfinite(r["rms_e_e_cm2"]) for r in rows)
-    with pytest.raises(ValueError, match="--satellite: .*unknown gallery name"):
+    with pytest.raises(ValueError, match="--satellite: .*neither a file nor a gallery name"):
         evaluate(dataclasses.replace(cfg, satellite="no-such-sat"))
     with pytest.raises(ValueError, match="drop --satellite"):
         main(["--update-committed", "--satellite", "6u-wings"])

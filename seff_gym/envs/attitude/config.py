@@ -566,6 +566,11 @@ class EnvConfig:
             try:
                 if isinstance(sat, str) and sat in GALLERY:
                     sat = gallery_file(sat)
+                elif not Path(sat).exists():
+                    raise ValueError(
+                        f"satellite: {str(sat)!r} is neither a file nor a gallery name "
+                        f"(one of {list(GALLERY)})"
+                    )
                 sat = Satellite.from_file(sat)
             except (OSError, KeyError, TypeError) as exc:
                 raise ValueError(f"satellite: cannot load {self.satellite!r}: {exc}") from exc
