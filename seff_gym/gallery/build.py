@@ -26,6 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from seff_gym.engine.mesh import box_mesh
+from seff_gym.io import atomic_write_text
 
 __all__ = ["GALLERY_DIR", "Part", "SATELLITES", "assemble", "build", "main"]
 
@@ -243,9 +244,7 @@ def build(out: Path = GALLERY_DIR, check: bool = False) -> list[str]:
                 if not path.is_file() or path.read_text() != text:
                     stale.append(file)
             else:
-                tmp = path.with_name(path.name + ".tmp")
-                tmp.write_text(text)
-                tmp.replace(path)
+                atomic_write_text(path, text)
     return stale
 
 

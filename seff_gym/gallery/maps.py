@@ -11,13 +11,14 @@ equal map areas are equal solid angles) and its achievable range
 from __future__ import annotations
 
 import argparse
-import os
+import io
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from seff_gym.gallery import GALLERY, gallery_satellite
+from seff_gym.io import atomic_write_bytes, atomic_write_text
 
 __all__ = ["equal_area_grid", "gallery_rows", "markdown", "page", "sky_map", "main"]
 
@@ -93,10 +94,10 @@ def sky_map(name: str, path: Path, n_azimuth: int = 240, n_height: int = 120) ->
     ax.set_ylabel("sin(elevation) (+1: +z_b)")
     ax.set_xticks([-180, -90, 0, 90, 180])
     ax.set_title(f"{name}: S_eff over all flow directions (equal-area map)")
-    tmp = path.with_name(path.name + ".tmp")
-    fig.savefig(tmp, dpi=110, format="png")
+    png = io.BytesIO()
+    fig.savefig(png, dpi=110, format="png")
     plt.close(fig)
-    os.replace(tmp, path)
+    atomic_write_bytes(path, png.getvalue())
 
 
 def page(rows: list[dict[str, Any]]) -> str:
@@ -130,12 +131,6 @@ def page(rows: list[dict[str, Any]]) -> str:
     return "\n".join(parts)
 
 
-def _write(path: Path, text: str) -> None:
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(text)
-    os.replace(tmp, path)
-
-
 def main(argv: list[str] | None = None) -> int:
     """Write the maps and the page into ``--docs``."""
     parser = argparse.ArgumentParser(
@@ -143,10 +138,9 @@ def main(argv: list[str] | None = None) -> int:
     )
     parser.add_argument("--docs", type=Path, default=Path("docs"), help="docs folder (docs)")
     args = parser.parse_args(argv)
-    (args.docs / "gallery").mkdir(parents=True, exist_ok=True)
     for name in GALLERY:
         sky_map(name, args.docs / "gallery" / f"{name}.png")
-    _write(args.docs / "gallery.md", page(gallery_rows()))
+    atomic_write_text(args.docs / "gallery.md", page(gallery_rows()))
     return 0
 
 
