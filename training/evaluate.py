@@ -155,11 +155,8 @@ def _sb3_missing() -> str | None:
     return None
 
 
-def _env_kwargs(episode_seconds: float | None, satellite: str | None = None) -> dict[str, Any]:
-    """Env kwargs of the evaluation: the defaults, or shorter episodes (smoke tests), with
-    the ``satellite`` asked for (a gallery name or a geometry file)."""
-    if satellite is not None:
-        return {**_env_kwargs(episode_seconds), "satellite": satellite}
+def _env_kwargs(episode_seconds: float | None) -> dict[str, Any]:
+    """Env kwargs of the evaluation: the defaults, or shorter episodes (smoke tests)."""
     if episode_seconds is None:
         return {}
     default = EnvConfig()
@@ -231,7 +228,7 @@ def _heldout_specs(env_ids: tuple[str, ...]) -> list[EpisodeSpec]:
 
 def _on_another_satellite(
     config: EvalConfig, specs: list[EpisodeSpec], notes: list[str]
-) -> tuple[EvalConfig, list[EpisodeSpec]]:
+) -> tuple[EvalConfig, list[EpisodeSpec], Any]:
     """The evaluation on ``config.satellite``: the attitude ids only, no shipped agent
     (they flew the paper's CubeSat), and the paper's S_d (cm^2 of that CubeSat) replaced
     by a random reference drawn in this satellite's range (its paper_case_* figures NaN)."""
@@ -252,7 +249,7 @@ def _on_another_satellite(
     if first.paper_case:
         options = {"initial_state": "paper", "reference": config.reference}
         specs = [dataclasses.replace(first, options=options, paper_case=False), *specs[1:]]
-    return dataclasses.replace(config, envs=envs, policies=policies), specs
+    return dataclasses.replace(config, envs=envs, policies=policies), specs, sat
 
 
 def _select_agents(config: EvalConfig, notes: list[str]) -> list[ShippedAgent]:
@@ -342,12 +339,14 @@ def evaluate(config: EvalConfig) -> dict[str, Any]:
         cannot be scored, an unreadable or altered shipped agent, an unusable output folder.
     """
     specs = _check(config)
-    env_kwargs = _env_kwargs(config.episode_seconds, config.satellite)
+    env_kwargs = _env_kwargs(config.episode_seconds)
     if config.out is not None:
         check_output_dir(config.out)
     notes: list[str] = []
     if config.satellite is not None:
-        config, specs = _on_another_satellite(config, specs, notes)
+        config, specs, sat = _on_another_satellite(config, specs, notes)
+        # one loaded Satellite for every env: it is read and its range searched once
+        env_kwargs["satellite"] = sat
     agents = _select_agents(config, notes)
     rows: list[dict[str, Any]] = []
     episodes: list[dict[str, Any]] = []
