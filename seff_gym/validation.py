@@ -8,7 +8,16 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["finite", "positive", "non_negative", "finite_array", "interval"]
+__all__ = [
+    "finite",
+    "positive",
+    "non_negative",
+    "at_most",
+    "integer",
+    "finite_array",
+    "unit_vector",
+    "interval",
+]
 
 
 def finite(name: str, value: Any) -> float:
@@ -40,6 +49,35 @@ def non_negative(name: str, value: Any) -> float:
     return v
 
 
+def at_most(name: str, value: float, bound: float, unit: str = "") -> float:
+    """``value`` unchanged, or ValueError if it exceeds ``bound`` (the physical or memory
+    limit the caller states)."""
+    if value > bound:
+        raise ValueError(f"{name} must be <= {bound:g}{unit}, got {value!r}")
+    return value
+
+
+def integer(name: str, value: Any, low: int = 1, high: int | None = None) -> int:
+    """``int(value)`` for a whole number in ``[low, high]``, or ValueError naming the field.
+
+    Whole floats (``3.0``) and numpy integers are accepted; bools, strings, NaN, inf and
+    fractions are not."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.number)):
+        raise ValueError(f"{name} must be an integer, got {value!r}")
+    if isinstance(value, (float, np.floating)) and not (
+        math.isfinite(value) and float(value).is_integer()
+    ):
+        raise ValueError(f"{name} must be an integer, got {value!r}")
+    if isinstance(value, np.complexfloating):
+        raise ValueError(f"{name} must be an integer, got {value!r}")
+    v = int(value)
+    if v < low:
+        raise ValueError(f"{name} must be an integer >= {low}, got {value!r}")
+    if high is not None and v > high:
+        raise ValueError(f"{name} must be an integer <= {high}, got {value!r}")
+    return v
+
+
 def finite_array(name: str, value: Any, shape: tuple[int, ...] | None = None) -> NDArray:
     """A finite float64 array (of ``shape`` when given)."""
     try:
@@ -51,6 +89,24 @@ def finite_array(name: str, value: Any, shape: tuple[int, ...] | None = None) ->
     if not np.all(np.isfinite(arr)):
         raise ValueError(f"{name} must be finite, got {arr.tolist()}")
     return arr
+
+
+def unit_vector(name: str, value: Any, size: int = 3) -> NDArray:
+    """``value / |value|`` for a finite non-zero vector of ``size`` components.
+
+    The vector is scaled by its largest component before the norm is taken, so components
+    near the float range (``1e308``) neither overflow the norm nor underflow it."""
+    try:
+        arr = np.array(value, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a {size}-vector, got {value!r}") from None
+    if arr.shape != (size,) or not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name} must be a finite {size}-vector, got {value!r}")
+    peak = float(np.max(np.abs(arr)))
+    if peak == 0.0:
+        raise ValueError(f"{name} must be a non-zero vector, got {value!r}")
+    arr = arr / peak
+    return arr / float(np.linalg.norm(arr))
 
 
 def interval(name: str, value: Any, lower: float = -math.inf) -> tuple[float, float]:

@@ -22,7 +22,6 @@ before any of them is read (:func:`verify_manifest`).
 
 from __future__ import annotations
 
-import hashlib
 import json
 import re
 import shutil
@@ -33,7 +32,7 @@ from typing import Any
 
 import numpy as np
 
-from seff_gym.io import atomic_write_bytes, atomic_write_text
+from seff_gym.io import atomic_write_bytes, atomic_write_text, sha256_file
 from training.serialization import ALGOS
 
 __all__ = [
@@ -101,15 +100,6 @@ def companion_paths(model_path: str | Path) -> tuple[Path, Path]:
     return p.with_name(f"{stem}_vecnormalize.npz"), p.with_name(f"{stem}_replay_buffer.npz")
 
 
-def sha256_file(path: str | Path) -> str:
-    """Hex SHA-256 of a file's bytes."""
-    h = hashlib.sha256()
-    with Path(path).open("rb") as fh:
-        for block in iter(lambda: fh.read(1 << 20), b""):
-            h.update(block)
-    return h.hexdigest()
-
-
 def read_manifest(root: str | Path) -> dict[str, str] | None:
     """``{relative path: sha256}`` of ``<root>/MANIFEST.sha256``; None when there is none.
 
@@ -132,18 +122,36 @@ def read_manifest(root: str | Path) -> dict[str, str] | None:
     return out
 
 
-def verify_manifest(root: str | Path, paths: list[Path]) -> None:
-    """Check ``paths`` (files under ``root``) against ``root``'s manifest, if it has one.
+def verify_manifest(root: str | Path, paths: list[Path], *, required: bool = True) -> None:
+    """Check ``paths`` (files under ``root``) against ``root``'s manifest.
+
+    Every file of ``paths`` must be listed with its SHA-256, and every file the manifest
+    lists in the folders of ``paths`` must exist (a deleted ``vecnormalize.npz`` would
+    otherwise have the agent scored unnormalised).
 
     Raises
     ------
     ValueError
-        A file missing from the manifest, or whose SHA-256 differs from it.
+        No manifest (unless ``required`` is false), a file missing from the manifest, a
+        listed file missing from disk, or a SHA-256 that differs.
     """
     manifest = read_manifest(root)
-    if manifest is None:
-        return
     root = Path(root)
+    if manifest is None:
+        if required:
+            raise ValueError(
+                f"{root} has no {MANIFEST_NAME}, so its agents cannot be checked before they "
+                "are loaded; write one (training.artifacts.write_manifest) or pass "
+                "--unverified-agents to load them unchecked"
+            )
+        return
+    folders = {p.parent.relative_to(root).as_posix() for p in paths}
+    for rel in sorted(manifest):
+        if Path(rel).parent.as_posix() in folders and not (root / rel).is_file():
+            raise ValueError(
+                f"{root / rel} is listed in {root / MANIFEST_NAME} but missing; "
+                "refusing to load its agent without it"
+            )
     for p in paths:
         rel = p.relative_to(root).as_posix()
         want = manifest.get(rel)
@@ -215,6 +223,28 @@ class ShippedAgent:
             return {}
         cfg = json.loads(self.config_path.read_text(encoding="utf-8"))
         return dict((cfg.get("resolved") or {}).get("env_kwargs") or {})
+
+    def normalization_problem(self) -> str | None:
+        """Why the agent's observation normalisation is unusable, or None: trained with
+        normalisation (``config.json``) but no ``vecnormalize.npz`` beside it, or only a
+        pickled ``vecnormalize.pkl`` (which seff-gym does not load)."""
+        if self.vecnormalize_path is not None:
+            return None
+        npz = companion_paths(self.model_path)[0]
+        pkl = npz.with_suffix(".pkl")
+        if pkl.is_file():
+            return (
+                f"{pkl} is a pickle, which seff-gym does not load (docs/security.md); save "
+                f"the statistics as {npz.name} (training.serialization.save_vecnormalize) "
+                "in a trusted session"
+            )
+        try:
+            cfg = {} if self.config_path is None else json.loads(self.config_path.read_text())
+        except (OSError, ValueError) as exc:
+            return f"unreadable config.json ({exc})"
+        if (cfg.get("resolved") or {}).get("normalize"):
+            return f"trained with observation normalisation, but {npz} is missing"
+        return None
 
     def config_mismatch(self, config: Any, skip: Iterable[str]) -> str | None:
         """Why the agent cannot be scored fairly on an env built from ``config``, or None.
@@ -330,7 +360,7 @@ def ship_run(run: str | Path, agents_root: str | Path, *, force: bool = False) -
     """Copy a finished run's :data:`SHIPPED_FILES` to ``<agents_root>/<env>/<algo>/seed<N>/``.
 
     Files are copied atomically; a missing ``vecnormalize.npz`` (no normalisation) is
-    allowed. A manifest in ``agents_root`` is rewritten to list the new files.
+    allowed. ``agents_root``'s manifest is (re)written to list the new files.
 
     Raises
     ------
@@ -350,6 +380,5 @@ def ship_run(run: str | Path, agents_root: str | Path, *, force: bool = False) -
             atomic_write_bytes(dest / name, src.read_bytes())
         else:
             (dest / name).unlink(missing_ok=True)
-    if (Path(agents_root) / MANIFEST_NAME).is_file():
-        write_manifest(agents_root)
+    write_manifest(agents_root)
     return dest

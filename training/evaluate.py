@@ -29,6 +29,7 @@ repository's ``results/``). All numbers are deterministic under the seeds.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import dataclasses
 import sys
 import time
@@ -39,6 +40,7 @@ from typing import Any
 from seff_gym.envs import ENV_IDS as _REGISTERED
 from seff_gym.envs import EnvConfig
 from seff_gym.envs.registration import FORMATION_ID
+from seff_gym.io import output_unit
 from training.artifacts import ALGOS, ShippedAgent, companion_paths, discover_agents, env_short
 from training.artifacts import verify_manifest as _verify_manifest
 from training.options import AGENTS_DIR, agents_options
@@ -50,7 +52,7 @@ from training.policies import (
     make_backstepping,
 )
 from training.recording import EpisodeSpec, Trajectory, episode_specs, make_envs, run_episodes
-from training.report import check_output_dir, markdown_table, write_results
+from training.report import markdown_table, write_results
 from training.scoring import ROW_METRICS, clean, score_rows, summarize
 
 __all__ = [
@@ -131,6 +133,7 @@ class EvalConfig:
     quiet: bool = False
     extra_agents: list[ShippedAgent] = field(default_factory=list)
     satellite: str | None = None
+    verify_agents: bool = True
 
 
 def resolve_env_id(env_id: str) -> str:
@@ -254,17 +257,24 @@ def _on_another_satellite(
 
 def _select_agents(config: EvalConfig, notes: list[str]) -> list[ShippedAgent]:
     """Shipped agents of the asked algos (hash-checked), then the user's models."""
+    learned = [p for p in config.policies if p in ALGOS]
+    if learned and not Path(config.agents_dir).is_dir():
+        raise ValueError(f"--agents {config.agents_dir}: no such folder")
     agents = [
-        a
-        for a in discover_agents(config.agents_dir, tuple(config.envs))
-        if a.algo in config.policies
+        a for a in discover_agents(config.agents_dir, tuple(config.envs)) if a.algo in learned
     ]
     for a in agents:
-        _verify_manifest(config.agents_dir, a.files())
-    if {"ppo", "sac"} & set(config.policies) and not agents:
-        notes.append(
-            f"no trained agents found under {config.agents_dir}; "
-            "learned policies are not in this table"
+        _verify_manifest(config.agents_dir, a.files(), required=config.verify_agents)
+        problem = a.normalization_problem()
+        if problem is not None:
+            raise ValueError(f"{a.model_path}: {problem}")
+    found = {a.algo for a in agents}
+    missing = [p for p in learned if p not in found]
+    if missing:
+        raise ValueError(
+            f"no {' or '.join(missing)} agents under {config.agents_dir} for "
+            f"{', '.join(env_short(e) for e in config.envs)}; train them, point --agents at "
+            "them, or leave them out of --policies"
         )
     return agents + list(config.extra_agents)
 
@@ -323,8 +333,10 @@ def _meta(
 def evaluate(config: EvalConfig) -> dict[str, Any]:
     """Score the policies; write the outputs into ``config.out`` (unless None).
 
-    The output folder is checked before any rollout. Progress goes to stderr (one line
-    per env x policy) unless ``config.quiet``.
+    The output folder is checked and locked before any rollout, and written as one unit
+    (:func:`seff_gym.io.output_unit`: a second evaluate into it is refused, and its
+    ``output-manifest.json``, written last, lists the files of this run). Progress goes to
+    stderr (one line per env x policy) unless ``config.quiet``.
 
     Returns
     -------
@@ -339,9 +351,15 @@ def evaluate(config: EvalConfig) -> dict[str, Any]:
         cannot be scored, an unreadable or altered shipped agent, an unusable output folder.
     """
     specs = _check(config)
+    with contextlib.ExitStack() as unit:
+        if config.out is not None:  # one unit: locked while written, its manifest last
+            unit.enter_context(output_unit(config.out, "seff-gym evaluate"))
+        return _score(config, specs)
+
+
+def _score(config: EvalConfig, specs: list[EpisodeSpec]) -> dict[str, Any]:
+    """:func:`evaluate` once its options are checked and its output folder is held."""
     env_kwargs = _env_kwargs(config.episode_seconds)
-    if config.out is not None:
-        check_output_dir(config.out)
     notes: list[str] = []
     if config.satellite is not None:
         config, specs, sat = _on_another_satellite(config, specs, notes)
@@ -521,6 +539,11 @@ def build_parser() -> argparse.ArgumentParser:
         help="score the model-based policies on another satellite: a gallery name "
         "(6u-wings, 12u-dish, broadband-flat, 3u-drag-sail) or a geometry file",
     )
+    p.add_argument(
+        "--unverified-agents",
+        action="store_true",
+        help="load agents from a folder without MANIFEST.sha256 (their files unchecked)",
+    )
     p.add_argument("--no-plots", dest="plots", action="store_false", help="skip the figures")
     p.add_argument("--quiet", action="store_true", help="print neither progress nor table")
     return p
@@ -543,7 +566,7 @@ def _parse_model(text: str, label: str | None) -> ShippedAgent:
         raise ValueError(f"--model seed must be an integer, got {seed!r}") from None
     vn = companion_paths(p)[0]
     cfg = p.parent / "config.json"
-    return ShippedAgent(
+    agent = ShippedAgent(
         env_id,
         algo,
         seed_i,
@@ -553,6 +576,10 @@ def _parse_model(text: str, label: str | None) -> ShippedAgent:
         cfg if cfg.is_file() else None,
         label or f"{algo}-user",
     )
+    problem = agent.normalization_problem()
+    if problem is not None:
+        raise ValueError(f"--model {p}: {problem}")
+    return agent
 
 
 def _out_folder(args: argparse.Namespace) -> Path:
@@ -593,6 +620,7 @@ def main(argv: list[str] | None = None) -> int:
         quiet=args.quiet,
         extra_agents=extra,
         satellite=args.satellite,
+        verify_agents=not args.unverified_agents,
     )
     from training.threads import set_torch_threads
 

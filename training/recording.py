@@ -56,10 +56,12 @@ def episode_specs(episodes: int, seed: int, reference: str = "random") -> list[E
     Raises
     ------
     ValueError
-        If ``episodes`` is not a non-negative integer.
+        If ``episodes`` or ``seed`` is not a non-negative integer (Gymnasium's seeds).
     """
     if isinstance(episodes, bool) or int(episodes) != episodes or episodes < 0:
         raise ValueError(f"episodes must be a non-negative integer, got {episodes!r}")
+    if isinstance(seed, bool) or int(seed) != seed or seed < 0:
+        raise ValueError(f"seed must be a non-negative integer, got {seed!r}")
     specs = [EpisodeSpec(0, int(seed), {"initial_state": "paper", "reference": "paper"}, True)]
     random_options = {"initial_state": "random", "reference": reference}
     for i in range(1, int(episodes) + 1):

@@ -1,7 +1,7 @@
 """What ``seff-gym evaluate`` writes: the markdown table and the result files.
 
-:func:`check_output_dir` runs before any work (a read-only, full or unusable folder is a
-``ValueError`` naming it, not a traceback after minutes of rollouts);
+:func:`seff_gym.io.check_output_folder` runs before any work (a read-only, full or
+unusable folder is a ``ValueError`` naming it, not a traceback after minutes of rollouts);
 :func:`write_results` writes ``results.json``, ``summary.json``, ``episodes.json`` and
 ``results.md`` atomically (:mod:`seff_gym.io`); :func:`markdown_table` renders the table.
 """
@@ -10,9 +10,6 @@ from __future__ import annotations
 
 import json
 import math
-import os
-import shutil
-import tempfile
 from pathlib import Path
 from typing import Any
 
@@ -20,10 +17,7 @@ from seff_gym.io import atomic_write_text
 from training.artifacts import env_short
 from training.scoring import nan_mean
 
-__all__ = ["MIN_FREE_BYTES", "check_output_dir", "write_results", "markdown_table"]
-
-MIN_FREE_BYTES: int = 16 * 2**20
-"""Free space asked of the output folder: ten times the ~1.5 MB a full evaluation writes."""
+__all__ = ["write_results", "markdown_table"]
 
 _TABLE_COLS: tuple[tuple[str, str, str], ...] = (
     ("return", "return", "{:.1f}"),
@@ -38,37 +32,6 @@ _TABLE_COLS: tuple[tuple[str, str, str], ...] = (
     ("torque_hf_ratio", "HF", "{:.2f}"),
     ("mode_switches_per_s", "switch/s", "{:.2f}"),
 )
-
-
-def check_output_dir(folder: str | Path, min_free: int = MIN_FREE_BYTES) -> Path:
-    """Create ``folder`` if needed and check that files can be written into it.
-
-    Raises
-    ------
-    ValueError
-        When the folder cannot be created, is not a folder, is not writable, or has less
-        than ``min_free`` bytes free.
-    """
-    folder = Path(folder)
-    try:
-        folder.mkdir(parents=True, exist_ok=True)
-    except FileExistsError:
-        raise ValueError(f"output folder {folder} exists and is not a folder") from None
-    except OSError as exc:
-        raise ValueError(f"cannot create output folder {folder}: {exc.strerror or exc}") from None
-    try:
-        fd, probe = tempfile.mkstemp(dir=folder, prefix=".write-check.", suffix=".tmp")
-        os.close(fd)
-        os.unlink(probe)
-    except OSError as exc:
-        raise ValueError(f"output folder {folder} is not writable: {exc.strerror or exc}") from None
-    free = shutil.disk_usage(folder).free
-    if free < min_free:
-        raise ValueError(
-            f"output folder {folder} has {free / 2**20:.1f} MiB free; "
-            f"the evaluation needs {min_free / 2**20:.0f} MiB"
-        )
-    return folder
 
 
 def write_results(folder: str | Path, result: dict[str, Any]) -> list[Path]:

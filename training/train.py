@@ -41,6 +41,7 @@ import contextlib
 import dataclasses
 import inspect
 import json
+import math
 import platform
 import shlex
 import signal
@@ -54,7 +55,7 @@ from typing import Any
 
 import numpy as np
 
-from seff_gym.io import atomic_write_text
+from seff_gym.io import atomic_write_text, check_output_folder
 from training.artifacts import (
     ALGOS,
     checkpoints_newest_first,
@@ -118,6 +119,18 @@ MAX_SEED: int = 2**31 - 1 - EVAL_SEED_OFFSET
 _SET_BY_TRAINER = frozenset(
     {"self", "policy", "env", "seed", "device", "verbose", "tensorboard_log", "_init_setup_model"}
 )
+
+_HYPERPARAM_RANGES: dict[str, tuple[float, float]] = {
+    "n_steps": (1, math.inf),
+    "batch_size": (2, math.inf),  # PPO normalises advantages over a minibatch
+    "n_epochs": (1, math.inf),
+    "buffer_size": (1, math.inf),
+    "learning_starts": (0, math.inf),
+    "gamma": (0.0, 1.0),
+    "gae_lambda": (0.0, 1.0),
+    "tau": (0.0, 1.0),
+}
+"""Where the numeric hyperparameters that SB3 checks late (or with a bare assert) must lie."""
 
 
 def ensure_registered(env_id: str) -> None:
@@ -270,6 +283,7 @@ class TrainConfig:
             raise ValueError(f"torch_threads must be >= 1, got {self.torch_threads!r}")
         if self.vec_env not in VEC_ENVS:
             raise ValueError(f"vec_env must be one of {VEC_ENVS}, got {self.vec_env!r}")
+        _check_device(self.device)
         ensure_registered(self.env_id)
 
     def conf_path(self) -> Path:
@@ -286,6 +300,20 @@ class TrainConfig:
             k: repr(v) if not _jsonable(v) else v for k, v in self.hyperparams.items()
         }
         return out
+
+
+def _check_device(device: str) -> None:
+    """A torch device string torch understands and this machine has (ValueError)."""
+    import torch
+
+    try:
+        dev = torch.device(device)
+    except (RuntimeError, TypeError, ValueError):
+        raise ValueError(
+            f"device: {device!r} is not a torch device (cpu, cuda, cuda:0, ...)"
+        ) from None
+    if dev.type == "cuda" and not torch.cuda.is_available():
+        raise ValueError(f"device: {device!r}, but torch sees no CUDA device here")
 
 
 def _jsonable(v: Any) -> bool:
@@ -345,6 +373,9 @@ def _check_hyperparams(algo: str, kwargs: dict[str, Any]) -> None:
         if not ok:
             kind = {bool: "a bool", int: "an integer"}.get(type(default), "a number or lin_<x>")
             raise ValueError(f"hyperparameter {key}={value!r}: expected {kind}")
+        low, high = _HYPERPARAM_RANGES.get(key, (-math.inf, math.inf))
+        if isinstance(kwargs[key], (int, float)) and not low <= kwargs[key] <= high:
+            raise ValueError(f"hyperparameter {key}={value!r}: must be in [{low}, {high}]")
 
 
 def make_env(
@@ -449,12 +480,37 @@ class Run:
     eval_cb: Any = None
     ckpt_cb: Any = None
     record: dict[str, Any] = field(default_factory=dict)
+    restart: bool = False
 
 
 def _run_folder_of(checkpoint: Path) -> Path:
     return (
         checkpoint.parent.parent if checkpoint.parent.name == "checkpoints" else checkpoint.parent
     )
+
+
+def _never_checkpointed(path: Path, out: Path) -> bool:
+    """Whether ``--resume path`` names the run folder of a run killed before its first
+    checkpoint: a run record, no checkpoint and no final model."""
+    return (
+        path.is_dir()
+        and path.resolve() == out.resolve()
+        and (out / "config.json").is_file()
+        and not checkpoints_newest_first(out)
+        and not (out / "model.zip").exists()
+    )
+
+
+def _finished_record(run_folder: Path) -> dict[str, Any] | None:
+    """``config.json`` of a finished run (status 'finished' and its model.zip), else None."""
+    try:
+        rec = json.loads((run_folder / "config.json").read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return None
+    if isinstance(rec, dict) and rec.get("status") == "finished":
+        if (run_folder / "model.zip").is_file():
+            return rec
+    return None
 
 
 def _recorded_budget(run_folder: Path) -> int | None:
@@ -540,6 +596,18 @@ def prepare_run(config: TrainConfig) -> Run:
     section = resolve_section(config)
     out = run_dir(config.out_dir, config.env_id, config.algo, int(config.seed))
     run = Run(config, section, out)
+    check_output_folder(out)  # a file, /proc or a full disk: refused before training
+    if config.ship_to is not None:
+        check_output_folder(config.ship_to)
+    if config.resume is not None and _never_checkpointed(Path(config.resume), out):
+        print(
+            f"resume: {out} holds a run that stopped before its first checkpoint; "
+            "starting it again from step 0",
+            file=sys.stderr,
+        )
+        run.restart = True
+        config = dataclasses.replace(config, resume=None)
+        run.config = config
     if config.resume is not None:
         run.resume = resume_source(config, section)
         if config.total_timesteps is None and run.resume.budget is not None:
@@ -619,13 +687,30 @@ def build_model(run: Run) -> None:
 
 
 def _load_history(path: Path) -> dict[str, np.ndarray] | None:
+    """The learning curve so far (None when the run has none yet).
+
+    Raises
+    ------
+    ValueError
+        The file exists but cannot be read as a curve (object arrays, missing keys,
+        corrupt): resuming would silently restart the curve.
+    """
     if not path.is_file():
         return None
     try:
         with np.load(path, allow_pickle=False) as data:
-            return {k: data[k] for k in ("timesteps", "results", "ep_lengths")}
-    except (OSError, KeyError, ValueError):
-        return None
+            history = {k: np.asarray(data[k]) for k in ("timesteps", "results", "ep_lengths")}
+    except (OSError, KeyError, ValueError) as exc:
+        raise ValueError(
+            f"resume: cannot read the learning curve {path} ({exc}); move it away to "
+            "restart the curve from this checkpoint"
+        ) from None
+    if (
+        any(v.dtype.kind not in "iuf" for v in history.values())
+        or len({len(v) for v in history.values()}) != 1
+    ):
+        raise ValueError(f"resume: {path} is not a learning curve of numbers of equal length")
+    return history
 
 
 def build_callbacks(run: Run) -> list[Any]:
@@ -770,6 +855,8 @@ def finish_run(run: Run, status: str, wall: float, start_steps: int) -> None:
     model = run.model
     if status == "finished":
         cb = run.eval_cb
+        if cb is not None and getattr(cb, "model", None) is None:
+            cb.init_callback(model)  # learn() did not run: the budget was already reached
         if cb is not None and (
             not cb.evaluations_timesteps or cb.evaluations_timesteps[-1] != model.num_timesteps
         ):
@@ -806,6 +893,16 @@ def train(config: TrainConfig) -> Path:
         After Ctrl-C or SIGTERM, once the checkpoint (or the finished model) is written.
     """
     run = prepare_run(config)
+    config = run.config
+    done = None if run.resume is None else _finished_record(run.out)
+    if done is not None and int(done.get("num_timesteps", -1)) >= int(run.section.n_timesteps):
+        print(
+            f"{run.out} already finished at {done['num_timesteps']} steps (budget "
+            f"{run.section.n_timesteps}); nothing to resume. Pass --timesteps to train it "
+            "further.",
+            file=sys.stderr,
+        )
+        return run.out
     from stable_baselines3.common.utils import set_random_seed
 
     from training.threads import set_torch_threads
@@ -813,7 +910,7 @@ def train(config: TrainConfig) -> Path:
     set_torch_threads(int(config.torch_threads))
     set_random_seed(int(config.seed))
     run.out.mkdir(parents=True, exist_ok=True)
-    if run.resume is None and config.overwrite:
+    if run.resume is None and (config.overwrite or run.restart):
         clear_run(run.out)
     build_envs(run)
     build_model(run)

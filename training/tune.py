@@ -57,6 +57,7 @@ __all__ = [
     "SEARCH_SPACES",
     "sample_hyperparams",
     "default_storage",
+    "check_storage",
     "open_study",
     "run_study",
     "confirm_best",
@@ -294,15 +295,74 @@ def sample_hyperparams(trial: Any, algo: str, n_envs: int) -> dict[str, Any]:
     return p
 
 
-def _storage(url: str) -> Any:
-    import optuna
-
-    engine_kwargs: dict[str, Any] = {"pool_pre_ping": True}
+def _engine_kwargs(url: str) -> dict[str, Any]:
+    """SQLAlchemy engine options for ``url`` (a local SQLite file's folder is created)."""
     if url.startswith("sqlite:///"):
         path = Path(url[len("sqlite:///") :])
         if str(path) not in ("", ":memory:"):
-            path.parent.mkdir(parents=True, exist_ok=True)
-        engine_kwargs = {"connect_args": {"timeout": 60}}  # several local workers
+            try:
+                path.parent.mkdir(parents=True, exist_ok=True)
+            except OSError as exc:
+                raise ValueError(
+                    f"--storage {url}: cannot create {path.parent} ({exc.strerror or exc})"
+                ) from None
+        return {"connect_args": {"timeout": 60}}  # several local workers
+    return {"pool_pre_ping": True}
+
+
+def check_storage(url: str) -> None:
+    """Check a study's database URL before any trial: it parses, its dialect and driver
+    are installed, and the database answers a catalogue query.
+
+    Raises
+    ------
+    ValueError
+        Naming the URL (password hidden) and what is wrong: the dialect, the missing
+        driver module (``postgresql://`` means psycopg 3 to this SQLAlchemy; the
+        ``[tune]`` extra installs psycopg2, ``postgresql+psycopg2://``), or the
+        database's own first line (connection refused, not a database file, ...).
+    """
+    from sqlalchemy import create_engine, inspect
+    from sqlalchemy.engine import make_url
+    from sqlalchemy.exc import ArgumentError, NoSuchModuleError, SQLAlchemyError
+
+    shown = _safe_url(url)
+    try:
+        parsed = make_url(url)
+    except ArgumentError:
+        raise ValueError(
+            f"--storage {shown}: not a database URL (dialect+driver://user:pw@host/db, "
+            "or sqlite:///path.db)"
+        ) from None
+    try:
+        dialect = parsed.get_dialect()
+    except NoSuchModuleError:
+        raise ValueError(
+            f"--storage {shown}: unknown database dialect {parsed.drivername!r}"
+        ) from None
+    try:
+        dialect.import_dbapi()
+    except ImportError as exc:
+        raise ValueError(
+            f"--storage {shown}: the {parsed.drivername!r} driver needs the module "
+            f"{exc.name or exc}, which is not installed; for PostgreSQL write "
+            "postgresql+psycopg2://... (psycopg2 comes with the [tune] extra)"
+        ) from None
+    engine = create_engine(parsed, **_engine_kwargs(url))
+    try:
+        with engine.connect() as conn:
+            inspect(conn).get_table_names()
+    except SQLAlchemyError as exc:
+        detail = str(getattr(exc, "orig", None) or exc).strip().splitlines()[0]
+        raise ValueError(f"--storage {shown}: cannot use the database ({detail})") from None
+    finally:
+        engine.dispose()
+
+
+def _storage(url: str) -> Any:
+    import optuna
+
+    engine_kwargs = _engine_kwargs(url)
     with warnings.catch_warnings():  # heartbeats are "experimental" in Optuna 4-5
         warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
         return optuna.storages.RDBStorage(
@@ -475,6 +535,7 @@ def run_study(config: TuneConfig) -> Any:
         Bad configuration, or no finished trial to write (with ``n_trials = 0`` on an empty
         study).
     """
+    check_storage(config.storage_url)
     study = open_study(config)
     if config.n_trials:
         study.optimize(_objective(config), n_trials=config.n_trials, gc_after_trial=True)

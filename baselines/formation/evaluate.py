@@ -33,7 +33,7 @@ from baselines.formation.laws import (
 )
 from seff_gym.envs.formation.env import FormationEnv
 from seff_gym.envs.formation.metrics import FORMATION_METRIC_KEYS, formation_metrics
-from seff_gym.io import atomic_write_bytes, atomic_write_text
+from seff_gym.io import atomic_write_bytes, atomic_write_text, output_unit
 
 __all__ = [
     "BASELINES",
@@ -367,14 +367,15 @@ def main(argv: list[str] | None = None) -> int:
     )
     parser.add_argument("--no-figures", action="store_true", help="skip the rendezvous figures")
     args = parser.parse_args(argv)
-    res = evaluate_formation(
-        args.out,
-        args.seeds,
-        tuple(args.tasks),
-        tuple(args.baselines),
-        args.attitude_hours,
-        not args.no_figures,
-    )
+    with output_unit(args.out, "seff-gym formation"):  # locked; output-manifest.json last
+        res = evaluate_formation(
+            args.out,
+            args.seeds,
+            tuple(args.tasks),
+            tuple(args.baselines),
+            args.attitude_hours,
+            not args.no_figures,
+        )
     print(results_table(res))
     if "attitude_check" in res:
         print("\nattitude inner loop vs ideal (seed 0 station keeping):")

@@ -32,6 +32,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from seff_gym.dynamics.earth import MIN_ALTITUDE_M
+from seff_gym.validation import finite as _finite
 
 __all__ = [
     "EXPONENTIAL_TABLE",
@@ -168,16 +169,6 @@ def msis_density(
     return float(rho[0]) if np.ndim(altitude_m) == 0 else rho
 
 
-def _finite(name: str, value: Any) -> float:
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a real number, got {value!r}") from None
-    if not math.isfinite(v):
-        raise ValueError(f"{name} must be finite, got {value!r}")
-    return v
-
-
 @dataclass(frozen=True)
 class AtmosphereConfig:
     """Which density model and with which inputs (frozen, validated).
@@ -187,12 +178,12 @@ class AtmosphereConfig:
     model : {"exponential", "msis"}
         Vallado's exponential table (default) or NRLMSIS 2.1 (needs ``pymsis``).
     f107, f107a : float
-        Solar flux F10.7 and its 81-day average [sfu], > 0 (msis only). Default 150,
+        Solar flux F10.7 and its 81-day average [sfu], in (0, 1000] (msis only). Default 150,
         moderate solar activity.
     ap : float
-        Daily Ap, >= 0 (msis only). Default 4, quiet.
+        Daily Ap, in [0, 400] (msis only). Default 4, quiet.
     density_scale : float
-        Factor applied to the model density (> 0); real density is uncertain by about a
+        Factor applied to the model density, in (0, 1000]; real density is uncertain by about a
         factor of 2.
     epoch : str
         UTC date-time of the msis evaluation (ISO 8601).
@@ -213,14 +204,14 @@ class AtmosphereConfig:
         set_ = object.__setattr__
         if self.model not in ATMOSPHERE_MODELS:
             raise ValueError(f"model must be one of {ATMOSPHERE_MODELS}, got {self.model!r}")
-        for name in ("f107", "f107a", "density_scale"):
+        for name, high in (("f107", 1000.0), ("f107a", 1000.0), ("density_scale", 1000.0)):
             v = _finite(name, getattr(self, name))
-            if v <= 0:
-                raise ValueError(f"{name} must be > 0, got {v!r}")
+            if not 0 < v <= high:
+                raise ValueError(f"{name} must be in (0, {high:g}], got {v!r}")
             set_(self, name, v)
         ap = _finite("ap", self.ap)
-        if ap < 0:
-            raise ValueError(f"ap must be >= 0, got {ap!r}")
+        if not 0 <= ap <= 400:
+            raise ValueError(f"ap must be in [0, 400] (the range of the Ap index), got {ap!r}")
         set_(self, "ap", ap)
         lat = _finite("latitude_deg", self.latitude_deg)
         if not -90.0 <= lat <= 90.0:

@@ -33,10 +33,12 @@ import numba as nb
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from seff_gym.validation import finite_array, positive
+from seff_gym.validation import at_most, finite_array, positive
 
 __all__ = [
     "DEFAULT_DRAG_COEFFICIENT",
+    "MAX_DRAG_COEFFICIENT",
+    "MAX_CENTER_OF_MASS_OFFSET",
     "AerodynamicsConfig",
     "aerodynamic_force_torque",
     "aerodynamic_wrench",
@@ -46,6 +48,15 @@ DEFAULT_DRAG_COEFFICIENT: float = 2.2
 """Drag coefficient ``C_D`` (the customary free-molecular value for compact satellites)."""
 
 _JIT = {"cache": True, "fastmath": False, "error_model": "numpy"}
+
+
+MAX_DRAG_COEFFICIENT: float = 10.0
+"""Upper bound of ``C_D``: free-molecular drag coefficients of LEO bodies are 2-4 (a flat
+plate at normal incidence with full accommodation reaches about 3.5)."""
+
+MAX_CENTER_OF_MASS_OFFSET: float = 10.0
+"""Upper bound of each centre-of-mass offset component [m] (larger than any satellite the
+engine's coordinate range admits would need)."""
 
 
 @dataclass(frozen=True)
@@ -64,10 +75,12 @@ class AerodynamicsConfig:
     center_of_mass_offset: Any = (0.0, 0.0, 0.0)
 
     def __post_init__(self) -> None:
-        object.__setattr__(
-            self, "drag_coefficient", positive("drag_coefficient", self.drag_coefficient)
-        )
+        cd = positive("drag_coefficient", self.drag_coefficient)
+        at_most("drag_coefficient", cd, MAX_DRAG_COEFFICIENT)
+        object.__setattr__(self, "drag_coefficient", cd)
         off = finite_array("center_of_mass_offset", self.center_of_mass_offset, (3,))
+        peak = float(np.max(np.abs(off)))
+        at_most("center_of_mass_offset", peak, MAX_CENTER_OF_MASS_OFFSET, " m")
         object.__setattr__(self, "center_of_mass_offset", tuple(off.tolist()))
 
 

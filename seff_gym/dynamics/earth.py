@@ -7,7 +7,7 @@ formation (:mod:`seff_gym.dynamics.relative_orbit`) and the atmosphere
 
 from __future__ import annotations
 
-__all__ = ["MU_EARTH", "R_EARTH", "J2_EARTH", "MIN_ALTITUDE_M"]
+__all__ = ["MU_EARTH", "R_EARTH", "J2_EARTH", "MIN_ALTITUDE_M", "MAX_ALTITUDE_M"]
 
 MU_EARTH: float = 3.986004418e14
 """Earth's gravitational parameter [m^3/s^2] (WGS 84 / IERS)."""
@@ -21,3 +21,7 @@ J2_EARTH: float = 1.0826267e-3
 MIN_ALTITUDE_M: float = 100e3
 """Lowest altitude the orbital and atmosphere models accept [m] (they are meaningless below
 about 100 km, the Karman line)."""
+
+MAX_ALTITUDE_M: float = 1e8
+"""Highest altitude they accept [m] (100,000 km, well beyond geostationary orbit; a
+circular two-body orbit is still meaningful there, and ``r^3`` stays far from overflow)."""

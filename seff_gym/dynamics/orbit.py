@@ -42,7 +42,7 @@ import numba as nb
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from seff_gym.dynamics.earth import MIN_ALTITUDE_M, MU_EARTH, R_EARTH
+from seff_gym.dynamics.earth import MAX_ALTITUDE_M, MIN_ALTITUDE_M, MU_EARTH, R_EARTH
 from seff_gym.validation import finite
 
 __all__ = [
@@ -62,7 +62,8 @@ class OrbitConfig:
     Parameters
     ----------
     altitude : float
-        Height above :data:`R_EARTH` [m], >= :data:`MIN_ALTITUDE_M` (default 400 km).
+        Height above :data:`R_EARTH` [m], in [:data:`MIN_ALTITUDE_M`, :data:`MAX_ALTITUDE_M`]
+        (default 400 km).
     inclination : float
         Inclination ``i`` [rad] in [0, pi] (default 51.6 deg).
     raan : float
@@ -79,8 +80,11 @@ class OrbitConfig:
 
     def __post_init__(self) -> None:
         alt = finite("altitude", self.altitude)
-        if alt < MIN_ALTITUDE_M:
-            raise ValueError(f"altitude must be >= {MIN_ALTITUDE_M:.0f} m, got {self.altitude!r}")
+        if not MIN_ALTITUDE_M <= alt <= MAX_ALTITUDE_M:
+            raise ValueError(
+                f"altitude must be in [{MIN_ALTITUDE_M:.0f}, {MAX_ALTITUDE_M:.0f}] m, "
+                f"got {self.altitude!r}"
+            )
         object.__setattr__(self, "altitude", alt)
         inc = finite("inclination", self.inclination)
         if not 0.0 <= inc <= math.pi:

@@ -39,13 +39,19 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
+from seff_gym.dynamics.disturbances import MAX_CENTER_OF_MASS_OFFSET, MAX_DRAG_COEFFICIENT
 from seff_gym.engine.geometry import check_inertia
-from seff_gym.validation import interval, non_negative
+from seff_gym.validation import at_most, interval, non_negative
 
-__all__ = ["MAX_INERTIA_TRIES", "LOG_UNIFORM", "RandomizationConfig"]
+__all__ = ["MAX_INERTIA_TRIES", "MAX_SCALE_FACTOR", "LOG_UNIFORM", "RandomizationConfig"]
 
 MAX_INERTIA_TRIES: int = 100
 """Redraws of the inertia before a range is declared unable to keep it physical."""
+
+MAX_SCALE_FACTOR: float = 100.0
+"""Upper bound of every randomised scale factor (inertia, density, wheel torque and
+momentum, sensor noise): two orders of magnitude cover any uncertainty of these models,
+and beyond them the plant leaves the float range."""
 
 LOG_UNIFORM: frozenset[str] = frozenset({"density_scale", "sensor_noise_scale"})
 """Ranges drawn log-uniformly (factors); the others are uniform."""
@@ -90,16 +96,16 @@ class RandomizationConfig:
             lo, hi = interval(name, getattr(self, name), lower=0.0)
             if lo <= 0.0:
                 raise ValueError(f"{name}: low must be > 0, got {getattr(self, name)!r}")
+            bound = MAX_DRAG_COEFFICIENT if name == "drag_coefficient" else MAX_SCALE_FACTOR
+            at_most(f"{name}: high", hi, bound)
             object.__setattr__(self, name, (lo, hi))
         f = non_negative("inertia_product", self.inertia_product)
         if f >= 0.5:
             raise ValueError(f"inertia_product must be below 0.5, got {f!r}")
         object.__setattr__(self, "inertia_product", f)
-        object.__setattr__(
-            self,
-            "center_of_mass_offset",
-            non_negative("center_of_mass_offset", self.center_of_mass_offset),
-        )
+        offset = non_negative("center_of_mass_offset", self.center_of_mass_offset)
+        at_most("center_of_mass_offset", offset, MAX_CENTER_OF_MASS_OFFSET, " m")
+        object.__setattr__(self, "center_of_mass_offset", offset)
 
     @classmethod
     def off(cls, drag_coefficient: float = 2.2) -> RandomizationConfig:

@@ -42,7 +42,7 @@ import numba as nb
 import numpy as np
 from numpy.typing import NDArray
 
-from seff_gym.validation import finite_array, non_negative, positive
+from seff_gym.validation import finite, finite_array, positive
 
 __all__ = [
     "DEFAULT_WHEEL_INERTIA",
@@ -50,6 +50,7 @@ __all__ = [
     "DEFAULT_WHEEL_MAX_MOMENTUM",
     "DEFAULT_WHEEL_VISCOUS_FRICTION",
     "DEFAULT_WHEEL_COULOMB_FRICTION",
+    "WHEEL_LIMITS",
     "ISOTROPIC_PYRAMID_ELEVATION",
     "ReactionWheelConfig",
     "wheel_command",
@@ -80,6 +81,18 @@ ISOTROPIC_PYRAMID_ELEVATION: float = math.atan(1.0 / math.sqrt(2.0))
 """Elevation [rad] (35.26 deg) of a 4-wheel pyramid with ``A A^T = (4/3) I`` (isotropic)."""
 
 _JIT = {"cache": True, "fastmath": False, "error_model": "numpy"}
+
+
+WHEEL_LIMITS: dict[str, tuple[float, float]] = {
+    "wheel_inertia": (1e-9, 1.0),
+    "max_torque": (1e-9, 1.0),
+    "max_momentum": (1e-9, 100.0),
+    "viscous_friction": (0.0, 1.0),
+    "coulomb_friction": (0.0, 1.0),
+}
+"""Accepted range of each wheel field (SI): from below the smallest CubeSat wheel to above
+the wheels of a small satellite (``J_s`` 1e-6 to 1e-2 kg m^2, motor 0.2 mN m to 0.2 N m).
+Outside it one RK4 step of the wheel equation overflows or underflows."""
 
 
 @dataclass(frozen=True)
@@ -127,10 +140,11 @@ class ReactionWheelConfig:
                 f"{np.linalg.matrix_rank(a, tol=1e-9)}"
             )
         set_(self, "axes", tuple(tuple(float(x) for x in row) for row in a))
-        for name in ("wheel_inertia", "max_torque", "max_momentum"):
-            set_(self, name, positive(name, getattr(self, name)))
-        for name in ("viscous_friction", "coulomb_friction"):
-            set_(self, name, non_negative(name, getattr(self, name)))
+        for name, (low, high) in WHEEL_LIMITS.items():
+            v = finite(name, getattr(self, name))
+            if not low <= v <= high:
+                raise ValueError(f"{name} must be in [{low:g}, {high:g}], got {v!r}")
+            set_(self, name, v)
 
     @classmethod
     def pyramid(cls, elevation: float = ISOTROPIC_PYRAMID_ELEVATION, **kwargs: Any):

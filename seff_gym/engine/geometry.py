@@ -25,7 +25,6 @@ centre of mass (S_eff does not depend on the origin).
 
 from __future__ import annotations
 
-import json
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
@@ -37,8 +36,10 @@ import numpy as np
 from seff_gym.engine import area as _area
 from seff_gym.engine.area_range import DEFAULT_N_DIRECTIONS, search_area_range
 from seff_gym.engine.polygons import polygon_moments, polygon_normal_area
+from seff_gym.io import load_data_file
 
 __all__ = [
+    "MAX_COORDINATE",
     "Box",
     "Plate",
     "Satellite",
@@ -51,6 +52,11 @@ PLANARITY_TOL = 1e-6
 #: Relative tolerance of the simplicity test: a vertex closer than this times the
 #: polygon's size to a non-adjacent edge makes the polygon non-simple.
 SIMPLICITY_TOL = 1e-9
+#: Largest distance of a vertex from the body origin along any axis [m]. A kilometre
+#: holds the largest structure in orbit (the ISS spans 109 m) with room to spare, and keeps
+#: the engine's products of coordinates (areas, moments) far inside the float range: at
+#: 1e100 m they overflow and S_eff came out as 0.
+MAX_COORDINATE = 1e3
 #: Largest satellite file read [bytes].
 MAX_FILE_BYTES = 16 * 2**20
 #: Most numbers a satellite description may hold once YAML aliases are expanded.
@@ -140,6 +146,12 @@ def _check_polygon(vertices: Any, name: str) -> np.ndarray:
         raise ValueError(f"{name}: needs at least 3 vertices, got {v.shape[0]}")
     if not np.all(np.isfinite(v)):
         raise ValueError(f"{name}: vertices contain NaN or inf")
+    reach = float(np.max(np.abs(v)))
+    if reach > MAX_COORDINATE:
+        raise ValueError(
+            f"{name}: a vertex coordinate is {reach:.3g} m, beyond MAX_COORDINATE = "
+            f"{MAX_COORDINATE:g} m (are the units metres?)"
+        )
     n, area = polygon_normal_area(v)
     size = float(np.max(np.linalg.norm(v - v.mean(axis=0), axis=1)))
     if area <= (1e-12 * size) ** 2 or size == 0.0:
@@ -544,27 +556,7 @@ class Satellite:
         path = Path(path)
         if path.suffix.lower() in MESH_SUFFIXES:
             return cls.from_mesh(path)
-        n_bytes = path.stat().st_size
-        if n_bytes > MAX_FILE_BYTES:
-            raise ValueError(
-                f"{path}: {n_bytes} bytes, more than MAX_FILE_BYTES = {MAX_FILE_BYTES}"
-            )
-        text = path.read_text()
-        if path.suffix.lower() == ".json":
-            try:
-                data = json.loads(text)
-            except json.JSONDecodeError as exc:
-                raise ValueError(f"{path}: line {exc.lineno}: invalid JSON ({exc.msg})") from None
-        else:
-            import yaml
-
-            try:
-                data = yaml.safe_load(text)
-            except yaml.YAMLError as exc:
-                mark = getattr(exc, "problem_mark", None)
-                where = f"line {mark.line + 1}: " if mark is not None else ""
-                what = getattr(exc, "problem", None) or str(exc)
-                raise ValueError(f"{path}: {where}invalid YAML ({what})") from None
+        data = load_data_file(path, MAX_FILE_BYTES, "MAX_FILE_BYTES")
         try:
             return cls.from_dict(data, base=path.parent)
         except ValueError as exc:

@@ -41,7 +41,7 @@ import numpy as np
 from numba import njit
 
 from seff_gym.engine import mesh_area
-from seff_gym.engine.geometry import Satellite, check_inertia
+from seff_gym.engine.geometry import MAX_COORDINATE, Satellite, check_inertia
 from seff_gym.engine.mesh_area import (
     EDGE_A,
     EDGE_B,
@@ -308,6 +308,12 @@ def _check_arrays(vertices: Any, faces: Any, name: str, max_faces: int):
     bad = np.flatnonzero(~np.isfinite(v).all(axis=1))
     if bad.size:
         raise ValueError(f"{name}: vertices {_shown(bad)} are NaN or inf")
+    far = np.flatnonzero((np.abs(v) > MAX_COORDINATE).any(axis=1))
+    if far.size:
+        raise ValueError(
+            f"{name}: vertices {_shown(far)} lie beyond MAX_COORDINATE = {MAX_COORDINATE:g} m "
+            "(are the units right?)"
+        )
     return v, f
 
 
@@ -477,8 +483,10 @@ def load_mesh(
     if isinstance(path_or_trimesh, (str, Path)):
         path = Path(path_or_trimesh)
         name = str(path)
-        if not path.is_file():
+        if not path.exists():
             raise ValueError(f"{name}: no such file")
+        if not path.is_file():  # a FIFO would block the reader forever
+            raise ValueError(f"{name}: not a regular file (a folder, FIFO or device)")
         n_bytes = path.stat().st_size
         if n_bytes > max_bytes:
             raise ValueError(

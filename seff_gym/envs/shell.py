@@ -308,16 +308,11 @@ class ModelEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         """One step; components outside [-1, 1] are clipped (and counted), NaN or inf
         raises ``ValueError``."""
         d = self.model.action_dim
-        try:
-            a = action if type(action) is np.ndarray else np.asarray(action)
-        except (TypeError, ValueError):
-            raise ValueError(f"action must be {d} real number(s), got {action!r}") from None
+        a = _real_array("action", action, f"{d} real number(s)")
         if a.shape != (d,):
             if a.size != d:
                 raise ValueError(f"action must have shape ({d},), got {a.shape}")
             a = a.reshape(d)
-        if a.dtype.kind not in "fiub":
-            raise ValueError(f"action must be {d} real number(s), got {action!r}")
         model, episode = self.model, self.episode
         if not model.step_episode(episode, a):
             raise ValueError(f"action must be finite, got {action!r}")
@@ -327,6 +322,19 @@ class ModelEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         if self.render_mode == "human":
             self.render()
         return obs, reward, terminated, truncated, info
+
+
+def _real_array(name: str, value: Any, expected: str) -> NDArray:
+    """``value`` as a numpy array of real numbers (bool, int or float), or ValueError
+    naming ``name``: strings, dicts, object arrays and complex numbers are refused (numpy
+    would raise its own error or drop the imaginary part)."""
+    try:
+        a = value if type(value) is np.ndarray else np.asarray(value)
+    except (TypeError, ValueError):
+        a = None
+    if a is None or a.dtype.kind not in "fiub":
+        raise ValueError(f"{name} must be {expected}, got {value!r}")
+    return a
 
 
 # ---------------------------------------------------------------------- vector env
@@ -458,10 +466,8 @@ class ModelVectorEnv(VectorEnv):
 
     def _check_actions(self, actions: Any) -> NDArray[np.float64]:
         n, d = self.num_envs, self.model.action_dim
-        try:
-            a = np.asarray(actions, dtype=np.float64)
-        except (TypeError, ValueError):
-            raise ValueError(f"actions must be a ({n}, {d}) array, got {actions!r}") from None
+        a = _real_array("actions", actions, f"a ({n}, {d}) array of real numbers")
+        a = a.astype(np.float64, copy=False)
         if a.shape != (n, d):
             if d != 1 or a.shape != (n,):
                 raise ValueError(f"actions must have shape ({n}, {d}), got {a.shape}")

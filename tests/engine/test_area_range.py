@@ -110,9 +110,11 @@ def _module_imports(path: Path) -> set[str]:
 
 
 def test_engine_imports_go_one_way():
-    """polygons <- area <- area_range <- geometry: no module-level import cycle."""
+    """polygons <- area <- area_range <- geometry: no module-level import cycle (the
+    shared file and field utilities below them all)."""
     engine = ["polygons", "area", "area_range", "geometry"]
+    shared = {"seff_gym.io", "seff_gym.validation"}
     graph = {m: _module_imports(ENGINE / f"{m}.py") for m in engine}
     for i, m in enumerate(engine):
-        below = {f"seff_gym.engine.{n}" for n in engine[:i]}
+        below = {f"seff_gym.engine.{n}" for n in engine[:i]} | shared
         assert graph[m] <= below, f"{m} imports {graph[m] - below}"

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 
 import numpy as np
 import pytest
@@ -247,3 +248,58 @@ def test_oversized_file_is_refused(tmp_path, monkeypatch):
     (tmp_path / "big.yaml").write_text("polygons: []\n" + "#" * 200 + "\n")
     with pytest.raises(ValueError, match="big.yaml: .*bytes, more than MAX_FILE_BYTES"):
         Satellite.from_file(tmp_path / "big.yaml")
+
+
+@pytest.mark.skipif(not hasattr(os, "mkfifo"), reason="POSIX FIFOs")
+@pytest.mark.parametrize("name", ["sat.yaml", "sat.json", "sat.stl"])
+def test_fifo_is_refused_before_it_is_opened(tmp_path, name):
+    """Opening a FIFO for reading waits for a writer forever: it is refused by type."""
+    os.mkfifo(tmp_path / name)
+    with pytest.raises(ValueError, match=rf"{name}: not a regular file"):
+        Satellite.from_file(tmp_path / name)
+
+
+def _write(path, data):
+    (path.write_bytes if isinstance(data, bytes) else path.write_text)(data)
+    return path
+
+
+BAD_FILES = [
+    ("deep.yaml", "polygons: " + "[" * 100_000 + "]" * 100_000, "invalid YAML|nested too deeply"),
+    ("deep.json", '{"polygons": ' + "[" * 100_000 + "]" * 100_000 + "}", "nested too deeply"),
+    ("latin1.yaml", b"polygons: []\n# caf\xe9\n", r"not UTF-8 text \(byte 18"),
+    (
+        "aliases.yaml",  # 3 MB, 10^6 aliases, 9 M values once expanded
+        "polygons:\n  - &a [[0,0,0],[1,0,0],[1,1,0]]\n"
+        + ("  - [" + ",".join(["*a"] * 1000) + "]\n") * 1000,
+        r"\d+ values once aliases are expanded, more than MAX_VALUES",
+    ),
+]
+
+
+@pytest.mark.parametrize(("name", "data", "message"), BAD_FILES, ids=[b[0] for b in BAD_FILES])
+def test_hostile_files_are_refused_naming_the_file(tmp_path, name, data, message):
+    path = _write(tmp_path / name, data)
+    with pytest.raises(ValueError, match=rf"{name}: .*({message})"):
+        Satellite.from_file(path)
+
+
+def test_a_folder_or_a_missing_file_is_named(tmp_path):
+    with pytest.raises(ValueError, match="not a regular file"):
+        Satellite.from_file(tmp_path)
+    with pytest.raises(ValueError, match="nope.yaml: cannot read"):
+        Satellite.from_file(tmp_path / "nope.yaml")
+
+
+@pytest.mark.parametrize("s", [1e100, 1.0e4, -2e3])
+def test_coordinates_beyond_the_stated_range_are_refused(s):
+    """At 1e100 m the engine's products overflowed and S_eff came out 0 for the whole
+    satellite; beyond MAX_COORDINATE (1 km) a polygon is refused by name."""
+    from seff_gym.engine.geometry import MAX_COORDINATE
+
+    assert abs(s) > MAX_COORDINATE
+    with pytest.raises(ValueError, match=r"polygons\[1\]: a vertex coordinate .* MAX_COORDINATE"):
+        Satellite.from_polygons([SQUARE, [[0, 0, s], [s, 0, s], [s, s, s]]])
+    near = 0.9 * MAX_COORDINATE  # inside the range: exact, no overflow
+    sat = Satellite.from_polygons([[[0, 0, near], [near, 0, near], [near, near, near]]])
+    assert sat.effective_area([0, 0, 1]) == pytest.approx(0.5 * near**2, rel=1e-12)

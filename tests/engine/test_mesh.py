@@ -378,3 +378,12 @@ def test_geometry_files_name_a_mesh(tmp_path):
         (tmp_path / "bad.yaml").write_text(text)
         with pytest.raises(ValueError, match=match):
             Satellite.from_file(tmp_path / "bad.yaml")
+
+
+def test_mesh_vertices_beyond_the_coordinate_range_are_refused():
+    """A mesh in the wrong unit (micrometres read as metres) is refused by name."""
+    v, f = _box()
+    with pytest.raises(ValueError, match=r"vertices .* beyond MAX_COORDINATE"):
+        MeshGeometry(v * 1e6, f, name="huge")
+    with pytest.raises(ValueError, match=r"beyond MAX_COORDINATE"):
+        load_mesh(trimesh.Trimesh(v * 1e5, f, process=False))

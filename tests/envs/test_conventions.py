@@ -74,13 +74,16 @@ def test_non_finite_state_ends_the_episode_and_is_flagged():
     env._state[STATE.w] = np.inf  # what an overflowing plant would produce
     obs, r, term, trunc, info = env.step(np.zeros(3))
     assert term and info["non_finite"] and r == 0.0
-    assert np.isfinite(obs).all() and not obs.any()
+    # the terminal observation: zero clipped into the Box, inside the space
+    low, high = env.observation_space.low, env.observation_space.high
+    assert env.observation_space.contains(obs) and np.array_equal(obs, np.clip(0, low, high))
     venv = SeffVectorEnv(3)
     venv.reset(seed=0)
     venv.rows.states[1, STATE.q] = np.nan
     obs, r, term, trunc, info = venv.step(np.zeros((3, 3), np.float32))
     assert term.tolist() == [False, True, False] and info["non_finite"].tolist()[1]
     assert np.isfinite(obs).all() and np.isfinite(r).all()
+    assert all(venv.single_observation_space.contains(o) for o in obs)
     obs, r, term, trunc, info = venv.step(np.zeros((3, 3), np.float32))  # next-step reset
     assert not term.any() and np.isfinite(obs).all() and not info["non_finite"].any()
 

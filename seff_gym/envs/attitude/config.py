@@ -52,6 +52,7 @@ from seff_gym.envs.attitude.references import (
 from seff_gym.gallery import GALLERY, gallery_file
 from seff_gym.paper import DURATION_S, PAPER_Q0, STEP_S, SUN_INERTIAL, VELOCITY_INERTIAL
 from seff_gym.validation import finite as _finite
+from seff_gym.validation import integer, unit_vector
 from seff_gym.validation import positive as _positive
 
 __all__ = [
@@ -67,6 +68,7 @@ __all__ = [
     "PAPER_Q0",
     "MAX_TORQUE_LIMIT",
     "MAX_EPISODE_STEPS",
+    "MAX_REFERENCE_TERMS",
     "REFERENCE_MODES",
     "INITIAL_STATE_MODES",
     "RewardConfig",
@@ -133,28 +135,16 @@ MAX_EPISODE_STEPS: int = 1_000_000
 """Upper bound of the control steps per episode (the renderer's trace is allocated for an
 episode; 1e6 steps is 28 hours at the default 0.1 s period)."""
 
+MAX_REFERENCE_TERMS: int = 1000
+"""Upper bound of ``reference_components`` and ``reference_steps``: every term is
+evaluated at every control step, so the bound keeps a step within microseconds (1000
+sinusoids cost about 10 us; ``10**7`` took 202 s an episode)."""
+
 REFERENCE_MODES: tuple[str, ...] = ("paper", "random", "mixed", "steps")
 """Accepted string values of ``reference`` (see :class:`EnvConfig`)."""
 
 INITIAL_STATE_MODES: tuple[str, ...] = ("paper", "random")
 """Accepted string values of ``initial_state`` (see :class:`EnvConfig`)."""
-
-
-def _unit3(name: str, value: Any) -> tuple[float, float, float]:
-    try:
-        arr = np.asarray(value, dtype=np.float64)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a 3-vector, got {value!r}") from None
-    if arr.shape != (3,) or not np.all(np.isfinite(arr)) or np.linalg.norm(arr) == 0:
-        raise ValueError(f"{name} must be a non-zero finite 3-vector, got {value!r}")
-    return tuple((arr / np.linalg.norm(arr)).tolist())
-
-
-def _positive_int(name: str, value: Any) -> int:
-    """``int(value)`` for an integer >= 1 (a bool is not one)."""
-    if isinstance(value, bool) or int(value) != value or value < 1:
-        raise ValueError(f"{name} must be a positive integer, got {value!r}")
-    return int(value)
 
 
 @dataclass(frozen=True)
@@ -239,15 +229,13 @@ def check_initial_state(name: str, value: Any) -> Any:
             f"{{'q': ..., 'w': ...}}, got {value!r}"
         )
     try:
-        qa = np.asarray(q, dtype=np.float64)
         wa = np.asarray(w, dtype=np.float64)
     except (TypeError, ValueError):
-        raise ValueError(f"{name}: q and w must be numeric, got {value!r}") from None
-    if qa.shape != (4,) or not np.all(np.isfinite(qa)) or np.linalg.norm(qa) < 1e-12:
-        raise ValueError(f"{name}: q must be a finite non-zero 4-vector, got {q!r}")
+        raise ValueError(f"{name}: w must be numeric, got {value!r}") from None
+    qa = unit_vector(f"{name}: q", q, 4)
     if wa.shape != (3,) or not np.all(np.isfinite(wa)):
         raise ValueError(f"{name}: w must be a finite 3-vector [rad/s], got {w!r}")
-    return (tuple((qa / np.linalg.norm(qa)).tolist()), tuple(wa.tolist()))
+    return (tuple(qa.tolist()), tuple(wa.tolist()))
 
 
 def check_reference(name: str, value: Any) -> Any:
@@ -420,12 +408,13 @@ class EnvConfig:
         if sat is not None and not isinstance(sat, (Satellite, str, Path)):
             raise ValueError(f"satellite must be None, a path or a Satellite, got {sat!r}")
         if self.panel_normal is not None:
-            self._set("panel_normal", _unit3("panel_normal", self.panel_normal))
+            normal = unit_vector("panel_normal", self.panel_normal)
+            self._set("panel_normal", tuple(normal.tolist()))
 
     def _check_directions(self) -> None:
         """The flow and Sun directions, normalised."""
-        self._set("velocity_inertial", _unit3("velocity_inertial", self.velocity_inertial))
-        self._set("sun_inertial", _unit3("sun_inertial", self.sun_inertial))
+        for name in ("velocity_inertial", "sun_inertial"):
+            self._set(name, tuple(unit_vector(name, getattr(self, name)).tolist()))
 
     def _check_timing(self) -> None:
         """``dt``, ``control_substeps`` and ``episode_seconds``: at least one control period
@@ -434,9 +423,7 @@ class EnvConfig:
         if not 1e-5 <= self.dt <= 1.0:
             raise ValueError(f"dt must be in [1e-5, 1] s, got {self.dt!r}")
         self._set("episode_seconds", _positive("episode_seconds", self.episode_seconds))
-        self._set("control_substeps", _positive_int("control_substeps", self.control_substeps))
-        if self.control_substeps > 10_000:
-            raise ValueError(f"control_substeps must be <= 10000, got {self.control_substeps!r}")
+        self._set("control_substeps", integer("control_substeps", self.control_substeps, 1, 10_000))
         if self.control_period > self.episode_seconds:
             raise ValueError("episode_seconds must be at least one control period")
         if self.max_episode_steps > MAX_EPISODE_STEPS:
@@ -478,8 +465,14 @@ class EnvConfig:
             raise ValueError(f"reference_margin must be in [0, 0.5), got {m!r}")
         self._set("reference_margin", m)
         for name in ("reference_components", "reference_steps"):
-            self._set(name, _positive_int(name, getattr(self, name)))
+            self._set(name, integer(name, getattr(self, name), 1, MAX_REFERENCE_TERMS))
         fmax = _positive("reference_max_frequency", self.reference_max_frequency)
+        nyquist = 0.5 / self.dt
+        if fmax > nyquist:
+            raise ValueError(
+                f"reference_max_frequency must be <= 1/(2 dt) = {nyquist:g} Hz (the Nyquist "
+                f"frequency of the integration step), got {self.reference_max_frequency!r}"
+            )
         self._set("reference_max_frequency", fmax)
         fmin = _finite("reference_min_frequency", self.reference_min_frequency)
         if not 0.0 <= fmin <= fmax:

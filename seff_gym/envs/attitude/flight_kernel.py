@@ -39,6 +39,7 @@ from seff_gym.envs.attitude.kernel import (
     FLIGHT_SCRATCH,
     FLIGHT_SCRATCH_START,
     apply_action,
+    features_finite,
     make_tier,
     mark_non_finite,
     reference_values,
@@ -203,6 +204,9 @@ def observe_flight(state, par, ref, fgeo, igeo, fwork, iwork, buf, obs, out):
     feats[F.eclipse] = 1.0 if eclipse else 0.0
     for i in range(n_wheels):
         feats[F.wheel_momentum + i] = state[S.wheel_momentum + i] / state[S.wheel_max_momentum]
+    if not features_finite(par, feats):
+        mark_non_finite(par, state, obs, out)
+        return
     write_observation(par, feats, obs)
 
 

@@ -14,8 +14,9 @@ The kernels take flat ``float64`` arrays indexed by the named layouts of
 :mod:`seff_gym.envs.attitude.layout` (``PARAMS``, ``STATE``, ``OUTPUTS``, ``OBSERVATION``).
 :func:`step_rows` steps a batch of satellites (optionally with ``numba.prange``),
 resetting the rows flagged for a new episode. A state that becomes NaN or inf (for example
-under an absurd torque) is never propagated: the row's observation is zeroed,
-``OUTPUTS.non_finite`` is set and the episode terminates.
+under an absurd torque), or an observed quantity that does, is never propagated: the row's
+observation is the terminal observation (zero clipped into the Box, inside
+``observation_space``), ``OUTPUTS.non_finite`` is set and the episode terminates.
 
 **Tiers.** A tier is a pair ``observe``, ``step_one`` and the drivers over it
 (:func:`observe_reset`, :func:`step_single`, :func:`step_rows`, :func:`step_rows_parallel`),
@@ -82,6 +83,7 @@ __all__ = [
     "Tier",
     "apply_action",
     "make_tier",
+    "features_finite",
     "mark_non_finite",
     "observation_bounds",
     "observation_index",
@@ -272,8 +274,10 @@ def state_is_finite(state):
 
 @nb.njit(inline="always", **_JIT)
 def mark_non_finite(par, state, obs, out):
-    """A row whose state is not finite: nothing is evaluated on it, its observation is
-    zero, ``non_finite`` and ``tumbled`` (which terminates the episode) are set."""
+    """A row whose state (or any observed quantity) is not finite: nothing more is
+    evaluated on it, its observation is the terminal observation (zero clipped into the
+    Box, so it stays inside ``observation_space``), ``non_finite`` and ``tumbled`` (which
+    terminates the episode) are set."""
     out[OUT.S_eff] = 0.0
     out[OUT.S_d] = 0.0
     out[OUT.S_d_dot] = 0.0
@@ -287,7 +291,17 @@ def mark_non_finite(par, state, obs, out):
     out[OUT.tumbled] = 1.0
     out[OUT.truncated] = 1.0 if state[S.step] >= par[P.max_steps] else 0.0
     for i in range(int(par[P.obs_dim])):
-        obs[i] = 0.0
+        obs[i] = min(max(0.0, par[P.obs_low + i]), par[P.obs_high + i])
+
+
+@nb.njit(inline="always", **_JIT)
+def features_finite(par, feats):
+    """Whether every observed feature is finite (checked before it is clipped into the
+    Box, which would hide a NaN or an inf)."""
+    for i in range(int(par[P.obs_dim])):
+        if not math.isfinite(feats[int(par[P.obs_index + i])]):
+            return False
+    return True
 
 
 @nb.njit(inline="always", **_JIT)
@@ -344,6 +358,9 @@ def observe(state, par, ref, fgeo, igeo, fwork, iwork, buf, obs, out):
     out[OUT.truncated] = 1.0 if state[S.step] >= par[P.max_steps] else 0.0
     feats = buf[6 : 6 + F.size]
     scaled_features(feats, q0, q1, q2, q3, w0, w1, w2, e_e, e_s, s_d, s_d_dot, s_d_ddot)
+    if not features_finite(par, feats):
+        mark_non_finite(par, state, obs, out)
+        return
     write_observation(par, feats, obs)
 
 

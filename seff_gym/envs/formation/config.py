@@ -33,10 +33,10 @@ from typing import Any
 import numpy as np
 
 from seff_gym.dynamics.atmosphere import AtmosphereConfig
-from seff_gym.dynamics.earth import MIN_ALTITUDE_M
+from seff_gym.dynamics.earth import MAX_ALTITUDE_M, MIN_ALTITUDE_M
 from seff_gym.dynamics.relative_orbit import circular_speed, mean_motion, ss_c
 from seff_gym.engine.geometry import Satellite
-from seff_gym.envs.attitude.config import EnvConfig, achievable_area_range
+from seff_gym.envs.attitude.config import MAX_EPISODE_STEPS, EnvConfig, achievable_area_range
 from seff_gym.validation import finite as _finite
 from seff_gym.validation import positive as _positive
 
@@ -312,10 +312,13 @@ class FormationConfig:
         object.__setattr__(self, name, value)
 
     def _check_orbit(self) -> None:
-        """``altitude_m`` (at least :data:`MIN_ALTITUDE_M`) and ``inclination_deg``."""
+        """``altitude_m`` (within :data:`MIN_ALTITUDE_M`, :data:`MAX_ALTITUDE_M`) and
+        ``inclination_deg``."""
         alt = _finite("altitude_m", self.altitude_m)
-        if alt < MIN_ALTITUDE_M:
-            raise ValueError(f"altitude_m must be >= {MIN_ALTITUDE_M:.0f} m, got {alt!r}")
+        if not MIN_ALTITUDE_M <= alt <= MAX_ALTITUDE_M:
+            raise ValueError(
+                f"altitude_m must be in [{MIN_ALTITUDE_M:.0f}, {MAX_ALTITUDE_M:.0f}] m, got {alt!r}"
+            )
         self._set("altitude_m", alt)
         self._set("inclination_deg", _finite("inclination_deg", self.inclination_deg))
 
@@ -374,10 +377,17 @@ class FormationConfig:
         self._set("command_margin", margin)
 
     def _check_task_and_timing(self) -> None:
-        """``task`` (a name or a FormationTask) and an episode of at least one step."""
+        """``task`` (a name or a FormationTask) and an episode of one to
+        :data:`~seff_gym.envs.attitude.config.MAX_EPISODE_STEPS` steps."""
         self._set("task", check_task("task", self.task))
         if self.control_period > self.episode_seconds:
             raise ValueError("episode_seconds must be at least one control period")
+        if self.max_episode_steps > MAX_EPISODE_STEPS:
+            raise ValueError(
+                f"episode_seconds={self.episode_seconds!r} at a control period of "
+                f"{self.control_period} s is {self.max_episode_steps} steps per episode; "
+                f"at most {MAX_EPISODE_STEPS}"
+            )
 
     def _check_attitude_loop(self) -> None:
         """In ``'attitude'`` mode: an inner controller, a control period that is a multiple
