@@ -46,6 +46,11 @@ MIN_FREE_BYTES: int = 16 * 2**20
 evaluation writes."""
 
 
+_OPEN_UNITS: list[tuple[Path, set[Path]]] = []
+"""The folders held by :func:`output_unit` in this process, each with the files written into
+it (through :func:`atomic_write_bytes`) since it was opened."""
+
+
 def _new_file_mode(path: Path) -> int:
     """The mode the file gets: an existing file's, else ``0o666`` less the umask (as ``open``)."""
     try:
@@ -76,6 +81,10 @@ def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> Path:
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
+    target = path.resolve()
+    for folder, written in _OPEN_UNITS:
+        if target.is_relative_to(folder):
+            written.add(target)
     return path
 
 
@@ -196,10 +205,11 @@ def output_unit(folder: str | os.PathLike, writer: str) -> Iterator[Path]:
     :data:`OUTPUT_LOCK`; a second writer gets a ValueError at once, and a killed writer's
     lock is released by the system) and the previous :data:`OUTPUT_MANIFEST` removed, so
     that until this run completes the folder says it holds no complete run. On a normal
-    exit: the manifest, listing every file written during the run (by modification time,
-    each written atomically) with its SHA-256, and a ``run_id`` hashing that list. Files
-    of earlier runs left in the folder are not listed. An exception (or a kill) leaves no
-    manifest: :func:`verify_output` then reports the folder incomplete.
+    exit: the manifest, listing every file the run wrote into the folder (through
+    :func:`atomic_write_bytes` / :func:`atomic_write_text`) with its SHA-256, and a
+    ``run_id`` hashing that list. Files of earlier runs left in the folder are not listed.
+    An exception (or a kill) leaves no manifest: :func:`verify_output` then reports the
+    folder incomplete.
     """
     folder = check_output_folder(folder)
     lock = folder / OUTPUT_LOCK
@@ -217,19 +227,14 @@ def output_unit(folder: str | os.PathLike, writer: str) -> Iterator[Path]:
                 f"{lock}); wait for it to finish or choose another output folder"
             ) from None
         (folder / OUTPUT_MANIFEST).unlink(missing_ok=True)
-        os.utime(lock)  # the run's start, on the folder's own clock
-        start = os.stat(lock).st_mtime_ns
-        yield folder
-        skip = {OUTPUT_LOCK, OUTPUT_MANIFEST}
-        files = sorted(
-            p
-            for p in folder.rglob("*")
-            if p.is_file()
-            and p.name not in skip
-            and not p.name.startswith(".")
-            and p.stat().st_mtime_ns >= start
-        )
-        listing = {p.relative_to(folder).as_posix(): sha256_file(p) for p in files}
+        unit: tuple[Path, set[Path]] = (folder.resolve(), set())
+        _OPEN_UNITS.append(unit)
+        try:
+            yield folder
+        finally:
+            _OPEN_UNITS.remove(unit)
+        files = sorted(p for p in unit[1] if p.is_file())
+        listing = {p.relative_to(unit[0]).as_posix(): sha256_file(p) for p in files}
         run_id = hashlib.sha256(json.dumps(listing, sort_keys=True).encode()).hexdigest()[:16]
         record = {"writer": writer, "run_id": run_id, "complete": True, "files": listing}
         atomic_write_text(folder / OUTPUT_MANIFEST, json.dumps(record, indent=1) + "\n")

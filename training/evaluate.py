@@ -270,12 +270,14 @@ def _select_agents(config: EvalConfig, notes: list[str]) -> list[ShippedAgent]:
             raise ValueError(f"{a.model_path}: {problem}")
     found = {a.algo for a in agents}
     missing = [p for p in learned if p not in found]
-    if missing:
+    where = f"under {config.agents_dir} for {', '.join(env_short(e) for e in config.envs)}"
+    if missing and tuple(config.policies) != POLICY_NAMES:  # asked for by name: an error
         raise ValueError(
-            f"no {' or '.join(missing)} agents under {config.agents_dir} for "
-            f"{', '.join(env_short(e) for e in config.envs)}; train them, point --agents at "
-            "them, or leave them out of --policies"
+            f"no {' or '.join(missing)} agents {where}; train them, point --agents at them, "
+            "or leave them out of --policies"
         )
+    if missing:  # the default list: say so in the notes
+        notes.append(f"no {' or '.join(missing)} agents {where}; not in this table")
     return agents + list(config.extra_agents)
 
 

@@ -583,22 +583,24 @@ def resume_source(config: TrainConfig, section: ZooSection) -> ResumeSource:
 
 
 def prepare_run(config: TrainConfig) -> Run:
-    """Validate the whole run and check its folders; nothing is written yet.
+    """Validate the whole run and check its folders; nothing is written yet but the run
+    and ``ship_to`` folders, created once everything else is valid.
+
+    A ``--resume`` of a run folder whose run stopped before its first checkpoint starts
+    that run again from step 0 (there is nothing to continue from).
 
     Raises
     ------
     ValueError
         Bad configuration, a fresh run into a folder that holds one without
-        ``overwrite``, an agent already shipped to ``ship_to`` without ``force``, or a
-        checkpoint that cannot be resumed.
+        ``overwrite``, an agent already shipped to ``ship_to`` without ``force``, a
+        checkpoint that cannot be resumed, or a run or ``ship_to`` folder that cannot be
+        created and written (a file, a read-only place, a full disk).
     """
     config.validate()
     section = resolve_section(config)
     out = run_dir(config.out_dir, config.env_id, config.algo, int(config.seed))
     run = Run(config, section, out)
-    check_output_folder(out)  # a file, /proc or a full disk: refused before training
-    if config.ship_to is not None:
-        check_output_folder(config.ship_to)
     if config.resume is not None and _never_checkpointed(Path(config.resume), out):
         print(
             f"resume: {out} holds a run that stopped before its first checkpoint; "
@@ -612,7 +614,7 @@ def prepare_run(config: TrainConfig) -> Run:
         run.resume = resume_source(config, section)
         if config.total_timesteps is None and run.resume.budget is not None:
             section.n_timesteps = run.resume.budget
-    elif holds_run(out) and not config.overwrite:
+    elif holds_run(out) and not (config.overwrite or run.restart):
         raise ValueError(
             f"{out} already holds a run; resume it with --resume {out}, pick another "
             "--out-dir or --seed, or pass --overwrite to replace it"
@@ -621,6 +623,11 @@ def prepare_run(config: TrainConfig) -> Run:
         dest = ship_destination(out, config.ship_to)
         if (dest / "model.zip").exists():
             raise ValueError(f"{dest} already holds a shipped agent; pass --force to replace it")
+    # last, once all else is valid (a refused run creates nothing): a file, /proc or a full
+    # disk is refused before training, not after it
+    check_output_folder(out)
+    if config.ship_to is not None:
+        check_output_folder(config.ship_to)
     return run
 
 
@@ -894,7 +901,10 @@ def train(config: TrainConfig) -> Path:
     """
     run = prepare_run(config)
     config = run.config
-    done = None if run.resume is None else _finished_record(run.out)
+    # the printed resume command run again on a finished run (a folder, not a checkpoint
+    # chosen by hand to retrain from): nothing to do, and the record stays 'finished'
+    again = run.resume is not None and Path(config.resume).is_dir()
+    done = _finished_record(run.out) if again else None
     if done is not None and int(done.get("num_timesteps", -1)) >= int(run.section.n_timesteps):
         print(
             f"{run.out} already finished at {done['num_timesteps']} steps (budget "

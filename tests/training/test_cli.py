@@ -132,3 +132,44 @@ def test_hyperparameter_typo_is_a_message_not_a_traceback(tmp_path, capsys) -> N
     )
     assert rc == 2
     assert "learning_rate='abc'" in capsys.readouterr().err
+
+
+# (command line, what the one-line message names); "{file}" is a plain file, "{dir}" a folder
+USER_ERRORS = [
+    (["evaluate", "--seed", "-5", "--policies", "zero"], "seed must be a non-negative integer"),
+    (["evaluate", "--agents", "{dir}/nonexistent", "--policies", "ppo"], "no such folder"),
+    (["train", "--algo", "ppo", "--out-dir", "{file}"], "cannot create output folder"),
+    (["train", "--algo", "ppo", "--out-dir", "/proc/x"], "cannot create output folder"),
+    (["train", "--algo", "ppo", "--hyperparams", "n_steps=0"], "n_steps=0: must be in"),
+    (["train", "--algo", "ppo", "--hyperparams", "batch_size=0"], "batch_size=0: must be in"),
+    (["train", "--algo", "ppo", "--device", "bogus"], "not a torch device"),
+    (["train", "--algo", "ppo", "--ship-to", "{file}"], "exists and is not a folder"),
+    (["formation", "--out", "{file}", "--seeds", "1"], "exists and is not a folder"),
+    (["tune", "--algo", "ppo", "--storage", "bogus://x"], "unknown database dialect"),
+    (["tune", "--algo", "ppo", "--storage", "postgresql+psycopg2://127.0.0.1:1/x"], "cannot use"),
+    (["tune", "--algo", "ppo", "--storage", "sqlite:///{file}"], "file is not a database"),
+]
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"), USER_ERRORS, ids=[" ".join(a) for a, _ in USER_ERRORS]
+)
+def test_user_errors_are_one_line_not_a_traceback(argv, message, tmp_path, capsys) -> None:
+    if argv[0] in ("train", "tune"):
+        pytest.importorskip("stable_baselines3")
+    if argv[0] == "tune":
+        pytest.importorskip("optuna")
+    if "/proc/x" in argv and not __import__("os").path.isdir("/proc"):
+        pytest.skip("no /proc here")
+    a_file = tmp_path / "afile"
+    a_file.write_text("not a folder, not a database\n" * 100)
+    argv = [a.format(file=a_file, dir=tmp_path) for a in argv]
+    if argv[0] == "train":  # a fresh run folder for each (never the working directory)
+        argv += [] if "--out-dir" in argv else ["--out-dir", str(tmp_path / "runs")]
+    if argv[0] == "evaluate":
+        argv += ["--out", str(tmp_path / "res"), "--episodes", "0", "--no-plots"]
+    rc = main(argv)
+    err = capsys.readouterr().err
+    assert rc == 2, err
+    assert err.startswith(f"seff-gym {argv[0]}: error: ") and err.count("\n") == 1, err
+    assert message in err and "Traceback" not in err

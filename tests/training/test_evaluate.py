@@ -14,6 +14,7 @@ import pytest
 pytest.importorskip("stable_baselines3")
 
 from seff_gym.envs.registration import FORMATION_ID  # noqa: E402
+from training.artifacts import write_manifest  # noqa: E402
 from training.evaluate import (  # noqa: E402
     ENV_IDS,
     POLICY_NAMES,
@@ -67,6 +68,7 @@ def agents_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
             **common,
         )
     )
+    write_manifest(root)  # as shipping does: agents are hash-checked before they load
     return root
 
 
@@ -165,31 +167,92 @@ def test_evaluation_is_deterministic(agents_dir: Path, tmp_path: Path) -> None:
         assert (tmp_path / "a" / name).read_bytes() == (tmp_path / "b" / name).read_bytes()
 
 
-def test_main_prints_table_and_handles_no_agents(tmp_path: Path, capsys) -> None:
-    rc = main(
-        [
-            "--out",
-            str(tmp_path / "o"),
-            "--agents",
-            str(tmp_path / "none"),
-            "--episodes",
-            "1",
-            "--episode-seconds",
-            str(SECONDS),
-            "--no-plots",
-            "--policies",
-            "zero",
-            "random",
-            "ppo",
-            "--envs",
-            ENV_IDS[1],
-        ]
-    )
-    assert rc == 0
+def test_a_requested_policy_without_agents_is_an_error(tmp_path: Path, capsys) -> None:
+    """``--agents /nonexistent --policies ppo`` used to exit 0 with no ppo rows."""
+    from training.cli import main as cli_main
+
+    argv = ["evaluate", "--out", str(tmp_path / "o"), "--episodes", "1", "--no-plots"]
+    argv += ["--episode-seconds", str(SECONDS), "--envs", ENV_IDS[1]]
+    rc = cli_main([*argv, "--agents", str(tmp_path / "none"), "--policies", "zero", "ppo"])
+    assert rc == 2 and "--agents" in capsys.readouterr().err
+    (tmp_path / "empty").mkdir()
+    rc = cli_main([*argv, "--agents", str(tmp_path / "empty"), "--policies", "zero", "ppo"])
+    assert rc == 2 and "no ppo agents under" in capsys.readouterr().err
+    assert not (tmp_path / "o" / "results.json").exists()
+    assert cli_main([*argv, "--policies", "zero", "random"]) == 0  # no learned policy asked
     text = capsys.readouterr().out
-    assert "| zero |" in text and "no trained agents found" in text
+    assert "| zero |" in text
     rows = json.loads((tmp_path / "o" / "results.json").read_text())
     assert {r["policy"] for r in rows} == {"zero", "random"}
+
+
+def _copy_agents(agents_dir: Path, dest: Path) -> Path:
+    shutil.copytree(agents_dir, dest)
+    return dest
+
+
+def test_agents_folder_without_manifest_is_refused_unless_unverified(
+    agents_dir: Path, tmp_path: Path
+) -> None:
+    root = _copy_agents(agents_dir, tmp_path / "agents")
+    (root / "MANIFEST.sha256").unlink()
+    cfg = dict(out=None, agents_dir=root, plots=False, envs=(ENV_IDS[0],), **TINY)
+    cfg["policies"] = ("zero", "ppo")
+    with pytest.raises(ValueError, match="has no MANIFEST.sha256.*--unverified-agents"):
+        evaluate(EvalConfig(**cfg))
+    res = evaluate(EvalConfig(**cfg, verify_agents=False))  # the user's explicit opt-out
+    assert {r["policy"] for r in res["rows"]} == {"zero", "ppo"}
+
+
+def test_a_deleted_listed_file_is_an_error_not_an_unnormalised_agent(
+    agents_dir: Path, tmp_path: Path
+) -> None:
+    """Deleting a listed vecnormalize.npz had PPO seed 0 scored unnormalised, silently."""
+    root = _copy_agents(agents_dir, tmp_path / "agents")
+    vn = root / "SeffTracking-v0" / "ppo" / "seed0" / "vecnormalize.npz"
+    assert vn.is_file()
+    vn.unlink()
+    cfg = dict(out=None, agents_dir=root, plots=False, envs=(ENV_IDS[0],), **TINY)
+    with pytest.raises(ValueError, match="vecnormalize.npz is listed in .* but missing"):
+        evaluate(EvalConfig(**cfg, policies=("ppo",)))
+    (root / "MANIFEST.sha256").unlink()  # unchecked, the agent's own record still tells
+    with pytest.raises(ValueError, match="observation normalisation, but .* is missing"):
+        evaluate(EvalConfig(**cfg, policies=("ppo",), verify_agents=False))
+
+
+def test_a_user_model_with_only_a_pickled_normaliser_is_refused(
+    agents_dir: Path, tmp_path: Path
+) -> None:
+    run = _copy_agents(agents_dir / "SeffTracking-v0" / "ppo" / "seed0", tmp_path / "mine")
+    (run / "vecnormalize.npz").rename(run / "vecnormalize.pkl")
+    with pytest.raises(ValueError, match="vecnormalize.pkl is a pickle"):
+        main(["--out", str(tmp_path / "o"), "--model", f"{ENV_IDS[0]}:ppo:0:{run / 'model.zip'}"])
+
+
+def test_the_output_folder_is_one_unit_with_a_manifest_and_one_writer(
+    tmp_path: Path, monkeypatch
+) -> None:
+    from seff_gym.io import OUTPUT_MANIFEST, output_unit, verify_output
+
+    out = tmp_path / "res"
+    cfg = dict(out=out, policies=("zero",), envs=(ENV_IDS[0],), **TINY)
+    evaluate(EvalConfig(**cfg))
+    assert verify_output(out) == []
+    listed = json.loads((out / OUTPUT_MANIFEST).read_text())["files"]
+    assert {"results.json", "summary.json", "episodes.json", "results.md"} <= set(listed)
+    assert any(name.startswith("plots/") for name in listed)
+    with output_unit(out, "another evaluate"):  # a second writer is refused at once
+        with pytest.raises(ValueError, match="being written by another run"):
+            evaluate(EvalConfig(**cfg))
+    import training.plots
+
+    def killed(*args, **kwargs):
+        raise KeyboardInterrupt  # a kill while plotting: the JSON is new, the figures old
+
+    monkeypatch.setattr(training.plots, "write_plots", killed)
+    with pytest.raises(KeyboardInterrupt):
+        evaluate(EvalConfig(**{**cfg, "seed": 7}))
+    assert any("did not finish" in p for p in verify_output(out))  # the mix is marked
 
 
 @pytest.mark.parametrize(
@@ -215,8 +278,9 @@ def test_corrupt_shipped_model_is_a_clear_error(agents_dir: Path, tmp_path: Path
         agents_dir / "SeffTracking-v0" / "ppo" / "seed0", bad / "SeffTracking-v0" / "ppo" / "seed0"
     )
     (bad / "SeffTracking-v0" / "ppo" / "seed0" / "model.zip").write_bytes(b"garbage")
-    with pytest.raises(ValueError, match="cannot load PPO model"):
-        evaluate(EvalConfig(out=None, agents_dir=bad, plots=False, envs=(ENV_IDS[0],), **TINY))
+    cfg = dict(out=None, agents_dir=bad, plots=False, envs=(ENV_IDS[0],), **TINY)
+    with pytest.raises(ValueError, match="cannot load PPO model"):  # no manifest to stop it
+        evaluate(EvalConfig(**cfg, verify_agents=False))
     rc = cli_main(
         [
             "evaluate",
@@ -229,6 +293,7 @@ def test_corrupt_shipped_model_is_a_clear_error(agents_dir: Path, tmp_path: Path
             "--episodes",
             "0",
             "--no-plots",
+            "--unverified-agents",
         ]
     )
     assert rc == 2
@@ -492,7 +557,7 @@ def test_default_output_is_outside_the_checkout(tmp_path: Path, monkeypatch) -> 
 
 def test_unusable_output_folder_fails_before_the_work(tmp_path: Path, monkeypatch) -> None:
     import training.evaluate as ev
-    import training.report as report
+    import seff_gym.io as report  # where the output folder is checked
 
     ran = []
     monkeypatch.setattr(ev, "run_episodes", lambda *a: ran.append(1))

@@ -424,3 +424,102 @@ def test_command_line_values_read_as_yaml_with_exponent_numbers() -> None:
     assert parse_key_value("gamma=0.99") == ("gamma", 0.99)
     assert parse_key_value("reference=mixed") == ("reference", "mixed")
     assert parse_key_value("learning_rate=lin_3e-4") == ("learning_rate", "lin_3e-4")
+
+
+@pytest.mark.parametrize(
+    ("override", "message"),
+    [
+        ({"hyperparams": {**SMOKE_HP["ppo"], "n_steps": 0}}, r"n_steps=0: must be in \[1"),
+        ({"hyperparams": {**SMOKE_HP["ppo"], "batch_size": 0}}, r"batch_size=0: must be in \[2"),
+        ({"hyperparams": {**SMOKE_HP["ppo"], "gamma": 1.5}}, r"gamma=1.5: must be in"),
+        ({"device": "bogus"}, "device: 'bogus' is not a torch device"),
+    ],
+)
+def test_hyperparameters_and_device_out_of_range_are_named_before_any_file(
+    tmp_path: Path, override: dict, message: str
+) -> None:
+    """SB3 would stop them with a bare assert (after the run folder exists, which then
+    blocked every later run) or a torch RuntimeError."""
+    with pytest.raises(ValueError, match=message):
+        train(_config(tmp_path, "ppo", **override))
+    assert not any(tmp_path.iterdir())
+
+
+def test_unusable_output_folders_are_named_before_training(tmp_path: Path) -> None:
+    a_file = tmp_path / "afile"
+    a_file.write_text("x")
+    with pytest.raises(ValueError, match="cannot create output folder .*afile"):
+        train(_config(a_file, "ppo"))
+    with pytest.raises(ValueError, match="afile exists and is not a folder"):
+        train(_config(tmp_path / "runs", "ppo", ship_to=a_file))  # not after training
+    assert not (tmp_path / "runs" / "SeffTracking-v0" / "ppo" / "seed3" / "model.zip").exists()
+
+
+def _kill_before_the_final_evaluation(tmp_path: Path, monkeypatch) -> Path:
+    """A run whose last checkpoint is at the budget, killed before its final evaluation
+    and save (what SIGKILL leaves: status 'running', no model.zip)."""
+    from training import train as train_module
+
+    def killed(*args, **kwargs):
+        raise SystemExit("killed")  # nothing after learn() runs
+
+    monkeypatch.setattr(train_module, "finish_run", killed)
+    with pytest.raises(SystemExit):
+        train(_config(tmp_path, "ppo", checkpoint_freq=128))
+    monkeypatch.undo()
+    out = run_dir(tmp_path, ENV_IDS[0], "ppo", 3)
+    assert (out / "checkpoints" / "ppo_256_steps.zip").is_file()
+    assert not (out / "model.zip").exists()
+    return out
+
+
+def test_resume_after_the_last_checkpoint_finishes_the_run(tmp_path: Path, monkeypatch) -> None:
+    """Resuming at the budget ran no learn(), so the evaluation callback was never
+    initialised (it raised AttributeError): now it evaluates and saves the model."""
+    out = _kill_before_the_final_evaluation(tmp_path, monkeypatch)
+    assert json.loads((out / "config.json").read_text())["status"] == "running"
+    train(_config(tmp_path, "ppo", total_timesteps=None, resume=out))
+    rec = json.loads((out / "config.json").read_text())
+    assert rec["status"] == "finished" and rec["num_timesteps"] == 256
+    assert (out / "model.zip").is_file()
+    with np.load(out / "evaluations.npz") as ev:
+        assert int(ev["timesteps"][-1]) == 256
+
+
+def test_resuming_a_finished_run_is_a_no_op_that_says_so(tmp_path: Path, capsys) -> None:
+    out = train(_config(tmp_path, "ppo", checkpoint_freq=128))
+    snapshot = {p: p.stat().st_mtime_ns for p in out.rglob("*") if p.is_file()}
+    assert main(_argv(tmp_path, resume=str(out))) == 0
+    assert "already finished at 256 steps" in capsys.readouterr().err
+    assert {p: p.stat().st_mtime_ns for p in out.rglob("*") if p.is_file()} == snapshot
+    assert json.loads((out / "config.json").read_text())["status"] == "finished"
+
+
+def test_a_run_killed_before_its_first_checkpoint_resumes_from_step_0(
+    tmp_path: Path, monkeypatch, capsys
+) -> None:
+    from training.callbacks import FixedEpisodeEvalCallback
+
+    def killed(self):
+        raise SystemExit("killed")
+
+    monkeypatch.setattr(FixedEpisodeEvalCallback, "evaluate_now", killed)
+    with pytest.raises(SystemExit):
+        train(_config(tmp_path, "ppo", checkpoint_freq=1000))
+    monkeypatch.undo()
+    out = run_dir(tmp_path, ENV_IDS[0], "ppo", 3)
+    assert latest_checkpoint(out) is None and (out / "config.json").is_file()
+    with pytest.raises(ValueError, match="already holds a run; resume it"):
+        train(_config(tmp_path, "ppo"))
+    train(_config(tmp_path, "ppo", resume=out))  # what that message says to do
+    assert "before its first checkpoint; starting it again" in capsys.readouterr().err
+    rec = json.loads((out / "config.json").read_text())
+    assert rec["status"] == "finished" and rec["num_timesteps"] == 256
+
+
+def test_an_unreadable_learning_curve_stops_the_resume(tmp_path: Path) -> None:
+    """It used to be dropped silently (the curve restarted at the checkpoint)."""
+    out = train(_config(tmp_path, "ppo", total_timesteps=128, checkpoint_freq=128))
+    np.savez(out / "evaluations.npz", timesteps=np.array([1, "a"], dtype=object))
+    with pytest.raises(ValueError, match="cannot read the learning curve"):
+        train(_config(tmp_path, "ppo", total_timesteps=256, resume=out))

@@ -321,3 +321,29 @@ def test_the_last_evaluation_never_prunes():
     ]
     assert prunable(802_816, every, timesteps)  # a rollout past the nominal 800 k
     assert not prunable(1_001_472, every, timesteps)  # the last one, past the budget
+
+
+def test_storage_urls_are_checked_before_the_study_with_the_driver_named(tmp_path):
+    """Each used to be a SQLAlchemy traceback after the study had started."""
+    from training.tune import check_storage
+
+    not_a_db = tmp_path / "notes.db"
+    not_a_db.write_text("not a database, just text\n" * 200)
+    cases = [
+        ("bogus://x", "unknown database dialect 'bogus'"),
+        ("not a url", "not a database URL"),
+        ("postgresql+psycopg2://u:secret@127.0.0.1:1/x", "cannot use the database"),
+        (f"sqlite:///{not_a_db}", r"cannot use the database \(file is not a database\)"),
+    ]
+    try:
+        import psycopg  # noqa: F401
+    except ImportError:  # this SQLAlchemy maps postgresql:// to psycopg 3
+        cases.append(("postgresql://127.0.0.1:1/x", "needs the module psycopg.*psycopg2"))
+    for url, message in cases:
+        with pytest.raises(ValueError, match=message) as err:
+            check_storage(url)
+        assert "secret" not in str(err.value)  # the password is never printed
+    check_storage(f"sqlite:///{tmp_path / 'new' / 'study.db'}")  # a fresh file is fine
+    cfg = TuneConfig(algo="ppo", storage="bogus://x", n_trials=1, out=tmp_path / "best.yml")
+    with pytest.raises(ValueError, match="unknown database dialect"):
+        run_study(cfg)
