@@ -13,6 +13,9 @@ noisy).
   (target ratio >= 1), and the native vector environment from 1 to 1,024 environments
   (target >= 500,000 env-steps per second at 1,024).
 * The flight tier's step against the ideal tier's (:func:`flight_figures`).
+* The achievable-range search on random plate sets of 10, 100 and 1,000 plates
+  (:func:`range_figures`; target <= 10 s at 1,000 plates on 2 cores), against the full
+  search's estimated time (its ~24,000 evaluations at the per-call time measured here).
 
 A part is a function ``(quick: bool = False) -> list[row]``, a row built by
 :func:`figure_row`; :mod:`seff_gym.bench` registers and runs them, :func:`print_rows` and
@@ -34,6 +37,8 @@ __all__ = [
     "env_figures",
     "flight_figures",
     "rollout_figures",
+    "range_figures",
+    "random_plates",
     "best_time",
     "steps_per_second",
     "figure_row",
@@ -298,6 +303,56 @@ def rollout_figures(quick: bool = False) -> list[dict[str, Any]]:
             met=t_vec / t_roll >= 1.0,
         )
     ]
+
+
+def random_plates(n: int, seed: int = 0, size: float = 0.1) -> list[np.ndarray]:
+    """``n`` square plates of side ``size`` [m], centres uniform in a 1 m cube, random
+    orientations: a satellite whose polygons overlap in most views (the worst case of the
+    S_eff engine, about n^2 per evaluation)."""
+    rng = np.random.default_rng(seed)
+    plates = []
+    for _ in range(n):
+        c = rng.uniform(-0.5, 0.5, 3)
+        q, _ = np.linalg.qr(rng.normal(size=(3, 3)))
+        e1, e2 = q[:, 0] * size / 2, q[:, 1] * size / 2
+        plates.append(np.array([c - e1 - e2, c + e1 - e2, c + e1 + e2, c - e1 + e2]))
+    return plates
+
+
+FULL_SEARCH_EVALUATIONS = 24_000
+"""Evaluations of the full range search on a plate set (20,000 lattice directions, the
+normals, the refinement: 24,300-24,700 counted on 30 and 100 plates)."""
+
+
+def range_figures(quick: bool = False) -> list[dict[str, Any]]:
+    """Achievable-range search time against the full search's (estimated: its evaluation
+    count times the per-call time measured in the same run)."""
+    from seff_gym.engine.area_range import search_area_range, search_plan
+    from seff_gym.engine.geometry import Satellite
+
+    rows = []
+    u = np.array([0.36, 0.48, 0.8])
+    for n in (10, 100) if quick else (10, 100, 1000):
+        sat = Satellite.from_polygons(random_plates(n))
+        per_call = best_time(lambda sat=sat: sat.effective_area(u), 20 if n >= 1000 else 200, 3)
+        t0 = time.perf_counter()
+        search_area_range(sat, 20_000)
+        seconds = time.perf_counter() - t0
+        full = per_call * FULL_SEARCH_EVALUATIONS
+        plan = search_plan(n)
+        rows.append(
+            figure_row(
+                f"range search, {n} random plates ({plan.lattice} lattice dirs)",
+                seconds,
+                "s",
+                "full search (estimated)",
+                full,
+                full / seconds,
+                "<= 10 s at 1,000 plates",
+                met=seconds <= 10.0 if n == 1000 else None,
+            )
+        )
+    return rows
 
 
 def figure_row(

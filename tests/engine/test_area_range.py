@@ -118,3 +118,32 @@ def test_engine_imports_go_one_way():
     for i, m in enumerate(engine):
         below = {f"seff_gym.engine.{n}" for n in engine[:i]} | shared
         assert graph[m] <= below, f"{m} imports {graph[m] - below}"
+
+
+def test_the_paper_cubesats_search_is_the_full_one():
+    from seff_gym.engine.area_range import DEFAULT_N_DIRECTIONS, search_plan
+
+    plan = search_plan(len(paper_cubesat().polygons))
+    assert plan.lattice == DEFAULT_N_DIRECTIONS and plan.normals is None
+    assert (plan.refined, plan.final_step, plan.threaded, plan.pattern) == (6, 1e-9, False, 8)
+
+
+def test_a_large_plate_sets_search_is_inside_the_full_one_and_thread_independent(
+    monkeypatch,
+):
+    """70 random plates: the planned search (512 directions, threads) finds a range inside
+    the full search's (every found value is a real direction's S_eff) and close to it,
+    and the same bits with one thread or two."""
+    import seff_gym.engine.area_range as ar
+    from seff_gym.bench.core import random_plates
+
+    sat = Satellite.from_polygons(random_plates(70))
+    assert ar.search_plan(70).threaded and ar.search_plan(70).lattice < 20_000
+    monkeypatch.setattr(ar, "_threads", lambda: 2)
+    lo, hi = ar.search_area_range(sat, 20_000)
+    monkeypatch.setattr(ar, "_threads", lambda: 1)
+    assert ar.search_area_range(sat, 20_000) == (lo, hi)
+    monkeypatch.setattr(ar, "FULL_SEARCH_POLYGONS", 1000)
+    full_lo, full_hi = ar.search_area_range(sat, 20_000)
+    assert full_lo <= lo <= hi <= full_hi
+    assert lo - full_lo < 1e-3 * full_hi and full_hi - hi < 1e-3 * full_hi

@@ -556,8 +556,8 @@ def test_default_output_is_outside_the_checkout(tmp_path: Path, monkeypatch) -> 
 
 
 def test_unusable_output_folder_fails_before_the_work(tmp_path: Path, monkeypatch) -> None:
-    import training.evaluate as ev
     import seff_gym.io as report  # where the output folder is checked
+    import training.evaluate as ev
 
     ran = []
     monkeypatch.setattr(ev, "run_episodes", lambda *a: ran.append(1))
