@@ -42,14 +42,15 @@ def _imports(path: Path) -> list[tuple[str, list[str], int]]:
 
 
 def _layer(module: str) -> int:
-    """0 engine and shared utilities, 1 dynamics, 2 envs, 3 bench, 4 baselines, 5 training."""
+    """0 engine and shared utilities, 1 dynamics, 2 envs (and their PettingZoo views), 3 bench,
+    4 baselines, 5 training."""
     if module.startswith("training"):
         return 5
     if module.startswith("baselines"):
         return 4
     if module.startswith("seff_gym.bench"):
         return 3
-    if module.startswith("seff_gym.envs") or module == "seff_gym":
+    if module.startswith(("seff_gym.envs", "seff_gym.multiagent")) or module == "seff_gym":
         return 2
     if module.startswith("seff_gym.dynamics"):
         return 1

@@ -22,8 +22,9 @@ bring a phase error and its rate to zero is the double integrator's bang-bang ti
 (:func:`min_time_double_integrator`). With a constant density the motion has a closed
 form (:func:`constant_density_solution`): ``sqrt(a)`` falls linearly in time.
 
-The compiled step (:func:`propagate_mean_elements`) integrates every satellite with RK4 on
-a fixed step; all functions take SI units and radians.
+The compiled step (:func:`propagate_mean_elements`, or its threaded twin for large batches)
+integrates every satellite with RK4 on a fixed step; all functions take SI units and
+radians.
 """
 
 from __future__ import annotations
@@ -45,6 +46,7 @@ __all__ = [
     "phase_acceleration_bound",
     "phase_gain",
     "propagate_mean_elements",
+    "propagate_mean_elements_parallel",
     "wrap_angle",
 ]
 
@@ -64,6 +66,22 @@ def propagate_mean_elements(a, u, b, density_scale, dt, steps):  # pragma: no co
     """Advance every satellite ``i`` (``a[i]`` [m], ``u[i]`` [rad], in place) by ``steps``
     RK4 steps of ``dt`` [s] with its ballistic coefficient ``b[i]`` held."""
     for i in range(a.shape[0]):
+        ai, ui, bi = a[i], u[i], b[i]
+        for _ in range(steps):
+            k1a, k1u = mean_element_rates(ai, bi, density_scale)
+            k2a, k2u = mean_element_rates(ai + 0.5 * dt * k1a, bi, density_scale)
+            k3a, k3u = mean_element_rates(ai + 0.5 * dt * k2a, bi, density_scale)
+            k4a, k4u = mean_element_rates(ai + dt * k3a, bi, density_scale)
+            ai += dt * (k1a + 2.0 * k2a + 2.0 * k3a + k4a) / 6.0
+            ui += dt * (k1u + 2.0 * k2u + 2.0 * k3u + k4u) / 6.0
+        a[i], u[i] = ai, ui
+
+
+@nb.njit(cache=True, fastmath=False, error_model="numpy", parallel=True)
+def propagate_mean_elements_parallel(a, u, b, density_scale, dt, steps):  # pragma: no cover
+    """:func:`propagate_mean_elements` over the satellites in parallel (numba's threads):
+    each satellite's arithmetic is the same, so are its bits."""
+    for i in nb.prange(a.shape[0]):
         ai, ui, bi = a[i], u[i], b[i]
         for _ in range(steps):
             k1a, k1u = mean_element_rates(ai, bi, density_scale)

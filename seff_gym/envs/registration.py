@@ -8,7 +8,9 @@
   on the flight-grade plant (:class:`~seff_gym.dynamics.flight.FlightConfig`: reaction
   wheels, orbit and eclipse, drag and gravity-gradient torques, sensor noise,
   randomisation; a full action commands the wheels' 1 mN m);
-* ``seff_gym/DragFormation-v0``: rendezvous and station keeping by differential drag.
+* ``seff_gym/DragFormation-v0``: rendezvous and station keeping by differential drag;
+* ``seff_gym/DragConstellation-v0``: a fleet phased into along-track slots by differential
+  drag, its batteries in the loop (the PettingZoo view: :mod:`seff_gym.multiagent`).
 
 Entry points are given by name, so registering imports no environment code. The ids
 register no ``max_episode_steps``: every environment truncates by itself after its
@@ -27,6 +29,7 @@ from seff_gym.dynamics.wheels import DEFAULT_WHEEL_MAX_TORQUE
 
 __all__ = [
     "ALL_IDS",
+    "CONSTELLATION_ID",
     "ENTRY_POINTS",
     "ENV_IDS",
     "FLIGHT_OF",
@@ -43,6 +46,7 @@ SUN_TRACKING_ID = "seff_gym/SeffSunTracking-v0"
 TRACKING_FLIGHT_ID = "seff_gym/SeffTrackingFlight-v0"
 SUN_TRACKING_FLIGHT_ID = "seff_gym/SeffSunTrackingFlight-v0"
 FORMATION_ID = "seff_gym/DragFormation-v0"
+CONSTELLATION_ID = "seff_gym/DragConstellation-v0"
 
 _FLIGHT: dict[str, Any] = {"flight": FlightConfig(), "torque_limit": DEFAULT_WHEEL_MAX_TORQUE}
 """The flight tier: every component on, a full action = the wheels' torque limit."""
@@ -72,6 +76,10 @@ ENTRY_POINTS: dict[str, tuple[str, str]] = {
     FORMATION_ID: (
         "seff_gym.envs.formation.env:FormationEnv",
         "seff_gym.envs.formation.vector:FormationVectorEnv",
+    ),
+    CONSTELLATION_ID: (
+        "seff_gym.envs.constellation.env:ConstellationEnv",
+        "seff_gym.envs.constellation.env:ConstellationVectorEnv",
     ),
 }
 """Every id's ``(entry_point, vector_entry_point)``."""

@@ -15,7 +15,7 @@ import pytest
 from gymnasium.vector import AutoresetMode
 
 import seff_gym  # noqa: F401  (registers the ids)
-from seff_gym.envs.registration import ALL_IDS, FORMATION_ID
+from seff_gym.envs.registration import ALL_IDS, CONSTELLATION_ID, FORMATION_ID
 from seff_gym.envs.shell import (
     AUTORESET_MODES,
     ModelEnv,
@@ -25,15 +25,18 @@ from seff_gym.envs.shell import (
     seed_list,
 )
 
-#: short episodes that end within the runs below (attitude 15 steps, formation 10)
+#: short episodes that end within the runs below (attitude 15 steps, formation and
+#: constellation 10)
 SHORT = {
     "attitude": {"episode_seconds": 1.5, "initial_state": "random", "reference": "random"},
     "formation": {"control_period": 600.0, "episode_seconds": 6000.0, "task": "mixed"},
+    "constellation": {"n_satellites": 3, "episode_seconds": 36000.0},
 }
+FAMILY = {FORMATION_ID: "formation", CONSTELLATION_ID: "constellation"}
 
 
 def _short(env_id: str) -> dict:
-    return dict(SHORT["formation" if env_id == FORMATION_ID else "attitude"])
+    return dict(SHORT[FAMILY.get(env_id, "attitude")])
 
 
 def _classes(env_id: str) -> tuple[str, str]:

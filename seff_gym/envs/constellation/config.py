@@ -1,0 +1,216 @@
+"""Configuration of ``DragConstellation-v0``: plain, frozen, validated data.
+
+Defaults: 12 satellites of the paper's CubeSat (3 kg, S_eff 100-608 cm^2, C_D 2.2) released
+together at 510 km (Planet's Flock 2p altitude), 2 km apart along the track; decisions
+every hour; slots evenly spaced around the orbit; at most 180 days.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields
+from functools import cached_property
+from typing import Any
+
+from seff_gym.dynamics.earth import MAX_ALTITUDE_M, MIN_ALTITUDE_M
+from seff_gym.engine.geometry import Satellite
+from seff_gym.envs.attitude.config import MAX_EPISODE_STEPS, EnvConfig
+from seff_gym.validation import finite, finite_array, integer, positive
+
+__all__ = ["DAY", "MAX_SATELLITES", "OBS_PER_SATELLITE", "OBS_BOUND", "ConstellationConfig"]
+
+DAY: float = 86400.0
+"""Seconds in a day."""
+
+MAX_SATELLITES: int = 256
+"""Most satellites in one constellation (Planet's simulations phased 100)."""
+
+OBS_PER_SATELLITE: int = 8
+"""Features per satellite (see :class:`~seff_gym.envs.constellation.env.ConstellationEnv`)."""
+
+OBS_BOUND: float = 10.0
+"""Box bound of the scaled features (values beyond are clipped)."""
+
+
+@dataclass(frozen=True)
+class ConstellationConfig:
+    """Everything that defines a constellation phasing episode (SI units, radians).
+
+    Parameters
+    ----------
+    n_satellites : int
+        Fleet size, 2 to :data:`MAX_SATELLITES` (default 12).
+    satellite : None, str or Satellite
+        Every satellite's geometry and mass (the attitude envs' ``satellite``: None is
+        the paper's CubeSat, a gallery name, a geometry file); its achievable S_eff range
+        is the drag-area command range.
+    mass : float or None
+        Mass [kg]; None: the satellite's.
+    drag_coefficient : float
+        ``C_D`` (default 2.2).
+    altitude_m : float
+        Release altitude [m] (default 510 km).
+    density_scale : float
+        Factor on the exponential density (default 1).
+    release_spacing_m : float
+        Along-track distance between consecutive satellites at release [m].
+    release_altitude_step_m : float
+        Satellite k is released this much higher than satellite k - 1 [m] (the deployer's
+        sequence: each later one drifts back from the one before, so the fleet spreads
+        without crossing).
+    release_altitude_sigma_m : float
+        1-sigma scatter of the release semi-major axes [m] on top of the step.
+    decision_period : float
+        Time between commands [s] (default 1 h).
+    integration_step : float
+        RK4 step of the mean elements [s]; must divide ``decision_period``.
+    episode_seconds : float
+        Truncation [s] (default 180 days).
+    slot_tolerance : float
+        Capture: every phase error below this [rad] (default 0.5 deg) ...
+    drift_tolerance : float
+        ... and every relative mean motion below this [rad/s] ...
+    hold_seconds : float
+        ... for this long [s] (default 2 days) ends the episode (success).
+    min_separation_m : float
+        Two satellites closer than this along the track end the episode (collision risk).
+    reentry_altitude_m : float
+        A satellite below this altitude ends the episode.
+    battery_wh, panel_power_w, load_w : float
+        Battery capacity [Wh], panel power at normal incidence [W], constant load [W].
+    initial_charge : float
+        State of charge at release, in (0, 1].
+    recover_charge : float
+        A satellite whose battery ran empty points its panels for power (the area of
+        the best projection) until its charge is back above this.
+    target_phases : None or n_satellites angles
+        The slots [rad], satellite k (in release order) to ``target_phases[k]``, relative
+        to the fleet's mean phase (their mean is removed); None: evenly spaced.
+    """
+
+    n_satellites: int = 12
+    satellite: Any = None
+    mass: float | None = None
+    drag_coefficient: float = 2.2
+    altitude_m: float = 510e3
+    density_scale: float = 1.0
+    release_spacing_m: float = 2e3
+    release_altitude_step_m: float = 2.0
+    release_altitude_sigma_m: float = 0.5
+    decision_period: float = 3600.0
+    integration_step: float = 600.0
+    episode_seconds: float = 180 * DAY
+    slot_tolerance: float = math.radians(0.5)
+    drift_tolerance: float = 1e-8
+    hold_seconds: float = 2 * DAY
+    min_separation_m: float = 500.0
+    reentry_altitude_m: float = 200e3
+    battery_wh: float = 20.0
+    panel_power_w: float = 16.0
+    load_w: float = 3.0
+    initial_charge: float = 0.8
+    recover_charge: float = 0.3
+    target_phases: Any = None
+
+    def __post_init__(self) -> None:
+        set_ = object.__setattr__
+        set_(self, "n_satellites", integer("n_satellites", self.n_satellites, 2, MAX_SATELLITES))
+        if self.satellite is not None and not isinstance(self.satellite, (str, Satellite)):
+            raise ValueError(
+                f"satellite must be None, a name, a path or a Satellite, got {self.satellite!r}"
+            )
+        if self.mass is not None:
+            set_(self, "mass", positive("mass", self.mass))
+        for name in (
+            "drag_coefficient",
+            "density_scale",
+            "release_spacing_m",
+            "decision_period",
+            "integration_step",
+            "episode_seconds",
+            "slot_tolerance",
+            "drift_tolerance",
+            "hold_seconds",
+            "battery_wh",
+            "panel_power_w",
+        ):
+            set_(self, name, positive(name, getattr(self, name)))
+        for name in (
+            "release_altitude_step_m",
+            "release_altitude_sigma_m",
+            "min_separation_m",
+            "load_w",
+        ):
+            v = finite(name, getattr(self, name))
+            if v < 0:
+                raise ValueError(f"{name} must be >= 0, got {v!r}")
+            set_(self, name, v)
+        alt = finite("altitude_m", self.altitude_m)
+        if not MIN_ALTITUDE_M <= alt <= MAX_ALTITUDE_M:
+            raise ValueError(
+                f"altitude_m must be in [{MIN_ALTITUDE_M:.0f}, {MAX_ALTITUDE_M:.0f}] m, got {alt!r}"
+            )
+        set_(self, "altitude_m", alt)
+        reentry = finite("reentry_altitude_m", self.reentry_altitude_m)
+        if not MIN_ALTITUDE_M <= reentry < alt:
+            raise ValueError(
+                f"reentry_altitude_m must be in [{MIN_ALTITUDE_M:.0f}, altitude_m), got {reentry!r}"
+            )
+        set_(self, "reentry_altitude_m", reentry)
+        for name in ("initial_charge", "recover_charge"):
+            v = finite(name, getattr(self, name))
+            if not 0.0 < v <= 1.0:
+                raise ValueError(f"{name} must be in (0, 1], got {v!r}")
+            set_(self, name, v)
+        if self.target_phases is not None:
+            phases = finite_array("target_phases", self.target_phases, (self.n_satellites,))
+            set_(self, "target_phases", tuple(phases.tolist()))
+        ratio = self.decision_period / self.integration_step
+        if abs(ratio - round(ratio)) > 1e-9 or round(ratio) < 1:
+            raise ValueError(
+                f"integration_step must divide decision_period ({self.decision_period} s), "
+                f"got {self.integration_step!r}"
+            )
+        if self.max_episode_steps > MAX_EPISODE_STEPS:
+            raise ValueError(
+                f"episode_seconds={self.episode_seconds!r} is {self.max_episode_steps} decisions; "
+                f"at most {MAX_EPISODE_STEPS}"
+            )
+        spread = self.release_spacing_m * (self.n_satellites - 1)
+        if spread >= 2 * math.pi * (6378.1363e3 + alt):
+            raise ValueError("release_spacing_m: the fleet would wrap around the orbit")
+
+    @property
+    def substeps(self) -> int:
+        """RK4 steps per decision."""
+        return int(round(self.decision_period / self.integration_step))
+
+    @property
+    def max_episode_steps(self) -> int:
+        """Decisions per episode."""
+        return int(math.ceil(self.episode_seconds / self.decision_period - 1e-9))
+
+    @property
+    def hold_steps(self) -> int:
+        """Decisions a capture must hold to end the episode."""
+        return max(1, int(math.ceil(self.hold_seconds / self.decision_period - 1e-9)))
+
+    @cached_property
+    def satellite_model(self) -> Satellite:
+        """The satellite (loaded as the attitude envs load it)."""
+        return EnvConfig(satellite=self.satellite).satellite_model
+
+    @property
+    def satellite_mass(self) -> float:
+        """``mass``, or the satellite's (ValueError if neither is known)."""
+        if self.mass is not None:
+            return self.mass
+        m = float(self.satellite_model.mass)
+        if not m > 0:
+            raise ValueError("mass is required: the satellite has no mass")
+        return m
+
+    @classmethod
+    def field_names(cls) -> tuple[str, ...]:
+        """Names accepted as keyword overrides (``gym.make(id, n_satellites=...)``)."""
+        return tuple(f.name for f in fields(cls) if f.init)

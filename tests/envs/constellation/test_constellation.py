@@ -1,0 +1,171 @@
+"""``DragConstellation-v0``: Gymnasium conventions, vector rows equal to single envs, slot
+capture, collision and re-entry on constructed fleets, the battery's energy balance, the
+power curve, and the baselines against the analytic minimum-time bound."""
+
+from __future__ import annotations
+
+import math
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+
+import seff_gym  # noqa: F401  (registers the ids)
+from seff_gym.dynamics.earth import MU_EARTH, R_EARTH
+from seff_gym.engine.power import power_curve
+from seff_gym.envs.constellation import ConstellationConfig, ConstellationEnv
+from seff_gym.envs.registration import CONSTELLATION_ID
+
+SMALL = {"n_satellites": 4}
+
+
+def test_the_id_passes_gymnasiums_checker_and_has_the_documented_spaces() -> None:
+    env = gym.make(CONSTELLATION_ID)
+    check_env(env.unwrapped, skip_render_check=True)
+    assert env.observation_space.shape == (12 * 8,) and env.action_space.shape == (12,)
+    with pytest.raises(TypeError, match="unexpected keyword argument 'frameskip'"):
+        gym.make(CONSTELLATION_ID, frameskip=2)
+
+
+@pytest.mark.parametrize(
+    ("field", "value"),
+    [
+        ("n_satellites", 1),
+        ("n_satellites", 10**6),
+        ("n_satellites", math.nan),
+        ("altitude_m", 1e200),
+        ("integration_step", 700.0),
+        ("episode_seconds", 1e12),
+        ("initial_charge", 0.0),
+        ("target_phases", [0.0, 1.0]),
+        ("reentry_altitude_m", 600e3),
+    ],
+)
+def test_bad_settings_name_the_field(field: str, value) -> None:
+    with pytest.raises(ValueError, match=field):
+        ConstellationConfig(**{field: value})
+
+
+def test_vector_rows_equal_single_envs_seeded_alike() -> None:
+    venv = gym.make_vec(CONSTELLATION_ID, 3, vectorization_mode="vector_entry_point", **SMALL)
+    obs, _ = venv.reset(seed=5)
+    envs = [gym.make(CONSTELLATION_ID, **SMALL) for _ in range(3)]
+    singles = [e.reset(seed=5 + i)[0] for i, e in enumerate(envs)]
+    np.testing.assert_array_equal(obs, np.stack(singles))
+    rng = np.random.default_rng(0)
+    for _ in range(30):
+        act = rng.uniform(-1, 1, (3, 4)).astype(np.float32)
+        obs, rew, term, trunc, info = venv.step(act)
+        for i, e in enumerate(envs):
+            o, r, te, tr, inf = e.step(act[i])
+            np.testing.assert_array_equal(obs[i], o)
+            assert rew[i] == r and term[i] == te and trunc[i] == tr
+            assert info["min_separation_m"][i] == inf["min_separation_m"]
+
+
+def _fleet_in_slots(env: ConstellationEnv) -> None:
+    """Put the fleet exactly in its slots on one orbit (no relative drift)."""
+    rows = env.episode
+    a0 = R_EARTH + env.config.altitude_m
+    rows.a[0] = a0
+    rows.u[0] = rows.offsets[0] + 1.0
+
+
+def test_a_fleet_held_in_its_slots_is_captured_after_hold_seconds() -> None:
+    env = ConstellationEnv(**SMALL, hold_seconds=43200.0)
+    env.reset(seed=0)
+    _fleet_in_slots(env)
+    hold = env.config.hold_steps
+    for k in range(1, hold + 1):
+        obs, reward, term, trunc, info = env.step(np.zeros(4, np.float32))  # one area: no drift
+        assert info["max_phase_error"] < 1e-9
+        assert term == (k == hold) and bool(info["captured"]) == (k == hold)
+    # the capture earns the rest of the episode at full reward
+    assert reward == pytest.approx(1.0 + env.config.max_episode_steps - hold, rel=1e-9)
+
+
+def test_two_satellites_too_close_end_the_episode_as_a_collision() -> None:
+    env = ConstellationEnv(**SMALL)
+    env.reset(seed=0)
+    rows = env.episode
+    rows.u[0, 1] = rows.u[0, 0] - 100.0 / rows.a[0, 0]  # 100 m behind satellite 0
+    obs, reward, term, trunc, info = env.step(np.zeros(4, np.float32))
+    assert term and info["collision"] and info["min_separation_m"] < 500.0
+    assert not info["captured"]
+
+
+def test_a_satellite_below_the_reentry_altitude_ends_the_episode() -> None:
+    env = ConstellationEnv(**SMALL)
+    env.reset(seed=0)
+    env.episode.a[0, 2] = R_EARTH + 190e3
+    obs, reward, term, trunc, info = env.step(np.zeros(4, np.float32))
+    assert term and info["reentry"] and info["min_altitude_m"] < 200e3
+
+
+@pytest.mark.parametrize("command", [-1.0, 0.0, 1.0])
+def test_battery_energy_balance_of_one_decision(command: float) -> None:
+    env = ConstellationEnv(**SMALL)
+    env.reset(seed=0)
+    cfg, model = env.config, env.model
+    before = env.episode.charge[0].copy()
+    obs, reward, term, trunc, info = env.step(np.full(4, command, np.float32))
+    lo, hi = model.area_range
+    area = lo + 0.5 * (command + 1.0) * (hi - lo)
+    a = env.episode.a[0]
+    sunlit = 1.0 - np.arcsin(R_EARTH / a) / math.pi
+    watts = cfg.panel_power_w * np.interp(area, model.areas, model.projection) * sunlit - cfg.load_w
+    want = np.clip(before + watts * cfg.decision_period / 3600.0 / cfg.battery_wh, 0.0, 1.0)
+    np.testing.assert_allclose(info["charge"], want, rtol=0, atol=1e-15)
+    np.testing.assert_allclose(info["area"], area)
+
+
+def test_an_empty_battery_puts_the_satellite_in_safe_mode_at_its_best_power_area() -> None:
+    env = ConstellationEnv(**SMALL, load_w=30.0)  # a load no attitude can feed
+    env.reset(seed=0)
+    for _ in range(3):
+        obs, reward, term, trunc, info = env.step(np.ones(4, np.float32))
+    assert info["n_safe"] == 4 and info["min_charge"] == 0.0
+    np.testing.assert_allclose(info["area"], env.model.power_area)
+    assert reward < 1.0 - 0.5 + 1e-12  # half the reward is lost in safe mode
+
+
+def test_power_curve_of_the_paper_cubesat() -> None:
+    """Flow along the hull's long axis (S_min): the panel normal +x is square to it, so a
+    roll about the flow turns the panels full on to a Sun square to the flow."""
+    from seff_gym import paper_cubesat
+
+    areas, proj = power_curve(paper_cubesat())
+    assert proj[0] == pytest.approx(1.0, abs=1e-6)
+    assert np.all((proj >= 0) & (proj <= 1 + 1e-12)) and proj[-1] < proj[0]
+
+
+def test_mean_motion_in_info_is_keplers() -> None:
+    env = ConstellationEnv(**SMALL)
+    env.reset(seed=0)
+    rows = env.episode
+    n = np.sqrt(MU_EARTH / rows.a[0] ** 3)
+    np.testing.assert_allclose(rows.drift_error[0], n - n.mean(), rtol=0, atol=1e-18)
+
+
+def test_the_baselines_phase_12_satellites_within_1_5x_the_bound() -> None:
+    """The issue's target on the default scenario (12 paper CubeSats at 510 km): both
+    laws capture within 1.5x the minimum-time bound, with no separation violation and no
+    battery depletion."""
+    from baselines.constellation import MinimumTimeBangBang, PlanetPhasing, fly
+
+    env = gym.make(CONSTELLATION_ID)
+    for law in (MinimumTimeBangBang(env), PlanetPhasing(env)):
+        res = fly(env, law, seed=0)
+        assert res["captured"] and not res["collision"], res
+        assert res["bound_days"] <= res["days"] <= 1.5 * res["bound_days"], res
+        assert res["min_charge"] > 0.0 and res["min_separation_m"] >= 500.0, res
+
+
+def test_the_bounds_order_and_the_pair_bound_is_a_closed_form() -> None:
+    from baselines.constellation import minimum_time_bounds
+
+    lower, estimate = minimum_time_bounds(np.array([0.5, -0.5]), np.zeros(2), 1e-12)
+    assert lower == pytest.approx(2.0 * math.sqrt(1.0 / 1e-12))  # pair: 1 rad at alpha
+    assert estimate == pytest.approx(2.0 * math.sqrt(0.5 / 0.5e-12))
+    assert lower <= estimate * (1 + 1e-12)

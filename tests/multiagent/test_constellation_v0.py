@@ -1,0 +1,49 @@
+"""The PettingZoo view of ``DragConstellation-v0``: PettingZoo's own API and seed tests,
+and the same trajectory as the Gymnasium id."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+pytest.importorskip("pettingzoo")
+
+import gymnasium as gym  # noqa: E402
+from pettingzoo.test import parallel_api_test, parallel_seed_test  # noqa: E402
+
+import seff_gym  # noqa: E402, F401
+from seff_gym.multiagent.constellation_v0 import parallel_env  # noqa: E402
+
+
+def test_pettingzoos_parallel_api_and_seed_tests() -> None:
+    parallel_api_test(parallel_env(n=5), num_cycles=100)
+    parallel_seed_test(lambda: parallel_env(n=5), num_cycles=50)
+
+
+def test_the_agents_see_the_gymnasium_ids_fleet() -> None:
+    pz = parallel_env(n=5)
+    env = gym.make("seff_gym/DragConstellation-v0", n_satellites=5)
+    obs_pz, _ = pz.reset(seed=3)
+    obs_gym, _ = env.reset(seed=3)
+    rng = np.random.default_rng(1)
+    for _ in range(20):
+        np.testing.assert_array_equal(np.concatenate([obs_pz[a] for a in pz.agents]), obs_gym)
+        np.testing.assert_array_equal(pz.state(), obs_gym)
+        act = rng.uniform(-1, 1, 5).astype(np.float32)
+        obs_pz, rew, term, trunc, infos = pz.step(
+            {a: act[k : k + 1] for k, a in enumerate(pz.agents)}
+        )
+        obs_gym, r, te, tr, info = env.step(act)
+        assert all(v == r for v in rew.values()) and all(v == te for v in term.values())
+    assert infos["sat_2"]["charge"] == info["charge"][2]
+
+
+def test_bad_actions_are_named() -> None:
+    pz = parallel_env(n=3)
+    pz.reset(seed=0)
+    with pytest.raises(ValueError, match="actions missing"):
+        pz.step({"sat_0": [0.0]})
+    with pytest.raises(ValueError, match="one number"):
+        pz.step({a: [0.0, 1.0] for a in pz.agents})
+    with pytest.raises(ValueError, match="finite"):
+        pz.step({a: [np.nan] for a in pz.agents})
