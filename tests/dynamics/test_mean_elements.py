@@ -64,7 +64,7 @@ def test_compiled_rk4_matches_an_independent_integration_over_30_days() -> None:
 
     ref = _dopri(rates, [A0, 0.3], 30 * DAY)
     a, u = np.array([A0]), np.array([0.3])
-    propagate_mean_elements(a, u, np.array([b]), scale, 300.0, int(30 * DAY / 300.0))
+    propagate_mean_elements(a, u, np.array([b]), np.array([scale]), 300.0, int(30 * DAY / 300.0))
     assert A0 - ref[0] > 1e3  # the orbit decays by kilometres: a real test of the drag term
     assert abs(a[0] - ref[0]) < 1e-6 * (A0 - ref[0])
     assert abs(u[0] - ref[1]) < 1e-9 * ref[1]
@@ -90,7 +90,7 @@ def test_relative_phase_is_the_double_integrator_of_eq_1() -> None:
     b = np.array([2.2 * 0.01 / 4.0, 2.2 * 0.06 / 4.0])
     a, u = np.full(2, A0), np.zeros(2)
     t = 2 * DAY
-    propagate_mean_elements(a, u, b, 1.0, 60.0, int(t / 60.0))
+    propagate_mean_elements(a, u, b, np.ones(2), 60.0, int(t / 60.0))
     rho = float(exponential_density_array(A0 - R_EARTH))
     alpha = phase_acceleration_bound(A0, rho, b[0], b[1])
     assert alpha == pytest.approx(phase_gain(A0, rho) * (b[1] - b[0]))

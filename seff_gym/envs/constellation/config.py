@@ -12,6 +12,8 @@ from dataclasses import dataclass, fields
 from functools import cached_property
 from typing import Any
 
+import numpy as np
+
 from seff_gym.dynamics.earth import MAX_ALTITUDE_M, MIN_ALTITUDE_M
 from seff_gym.engine.geometry import Satellite
 from seff_gym.envs.attitude.config import MAX_EPISODE_STEPS, EnvConfig
@@ -30,6 +32,29 @@ OBS_PER_SATELLITE: int = 8
 
 OBS_BOUND: float = 10.0
 """Box bound of the scaled features (values beyond are clipped)."""
+
+
+def _check_activity(value: Any) -> dict[str, tuple[float, ...]]:
+    """``solar_activity`` as equal-length tuples of daily values (ValueError naming it)."""
+    if not isinstance(value, dict) or not {"f107", "ap"} <= set(value):
+        raise ValueError(
+            f"solar_activity must be None or a dict with 'f107' and 'ap' series, got {value!r}"
+        )
+    unknown = set(value) - {"f107", "f107a", "ap"}
+    if unknown:
+        raise ValueError(f"solar_activity: unknown keys {sorted(unknown)} (f107, f107a, ap)")
+    out = {}
+    for key, series in value.items():
+        arr = finite_array(f"solar_activity['{key}']", series)
+        if arr.ndim != 1 or arr.size < 1 or arr.size > 100_000:
+            raise ValueError(f"solar_activity['{key}'] must be a list of daily values")
+        low, high = (0.0, 400.0) if key == "ap" else (1e-9, 1000.0)
+        if np.any(arr < low) or np.any(arr > high):
+            raise ValueError(f"solar_activity['{key}'] values must be in [{low:g}, {high:g}]")
+        out[key] = tuple(arr.tolist())
+    if len({len(v) for v in out.values()}) != 1:
+        raise ValueError("solar_activity: the series must have one value per day each")
+    return out
 
 
 @dataclass(frozen=True)
@@ -86,6 +111,13 @@ class ConstellationConfig:
     target_phases : None or n_satellites angles
         The slots [rad], satellite k (in release order) to ``target_phases[k]``, relative
         to the fleet's mean phase (their mean is removed); None: evenly spaced.
+    solar_activity : None or dict
+        None: the exponential density (the light default). A dict of daily series
+        ``{"f107": [...], "ap": [...]}`` (sfu; the Ap index), optionally ``"f107a"`` (the
+        81-day mean; default: the series' running mean): each day's density is NRLMSIS
+        2.1's at the release altitude under that day's activity (the ``[atmosphere]``
+        extra), applied as a factor on the exponential profile; the last day holds
+        beyond the series.
     """
 
     n_satellites: int = 12
@@ -111,6 +143,7 @@ class ConstellationConfig:
     initial_charge: float = 0.8
     recover_charge: float = 0.3
     target_phases: Any = None
+    solar_activity: Any = None
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
@@ -162,6 +195,8 @@ class ConstellationConfig:
             if not 0.0 < v <= 1.0:
                 raise ValueError(f"{name} must be in (0, 1], got {v!r}")
             set_(self, name, v)
+        if self.solar_activity is not None:
+            set_(self, "solar_activity", _check_activity(self.solar_activity))
         if self.target_phases is not None:
             phases = finite_array("target_phases", self.target_phases, (self.n_satellites,))
             set_(self, "target_phases", tuple(phases.tolist()))

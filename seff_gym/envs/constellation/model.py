@@ -40,7 +40,13 @@ from seff_gym.engine.power import power_curve
 from seff_gym.envs.constellation.config import OBS_BOUND, OBS_PER_SATELLITE, ConstellationConfig
 from seff_gym.envs.shell import OptionCheck
 
-__all__ = ["INFO_KEYS", "PARALLEL_MIN_SATELLITES", "ConstellationModel", "FleetRows"]
+__all__ = [
+    "INFO_KEYS",
+    "PARALLEL_MIN_SATELLITES",
+    "ConstellationModel",
+    "FleetRows",
+    "daily_density_scale",
+]
 
 PARALLEL_MIN_SATELLITES: int = 1024
 """From this many satellites in one step (all fleets together) the mean elements advance
@@ -65,6 +71,32 @@ INFO_KEYS: tuple[str, ...] = (
 )
 """The scalar info keys (per fleet); ``phase_error`` [rad], ``drift_error`` [rad/s],
 ``area`` [m^2], ``charge`` and ``safe`` are per satellite."""
+
+
+def daily_density_scale(config: ConstellationConfig) -> NDArray[np.float64]:
+    """NRLMSIS 2.1's density at the release altitude under each day's solar activity,
+    divided by the exponential model's there (``[1.0]`` without ``solar_activity``)."""
+    activity = config.solar_activity
+    if activity is None:
+        return np.ones(1)
+    from seff_gym.dynamics.atmosphere import AtmosphereConfig
+
+    f107 = np.array(activity["f107"])
+    if "f107a" in activity:
+        f107a = np.array(activity["f107a"])
+    else:  # the running mean of the series so far, over at most 81 days
+        csum = np.cumsum(f107)
+        days = np.arange(1, f107.size + 1)
+        start = np.maximum(days - 81, 0)
+        f107a = (csum - np.concatenate([[0.0], csum])[start]) / (days - start)
+    h = config.altitude_m
+    base = float(exponential_density_array(h))
+    return np.array(
+        [
+            float(AtmosphereConfig("msis", f107=f, f107a=fa, ap=ap).density(h)) / base
+            for f, fa, ap in zip(f107, f107a, activity["ap"], strict=True)
+        ]
+    )
 
 
 class FleetRows:
@@ -119,6 +151,9 @@ class ConstellationModel:
         """Largest relative phase acceleration of two satellites at release [rad/s^2]."""
         self.drift_scale = math.sqrt(0.5 * self.alpha * math.pi)
         """Feature scale of drift rates [rad/s]: the peak drift of a half-orbit move."""
+        self.daily_scale = daily_density_scale(config)
+        """Each day's density factor on the exponential profile (one 1.0 without a
+        ``solar_activity`` series)."""
         slots = even_slots(n) if config.target_phases is None else np.array(config.target_phases)
         self.offsets = slots - slots.mean()
         """Each slot's phase about the fleet's mean phase [rad], in release order reversed
@@ -184,9 +219,11 @@ class ConstellationModel:
         rows.area[idx] = area
         b = cfg.drag_coefficient * area / self.mass
         a, u = rows.a[idx].ravel(), rows.u[idx].ravel()
+        day = np.minimum(rows.step[idx] * cfg.decision_period // 86400, self.daily_scale.size - 1)
+        scale = np.repeat(cfg.density_scale * self.daily_scale[day.astype(np.int64)], self.n)
         big = a.size >= PARALLEL_MIN_SATELLITES
         propagate = propagate_mean_elements_parallel if big else propagate_mean_elements
-        propagate(a, u, b.ravel(), cfg.density_scale, cfg.integration_step, cfg.substeps)
+        propagate(a, u, b.ravel(), scale, cfg.integration_step, cfg.substeps)
         rows.a[idx], rows.u[idx] = a.reshape(len(idx), -1), u.reshape(len(idx), -1)
         sunlit = 1.0 - np.arcsin(np.minimum(R_EARTH / rows.a[idx], 1.0)) / math.pi
         power = cfg.panel_power_w * np.interp(area, self.areas, self.projection) * sunlit

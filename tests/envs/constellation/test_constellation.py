@@ -169,3 +169,53 @@ def test_the_bounds_order_and_the_pair_bound_is_a_closed_form() -> None:
     assert lower == pytest.approx(2.0 * math.sqrt(1.0 / 1e-12))  # pair: 1 rad at alpha
     assert estimate == pytest.approx(2.0 * math.sqrt(0.5 / 0.5e-12))
     assert lower <= estimate * (1 + 1e-12)
+
+
+@pytest.mark.parametrize(
+    "value",
+    [
+        {"f107": [150.0]},
+        {"f107": [150.0, 160.0], "ap": [4.0]},
+        {"f107": [-1.0], "ap": [4.0]},
+        {"f107": [150.0], "ap": [4.0], "kp": [1.0]},
+        [150.0, 4.0],
+    ],
+)
+def test_bad_solar_activity_series_are_named(value) -> None:
+    with pytest.raises(ValueError, match="solar_activity"):
+        ConstellationConfig(solar_activity=value)
+
+
+def test_a_solar_activity_series_scales_each_days_decay_by_nrlmsis() -> None:
+    """Day by day, the orbits decay at NRLMSIS's density under that day's activity: over
+    one day the semi-major axis loss scales with the day's factor on the exponential
+    profile, and the last day's factor holds beyond the series."""
+    pytest.importorskip("pymsis")
+    from seff_gym.envs.constellation.model import daily_density_scale
+
+    activity = {"f107": [70.0, 250.0], "ap": [4.0, 30.0]}
+    factors = daily_density_scale(ConstellationConfig(solar_activity=activity))
+    assert factors[0] < 0.5 < 2.0 < factors[1]  # solar minimum vs a storm at maximum
+
+    def loss(**kw) -> np.ndarray:
+        env = ConstellationEnv(**SMALL, **kw)
+        env.reset(seed=0)
+        a0 = env.episode.a[0].copy()
+        for _ in range(24):
+            env.step(np.zeros(4, np.float32))
+        day1 = a0 - env.episode.a[0]
+        for _ in range(48):
+            env.step(np.zeros(4, np.float32))
+        return day1, a0 - env.episode.a[0] - day1
+
+    plain_1, plain_23 = loss()
+    series_1, series_23 = loss(solar_activity=activity)
+    np.testing.assert_allclose(series_1 / plain_1, factors[0], rtol=2e-3)
+    # days 2-3 at the last day's factor; the orbits have parted by ~0.3 % of a scale
+    # height by then, which the exponential profile turns into ~0.3 % more decay
+    np.testing.assert_allclose(series_23 / plain_23, factors[1], rtol=1e-2)
+    storm = {"f107": [250.0], "ap": [30.0]}  # its 81-day mean is 250, the series' was 160
+    (storm_factor,) = daily_density_scale(ConstellationConfig(solar_activity=storm))
+    storm_1, _ = loss(solar_activity=storm)
+    # nine times the decay: the orbit sinks ~0.4 % of a scale height within the day
+    np.testing.assert_allclose(storm_1 / plain_1, storm_factor, rtol=1e-2)
