@@ -9,8 +9,8 @@ truncates with the episode. It steps the Gymnasium id's model
 (:class:`~seff_gym.envs.constellation.model.ConstellationModel`), so both views of a seed
 give the same trajectory.
 
-SuperSuit is the usual route to a shared-parameter SB3 policy (not installed or tested
-here yet)::
+SuperSuit gives SB3 a shared-parameter route (tested; build the model with ``seed=None``,
+as SuperSuit's vector env has no ``seed``)::
 
     import supersuit as ss
     venv = ss.pettingzoo_env_to_vec_env_v1(parallel_env(n=12))

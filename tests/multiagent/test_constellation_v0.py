@@ -47,3 +47,23 @@ def test_bad_actions_are_named() -> None:
         pz.step({a: [0.0, 1.0] for a in pz.agents})
     with pytest.raises(ValueError, match="finite"):
         pz.step({a: [np.nan] for a in pz.agents})
+
+
+def test_shared_parameter_ppo_trains_through_supersuit() -> None:
+    """The SB3 route: SuperSuit turns the agents into one vector env (one row per
+    satellite) for a single shared policy. SuperSuit's ConcatVecEnv has no ``seed``, so
+    SB3 is built with ``seed=None`` and torch is seeded directly."""
+    ss = pytest.importorskip("supersuit")
+    pytest.importorskip("stable_baselines3")
+    import torch
+    from stable_baselines3 import PPO
+
+    torch.manual_seed(0)
+    venv = ss.pettingzoo_env_to_vec_env_v1(parallel_env(n=4, episode_seconds=48 * 3600.0))
+    venv = ss.concat_vec_envs_v1(venv, 2, num_cpus=0, base_class="stable_baselines3")
+    assert venv.num_envs == 8 and venv.observation_space.shape == (8,)
+    model = PPO("MlpPolicy", venv, n_steps=32, batch_size=64, n_epochs=1, device="cpu")
+    model.learn(256)
+    actions, _ = model.predict(venv.reset(), deterministic=True)
+    assert model.num_timesteps == 256 and actions.shape == (8, 1)
+    assert np.all(np.abs(actions) <= 1.0)
