@@ -501,13 +501,19 @@ def _never_checkpointed(path: Path, out: Path) -> bool:
     )
 
 
-def _finished_record(run_folder: Path) -> dict[str, Any] | None:
-    """``config.json`` of a finished run (status 'finished' and its model.zip), else None."""
+def _run_record_of(run_folder: Path) -> dict[str, Any] | None:
+    """The run's ``config.json`` as a dict, or None when it is missing or unreadable."""
     try:
         rec = json.loads((run_folder / "config.json").read_text(encoding="utf-8"))
     except (OSError, ValueError):
         return None
-    if isinstance(rec, dict) and rec.get("status") == "finished":
+    return rec if isinstance(rec, dict) else None
+
+
+def _finished_record(run_folder: Path) -> dict[str, Any] | None:
+    """``config.json`` of a finished run (status 'finished' and its model.zip), else None."""
+    rec = _run_record_of(run_folder)
+    if rec is not None and rec.get("status") == "finished":
         if (run_folder / "model.zip").is_file():
             return rec
     return None
@@ -515,9 +521,8 @@ def _finished_record(run_folder: Path) -> dict[str, Any] | None:
 
 def _recorded_budget(run_folder: Path) -> int | None:
     try:
-        rec = json.loads((run_folder / "config.json").read_text(encoding="utf-8"))
-        return int(rec["resolved"]["n_timesteps"])
-    except (OSError, ValueError, KeyError, TypeError):
+        return int(_run_record_of(run_folder)["resolved"]["n_timesteps"])
+    except (KeyError, TypeError, ValueError):
         return None
 
 

@@ -7,7 +7,11 @@ formation (:mod:`seff_gym.dynamics.relative_orbit`) and the atmosphere
 
 from __future__ import annotations
 
-__all__ = ["MU_EARTH", "R_EARTH", "J2_EARTH", "MIN_ALTITUDE_M", "MAX_ALTITUDE_M"]
+from typing import Any
+
+from seff_gym.validation import finite
+
+__all__ = ["MU_EARTH", "R_EARTH", "J2_EARTH", "MIN_ALTITUDE_M", "MAX_ALTITUDE_M", "check_altitude"]
 
 MU_EARTH: float = 3.986004418e14
 """Earth's gravitational parameter [m^3/s^2] (WGS 84 / IERS)."""
@@ -25,3 +29,14 @@ about 100 km, the Karman line)."""
 MAX_ALTITUDE_M: float = 1e8
 """Highest altitude they accept [m] (100,000 km, well beyond geostationary orbit; a
 circular two-body orbit is still meaningful there, and ``r^3`` stays far from overflow)."""
+
+
+def check_altitude(name: str, value: Any) -> float:
+    """``value`` as a finite altitude [m] in [:data:`MIN_ALTITUDE_M`, :data:`MAX_ALTITUDE_M`],
+    or ValueError naming ``name``."""
+    alt = finite(name, value)
+    if not MIN_ALTITUDE_M <= alt <= MAX_ALTITUDE_M:
+        raise ValueError(
+            f"{name} must be in [{MIN_ALTITUDE_M:.0f}, {MAX_ALTITUDE_M:.0f}] m, got {value!r}"
+        )
+    return alt

@@ -47,6 +47,7 @@ __all__ = [
     "phase_gain",
     "propagate_mean_elements",
     "propagate_mean_elements_parallel",
+    "rk4_mean_elements",
     "wrap_angle",
 ]
 
@@ -61,21 +62,27 @@ def mean_element_rates(a, b, density_scale):  # pragma: no cover (compiled)
     return -rho * b * math.sqrt(MU_EARTH * a), math.sqrt(MU_EARTH / (a * a * a))
 
 
+@nb.njit(inline="always", **_JIT)
+def rk4_mean_elements(a, u, b, density_scale, dt, steps):  # pragma: no cover (compiled)
+    """``(a, u)`` of one satellite after ``steps`` RK4 steps of ``dt`` [s], ``b`` and
+    ``density_scale`` held: the one integration both drivers below share."""
+    for _ in range(steps):
+        k1a, k1u = mean_element_rates(a, b, density_scale)
+        k2a, k2u = mean_element_rates(a + 0.5 * dt * k1a, b, density_scale)
+        k3a, k3u = mean_element_rates(a + 0.5 * dt * k2a, b, density_scale)
+        k4a, k4u = mean_element_rates(a + dt * k3a, b, density_scale)
+        a += dt * (k1a + 2.0 * k2a + 2.0 * k3a + k4a) / 6.0
+        u += dt * (k1u + 2.0 * k2u + 2.0 * k3u + k4u) / 6.0
+    return a, u
+
+
 @nb.njit(**_JIT)
 def propagate_mean_elements(a, u, b, density_scale, dt, steps):  # pragma: no cover
     """Advance every satellite ``i`` (``a[i]`` [m], ``u[i]`` [rad], in place) by ``steps``
     RK4 steps of ``dt`` [s] with its ballistic coefficient ``b[i]`` and density scale
     ``density_scale[i]`` held."""
     for i in range(a.shape[0]):
-        ai, ui, bi, ki = a[i], u[i], b[i], density_scale[i]
-        for _ in range(steps):
-            k1a, k1u = mean_element_rates(ai, bi, ki)
-            k2a, k2u = mean_element_rates(ai + 0.5 * dt * k1a, bi, ki)
-            k3a, k3u = mean_element_rates(ai + 0.5 * dt * k2a, bi, ki)
-            k4a, k4u = mean_element_rates(ai + dt * k3a, bi, ki)
-            ai += dt * (k1a + 2.0 * k2a + 2.0 * k3a + k4a) / 6.0
-            ui += dt * (k1u + 2.0 * k2u + 2.0 * k3u + k4u) / 6.0
-        a[i], u[i] = ai, ui
+        a[i], u[i] = rk4_mean_elements(a[i], u[i], b[i], density_scale[i], dt, steps)
 
 
 @nb.njit(cache=True, fastmath=False, error_model="numpy", parallel=True)
@@ -83,15 +90,7 @@ def propagate_mean_elements_parallel(a, u, b, density_scale, dt, steps):  # prag
     """:func:`propagate_mean_elements` over the satellites in parallel (numba's threads):
     each satellite's arithmetic is the same, so are its bits."""
     for i in nb.prange(a.shape[0]):
-        ai, ui, bi, ki = a[i], u[i], b[i], density_scale[i]
-        for _ in range(steps):
-            k1a, k1u = mean_element_rates(ai, bi, ki)
-            k2a, k2u = mean_element_rates(ai + 0.5 * dt * k1a, bi, ki)
-            k3a, k3u = mean_element_rates(ai + 0.5 * dt * k2a, bi, ki)
-            k4a, k4u = mean_element_rates(ai + dt * k3a, bi, ki)
-            ai += dt * (k1a + 2.0 * k2a + 2.0 * k3a + k4a) / 6.0
-            ui += dt * (k1u + 2.0 * k2u + 2.0 * k3u + k4u) / 6.0
-        a[i], u[i] = ai, ui
+        a[i], u[i] = rk4_mean_elements(a[i], u[i], b[i], density_scale[i], dt, steps)
 
 
 def constant_density_solution(

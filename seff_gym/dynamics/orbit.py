@@ -42,7 +42,7 @@ import numba as nb
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from seff_gym.dynamics.earth import MAX_ALTITUDE_M, MIN_ALTITUDE_M, MU_EARTH, R_EARTH
+from seff_gym.dynamics.earth import MU_EARTH, R_EARTH, check_altitude
 from seff_gym.validation import finite
 
 __all__ = [
@@ -79,13 +79,7 @@ class OrbitConfig:
     initial_argument_of_latitude: float = 0.5 * math.pi
 
     def __post_init__(self) -> None:
-        alt = finite("altitude", self.altitude)
-        if not MIN_ALTITUDE_M <= alt <= MAX_ALTITUDE_M:
-            raise ValueError(
-                f"altitude must be in [{MIN_ALTITUDE_M:.0f}, {MAX_ALTITUDE_M:.0f}] m, "
-                f"got {self.altitude!r}"
-            )
-        object.__setattr__(self, "altitude", alt)
+        object.__setattr__(self, "altitude", check_altitude("altitude", self.altitude))
         inc = finite("inclination", self.inclination)
         if not 0.0 <= inc <= math.pi:
             raise ValueError(f"inclination must be in [0, pi] rad, got {self.inclination!r}")

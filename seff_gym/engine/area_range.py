@@ -51,6 +51,8 @@ __all__ = [
     "MIN_LATTICE",
     "SearchPlan",
     "achievable_area_range",
+    "fibonacci_hemisphere",
+    "fibonacci_sphere",
     "search_area_range",
     "search_plan",
 ]
@@ -140,12 +142,24 @@ def search_area_range(sat: Satellite, n_directions: int) -> tuple[float, float]:
     return float(result[0]), float(result[1])
 
 
-def fibonacci_hemisphere(n: int) -> NDArray[np.float64]:
-    k = np.arange(n) + 0.5
-    z = k / n  # z in (0, 1): S(u) = S(-u), a hemisphere suffices
+def _fibonacci(k: NDArray[np.float64], z: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Unit vectors at heights ``z``, turned by the golden angle from point to point."""
     r = np.sqrt(1.0 - z * z)
     phi = k * math.pi * (3.0 - math.sqrt(5.0))
     return np.column_stack([r * np.cos(phi), r * np.sin(phi), z])
+
+
+def fibonacci_hemisphere(n: int) -> NDArray[np.float64]:
+    """``n`` Fibonacci-lattice unit vectors of the hemisphere ``z > 0`` (S(u) = S(-u): a
+    hemisphere suffices for the range)."""
+    k = np.arange(n) + 0.5
+    return _fibonacci(k, k / n)
+
+
+def fibonacci_sphere(n: int) -> NDArray[np.float64]:
+    """``n`` Fibonacci-lattice unit vectors over the whole sphere."""
+    k = np.arange(n) + 0.5
+    return _fibonacci(k, 1.0 - 2.0 * k / n)
 
 
 @njit(cache=True, error_model="numpy", nogil=True)

@@ -17,19 +17,12 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import NDArray
 
+from seff_gym.engine.area_range import fibonacci_sphere
+
 if TYPE_CHECKING:
     from seff_gym.engine.geometry import Satellite
 
-__all__ = ["power_curve", "sphere_lattice"]
-
-
-def sphere_lattice(n: int) -> NDArray[np.float64]:
-    """``n`` Fibonacci-lattice unit vectors over the whole sphere."""
-    k = np.arange(n) + 0.5
-    z = 1.0 - 2.0 * k / n
-    r = np.sqrt(1.0 - z * z)
-    phi = k * math.pi * (3.0 - math.sqrt(5.0))
-    return np.column_stack([r * np.cos(phi), r * np.sin(phi), z])
+__all__ = ["power_curve"]
 
 
 def power_curve(
@@ -48,7 +41,7 @@ def power_curve(
     """
     n = np.asarray(sat.panel_normal if panel_normal is None else panel_normal, float)
     n = n / np.linalg.norm(n)
-    u = sphere_lattice(n_directions)
+    u = fibonacci_sphere(n_directions)
     s = np.asarray(sat.effective_area(u), float)
     along = u @ n
     across = np.sqrt(np.maximum(1.0 - along * along, 0.0))

@@ -14,10 +14,10 @@ from typing import Any
 
 import numpy as np
 
-from seff_gym.dynamics.earth import MAX_ALTITUDE_M, MIN_ALTITUDE_M
+from seff_gym.dynamics.earth import MIN_ALTITUDE_M, R_EARTH, check_altitude
 from seff_gym.engine.geometry import Satellite
 from seff_gym.envs.attitude.config import MAX_EPISODE_STEPS, EnvConfig
-from seff_gym.validation import finite, finite_array, integer, positive
+from seff_gym.validation import finite, finite_array, integer, non_negative, positive
 
 __all__ = ["DAY", "MAX_SATELLITES", "OBS_PER_SATELLITE", "OBS_BOUND", "ConstellationConfig"]
 
@@ -174,15 +174,8 @@ class ConstellationConfig:
             "min_separation_m",
             "load_w",
         ):
-            v = finite(name, getattr(self, name))
-            if v < 0:
-                raise ValueError(f"{name} must be >= 0, got {v!r}")
-            set_(self, name, v)
-        alt = finite("altitude_m", self.altitude_m)
-        if not MIN_ALTITUDE_M <= alt <= MAX_ALTITUDE_M:
-            raise ValueError(
-                f"altitude_m must be in [{MIN_ALTITUDE_M:.0f}, {MAX_ALTITUDE_M:.0f}] m, got {alt!r}"
-            )
+            set_(self, name, non_negative(name, getattr(self, name)))
+        alt = check_altitude("altitude_m", self.altitude_m)
         set_(self, "altitude_m", alt)
         reentry = finite("reentry_altitude_m", self.reentry_altitude_m)
         if not MIN_ALTITUDE_M <= reentry < alt:
@@ -212,7 +205,7 @@ class ConstellationConfig:
                 f"at most {MAX_EPISODE_STEPS}"
             )
         spread = self.release_spacing_m * (self.n_satellites - 1)
-        if spread >= 2 * math.pi * (6378.1363e3 + alt):
+        if spread >= 2 * math.pi * (R_EARTH + alt):
             raise ValueError("release_spacing_m: the fleet would wrap around the orbit")
 
     @property

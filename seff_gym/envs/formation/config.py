@@ -33,7 +33,7 @@ from typing import Any
 import numpy as np
 
 from seff_gym.dynamics.atmosphere import AtmosphereConfig
-from seff_gym.dynamics.earth import MAX_ALTITUDE_M, MIN_ALTITUDE_M
+from seff_gym.dynamics.earth import check_altitude
 from seff_gym.dynamics.relative_orbit import circular_speed, mean_motion, ss_c
 from seff_gym.engine.geometry import Satellite
 from seff_gym.envs.attitude.config import MAX_EPISODE_STEPS, EnvConfig, achievable_area_range
@@ -314,12 +314,7 @@ class FormationConfig:
     def _check_orbit(self) -> None:
         """``altitude_m`` (within :data:`MIN_ALTITUDE_M`, :data:`MAX_ALTITUDE_M`) and
         ``inclination_deg``."""
-        alt = _finite("altitude_m", self.altitude_m)
-        if not MIN_ALTITUDE_M <= alt <= MAX_ALTITUDE_M:
-            raise ValueError(
-                f"altitude_m must be in [{MIN_ALTITUDE_M:.0f}, {MAX_ALTITUDE_M:.0f}] m, got {alt!r}"
-            )
-        self._set("altitude_m", alt)
+        self._set("altitude_m", check_altitude("altitude_m", self.altitude_m))
         self._set("inclination_deg", _finite("inclination_deg", self.inclination_deg))
 
     def _check_modes(self) -> None:
