@@ -1,14 +1,19 @@
-"""Field validators shared by the configurations (ValueError naming the field)."""
+"""Field validators shared by the configurations (ValueError naming the field), and the
+:class:`Range` that a config field states in its metadata (``valid(...)``), which the env
+cards print and ``tests/envs/test_config_ranges.py`` holds to the validators."""
 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 __all__ = [
+    "Range",
+    "valid",
     "finite",
     "positive",
     "non_negative",
@@ -18,6 +23,53 @@ __all__ = [
     "unit_vector",
     "interval",
 ]
+
+
+@dataclass(frozen=True)
+class Range:
+    """The values a numeric config field accepts on its own: ``low`` to ``high`` (None:
+    unbounded), each end open or closed; ``integer`` for whole numbers; ``note`` for a
+    condition on other fields (``"<= 1/(2 dt)"``), which the interval does not show."""
+
+    low: float | None = None
+    high: float | None = None
+    low_open: bool = False
+    high_open: bool = False
+    integer: bool = False
+    unit: str = ""
+    note: str = ""
+
+    def __str__(self) -> str:
+        def num(x: float | None, inf: str) -> str:
+            return inf if x is None else f"{x:g}"
+
+        left = "(" if self.low is None or self.low_open else "["
+        right = ")" if self.high is None or self.high_open else "]"
+        text = f"{left}{num(self.low, '-inf')}, {num(self.high, 'inf')}{right}"
+        if self.integer:
+            text = "integer in " + text
+        if self.unit:
+            text += f" {self.unit}"
+        return f"{text}; {self.note}" if self.note else text
+
+
+def valid(
+    low: float | None = None,
+    high: float | None = None,
+    *,
+    low_open: bool = False,
+    high_open: bool = False,
+    integer: bool = False,
+    unit: str = "",
+    note: str = "",
+    **metadata: Any,
+) -> dict[str, Any]:
+    """Field metadata stating the field's :class:`Range` (``field(metadata=valid(0, 1))``);
+    other ``metadata`` entries are kept."""
+    return {
+        **metadata,
+        "valid": Range(low, high, low_open, high_open, integer, unit, note),
+    }
 
 
 def finite(name: str, value: Any) -> float:

@@ -77,6 +77,11 @@ class EnvModel(Protocol):
     obs_high: NDArray[Any]
     action_dim: int
     reset_options: Mapping[str, OptionCheck]
+    info_doc: Mapping[str, str]
+    """Unit and meaning of every ``info`` key the model can emit (``"[m^2] ..."``)."""
+
+    def observation_labels(self) -> list[str]:
+        """The feature of each observation entry, in order."""
 
     @classmethod
     def from_config(cls, config: Any) -> EnvModel:

@@ -201,6 +201,31 @@ def test_info_is_numpy_with_the_same_keys_at_reset_and_step_single_and_vector(en
             assert mask.dtype == np.bool_ and mask.shape == (n,) and mask.all(), key
 
 
+@pytest.mark.parametrize(
+    "env_id,kwargs",
+    [(i, {}) for i in ALL_IDS]
+    + [
+        (
+            FORMATION_ID,
+            {"inner_loop": "attitude", "inner_controller": "baselines:BacksteppingTracking"},
+        )
+    ],
+)
+def test_every_info_key_and_observation_entry_is_documented(env_id, kwargs):
+    """The env cards print ``model.info_doc`` and ``model.observation_labels()``: every key
+    an id emits has a unit and a meaning, and every observation entry a distinct label."""
+    env = gym.make(env_id, **_short(env_id), **kwargs)
+    model = env.unwrapped.model
+    _, info = env.reset(seed=0)
+    missing = set(info) - set(model.info_doc)
+    assert not missing, f"info keys without a line in info_doc: {sorted(missing)}"
+    for key, text in model.info_doc.items():
+        assert text.startswith("[") and "] " in text and len(text) > 10, key
+    labels = model.observation_labels()
+    assert len(labels) == env.observation_space.shape[0]
+    assert len(set(labels)) == len(labels) and all(labels)
+
+
 # ---------------------------------------------------------------------- seeds, masks, options
 @pytest.mark.parametrize("env_id", ALL_IDS)
 def test_seeds_masks_and_options(env_id):

@@ -52,7 +52,7 @@ from seff_gym.envs.attitude.references import (
 from seff_gym.gallery import GALLERY, gallery_file
 from seff_gym.paper import DURATION_S, PAPER_Q0, STEP_S, SUN_INERTIAL, VELOCITY_INERTIAL
 from seff_gym.validation import finite as _finite
-from seff_gym.validation import integer, unit_vector
+from seff_gym.validation import integer, unit_vector, valid
 from seff_gym.validation import positive as _positive
 
 __all__ = [
@@ -178,10 +178,10 @@ class RewardConfig:
         Tracking-error width [m^2], default 25e-4 (25 cm^2, 5 % of the paper's range).
     """
 
-    track_weight: float = 1.0
-    sun_weight: float = 0.0
-    effort_weight: float = 0.01
-    sigma_e: float = 25e-4
+    track_weight: float = field(default=1.0, metadata=valid(0, note="track + sun = 1"))
+    sun_weight: float = field(default=0.0, metadata=valid(0, note="track + sun = 1"))
+    effort_weight: float = field(default=0.01, metadata=valid(0, 1, high_open=True))
+    sigma_e: float = field(default=25e-4, metadata=valid(0, low_open=True, unit="m^2"))
 
     def __post_init__(self) -> None:
         for name in ("track_weight", "sun_weight", "effort_weight"):
@@ -357,22 +357,58 @@ class EnvConfig:
     panel_normal: tuple[float, float, float] | None = None
     velocity_inertial: tuple[float, float, float] = VELOCITY_INERTIAL
     sun_inertial: tuple[float, float, float] = SUN_INERTIAL
-    torque_limit: float = DEFAULT_TORQUE_LIMIT
-    dt: float = STEP_S
-    control_substeps: int = 10
-    episode_seconds: float = field(default=DURATION_S, metadata=_EPISODE)
+    torque_limit: float = field(
+        default=DEFAULT_TORQUE_LIMIT, metadata=valid(0, MAX_TORQUE_LIMIT, low_open=True, unit="N m")
+    )
+    dt: float = field(default=STEP_S, metadata=valid(1e-5, 1.0, unit="s"))
+    control_substeps: int = field(
+        default=10,
+        metadata=valid(1, 10_000, integer=True, note="dt * control_substeps <= episode_seconds"),
+    )
+    episode_seconds: float = field(
+        default=DURATION_S,
+        metadata=valid(
+            0, low_open=True, unit="s", note=f"1 to {MAX_EPISODE_STEPS} control periods", **_EPISODE
+        ),
+    )
     reference: Any = field(default="paper", metadata=_EPISODE)
-    paper_reference_probability: float = field(default=0.5, metadata=_EPISODE)
-    reference_margin: float = field(default=0.05, metadata=_EPISODE)
-    reference_components: int = field(default=3, metadata=_EPISODE)
-    reference_min_frequency: float = field(default=0.01, metadata=_EPISODE)
-    reference_max_frequency: float = field(default=0.1, metadata=_EPISODE)
-    reference_steps: int = field(default=3, metadata=_EPISODE)
-    reference_rise_time: float = field(default=4.0, metadata=_EPISODE)
+    paper_reference_probability: float = field(default=0.5, metadata=valid(0, 1, **_EPISODE))
+    reference_margin: float = field(
+        default=0.05, metadata=valid(0, 0.5, high_open=True, **_EPISODE)
+    )
+    reference_components: int = field(
+        default=3, metadata=valid(1, MAX_REFERENCE_TERMS, integer=True, **_EPISODE)
+    )
+    reference_min_frequency: float = field(
+        default=0.01,
+        metadata=valid(0, unit="Hz", note="<= reference_max_frequency", **_EPISODE),
+    )
+    reference_max_frequency: float = field(
+        default=0.1,
+        metadata=valid(0, low_open=True, unit="Hz", note="<= 1/(2 dt)", **_EPISODE),
+    )
+    reference_steps: int = field(
+        default=3, metadata=valid(1, MAX_REFERENCE_TERMS, integer=True, **_EPISODE)
+    )
+    reference_rise_time: float = field(
+        default=4.0,
+        metadata=valid(
+            0,
+            low_open=True,
+            unit="s",
+            note="< episode_seconds / (reference_steps + 1) with 'steps'",
+            **_EPISODE,
+        ),
+    )
     initial_state: Any = field(default="paper", metadata=_EPISODE)
-    initial_rate: float = field(default=0.02, metadata=_EPISODE)
+    initial_rate: float = field(
+        default=0.02,
+        metadata=valid(0, unit="rad/s", note="< max_rate / sqrt(3)", **_EPISODE),
+    )
     include_reference: bool = True
-    max_rate: float = DEFAULT_MAX_RATE
+    max_rate: float = field(
+        default=DEFAULT_MAX_RATE, metadata=valid(0, 100, low_open=True, unit="rad/s")
+    )
     reward: RewardConfig | None = None
     flight: FlightConfig | None = None
 

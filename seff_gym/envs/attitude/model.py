@@ -28,10 +28,10 @@ from seff_gym.envs.attitude.config import EnvConfig, achievable_area_range
 from seff_gym.envs.attitude.episode import RESET_OPTIONS, draw_reference, sample_initial_state
 from seff_gym.envs.attitude.flight_kernel import FLIGHT
 from seff_gym.envs.attitude.kernel import IDEAL, Tier
-from seff_gym.envs.attitude.layout import MAX_WHEELS, OBSERVATION, OUTPUTS, PARAMS, STATE
+from seff_gym.envs.attitude.layout import MAX_WHEELS, OBSERVATION, OUTPUTS, PARAMS, STATE, widths
 from seff_gym.envs.attitude.references import Reference
 
-__all__ = ["Episode", "Model", "PARALLEL_MIN_ROWS", "Rows"]
+__all__ = ["INFO_DOC", "Episode", "Model", "PARALLEL_MIN_ROWS", "Rows"]
 
 PARALLEL_MIN_ROWS: int = 32
 """Below this many rows a batch steps on the calling thread (waking the thread pool costs
@@ -41,6 +41,34 @@ _FLOAT_INFO = ("S_eff", "S_d", "e_e", "e_s", "sun_projection", "t")
 _REWARD_INFO = ("reward_track", "reward_sun", "reward_effort")
 _INT_INFO = ("mode", "saturated")
 _BOOL_INFO = ("tumbled", "non_finite")
+
+INFO_DOC: dict[str, str] = {
+    "S_eff": "[m^2] effective surface area (drag area) after the step",
+    "S_d": "[m^2] reference S_d(t)",
+    "e_e": "[m^2] area error S_d - S_eff",
+    "e_s": "[-] Sun-pointing error 1 - k_perp . n_perp, in [0, 2]",
+    "sun_projection": "[-] n^b . k^b, the panel normal's projection on the Sun direction",
+    "t": "[s] time since the episode's start",
+    "torque": "[N m] (3,) body torque applied over the step, after clipping",
+    "mode": "[-] face-visibility mode id (seff_gym.engine.area.visibility_mode)",
+    "saturated": "[-] action components clipped into [-1, 1] (0-3)",
+    "tumbled": "[-] |w| exceeded max_rate (terminates)",
+    "non_finite": "[-] the state or an observed feature was not finite (terminates)",
+    "reward_track": "[-] tracking term 1 / (1 + (e_e / sigma_e)^2), before weighting",
+    "reward_sun": "[-] Sun term 1 - e_s / 2, before weighting",
+    "reward_effort": "[-] effort term 1 - |a|^2 / 3, before weighting",
+    "wheel_momentum": "[N m s] (n_wheels,) spin-axis wheel momenta (flight tier)",
+    "drag_force": "[N] (3,) aerodynamic force in body axes (flight tier)",
+    "aero_torque": "[N m] (3,) drag torque about the centre of mass (flight tier)",
+    "gravity_torque": "[N m] (3,) gravity-gradient torque (flight tier)",
+    "q_true": "[-] (4,) true attitude quaternion, before sensor noise (flight tier)",
+    "w_true": "[rad/s] (3,) true body rate, before sensor noise (flight tier)",
+    "wheel_clipped": "[-] wheel torque commands clipped at the torque limit (flight tier)",
+    "wheel_saturated": "[-] wheels at their momentum capacity (flight tier)",
+    "density": "[kg/m^3] atmospheric density at the satellite (flight tier)",
+    "eclipse": "[-] the satellite is in the Earth's shadow (flight tier)",
+}
+"""Every ``info`` key of the attitude ids: unit and meaning (the env cards print it)."""
 
 OUT = OUTPUTS
 _FLOAT_INDEX = tuple((key, getattr(OUT, key)) for key in _FLOAT_INFO)
@@ -58,6 +86,7 @@ class Model:
     """
 
     state_layout = STATE
+    info_doc = INFO_DOC
     output_layout = OUTPUTS
     param_layout = PARAMS
     observation_layout = OBSERVATION
@@ -257,6 +286,16 @@ class Model:
             out,
             n_chunks,
         )
+
+    def observation_labels(self) -> list[str]:
+        """The feature of each observation entry, in order (``'q[0]'``, ..., ``'e_e'``,
+        ...: the names of layout ``OBSERVATION``)."""
+        names: dict[int, str] = {}
+        for name, width in widths(OBSERVATION).items():
+            start = getattr(OBSERVATION, name)
+            for j in range(width):
+                names[start + j] = name if width == 1 else f"{name}[{j}]"
+        return [names[int(i)] for i in kernel.observation_index(self.config)]
 
     # ------------------------------------------------------------------ outputs
     def flight_info(self, out: NDArray[np.float64]) -> dict[str, Any]:

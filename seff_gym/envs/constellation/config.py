@@ -8,16 +8,16 @@ every hour; slots evenly spaced around the orbit; at most 180 days.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, field, fields
 from functools import cached_property
 from typing import Any
 
 import numpy as np
 
-from seff_gym.dynamics.earth import MIN_ALTITUDE_M, R_EARTH, check_altitude
+from seff_gym.dynamics.earth import MAX_ALTITUDE_M, MIN_ALTITUDE_M, R_EARTH, check_altitude
 from seff_gym.engine.geometry import Satellite
 from seff_gym.envs.attitude.config import MAX_EPISODE_STEPS, EnvConfig
-from seff_gym.validation import finite, finite_array, integer, non_negative, positive
+from seff_gym.validation import finite, finite_array, integer, non_negative, positive, valid
 
 __all__ = ["DAY", "MAX_SATELLITES", "OBS_PER_SATELLITE", "OBS_BOUND", "ConstellationConfig"]
 
@@ -120,28 +120,45 @@ class ConstellationConfig:
         beyond the series.
     """
 
-    n_satellites: int = 12
+    n_satellites: int = field(default=12, metadata=valid(2, MAX_SATELLITES, integer=True))
     satellite: Any = None
-    mass: float | None = None
-    drag_coefficient: float = 2.2
-    altitude_m: float = 510e3
-    density_scale: float = 1.0
-    release_spacing_m: float = 2e3
-    release_altitude_step_m: float = 2.0
-    release_altitude_sigma_m: float = 0.5
-    decision_period: float = 3600.0
-    integration_step: float = 600.0
-    episode_seconds: float = 180 * DAY
-    slot_tolerance: float = math.radians(0.5)
-    drift_tolerance: float = 1e-8
-    hold_seconds: float = 2 * DAY
-    min_separation_m: float = 500.0
-    reentry_altitude_m: float = 200e3
-    battery_wh: float = 20.0
-    panel_power_w: float = 16.0
-    load_w: float = 3.0
-    initial_charge: float = 0.8
-    recover_charge: float = 0.3
+    mass: float | None = field(
+        default=None, metadata=valid(0, low_open=True, unit="kg", note="or None")
+    )
+    drag_coefficient: float = field(default=2.2, metadata=valid(0, low_open=True))
+    altitude_m: float = field(
+        default=510e3, metadata=valid(MIN_ALTITUDE_M, MAX_ALTITUDE_M, unit="m")
+    )
+    density_scale: float = field(default=1.0, metadata=valid(0, low_open=True))
+    release_spacing_m: float = field(
+        default=2e3,
+        metadata=valid(0, low_open=True, unit="m", note="the fleet must not wrap around the orbit"),
+    )
+    release_altitude_step_m: float = field(default=2.0, metadata=valid(0, unit="m"))
+    release_altitude_sigma_m: float = field(default=0.5, metadata=valid(0, unit="m"))
+    decision_period: float = field(default=3600.0, metadata=valid(0, low_open=True, unit="s"))
+    integration_step: float = field(
+        default=600.0, metadata=valid(0, low_open=True, unit="s", note="divides decision_period")
+    )
+    episode_seconds: float = field(
+        default=180 * DAY,
+        metadata=valid(0, low_open=True, unit="s", note=f"at most {MAX_EPISODE_STEPS} decisions"),
+    )
+    slot_tolerance: float = field(
+        default=math.radians(0.5), metadata=valid(0, low_open=True, unit="rad")
+    )
+    drift_tolerance: float = field(default=1e-8, metadata=valid(0, low_open=True, unit="rad/s"))
+    hold_seconds: float = field(default=2 * DAY, metadata=valid(0, low_open=True, unit="s"))
+    min_separation_m: float = field(default=500.0, metadata=valid(0, unit="m"))
+    reentry_altitude_m: float = field(
+        default=200e3,
+        metadata=valid(MIN_ALTITUDE_M, unit="m", note="below altitude_m"),
+    )
+    battery_wh: float = field(default=20.0, metadata=valid(0, low_open=True, unit="Wh"))
+    panel_power_w: float = field(default=16.0, metadata=valid(0, low_open=True, unit="W"))
+    load_w: float = field(default=3.0, metadata=valid(0, unit="W"))
+    initial_charge: float = field(default=0.8, metadata=valid(0, low_open=True, high=1.0))
+    recover_charge: float = field(default=0.3, metadata=valid(0, low_open=True, high=1.0))
     target_phases: Any = None
     solar_activity: Any = None
 

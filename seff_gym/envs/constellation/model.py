@@ -41,7 +41,9 @@ from seff_gym.envs.constellation.config import OBS_BOUND, OBS_PER_SATELLITE, Con
 from seff_gym.envs.shell import OptionCheck
 
 __all__ = [
+    "INFO_DOC",
     "INFO_KEYS",
+    "OBSERVATION_FEATURES",
     "PARALLEL_MIN_SATELLITES",
     "ConstellationModel",
     "FleetRows",
@@ -71,6 +73,44 @@ INFO_KEYS: tuple[str, ...] = (
 )
 """The scalar info keys (per fleet); ``phase_error`` [rad], ``drift_error`` [rad/s],
 ``area`` [m^2], ``charge`` and ``safe`` are per satellite."""
+
+
+INFO_DOC: dict[str, str] = {
+    "t": "[s] time since release",
+    "t_days": "[d] time since release",
+    "mean_phase_error": "[rad] mean over the fleet of |phase - slot|",
+    "max_phase_error": "[rad] largest |phase - slot| in the fleet",
+    "max_drift_error": "[rad/s] largest phase drift relative to the fleet's mean",
+    "min_separation_m": "[m] closest along-track distance between two satellites",
+    "min_charge": "[-] lowest battery state of charge in the fleet (0-1)",
+    "min_altitude_m": "[m] lowest altitude in the fleet",
+    "n_safe": "[-] satellites in safe mode (battery depleted, flying at the power area)",
+    "held_days": "[d] time every satellite has held its slot without a break",
+    "captured": "[-] every slot held for hold_seconds (terminates)",
+    "collision": "[-] two satellites closer than min_separation_m (terminates)",
+    "reentry": "[-] a satellite fell below reentry_altitude_m (terminates)",
+    "saturated": "[-] action components clipped into [-1, 1]",
+    "phase_error": "[rad] (n_satellites,) each satellite's phase minus its slot, wrapped",
+    "drift_error": "[rad/s] (n_satellites,) each phase drift relative to the fleet's mean",
+    "area": "[m^2] (n_satellites,) each satellite's drag area over the step",
+    "charge": "[-] (n_satellites,) each battery's state of charge (0-1)",
+    "safe": "[-] (n_satellites,) each satellite is in safe mode",
+}
+"""Every ``info`` key of ``DragConstellation-v0``: unit and meaning (the env cards print
+it)."""
+
+OBSERVATION_FEATURES: tuple[str, ...] = (
+    "phase_error / pi",
+    "drift_error / drift_scale",
+    "charge",
+    "gap_ahead, relative to the slot spacing",
+    "gap_behind, relative to the slot spacing",
+    "drift of the one ahead minus own / drift_scale",
+    "own drift minus the one behind / drift_scale",
+    "episode progress, step / max steps",
+)
+"""The :data:`~seff_gym.envs.constellation.config.OBS_PER_SATELLITE` features of each
+satellite, in order (satellite ``i`` at ``obs[8 i : 8 i + 8]``)."""
 
 
 def daily_density_scale(config: ConstellationConfig) -> NDArray[np.float64]:
@@ -128,6 +168,12 @@ class ConstellationModel:
     """The constellation family's model (see the module docstring)."""
 
     reset_options: dict[str, OptionCheck] = {}
+    info_doc = INFO_DOC
+
+    def observation_labels(self) -> list[str]:
+        """The feature of each observation entry, in order (:data:`OBSERVATION_FEATURES`
+        per satellite)."""
+        return [f"sat {i}: {name}" for i in range(self.n) for name in OBSERVATION_FEATURES]
 
     def __init__(self, config: ConstellationConfig) -> None:
         self.config = config

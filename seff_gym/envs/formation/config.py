@@ -33,12 +33,13 @@ from typing import Any
 import numpy as np
 
 from seff_gym.dynamics.atmosphere import AtmosphereConfig
-from seff_gym.dynamics.earth import check_altitude
+from seff_gym.dynamics.earth import MAX_ALTITUDE_M, MIN_ALTITUDE_M, check_altitude
 from seff_gym.dynamics.relative_orbit import circular_speed, mean_motion, ss_c
 from seff_gym.engine.geometry import Satellite
 from seff_gym.envs.attitude.config import MAX_EPISODE_STEPS, EnvConfig, achievable_area_range
 from seff_gym.validation import finite as _finite
 from seff_gym.validation import positive as _positive
+from seff_gym.validation import valid
 
 __all__ = [
     "POS_SCALE",
@@ -267,30 +268,46 @@ class FormationConfig:
         gradient ``G`` vanishes and the attitude law cannot converge onto them.
     """
 
-    altitude_m: float = 400e3
-    inclination_deg: float = 51.6
+    altitude_m: float = field(
+        default=400e3, metadata=valid(MIN_ALTITUDE_M, MAX_ALTITUDE_M, unit="m")
+    )
+    inclination_deg: float = field(default=51.6, metadata=valid(unit="deg"))
     dynamics: str = "hcw"
     atmosphere: AtmosphereConfig = field(default_factory=AtmosphereConfig)
-    drag_coefficient: float = 2.2
+    drag_coefficient: float = field(default=2.2, metadata=valid(0, low_open=True))
     inner: EnvConfig | None = None
-    follower_mass: float | None = None
-    leader_mass: float = 3.0
-    leader_area: float | None = None
-    control_period: float = 60.0
-    episode_seconds: float = 2 * 86400.0
+    follower_mass: float | None = field(
+        default=None, metadata=valid(0, low_open=True, unit="kg", note="or None")
+    )
+    leader_mass: float = field(default=3.0, metadata=valid(0, low_open=True, unit="kg"))
+    leader_area: float | None = field(
+        default=None, metadata=valid(0, low_open=True, unit="m^2", note="or None")
+    )
+    control_period: float = field(default=60.0, metadata=valid(0, low_open=True, unit="s"))
+    episode_seconds: float = field(
+        default=2 * 86400.0,
+        metadata=valid(0, low_open=True, unit="s", note=f"1 to {MAX_EPISODE_STEPS} periods"),
+    )
     task: Any = "rendezvous"
     inner_loop: str = "ideal"
     inner_controller: Any = field(default=None, compare=False)
-    lag_time_constant: float = IDEAL_LAG_S
-    slew_rate: float = IDEAL_SLEW_RATE
-    rise_time: float = 10.0
-    density_sigma: float = 0.2
-    density_tau: float = 3 * 3600.0
+    lag_time_constant: float = field(
+        default=IDEAL_LAG_S, metadata=valid(0, low_open=True, unit="s")
+    )
+    slew_rate: float = field(
+        default=IDEAL_SLEW_RATE, metadata=valid(0, low_open=True, unit="m^2/s")
+    )
+    rise_time: float = field(
+        default=10.0,
+        metadata=valid(0, low_open=True, unit="s", note="<= control_period with 'attitude'"),
+    )
+    density_sigma: float = field(default=0.2, metadata=valid(0))
+    density_tau: float = field(default=3 * 3600.0, metadata=valid(0, low_open=True, unit="s"))
     density_scale_range: tuple[float, float] = (0.7, 1.4)
-    position_scale: float = 100.0
-    command_weight: float = 0.05
-    lost_distance: float = 50e3
-    command_margin: float = 0.05
+    position_scale: float = field(default=100.0, metadata=valid(0, low_open=True, unit="m"))
+    command_weight: float = field(default=0.05, metadata=valid(0, 1, high_open=True))
+    lost_distance: float = field(default=50e3, metadata=valid(0, low_open=True, unit="m"))
+    command_margin: float = field(default=0.05, metadata=valid(0, 0.5, high_open=True))
 
     def __post_init__(self) -> None:
         self._check_orbit()

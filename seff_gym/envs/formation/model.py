@@ -19,6 +19,7 @@ from seff_gym.envs.formation import kernel as K
 from seff_gym.envs.formation.config import (
     OBS_BOUND,
     OBS_DIM,
+    OBS_INDEX,
     POS_SCALE,
     FormationConfig,
     FormationTask,
@@ -29,6 +30,7 @@ from seff_gym.envs.formation.inner_loop import AttitudeInnerLoop, initial_area
 from seff_gym.envs.shell import OptionCheck
 
 __all__ = [
+    "INFO_DOC",
     "RESET_OPTIONS",
     "FormationEnvModel",
     "FormationEpisode",
@@ -38,6 +40,27 @@ __all__ = [
     "check_target",
     "draw_episode",
 ]
+
+
+INFO_DOC: dict[str, str] = {
+    "S_eff": "[m^2] the follower's effective surface area after the step",
+    "S_cmd": "[m^2] the area commanded (the action mapped onto the command range)",
+    "S_mean": "[m^2] mean S_eff over the step",
+    "acceleration": "[m/s^2] along-track differential-drag acceleration",
+    "density": "[kg/m^3] nominal density times the episode's density factor",
+    "density_factor": "[-] the density's (Ornstein-Uhlenbeck) factor on the nominal",
+    "position_error": "[m] |r - r*|, distance to the target slot",
+    "drift_rate": "[m/s] -3 (y' + 2 n x), the secular along-track drift",
+    "altitude_loss_leader": "[m] the leader's altitude lost since the start",
+    "altitude_loss_follower": "[m] the follower's altitude lost since the start",
+    "t": "[s] time since the episode's start",
+    "lost": "[-] the follower left lost_distance (terminates)",
+    "nonfinite": "[-] the state was not finite (terminates)",
+    "saturated": "[-] the command was clipped into [-1, 1] (0 or 1)",
+    "inner_saturated": "[-] torque components clipped by the attitude inner loop "
+    "(inner_loop='attitude' only)",
+}
+"""Every ``info`` key of ``DragFormation-v0``: unit and meaning (the env cards print it)."""
 
 
 def check_relative_state(name: str, value: Any) -> NDArray[np.float64]:
@@ -182,6 +205,9 @@ class FormationEnvModel:
     reset_options = RESET_OPTIONS
     """Accepted reset options and their validators."""
 
+    info_doc = INFO_DOC
+    """Unit and meaning of every ``info`` key."""
+
     def __init__(self, config: FormationConfig) -> None:
         self.config = config
         self.params = K.pack_parameters(config)
@@ -194,6 +220,18 @@ class FormationEnvModel:
         high[6:8] = 1.0
         high[8] = config.lost_distance / POS_SCALE
         self.obs_low, self.obs_high = -high, high
+
+    @staticmethod
+    def observation_labels() -> list[str]:
+        """The feature of each observation entry, in order (:data:`OBS_INDEX`'s names)."""
+        labels = [""] * OBS_DIM
+        for name, where in OBS_INDEX.items():
+            if isinstance(where, slice):
+                for j, i in enumerate(range(where.start, where.stop)):
+                    labels[i] = f"{name}[{j}]"
+            else:
+                labels[where] = name
+        return labels
 
     @classmethod
     def from_config(cls, config: FormationConfig | None = None) -> FormationEnvModel:
