@@ -127,7 +127,8 @@ class ConstellationConfig:
     )
     drag_coefficient: float = field(default=2.2, metadata=valid(0, low_open=True))
     altitude_m: float = field(
-        default=510e3, metadata=valid(MIN_ALTITUDE_M, MAX_ALTITUDE_M, unit="m")
+        default=510e3,
+        metadata=valid(MIN_ALTITUDE_M, MAX_ALTITUDE_M, unit="m", note="above reentry_altitude_m"),
     )
     density_scale: float = field(default=1.0, metadata=valid(0, low_open=True))
     release_spacing_m: float = field(
