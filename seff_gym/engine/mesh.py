@@ -469,6 +469,8 @@ def load_mesh(
     allow_non_manifold : accept edges shared by more than two faces (see
         :meth:`MeshGeometry.from_arrays`).
 
+    Notes
+    -----
     Each part of the file (an OBJ object, a glTF mesh node; an STL or PLY file is one
     part) keeps its own vertices: coincident vertices are merged within a part, never
     across parts, so that parts touching along an edge (a panel flush with the hull) do not

@@ -38,6 +38,7 @@ __all__ = [
     "SUN_TRACKING_ID",
     "TRACKING_FLIGHT_ID",
     "TRACKING_ID",
+    "VERSION_HISTORY",
     "register_envs",
 ]
 
@@ -86,6 +87,17 @@ ENTRY_POINTS: dict[str, tuple[str, str]] = {
 
 ALL_IDS: tuple[str, ...] = tuple(ENTRY_POINTS)
 """Every registered id, attitude ids first."""
+
+VERSION_HISTORY: dict[str, tuple[str, ...]] = {
+    TRACKING_ID: ("v0 (seff-gym 0.1.0): initial release, the paper's case 1.",),
+    SUN_TRACKING_ID: ("v0 (seff-gym 0.1.0): initial release, the paper's case 2.",),
+    TRACKING_FLIGHT_ID: ("v0 (seff-gym 0.1.0): initial release of the flight-grade tier.",),
+    SUN_TRACKING_FLIGHT_ID: ("v0 (seff-gym 0.1.0): initial release of the flight-grade tier.",),
+    FORMATION_ID: ("v0 (seff-gym 0.1.0): initial release.",),
+    CONSTELLATION_ID: ("v0 (seff-gym 0.1.0): initial release.",),
+}
+"""What changed in each id's versions (a change of an id's dynamics, reward, spaces or
+episode gets a new version, as Gymnasium's ids do); the env cards print it."""
 
 
 def register_envs() -> None:
