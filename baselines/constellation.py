@@ -159,29 +159,100 @@ def fly(env: Any, law: Any, seed: int = 0) -> dict[str, Any]:
     }
 
 
-def main(argv: list[str] | None = None) -> int:
-    """``python -m baselines.constellation [--seeds K] [--n N]``: the scenario table."""
-    import argparse
-
+def scenario(n_satellites: int = 12, seeds: int = 3) -> dict[str, Any]:
+    """Both laws on the default scenario of ``n_satellites`` for seeds ``0..seeds-1``: one
+    :func:`fly` record per episode, and seed 0's phase-error history per law [rad]."""
     import gymnasium as gym
 
     import seff_gym  # noqa: F401  (registers the ids)
 
+    env = gym.make("seff_gym/DragConstellation-v0", n_satellites=n_satellites)
+    records, traces = [], {}
+    for law in (MinimumTimeBangBang(env), PlanetPhasing(env)):
+        name = type(law).__name__
+        for seed in range(seeds):
+            records.append({"policy": name, "seed": seed, **fly(env, law, seed=seed)})
+        obs, info = env.reset(seed=0)
+        law.reset() if hasattr(law, "reset") else None
+        days, errors, done = [0.0], [info["phase_error"].copy()], False
+        while not done:
+            obs, _, terminated, truncated, info = env.step(law(obs))
+            days.append(float(info["t_days"]))
+            errors.append(info["phase_error"].copy())
+            done = terminated or truncated
+        traces[name] = (np.array(days), np.array(errors))
+    return {"n_satellites": n_satellites, "records": records, "traces": traces}
+
+
+def table(records: list[dict[str, Any]]) -> str:
+    """The scenario's Markdown table (one row per episode)."""
+    lines = [
+        "| policy | seed | days to capture | bound [days] | ratio | min sep. [m] | min charge |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for r in records:
+        lines.append(
+            f"| {r['policy']} | {r['seed']} | {r['days']:.2f} | {r['bound_days']:.2f} | "
+            f"{r['days'] / r['bound_days']:.3f} | {r['min_separation_m']:.0f} | "
+            f"{r['min_charge']:.3f} |"
+        )
+    return "\n".join(lines) + "\n"
+
+
+def plot(traces: dict[str, tuple[Any, Any]], path: Any) -> None:
+    """Seed 0's phase errors of each law over the days (one panel per law), as a PNG."""
+    import io
+
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    from seff_gym.io import atomic_write_bytes
+
+    fig = Figure(figsize=(10, 3.8), layout="constrained")
+    FigureCanvasAgg(fig)
+    axes = fig.subplots(1, len(traces), sharey=True)
+    for ax, (name, (days, errors)) in zip(np.atleast_1d(axes), traces.items(), strict=True):
+        for k in range(errors.shape[1]):
+            ax.plot(days, np.degrees(errors[:, k]), lw=0.9, color=f"C{k % 10}")
+        ax.axhline(0.0, color="0.3", lw=0.6)
+        ax.set_title(f"{name}: one line per satellite", fontsize=10)
+        ax.set_xlabel("days since release")
+        ax.grid(True, alpha=0.3)
+    np.atleast_1d(axes)[0].set_ylabel("phase error to the slot [deg]")
+    fig.suptitle("DragConstellation-v0, 12 paper CubeSats at 510 km (episode seed 0)")
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=100, metadata={"Software": None})
+    atomic_write_bytes(path, buf.getvalue())
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python -m baselines.constellation [--seeds K] [--n N] [--out DIR]``: the scenario
+    table (with ``--out``: also ``constellation_results.md``/``.json`` and the phase-error
+    figure ``constellation_phasing.png`` in DIR, as committed under ``results/``)."""
+    import argparse
+    import json
+    from pathlib import Path
+
+    from seff_gym.io import atomic_write_text, check_output_folder
+
     parser = argparse.ArgumentParser(prog="python -m baselines.constellation")
     parser.add_argument("--seeds", type=int, default=3, help="episodes (seeds 0..K-1)")
     parser.add_argument("--n", type=int, default=12, help="satellites")
+    parser.add_argument("--out", default=None, help="folder for the table, JSON and figure")
     args = parser.parse_args(argv)
-    env = gym.make("seff_gym/DragConstellation-v0", n_satellites=args.n)
-    print("| policy | seed | days to capture | bound [days] | ratio | min sep. [m] | min charge |")
-    print("|---|---|---|---|---|---|---|")
-    for law in (MinimumTimeBangBang(env), PlanetPhasing(env)):
-        for seed in range(args.seeds):
-            r = fly(env, law, seed=seed)
-            print(
-                f"| {type(law).__name__} | {seed} | {r['days']:.2f} | {r['bound_days']:.2f} | "
-                f"{r['days'] / r['bound_days']:.3f} | {r['min_separation_m']:.0f} | "
-                f"{r['min_charge']:.3f} |"
-            )
+    out = None if args.out is None else Path(args.out)
+    if out is not None:
+        check_output_folder(out)
+    result = scenario(args.n, args.seeds)
+    text = table(result["records"])
+    print(text, end="")
+    if out is not None:
+        out.mkdir(parents=True, exist_ok=True)
+        command = f"python -m baselines.constellation --seeds {args.seeds} --n {args.n} --out {out}"
+        atomic_write_text(out / "constellation_results.md", f"### DragConstellation-v0\n\n{text}")
+        payload = {"command": command, "n_satellites": args.n, "records": result["records"]}
+        atomic_write_text(out / "constellation_results.json", json.dumps(payload, indent=1) + "\n")
+        plot(result["traces"], out / "constellation_phasing.png")
     return 0
 
 

@@ -179,12 +179,13 @@ def _figure(path: Path, name: str, ep: dict[str, Any], area_range) -> None:
     from seff_gym.envs.formation.rendering import plot_formation
 
     s = ep["series"]
-    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(11, 4.2))
+    policy, _, agent_seed = name.partition(" seed")
+    who = f"{policy} (agent seed {agent_seed})" if agent_seed else name
+    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(11, 4.6), layout="constrained")
     plot_formation(
-        ax1, ax2, s[:, 0], s[:, 1], s[:, 2], s[:, 3], s[:, 4], ep["target"], area_range, label=name
+        ax1, ax2, s[:, 0], s[:, 1], s[:, 2], s[:, 3], s[:, 4], ep["target"], area_range, label=who
     )
-    fig.suptitle(f"DragFormation-v0 rendezvous, {name} (ideal inner loop, seed 0)")
-    fig.tight_layout()
+    fig.suptitle(f"DragFormation-v0 rendezvous: {who}, ideal inner loop, episode seed 0")
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=100, metadata={"Software": None})
     plt.close(fig)

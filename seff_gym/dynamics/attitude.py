@@ -1,17 +1,18 @@
-"""Rigid-body attitude kinematics and dynamics in the paper's conventions.
+r"""Rigid-body attitude kinematics and dynamics in the paper's conventions.
 
 Conventions (docs/physics.md, section "Conventions"; the paper's Section 2.3):
 
 * A unit quaternion ``q = [eta, eps1, eps2, eps3]`` (scalar first) is the rotation of the
   body frame {b} relative to the inertial frame {i}.
-* ``R(q) = I + 2 eta S(eps) + 2 S(eps)^2`` maps body vectors to inertial ones, so
-  ``v^b = R(q)^T v^i`` (:func:`body_vector`). ``S(a) b = a x b`` (:func:`skew`).
+* $R(q) = I + 2\eta S(\epsilon) + 2 S(\epsilon)^2$ maps body vectors to inertial ones, so
+  $v^b = R(q)^\top v^i$ (:func:`body_vector`), with $S(a)\,b = a \times b$ (:func:`skew`).
 * Kinematics, paper eq. (``eq:quatkin``)/(``eq:Attitude_kin``):
-  ``q' = T(q) w`` with ``T(q) = 1/2 [-eps^T ; eta I + S(eps)]`` and ``w`` the body rate
-  of {b} relative to {i}, expressed in {b}. Equivalently ``q' = 1/2 q (x) [0, w]`` and
-  ``R' = R S(w)``.
-* Dynamics, paper eq. (``eq:attitude_dyn_simplest``): ``I w' - S(I w) w = tau``, i.e.
-  ``w' = I^-1 (S(I w) w + tau) = I^-1 ((I w) x w + tau)`` (no disturbance torques).
+  $\dot q = T(q)\,\omega$ with
+  $T(q) = \frac{1}{2}\left[-\epsilon^\top;\ \eta I + S(\epsilon)\right]$ and $\omega$
+  the body rate of {b} relative to {i}, expressed in {b}. Equivalently
+  $\dot q = \frac{1}{2} q \otimes [0, \omega]$ and $\dot R = R\,S(\omega)$.
+* Dynamics, paper eq. (``eq:attitude_dyn_simplest``): $I\dot\omega - S(I\omega)\,\omega = \tau$,
+  i.e. $\dot\omega = I^{-1}\left((I\omega) \times \omega + \tau\right)$ (no disturbance torques).
 
 Quaternion products are Hamilton products, scalar first, consistent with ``R(q)``:
 ``R(q) v = vec(q (x) [0, v] (x) q*)``.

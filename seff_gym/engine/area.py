@@ -1,4 +1,4 @@
-"""Exact effective surface area S_eff of a polyhedral satellite and its derivatives.
+r"""Exact effective surface area S_eff of a polyhedral satellite and its derivatives.
 
 S_eff(v^b) is the area of the union of the projections of all polygons onto the plane
 normal to v^b (docs/physics.md "S_eff and its derivatives"; the paper's Section 3).  It is
@@ -16,7 +16,7 @@ computed exactly, with no rasterising or sampling:
    the boundary.  Collinear overlapping edges running the same way are kept once,
    running opposite ways they cancel (a panel flush with a hull face).  Side tests use a
    distance tolerance of ``REL_TOL`` times the satellite's size.
-3. Green's theorem: S = 1/2 sum over boundary pieces of (x dy - y dx).
+3. Green's theorem: $S = \frac{1}{2} \sum_{\text{pieces}} \int (x\,dy - y\,dx)$.
 
 Derivatives, with the face-visibility mode (which edge pieces form the boundary)
 held fixed, are exact too:

@@ -149,10 +149,12 @@ INITIAL_STATE_MODES: tuple[str, ...] = ("paper", "random")
 
 @dataclass(frozen=True)
 class RewardConfig:
-    """Weights of the per-step reward.
+    r"""Weights of the per-step reward.
 
-    ``r = (1 - effort_weight) [track_weight / (1 + (e_e / sigma_e)^2)
-    + sun_weight (1 - e_s / 2)] + effort_weight (1 - |a|^2 / 3)``
+    $$r = (1 - w_e)\left[\frac{w_t}{1 + (e_e / \sigma_e)^2}
+    + w_s \left(1 - \frac{e_s}{2}\right)\right] + w_e \left(1 - \frac{|a|^2}{3}\right)$$
+
+    with $w_t, w_s, w_e$ = ``track_weight``, ``sun_weight``, ``effort_weight``
 
     with ``a`` the clipped action in [-1, 1]^3 (so ``|a|^2 / 3`` is in [0, 1]). Every term
     is in [0, 1], ``track_weight + sun_weight = 1`` and ``effort_weight < 1``, so

@@ -9,7 +9,12 @@ each satellite its own agent. All three step one model
 
 from __future__ import annotations
 
-from seff_gym.envs.constellation.config import ConstellationConfig
+import gymnasium as gym
+import numpy as np
+from numpy.typing import NDArray
+
+from seff_gym.dynamics.mean_elements import wrap_angle
+from seff_gym.envs.constellation.config import DAY, ConstellationConfig
 from seff_gym.envs.constellation.model import ConstellationModel
 from seff_gym.envs.shell import ModelEnv, ModelVectorEnv
 
@@ -44,8 +49,24 @@ class ConstellationEnv(ModelEnv):
     ``reentry_altitude_m`` (``info['reentry']``); truncated after ``episode_seconds`` (180 days).
     """
 
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
     config_class = ConstellationConfig
     model_class = ConstellationModel
+
+    def render(self) -> NDArray[np.uint8] | None:
+        """An RGB frame of the fleet on its ring, its phase errors and batteries
+        (``'rgb_array'``; :mod:`seff_gym.envs.constellation.rendering`)."""
+        if self.render_mode is None:
+            gym.logger.warn("render() called without a render_mode; use render_mode='rgb_array'")
+            return None
+        from seff_gym.envs.constellation.rendering import render_frame
+
+        rows = self.episode
+        rel = wrap_angle(rows.u[0] - rows.u[0].mean())
+        t_days = rows.step[0] * self.config.decision_period / DAY
+        return render_frame(
+            rel, rows.offsets[0], rows.phase_error[0], rows.charge[0], rows.safe[0], t_days
+        )
 
 
 class ConstellationVectorEnv(ModelVectorEnv):

@@ -2,7 +2,7 @@
 
 :func:`plot_formation` draws on two matplotlib axes (used by the environment's
 ``render`` and by the evaluation figures); :func:`render_frame` returns an RGB array.
-Areas are shown in cm^2, distances in km, time in hours.
+Areas are shown in cm^2, along-track distances in km, radial ones in m, time in hours.
 """
 
 from __future__ import annotations
@@ -27,25 +27,35 @@ def plot_formation(
     area_range: tuple[float, float],
     label: str | None = None,
 ) -> None:
-    """Trajectory ``(y, x)`` in km on ``ax_traj``; S_eff and command in cm^2 on ``ax_area``
-    (``area_range``, dotted: the command range)."""
+    """Trajectory on ``ax_traj`` (along-track ``y`` in km, radial ``x`` in m: the radial
+    motion is tens of metres); S_eff and the command in cm^2 on ``ax_area``, with the
+    command range ``area_range``. Every mark is in a legend placed outside the data."""
     t_h = np.asarray(t) / 3600.0
-    x_km, y_km = np.asarray(x) / 1e3, np.asarray(y) / 1e3
-    (line,) = ax_traj.plot(y_km, x_km, lw=1.2, label=label)
-    ax_traj.plot(y_km[:1], x_km[:1], "o", color=line.get_color(), ms=4)
-    ax_traj.plot([0.0], [0.0], "k*", ms=9)
-    ax_traj.plot([target / 1e3], [0.0], "rx", ms=8)
+    x_m, y_km = np.asarray(x), np.asarray(y) / 1e3
+    (line,) = ax_traj.plot(y_km, x_m, lw=1.2, label=label or "follower")
+    ax_traj.plot(y_km[:1], x_m[:1], "o", color=line.get_color(), ms=5, label="start")
+    ax_traj.plot([0.0], [0.0], "k*", ms=9, label="leader")
+    ax_traj.plot([target / 1e3], [0.0], "rx", ms=8, label="target")
     ax_traj.set_xlabel("along-track y [km]")
-    ax_traj.set_ylabel("radial x [km]")
-    ax_traj.set_title("relative trajectory (LVLH; * leader, x target)")
+    ax_traj.set_ylabel("radial x [m]")
+    ax_traj.set_title("relative trajectory (LVLH)", fontsize=10)
     ax_traj.grid(True, alpha=0.3)
-    ax_area.plot(t_h, np.asarray(area) * 1e4, lw=1.0, color=line.get_color(), label=label)
-    ax_area.plot(t_h, np.asarray(command) * 1e4, lw=0.6, ls="--", color=line.get_color())
-    for s in area_range:
-        ax_area.axhline(s * 1e4, color="0.6", lw=0.6, ls=":")
+    ax_traj.legend(loc="upper left", bbox_to_anchor=(0.0, -0.18), ncol=4, fontsize=8, frameon=False)
+    ax_area.step(
+        t_h, np.asarray(command) * 1e4, where="post", lw=0.9, color="0.15", label="command"
+    )
+    ax_area.plot(
+        t_h, np.asarray(area) * 1e4, lw=1.6, color=line.get_color(), alpha=0.8, label="S_eff"
+    )
+    for i, s in enumerate(area_range):
+        ax_area.axhline(
+            s * 1e4, color="0.5", lw=0.8, ls=":", label="command range" if i == 0 else None
+        )
     ax_area.set_xlabel("time [h]")
-    ax_area.set_ylabel("S_eff (solid), command (dashed) [cm$^2$]")
+    ax_area.set_ylabel("area [cm$^2$]")
+    ax_area.set_title("drag area", fontsize=10)
     ax_area.grid(True, alpha=0.3)
+    ax_area.legend(loc="upper left", bbox_to_anchor=(0.0, -0.18), ncol=3, fontsize=8, frameon=False)
 
 
 def render_frame(
@@ -59,13 +69,12 @@ def render_frame(
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
-    fig = Figure(figsize=(size[0] / 100, size[1] / 100), dpi=100)
+    fig = Figure(figsize=(size[0] / 100, size[1] / 100), dpi=100, layout="constrained")
     canvas = FigureCanvasAgg(fig)
     ax1, ax2 = fig.subplots(1, 2)
     h = np.asarray(history)
     plot_formation(ax1, ax2, h[:, 0], h[:, 1], h[:, 2], h[:, 3], h[:, 4], target, area_range)
     fig.suptitle(f"{title}  t = {h[-1, 0] / 3600:.2f} h")
-    fig.tight_layout()
     canvas.draw()
     frame = np.asarray(canvas.buffer_rgba())[..., :3].copy()
     return frame
