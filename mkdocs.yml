@@ -10,6 +10,7 @@ exclude_docs: |
   gen_pages.py
 theme:
   name: material
+  font: false  # no Google Fonts: the site loads nothing from the network
   features:
     - navigation.sections
     - content.code.copy
@@ -39,6 +40,7 @@ markdown_extensions:
       permalink: true
   - pymdownx.superfences
   - training.site.mathml
+  - training.site.roles
 nav:
   - Home: index.md
   - Environments:
@@ -61,6 +63,7 @@ nav:
       - Tuning: tuning.md
       - Limits: limits.md
       - Security: security.md
+  - Figures: figures.md
   - API reference:
       - Engine: api/engine.md
       - Dynamics: api/dynamics.md

@@ -628,7 +628,7 @@ def figure2(sat: Satellite, tr: ClosedLoopTrajectory | None, n_theta: int = 361)
     tt, pp = np.meshgrid(th, ps)
     s = np.asarray(sat.effective_area(direction_from_euler_yz(tt, pp).reshape(-1, 3)))
     s = s.reshape(tt.shape) * CM2
-    fig = Figure(figsize=(8.0, 4.6))
+    fig = Figure(figsize=(8.6, 5.0), layout="constrained")
     ax = fig.add_subplot(1, 1, 1)
     mesh = ax.pcolormesh(np.degrees(th), np.degrees(ps), s, cmap="cividis", shading="auto")
     cs = ax.contour(
@@ -641,7 +641,7 @@ def figure2(sat: Satellite, tr: ClosedLoopTrajectory | None, n_theta: int = 361)
         alpha=0.7,
     )
     ax.clabel(cs, fmt="%d", fontsize=6)
-    fig.colorbar(mesh, ax=ax, label=r"$S_\mathrm{eff}$ [cm$^2$]")
+    fig.colorbar(mesh, ax=ax, label=r"$S_\mathrm{eff}$ [cm$^2$]", pad=0.01, fraction=0.05)
     if tr is not None:
         theta, psi = euler_yz_from_direction(tr.v_body)
         x, y = np.degrees(theta), np.degrees(psi)
@@ -660,14 +660,19 @@ def figure2(sat: Satellite, tr: ClosedLoopTrajectory | None, n_theta: int = 361)
                 color="w",
             )
             ax.plot(x[k], y[k], "^", ms=5, color="w", zorder=4)
-        ax.legend(fontsize=7, loc="lower left")
-        fig.colorbar(sc, ax=ax, label="t [s] (the path is retraced each half-period)")
+        ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(0.0, -0.13), ncol=2, frameon=False)
+        fig.colorbar(
+            sc,
+            ax=ax,
+            label="t [s] (the path is retraced each half-period)",
+            pad=0.01,
+            fraction=0.05,
+        )
     ax.set_xlabel(r"$\theta$ (about y) [deg]")
     ax.set_ylabel(r"$\psi$ (about z) [deg]")
     ax.set_title(r"$S_\mathrm{eff}(\theta,\psi)$ with the case-2 trajectory")
     ax.set_xlim(-180, 180)
     ax.set_ylim(-90, 90)
-    fig.tight_layout()
     return fig
 
 
@@ -704,7 +709,8 @@ def figure_case(
     projection). The torque, rate and Sun rows show the headline route (exact G); the runs
     named in ``chaotic`` are labelled as one draw of many."""
     rows = 4 if case == 1 else 5
-    fig = Figure(figsize=(12.0, 2.5 * rows))
+    fig = Figure(figsize=(15.0, 2.6 * rows), layout="constrained")
+    outside = {"loc": "upper left", "bbox_to_anchor": (1.01, 1.0), "fontsize": 7, "frameon": False}
     cols = [
         ("unlimited", "paper's unlimited torque"),
         ("limited", f"torque limit {DEFAULT_TORQUE_LIMIT * 1e3:g} mN m"),
@@ -725,38 +731,44 @@ def figure_case(
         ax.set_ylabel(r"area [cm$^2$]")
         draws = " (chaotic runs: one draw each)" if any("chaotic" in t[0] for t in traces) else ""
         ax.set_title(f"Case {case}{normal}, {title}{draws}")
-        ax.legend(fontsize=7, loc="upper center", ncol=3, frameon=False)
+        ax.legend(**outside)
         ax = fig.add_subplot(rows, 2, 3 + c)
         for label, colour, lw, tr in traces:
             ax.plot(tr.t, tr.e_e * CM2, colour, lw=lw, label=label)
         ax.axhline(0, color="0.6", lw=0.6)
         ax.set_ylabel(r"$e_e = S_d - S_\mathrm{eff}$ [cm$^2$]")
-        ax.legend(fontsize=7, loc="upper right", ncol=2, frameon=False)
+        ax.legend(**outside)
         ax = fig.add_subplot(rows, 2, 5 + c)
         for i, lab in enumerate("xyz"):
-            ax.plot(main_tr.t, main_tr.tau[:, i], f"C{i}", lw=0.8, label=rf"$\tau_{lab}$")
-        lim = DEFAULT_TORQUE_LIMIT
+            ax.plot(main_tr.t, main_tr.tau[:, i] * 1e3, f"C{i}", lw=0.8, label=rf"$\tau_{lab}$")
+        lim = DEFAULT_TORQUE_LIMIT * 1e3
         for sign in (1, -1):
-            ax.axhline(sign * lim, color="0.5", lw=0.6, ls=":")
-        ax.text(40, lim, r"$\pm$5 mN m limit", fontsize=7, color="0.4", ha="right", va="bottom")
+            ax.axhline(
+                sign * lim,
+                color="0.5",
+                lw=0.8,
+                ls=":",
+                label=rf"$\pm${lim:g} mN m limit" if sign > 0 else None,
+            )
         if tag == "unlimited":
-            ax.set_yscale("symlog", linthresh=1e-3)
-        ax.set_ylabel(r"$\tau$ [N m] (exact $G$)")
-        ax.legend(fontsize=7, loc="lower right", ncol=3, frameon=False)
+            ax.set_yscale("symlog", linthresh=1.0)
+        else:
+            ax.set_ylim(-1.3 * lim, 1.3 * lim)
+        ax.set_ylabel(r"$\tau$ [mN m] (exact $G$)")
+        ax.legend(**outside)
         ax = fig.add_subplot(rows, 2, 7 + c)
         for i, lab in enumerate("xyz"):
             ax.plot(main_tr.t, main_tr.w[:, i], f"C{i}", lw=0.8, label=rf"$\omega_{lab}$")
         ax.set_ylabel(r"$\omega$ [rad/s] (exact $G$)")
-        ax.legend(fontsize=7, loc="lower right", ncol=3, frameon=False)
+        ax.legend(**outside)
         if case == 2:
             ax = fig.add_subplot(rows, 2, 9 + c)
             for label, colour, lw, tr in traces:
                 ax.plot(tr.t, tr.sun_projection, colour, lw=lw, label=label)
             ax.set_ylim(-1.05, 1.05)
             ax.set_ylabel(r"Sun projection $n^b \cdot k^b$")
-            ax.legend(fontsize=7, loc="lower right", ncol=2, frameon=False)
+            ax.legend(**outside)
         ax.set_xlabel("t [s]")
-    fig.tight_layout()
     return fig
 
 

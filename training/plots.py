@@ -1,13 +1,13 @@
 """Figures of ``seff-gym evaluate`` (matplotlib, Agg backend, atomic PNG writes).
 
 * ``learning_curves.png``: per env, the mean evaluation return of each algorithm against
-  env steps (from the shipped ``evaluations.npz``), with a 95 % bootstrap band over
-  training seeds, and the return level of that env's backstepping baseline on the
-  evaluation episodes as a horizontal line;
-* ``traces_<env-short>.png``: the paper's case of that env, one column per policy:
-  S_eff against S_d [cm^2], on the Sun env also the Sun projection and e_s, and the
-  largest torque component against the limit [mN m]; the training seeds of an algorithm
-  are overlaid, each with its own line style and label;
+  env steps (from the shipped ``evaluations.npz``), with its 95 % bootstrap confidence
+  band over training seeds (shaded, in the legend), and the return of that env's best
+  model-based baseline (highest return in the evaluation rows) as a dashed line;
+* ``traces_<env-short>.png``: the paper's reference and initial state on that env, one
+  row per policy: S_eff against S_d [cm^2], on the Sun env also the Sun projection and
+  e_s, and the largest torque component against the limit [mN m]; the training seeds of
+  an algorithm are overlaid, each with its own colour shade and line style;
 * ``chattering_vs_error.png``: torque total variation per second (headline chattering
   metric) against RMS e_e, one point per env x policy x seed; the zero policy (TV = 0)
   is marked at the axis edge.
@@ -39,11 +39,27 @@ _COLORS = {
 }
 
 
-def _baseline_of(env_id: str) -> str:
-    """The paper's law of an env's task: the Sun law where the task points at the Sun."""
-    from seff_gym.envs import ENV_IDS
+MODEL_BASED: tuple[str, ...] = (
+    "backstepping-tracking",
+    "backstepping-sun",
+    "backstepping-smooth",
+    "mppi",
+)
+"""The model-based policies of the evaluation rows (the learning curves' reference)."""
 
-    return "backstepping-sun" if ENV_IDS[env_id].get("sun_pointing") else "backstepping-tracking"
+OUTSIDE_RIGHT: dict[str, Any] = {
+    "loc": "upper left",
+    "bbox_to_anchor": (1.01, 1.0),
+    "fontsize": 7,
+    "frameon": False,
+}
+"""Legend keywords that put a legend beside its axes, off the data."""
+
+
+def _best_baseline_row(rows: list[dict[str, Any]], env_id: str) -> dict[str, Any] | None:
+    """The model-based row of ``env_id`` with the highest return (None if there is none)."""
+    candidates = [r for r in rows if r["env"] == env_id and r["policy"] in MODEL_BASED]
+    return max(candidates, key=lambda r: r["return"]) if candidates else None
 
 
 def _save(fig: Any, path: Path) -> Path:
@@ -63,7 +79,9 @@ def _figure(
     matplotlib.use("Agg", force=False)
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(nrows, ncols, figsize=size, squeeze=False, sharey=sharey)
+    fig, axes = plt.subplots(
+        nrows, ncols, figsize=size, squeeze=False, sharey=sharey, layout="constrained"
+    )
     return fig, axes
 
 
@@ -75,8 +93,12 @@ def learning_curves(
     with_curves = [a for a in agents if a.evaluations_path is not None and a.env_id in envs]
     if not with_curves:
         return None
-    fig, axes = _figure(1, len(envs), (6.0 * len(envs), 4.2))
-    for ax, env_id in zip(axes[0], envs, strict=True):
+    ncols = min(2, len(envs))
+    nrows = -(-len(envs) // ncols)
+    fig, axes = _figure(nrows, ncols, (6.2 * ncols, 3.6 * nrows + 0.4))
+    for ax in axes.flat[len(envs) :]:
+        ax.set_visible(False)
+    for ax, env_id in zip(axes.flat, envs, strict=False):
         for algo in ("ppo", "sac"):
             curves = []
             for a in with_curves:
@@ -95,32 +117,43 @@ def learning_curves(
             ax.plot(
                 grid, mean, color=color, label=f"{algo.upper()} ({n} seed{'s' if n > 1 else ''})"
             )
-            ax.fill_between(grid, lo, hi, color=color, alpha=0.25, linewidth=0)
+            ax.fill_between(
+                grid, lo, hi, color=color, alpha=0.25, linewidth=0, label="95 % CI over seeds"
+            )
+        best = _best_baseline_row(rows, env_id)
+        if best is not None:
+            ax.axhline(
+                best["return"],
+                color=_COLORS[best["policy"]],
+                ls="--",
+                label=f"best baseline: {best['policy']}",
+            )
         for r in rows:
-            if r["env"] == env_id and r["policy"] == _baseline_of(env_id):
-                ax.axhline(
-                    r["return"],
-                    color=_COLORS[r["policy"]],
-                    ls="--",
-                    label=f"{r['policy']} (evaluation episodes)",
-                )
             if r["env"] == env_id and r["policy"] == "zero":
                 ax.axhline(r["return"], color=_COLORS["zero"], ls=":", label="zero torque")
-        ax.set_title(env_short(env_id))
+        ax.set_title(env_short(env_id), fontsize=10)
         ax.set_xlabel("env steps")
-        ax.set_ylabel("evaluation return (mean over episodes)")
+        ax.set_ylabel("evaluation return")
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=8)
-    fig.tight_layout()
+        ax.legend(**OUTSIDE_RIGHT)
     return _save(fig, path)
 
 
-_SEED_STYLES: tuple[str, ...] = ("-", "--", ":", "-.")
+_SEED_STYLES: tuple[Any, ...] = ("-", "--", ":", "-.", (0, (5, 1, 1, 1, 1, 1)))
 """Line style per training seed (in order), so that overlaid seeds stay apart."""
 
 
+def _seed_style(k: int, color: str) -> dict[str, Any]:
+    """Colour shade and line style of the ``k``-th overlaid seed: no two seeds alike."""
+    from matplotlib.colors import to_rgb
+
+    shade = 0.75 ** (k // len(_SEED_STYLES) + k % 2)
+    rgb = tuple(min(1.0, c * shade) for c in to_rgb(color))
+    return {"color": rgb, "ls": _SEED_STYLES[k % len(_SEED_STYLES)]}
+
+
 def _trace_rows(env_id: str) -> list[tuple[str, str]]:
-    """``(quantity, y label)`` per panel row: the Sun env adds the Sun projection and e_s."""
+    """``(quantity, y label)`` per panel: the Sun env adds the Sun projection and e_s."""
     rows = [("area", "area [cm²]")]
     if "Sun" in env_id:
         rows += [("sun_projection", "Sun projection"), ("e_s", "e_s")]
@@ -132,24 +165,36 @@ def _seed_label(seed: Any) -> str:
     return "" if seed is None else f"seed {seed}"
 
 
+def _trace_title(env_id: str) -> str:
+    from seff_gym.envs import ENV_IDS
+
+    if ENV_IDS[env_id].get("flight") is not None:
+        return (
+            f"{env_short(env_id)}: the paper's reference and initial state\n"
+            "on the flight plant (randomised: one draw per episode)"
+        )
+    return f"{env_short(env_id)}: the paper's case"
+
+
 def paper_traces(
     path: Path,
     env_id: str,
     traces: dict[str, list[tuple[Any, Any]]],
     torque_limit: float | None = None,
 ) -> Path:
-    """The paper's case, one column per policy: S_eff against S_d, the Sun projection and
-    e_s (Sun env), and the largest torque component against the limit. Training seeds of
-    one algorithm are overlaid with their own line style and labelled."""
+    """The paper's reference and start, one row per policy (one column per quantity):
+    S_eff against S_d, the Sun projection and e_s (Sun env), and the largest torque
+    component against the limit. Training seeds of one algorithm are overlaid, each with
+    its own shade and line style, named in the legend beside the row."""
     names = list(traces) or [""]
-    rows = _trace_rows(env_id)
-    size = (3.6 * len(names), 2.3 * len(rows) + 0.6)
-    fig, axes = _figure(len(rows), len(names), size, sharey="row")  # one scale per quantity
-    for col, name in enumerate(names):
+    quantities = _trace_rows(env_id)
+    size = (2.9 * len(quantities) + 1.6, 1.55 * len(names) + 0.8)
+    fig, axes = _figure(len(names), len(quantities), size, sharey="col")
+    for row, name in enumerate(names):
         runs = traces.get(name, [])
         color = _COLORS.get(name, "tab:purple")
-        for r, (quantity, ylabel) in enumerate(rows):
-            ax = axes[r, col]
+        for col, (quantity, ylabel) in enumerate(quantities):
+            ax = axes[row, col]
             if quantity == "area" and runs:
                 ref = runs[0][1]
                 ax.plot(ref.t, ref.S_d * 1e4, color="k", ls="--", lw=1.0, label="S_d")
@@ -162,29 +207,27 @@ def paper_traces(
                     "e_s": lambda tr=tr: tr.e_s,
                     "torque": lambda tr=tr: np.max(np.abs(tr.torque), axis=1) * 1e3,
                 }[quantity]()
-                label = ("S_eff " if quantity == "area" else "") + _seed_label(seed)
+                label = _seed_label(seed) or ("S_eff" if quantity == "area" else name)
                 draw = ax.step if quantity == "torque" else ax.plot
                 kw = {"where": "post"} if quantity == "torque" else {}
-                draw(
-                    tr.t,
-                    y,
-                    color=color,
-                    lw=1.0,
-                    ls=_SEED_STYLES[k % len(_SEED_STYLES)],
-                    label=label.strip() or None,
-                    **kw,
-                )
-            if r == 0:
-                ax.set_title(name)
-            if r == len(rows) - 1:
+                style = _seed_style(k, color) if len(runs) > 1 else {"color": color, "ls": "-"}
+                draw(tr.t, y, lw=1.0, label=label if quantity == "area" else None, **style, **kw)
+            if row == 0:
+                ax.set_title(ylabel, fontsize=9)
+            if row == len(names) - 1:
                 ax.set_xlabel("t [s]")
+            else:
+                ax.tick_params(labelbottom=False)
             if col == 0:
-                ax.set_ylabel(ylabel)
+                ax.set_ylabel(name, fontsize=9)
             ax.grid(alpha=0.3)
-            if ax.get_legend_handles_labels()[0] and (r == 0 or len(runs) > 1):
-                ax.legend(fontsize=6, loc="best")
-    fig.suptitle(f"{env_short(env_id)}: the paper's case")
-    fig.tight_layout()
+        handles, labels = axes[row, 0].get_legend_handles_labels()
+        if torque_limit is not None:
+            h, lab = axes[row, -1].get_legend_handles_labels()
+            handles, labels = handles + h[:1], labels + lab[:1]
+        if handles:
+            axes[row, -1].legend(handles, labels, **OUTSIDE_RIGHT)
+    fig.suptitle(_trace_title(env_id), fontsize=10)
     return _save(fig, path)
 
 
@@ -195,8 +238,12 @@ def chattering_scatter(path: Path, rows: list[dict[str, Any]], envs: tuple[str, 
     it is marked at the axis' lower edge with a downward triangle and named "TV = 0",
     rather than drawn at an arbitrary tiny value that would stretch the axis.
     """
-    fig, axes = _figure(1, len(envs), (5.5 * len(envs), 4.2))
-    for ax, env_id in zip(axes[0], envs, strict=True):
+    ncols = min(2, len(envs))
+    nrows = -(-len(envs) // ncols)
+    fig, axes = _figure(nrows, ncols, (6.4 * ncols, 3.9 * nrows))
+    for ax in axes.flat[len(envs) :]:
+        ax.set_visible(False)
+    for ax, env_id in zip(axes.flat, envs, strict=False):
         pts = [
             r
             for r in rows
@@ -238,10 +285,9 @@ def chattering_scatter(path: Path, rows: list[dict[str, Any]], envs: tuple[str, 
         ax.set_ylim(lo, hi)
         ax.set_xlabel("RMS e_e [cm²] (lower: better tracking)")
         ax.set_ylabel("torque TV [N m/s] (lower: less chattering)")
-        ax.set_title(env_short(env_id))
+        ax.set_title(env_short(env_id), fontsize=10)
         ax.grid(alpha=0.3, which="both")
-        ax.legend(fontsize=8)
-    fig.tight_layout()
+        ax.legend(**OUTSIDE_RIGHT)
     return _save(fig, path)
 
 
@@ -250,8 +296,12 @@ def performance_profiles(path: Path, protocol: dict[str, Any]) -> Path:
     of held-out episode runs with RMS e_e <= tau (higher and further left is better)."""
     envs = list(protocol["envs"])
     taus = np.asarray(protocol["taus_cm2"])
-    fig, axes = _figure(1, len(envs), (4.6 * len(envs), 3.8), sharey=True)
-    for ax, env_id in zip(axes[0], envs, strict=True):
+    ncols = min(2, len(envs))
+    nrows = -(-len(envs) // ncols)
+    fig, axes = _figure(nrows, ncols, (5.2 * ncols + 1.6, 3.4 * nrows), sharey=True)
+    for ax in axes.flat[len(envs) :]:
+        ax.set_visible(False)
+    for ax, env_id in zip(axes.flat, envs, strict=False):
         for name, p in protocol["envs"][env_id]["policies"].items():
             style = "-" if p["learned"] else "--"
             ax.plot(taus, p["profile"], style, color=_COLORS.get(name), label=name)
@@ -259,9 +309,9 @@ def performance_profiles(path: Path, protocol: dict[str, Any]) -> Path:
         ax.set_xlabel("tau: RMS e_e [cm²]")
         ax.set_title(env_short(env_id), fontsize=10)
         ax.grid(alpha=0.3, which="both")
-    axes[0][0].set_ylabel("fraction of runs with RMS e_e <= tau")
-    axes[0][-1].legend(fontsize=7)
-    fig.tight_layout()
+    for ax in axes[:, 0]:
+        ax.set_ylabel("fraction of runs\nwith RMS e_e <= tau")
+    axes[0][-1].legend(**OUTSIDE_RIGHT)
     return _save(fig, path)
 
 

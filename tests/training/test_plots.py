@@ -42,18 +42,21 @@ def test_sun_traces_show_projection_e_s_torque_and_tell_seeds_apart(monkeypatch,
         "zero": [(None, _traj(0))],
     }
     plots.paper_traces(tmp_path / "t.png", "seff_gym/SeffSunTracking-v0", traces, 5e-3)
-    axes = np.asarray(figs[0].axes).reshape(4, 2)
-    assert [ax.get_ylabel() for ax in axes[:, 0]] == [
+    axes = np.asarray(figs[0].axes).reshape(2, 4)  # one row per policy
+    assert [ax.get_title() for ax in axes[0]] == [
         "area [cm²]",
         "Sun projection",
         "e_s",
         "|τ|∞ [mN m]",
     ]
-    ppo_sun = axes[1, 0].get_lines()
-    assert len(ppo_sun) == 3 and len({ln.get_linestyle() for ln in ppo_sun}) == 3
-    assert [ln.get_label() for ln in ppo_sun] == ["seed 0", "seed 1", "seed 2"]
+    assert [ax.get_ylabel() for ax in axes[:, 0]] == ["ppo", "zero"]
+    ppo_sun = axes[0, 1].get_lines()
+    assert len(ppo_sun) == 3
+    assert len({(ln.get_color(), ln.get_linestyle()) for ln in ppo_sun}) == 3
+    legend = axes[0, -1].get_legend()
+    assert [t.get_text() for t in legend.get_texts()][1:4] == ["seed 0", "seed 1", "seed 2"]
     plots.paper_traces(tmp_path / "t.png", "seff_gym/SeffTracking-v0", traces, 5e-3)
-    assert len(figs[1].axes) == 4  # tracking env: area and torque rows only
+    assert len(figs[1].axes) == 4  # tracking env: area and torque columns only
 
 
 def test_chattering_plot_marks_the_zero_policy_instead_of_stretching_the_axis(
