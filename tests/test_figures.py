@@ -177,3 +177,28 @@ def test_formation_and_constellation_figures(figure_layout, tmp_path):
         12.5,
     )
     _assert_clean(figure_layout)
+
+
+@pytest.mark.parametrize("env_id", ["seff_gym/SeffSunTracking-v0", "seff_gym/DragConstellation-v0"])
+def test_env_render_frames(figure_layout, env_id):
+    import gymnasium as gym
+
+    import seff_gym  # noqa: F401  (registers the ids)
+
+    kwargs = {"n_satellites": 4} if "Constellation" in env_id else {}
+    env = gym.make(env_id, render_mode="rgb_array", **kwargs)
+    env.reset(seed=0)
+    for _ in range(3):
+        env.step(env.action_space.sample())
+    frame = env.render()
+    assert frame.ndim == 3 and frame.shape[2] == 3 and frame.std() > 0
+    env.close()
+    _assert_clean(figure_layout)
+
+
+def test_gallery_sky_map(figure_layout, tmp_path):
+    pytest.importorskip("trimesh")
+    from seff_gym.gallery.maps import sky_map
+
+    sky_map("12u-dish", tmp_path / "m.png", n_azimuth=48, n_height=24)
+    _assert_clean(figure_layout)
