@@ -60,6 +60,7 @@ nav:
       - Constellation: constellation.md
       - Baselines: baselines.md
       - Learning: learning.md
+      - Expert datasets: datasets.md
       - Tuning: tuning.md
       - Limits: limits.md
       - Security: security.md
