@@ -1,0 +1,59 @@
+"""Distillation (training.distill): the fit lowers the expert's negative log-likelihood,
+DAgger aggregates the student's own states, and the run folder loads as an agent."""
+
+from __future__ import annotations
+
+import json
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+pytest.importorskip("stable_baselines3")
+
+ENV = "seff_gym/SeffTracking-v0"
+
+
+def test_config_names_the_bad_field():
+    from training.distill import DistillConfig
+
+    for kwargs, field in (
+        ({"env_id": "seff_gym/DragFormation-v0"}, "env"),
+        ({"env_id": ENV, "expert": "ppo"}, "expert"),
+        ({"env_id": ENV, "rounds": 0}, "rounds"),
+        ({"env_id": ENV, "envs": True}, "envs"),
+        ({"env_id": ENV, "learning_rate": 2.0}, "learning_rate"),
+    ):
+        with pytest.raises(ValueError, match=field):
+            DistillConfig(**kwargs)
+
+
+def test_dagger_run_writes_an_agent_that_imitates_the_expert(tmp_path):
+    from training.distill import DistillConfig, distill
+    from training.policies import AgentPolicy
+
+    cfg = DistillConfig(
+        ENV, "backstepping-smooth", rounds=2, envs=2, epochs=60, batch_size=64, seed=0
+    )
+    run = distill(cfg, tmp_path / "run", log=lambda line: None)
+    history = run["history"]
+    assert [h["beta"] for h in history] == [1.0, 0.5]
+    assert history[1]["samples"] == 2 * history[0]["samples"] == 2 * 2 * 400
+    saved = json.loads((tmp_path / "run" / "config.json").read_text())
+    assert saved["kind"] == "dagger" and saved["algo"] == "ppo"
+    env = gym.make(ENV)
+    agent = AgentPolicy(
+        "ppo",
+        tmp_path / "run" / "model.zip",
+        tmp_path / "run" / "vecnormalize.npz",
+        spaces=(env.observation_space, env.action_space),
+    )
+    # the expert's first-round states again (seeded), labelled by the expert: the saved
+    # agent fits them far better than an untrained network of the same shape
+    from training.distill import fly_round, student_model
+
+    obs, labels = fly_round(cfg, None, None, 1.0, 0)
+    mine, _ = agent.predict(obs)
+    raw, _ = student_model(ENV, seed=1).predict(obs, deterministic=True)
+    gap, untrained = np.abs(mine - labels).mean(), np.abs(raw - labels).mean()
+    assert gap < 0.7 * untrained, (gap, untrained)

@@ -1,0 +1,291 @@
+"""Distillation of a model-based expert into the PPO agents' policy network: behaviour
+cloning and DAgger.
+
+``python -m training.distill --env seff_gym/SeffTracking-v0 --expert mppi --out runs/dagger``
+trains a student with the same network as the shipped PPO agents (SB3 ``PPO`` with the
+``policy``/``policy_kwargs`` of ``training/hyperparams/ppo.yml``, observations normalised by
+frozen statistics saved as ``vecnormalize.npz``), in two stages:
+
+1. **Behaviour cloning** on the expert's own episodes (DAgger's first round, mixing
+   ``beta = 1``), or on a Minari dataset (``--dataset``, :mod:`training.datasets`);
+2. **DAgger** (Ross, Gordon and Bagnell, 2011): each round flies the mixture ``beta`` expert
+   / ``1 - beta`` student (``beta`` halves every round) on ``--envs`` episodes of the
+   agents' training distribution, the expert labels every visited observation, the data
+   are aggregated and the student is refitted by maximum likelihood of the expert's
+   actions under its Gaussian policy (least squares on the mean, then the residuals'
+   spread as its standard deviation), so that ``PPO`` can fine-tune it as it is.
+
+The run folder then holds ``model.zip``, ``vecnormalize.npz`` and ``config.json`` in the
+layout of a training run, so ``seff-gym evaluate --model ENV:ppo:SEED:PATH --model-label
+dagger`` scores it, and ``seff-gym train --init-from`` is not needed: ``PPO.load`` of the
+zip continues training (the fine-tuning stage).
+
+The ``imitation`` package's BC and DAgger are not used: its releases pin gymnasium ~0.29
+and stable-baselines3 ~2.2, older than this project's gymnasium >= 1.0 and SB3 2.x.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+import seff_gym  # noqa: F401  (registers the ids)
+from seff_gym.envs.registration import ENV_IDS
+from seff_gym.io import atomic_write_text, check_output_folder
+from training.datasets import SEED_BASE, episode_env_kwargs
+from training.train import DEFAULT_CONF_DIR
+from training.zoo_config import load_section
+
+__all__ = [
+    "DAGGER_SEED_BASE",
+    "DistillConfig",
+    "distill",
+    "fit",
+    "fly_round",
+    "main",
+    "student_model",
+]
+
+DAGGER_SEED_BASE: int = SEED_BASE + 500_000_000
+"""DAgger's rounds fly episodes seeded from here (apart from the datasets' and the
+evaluation's)."""
+
+
+class DistillConfig:
+    """The settings of one distillation run (validated; ``ValueError`` naming the field)."""
+
+    def __init__(
+        self,
+        env_id: str,
+        expert: str = "mppi",
+        rounds: int = 6,
+        envs: int = 8,
+        epochs: int = 30,
+        batch_size: int = 64,
+        learning_rate: float = 1e-3,
+        seed: int = 0,
+    ) -> None:
+        if env_id not in ENV_IDS:
+            raise ValueError(f"env must be an attitude id {list(ENV_IDS)}, got {env_id!r}")
+        from baselines import POLICY_REGISTRY
+
+        if expert not in POLICY_REGISTRY:
+            raise ValueError(f"expert must be one of {list(POLICY_REGISTRY)}, got {expert!r}")
+        for name, value, low in (
+            ("rounds", rounds, 1),
+            ("envs", envs, 1),
+            ("epochs", epochs, 1),
+            ("batch_size", batch_size, 1),
+            ("seed", seed, 0),
+        ):
+            if isinstance(value, bool) or not isinstance(value, int) or value < low:
+                raise ValueError(f"{name} must be an integer >= {low}, got {value!r}")
+        if not (isinstance(learning_rate, float) and 0.0 < learning_rate < 1.0):
+            raise ValueError(f"learning_rate must be in (0, 1), got {learning_rate!r}")
+        self.env_id, self.expert, self.rounds, self.envs = env_id, expert, rounds, envs
+        self.epochs, self.batch_size, self.learning_rate, self.seed = (
+            epochs,
+            batch_size,
+            learning_rate,
+            seed,
+        )
+
+    def as_dict(self) -> dict[str, Any]:
+        return dict(vars(self))
+
+
+def student_model(env_id: str, seed: int) -> Any:
+    """An untrained SB3 ``PPO`` with the shipped PPO agents' policy network."""
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
+    section = load_section(DEFAULT_CONF_DIR / "ppo.yml", env_id)
+    venv = DummyVecEnv([lambda: gym.make(env_id, **section.env_kwargs)])
+    return PPO(section.policy, venv, seed=seed, device="cpu", **section.algo_kwargs)
+
+
+def fit(
+    model: Any,
+    obs: np.ndarray,
+    actions: np.ndarray,
+    epochs: int,
+    batch_size: int,
+    learning_rate: float,
+    seed: int,
+) -> float:
+    """Fit ``model``'s Gaussian policy to ``(obs, actions)`` (``obs`` already normalised)
+    by maximum likelihood: the mean by least squares (the likelihood's maximiser for any
+    fixed variance), then the log standard deviation to the residuals' (clipped to
+    [-3, -0.5], so that PPO fine-tuning starts with some exploration). Returns the last
+    epoch's mean squared error."""
+    import torch
+
+    policy = model.policy
+    optimiser = torch.optim.Adam(policy.parameters(), lr=learning_rate)
+    rng = np.random.default_rng(seed)
+    o = torch.as_tensor(obs, dtype=torch.float32)
+    a = torch.as_tensor(np.clip(actions, -1.0, 1.0), dtype=torch.float32)
+    loss_value = float("nan")
+    policy.set_training_mode(True)
+    for _ in range(epochs):
+        order = rng.permutation(len(o))
+        total = 0.0
+        for start in range(0, len(o), batch_size):
+            idx = torch.as_tensor(order[start : start + batch_size])
+            mean = policy.get_distribution(o[idx]).distribution.mean
+            loss = torch.mean((mean - a[idx]) ** 2)
+            optimiser.zero_grad()
+            loss.backward()
+            optimiser.step()
+            total += loss.item() * len(idx)
+        loss_value = total / len(o)
+    policy.set_training_mode(False)
+    with torch.no_grad():
+        residual = policy.get_distribution(o).distribution.mean - a
+        log_std = torch.log(residual.std(dim=0).clamp_min(1e-6)).clamp(-3.0, -0.5)
+        policy.log_std.copy_(log_std)
+    return loss_value
+
+
+def _normaliser(obs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    return obs.mean(axis=0), obs.var(axis=0)
+
+
+def _normalise(obs: np.ndarray, mean: np.ndarray, var: np.ndarray) -> np.ndarray:
+    return np.clip((obs - mean) / np.sqrt(var + 1e-8), -10.0, 10.0).astype(np.float32)
+
+
+def fly_round(
+    cfg: DistillConfig, model: Any, stats: tuple | None, beta: float, round_index: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """One episode per env under the mixture; every visited observation with the expert's
+    action for it."""
+    from baselines import POLICY_REGISTRY
+
+    kwargs = episode_env_kwargs(cfg.env_id)
+    venv = gym.make_vec(
+        cfg.env_id, num_envs=cfg.envs, vectorization_mode="vector_entry_point", **kwargs
+    )
+    expert = POLICY_REGISTRY[cfg.expert](venv)
+    rng = np.random.default_rng([cfg.seed, round_index])
+    first = DAGGER_SEED_BASE + (cfg.seed * 1000 + round_index) * cfg.envs
+    obs, _ = venv.reset(seed=first)
+    steps = venv.unwrapped.model.config.max_episode_steps if hasattr(venv, "unwrapped") else 400
+    start = np.ones(cfg.envs, bool)
+    seen_obs, seen_act = [], []
+    alive = np.ones(cfg.envs, bool)
+    for _ in range(steps):
+        label, _ = expert.predict(obs, episode_start=start)
+        if stats is None or beta >= 1.0:
+            act = label
+        else:
+            mine, _ = model.predict(_normalise(obs, *stats), deterministic=True)
+            act = np.where(rng.random(cfg.envs)[:, None] < beta, label, mine)
+        seen_obs.append(obs[alive].copy())
+        seen_act.append(np.asarray(label)[alive].copy())
+        obs, _, terminated, truncated, _ = venv.step(act)
+        start = np.zeros(cfg.envs, bool)
+        alive &= ~(terminated | truncated)  # one episode per env: stop at its end
+        if not alive.any():
+            break
+    venv.close()
+    return np.concatenate(seen_obs), np.concatenate(seen_act).astype(np.float32)
+
+
+def distill(cfg: DistillConfig, out: Path, dataset: Any = None, log: Any = print) -> dict:
+    """Behaviour cloning, then DAgger rounds; writes the run folder ``out`` and returns
+    its record (losses, data sizes, wall times)."""
+    from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
+
+    from training.serialization import save_model, save_vecnormalize
+
+    check_output_folder(out)
+    model = student_model(cfg.env_id, cfg.seed)
+    history: list[dict[str, Any]] = []
+    if dataset is not None:
+        obs = np.concatenate([e.observations[:-1] for e in dataset.iterate_episodes()])
+        act = np.concatenate([e.actions for e in dataset.iterate_episodes()])
+        rounds = [(None, 0.0)] + [(k, 0.5**k) for k in range(1, cfg.rounds)]
+    else:
+        obs = np.zeros((0, model.observation_space.shape[0]), np.float32)
+        act = np.zeros((0, 3), np.float32)
+        rounds = [(k, 0.5**k) for k in range(cfg.rounds)]
+    stats = None
+    for k, beta in rounds:
+        t0 = time.perf_counter()
+        if k is not None:
+            new_obs, new_act = fly_round(cfg, model, stats, beta, k)
+            obs, act = np.concatenate([obs, new_obs]), np.concatenate([act, new_act])
+        stats = _normaliser(obs)  # frozen for this round's fit
+        loss = fit(
+            model,
+            _normalise(obs, *stats),
+            act,
+            cfg.epochs,
+            cfg.batch_size,
+            cfg.learning_rate,
+            cfg.seed,
+        )
+        record = {
+            "round": len(history),
+            "beta": beta,
+            "samples": int(len(obs)),
+            "mse": loss,
+            "wall_s": time.perf_counter() - t0,
+        }
+        history.append(record)
+        log(json.dumps(record))
+    vn = VecNormalize(DummyVecEnv([lambda: gym.make(cfg.env_id)]), norm_obs=True, norm_reward=False)
+    vn.obs_rms.mean, vn.obs_rms.var, vn.obs_rms.count = stats[0], stats[1], float(len(obs))
+    vn.clip_obs, vn.epsilon = 10.0, 1e-8
+    out.mkdir(parents=True, exist_ok=True)
+    save_model(model, out / "model.zip")
+    save_vecnormalize(vn, out / "vecnormalize.npz")
+    run = {
+        "kind": "dagger" if cfg.rounds > 1 else "bc",
+        "env_id": cfg.env_id,
+        "algo": "ppo",
+        "seed": cfg.seed,
+        "normalize": {"norm_obs": True, "norm_reward": False},
+        "distill": cfg.as_dict(),
+        "history": history,
+    }
+    atomic_write_text(out / "config.json", json.dumps(run, indent=1) + "\n")
+    return run
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Distil an expert (see the module docstring)."""
+    parser = argparse.ArgumentParser(prog="python -m training.distill")
+    parser.add_argument("--env", required=True, choices=list(ENV_IDS), help="attitude id")
+    parser.add_argument("--expert", default="mppi", help="a baselines.POLICY_REGISTRY name")
+    parser.add_argument("--rounds", type=int, default=6, help="BC + DAgger rounds (1: BC)")
+    parser.add_argument("--envs", type=int, default=8, help="episodes per round")
+    parser.add_argument("--epochs", type=int, default=30, help="fitting epochs per round")
+    parser.add_argument("--seed", type=int, default=0, help="student and mixing seed")
+    parser.add_argument("--dataset", default=None, help="a Minari dataset id to start from")
+    parser.add_argument("--out", required=True, help="run folder")
+    args = parser.parse_args(argv)
+    try:
+        cfg = DistillConfig(
+            args.env, args.expert, args.rounds, args.envs, args.epochs, seed=args.seed
+        )
+    except ValueError as exc:
+        parser.error(str(exc))
+    dataset = None
+    if args.dataset is not None:
+        import minari
+
+        dataset = minari.load_dataset(args.dataset)
+    distill(cfg, Path(args.out), dataset)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
