@@ -260,6 +260,60 @@ def distill(cfg: DistillConfig, out: Path, dataset: Any = None, log: Any = print
     return run
 
 
+def decision_cost_figures(quick: bool = False) -> list[dict[str, Any]]:
+    """The bench part ``distilled``: seconds per decision of a student (the PPO agents'
+    network with its normalisation, one observation), as the numpy actor
+    (:class:`~training.policies.NumpyMlpPolicy`) and through SB3's ``predict`` (torch, one
+    thread), against MPPI's on the same observation, same run; target: at least 100x
+    cheaper. The weights do not change the cost, so an untrained
+    student of the same shape stands in for a distilled one."""
+    import tempfile
+
+    import torch
+    from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
+
+    from baselines.mppi import MPPI
+    from seff_gym.bench.core import best_time, figure_row
+    from training.policies import AgentPolicy, NumpyMlpPolicy
+    from training.serialization import save_model, save_vecnormalize
+
+    torch.set_num_threads(1)
+    rows = []
+    for env_id in ("seff_gym/SeffTracking-v0", "seff_gym/SeffSunTracking-v0"):
+        env = gym.make(env_id)
+        obs, _ = env.reset(seed=0)
+        with tempfile.TemporaryDirectory() as tmp:
+            model = student_model(env_id, seed=0)
+            vn = VecNormalize(DummyVecEnv([lambda e=env_id: gym.make(e)]), norm_reward=False)
+            save_model(model, Path(tmp) / "model.zip")
+            save_vecnormalize(vn, Path(tmp) / "vecnormalize.npz")
+            student = AgentPolicy(
+                "ppo",
+                Path(tmp) / "model.zip",
+                Path(tmp) / "vecnormalize.npz",
+                spaces=(env.observation_space, env.action_space),
+            )
+        mppi = MPPI.from_env(env)
+        n = 50 if quick else 500
+        t_mppi = best_time(lambda m=mppi, o=obs: m.predict(o), max(5, n // 50))
+        for label, policy in (("numpy actor", NumpyMlpPolicy(student)), ("SB3 predict", student)):
+            t = best_time(lambda p=policy, o=obs: p.predict(o), n)
+            ratio = t_mppi / t
+            rows.append(
+                figure_row(
+                    f"distilled policy, {label}, {env_id.split('/')[1]} (PPO network, 1 obs)",
+                    t * 1e6,
+                    "us/decision",
+                    "MPPI predict",
+                    t_mppi * 1e6,
+                    ratio,
+                    ">= 100x cheaper",
+                    ratio >= 100.0,
+                )
+            )
+    return rows
+
+
 def main(argv: list[str] | None = None) -> int:
     """Distil an expert (see the module docstring)."""
     parser = argparse.ArgumentParser(prog="python -m training.distill")

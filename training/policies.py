@@ -9,6 +9,9 @@ with ``obs`` the env's raw observation, shape ``(obs_dim,)`` or ``(n, obs_dim)``
 * :class:`AgentPolicy`: a trained SB3 model with its saved ``VecNormalize`` statistics,
   applied to the raw observation before the network, deterministic actions (nothing
   unpickled: :mod:`training.serialization`);
+* :class:`NumpyMlpPolicy`: a PPO agent's deterministic actor exported to numpy (the same
+  actions to float rounding, without SB3's per-call overhead: what a flight computer or a
+  cost-per-decision figure would run);
 * :func:`make_backstepping`: the paper's controllers from :mod:`baselines.backstepping`
   (model-based: they decode the true state from the raw observation).
 """
@@ -28,6 +31,7 @@ __all__ = [
     "ZeroPolicy",
     "RandomPolicy",
     "AgentPolicy",
+    "NumpyMlpPolicy",
     "make_backstepping",
 ]
 
@@ -158,6 +162,50 @@ class AgentPolicy:
         # the evaluation must give the same figures whichever episodes run together.
         rows = [self.model.predict(x, deterministic=deterministic)[0] for x in o]
         return np.asarray(rows, dtype=np.float32).reshape(len(o), -1), state
+
+
+class NumpyMlpPolicy:
+    """The deterministic actor of a PPO :class:`AgentPolicy` in numpy: normalisation, the
+    ``mlp_extractor.policy_net`` layers, ``action_net``, then the clip into [-1, 1] that
+    SB3 applies to a Box action.
+
+    Raises
+    ------
+    ValueError
+        For an agent that is not PPO or whose actor is not Linear/Tanh/ReLU layers.
+    """
+
+    _ACTIVATIONS = {"Tanh": np.tanh, "ReLU": lambda x: np.maximum(x, 0.0)}
+
+    def __init__(self, agent: AgentPolicy) -> None:
+        if agent.algo != "ppo":
+            raise ValueError(f"only PPO actors export, got {agent.algo!r}")
+        policy = agent.model.policy
+        layers: list[tuple[str, Any]] = []
+        for module in [*policy.mlp_extractor.policy_net, policy.action_net]:
+            kind = type(module).__name__
+            if kind == "Linear":
+                w = module.weight.detach().cpu().numpy().astype(np.float32)
+                b = module.bias.detach().cpu().numpy().astype(np.float32)
+                layers.append(("linear", (w.T.copy(), b)))
+            elif kind in self._ACTIVATIONS:
+                layers.append(("activation", self._ACTIVATIONS[kind]))
+            else:
+                raise ValueError(f"cannot export a {kind} layer")
+        self.layers = layers
+        self.agent = agent
+
+    def predict(
+        self,
+        obs: Any,
+        state: Any = None,
+        episode_start: Any = None,
+        deterministic: bool = True,
+    ) -> tuple[NDArray[np.float32], Any]:
+        x = self.agent.normalize(obs)
+        for kind, layer in self.layers:
+            x = x @ layer[0] + layer[1] if kind == "linear" else layer(x)
+        return np.clip(x, -1.0, 1.0).astype(np.float32), state
 
 
 def make_backstepping(name: str, env: Any) -> Any:

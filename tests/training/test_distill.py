@@ -57,3 +57,30 @@ def test_dagger_run_writes_an_agent_that_imitates_the_expert(tmp_path):
     raw, _ = student_model(ENV, seed=1).predict(obs, deterministic=True)
     gap, untrained = np.abs(mine - labels).mean(), np.abs(raw - labels).mean()
     assert gap < 0.7 * untrained, (gap, untrained)
+
+
+def test_numpy_actor_gives_the_agents_actions():
+    """The cost-per-decision figure times the numpy export of the actor: it must act as
+    the SB3 policy does (to float32 rounding), here on a shipped PPO agent."""
+    from pathlib import Path
+
+    import seff_gym  # noqa: F401
+    from training.policies import AgentPolicy, NumpyMlpPolicy
+
+    run = Path(__file__).resolve().parents[2] / "training" / "agents" / "SeffTracking-v0" / "ppo"
+    env = gym.make(ENV)
+    agent = AgentPolicy(
+        "ppo",
+        run / "seed0" / "model.zip",
+        run / "seed0" / "vecnormalize.npz",
+        spaces=(env.observation_space, env.action_space),
+    )
+    export = NumpyMlpPolicy(agent)
+    obs, _ = env.reset(seed=3)
+    for _ in range(50):
+        want, _ = agent.predict(obs)
+        got, _ = export.predict(obs)
+        np.testing.assert_allclose(got, want, atol=2e-6)
+        obs, *_ = env.step(want)
+    batch = np.stack([env.observation_space.sample() for _ in range(4)])
+    np.testing.assert_allclose(export.predict(batch)[0], agent.predict(batch)[0], atol=2e-6)
