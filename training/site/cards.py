@@ -71,9 +71,7 @@ def _observation_table(env: gym.Env, limit: int = 24) -> list[str]:
     space = env.observation_space
     rows = ["| index | feature | low | high |", "|---|---|---|---|"]
     for i, label in enumerate(labels[:limit]):
-        rows.append(
-            f"| {i} | `{_md_cell(label)}` | {_fmt(space.low[i])} | {_fmt(space.high[i])} |"
-        )
+        rows.append(f"| {i} | `{_md_cell(label)}` | {_fmt(space.low[i])} | {_fmt(space.high[i])} |")
     if len(labels) > limit:
         rows.append(f"| ... | {len(labels) - limit} more entries of the same pattern | | |")
     return rows
@@ -124,9 +122,7 @@ def _argument_table(config_class: type, id_kwargs: dict[str, Any]) -> list[str]:
         rng = f.metadata.get("valid")
         kind, desc = docs.get(f.name, ("", ""))
         valid = str(rng) if rng is not None else kind
-        rows.append(
-            f"| `{f.name}` | `{_md_cell(shown)}` | {_md_cell(valid)} | {_md_cell(desc)} |"
-        )
+        rows.append(f"| `{f.name}` | `{_md_cell(shown)}` | {_md_cell(valid)} | {_md_cell(desc)} |")
     return rows
 
 

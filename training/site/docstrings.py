@@ -29,6 +29,8 @@ def roles_to_code(text: str) -> str:
         return "`" + target.rsplit(".", 1)[-1] + "`"
 
     return ROLE.sub(code, text)
+
+
 _BORDER = re.compile(r"\s*=+(\s+=+)+\s*")
 _BOLD_HEAD = re.compile(r"^\*\*([A-Za-z][A-Za-z ]*?)\.?\*\*[.:]?\s*")
 

@@ -9,7 +9,6 @@ Used by ``mkdocs.yml`` as ``training.site.mathml``.
 
 from __future__ import annotations
 
-
 from latex2mathml.converter import convert
 from markdown import Extension, Markdown
 from markdown.inlinepatterns import InlineProcessor

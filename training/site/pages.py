@@ -95,7 +95,8 @@ def rewrite_links(markdown: str, page: str) -> str:
         markdown = re.sub(r"\]\(docs/", "](", markdown)
         return markdown.replace("](CHANGELOG.md)", "](changelog.md)")
     depth = page.count("/")
-    return markdown.replace("](" + "../" * (depth + 1) + "results/", "](" + "../" * depth + "results/")
+    above, here = "../" * (depth + 1), "../" * depth
+    return markdown.replace(f"]({above}results/", f"]({here}results/")
 
 
 def _envs_index() -> str:
@@ -133,7 +134,7 @@ def generate(open_file: Callable[..., IO[Any]], root: Path) -> list[str]:
     for name, modules in API.items():
         body = [f"# {_TITLES[name]}", ""]
         for module in modules:
-            body += [f"## `{module}`", "", f"::: {module}", "    options:", "      heading_level: 3", ""]
+            body += [f"## `{module}`", "", f"::: {module}"]
+            body += ["    options:", "      heading_level: 3", ""]
         put(f"api/{name}.md", "\n".join(body))
     return written
-
