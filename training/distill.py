@@ -70,6 +70,7 @@ class DistillConfig:
         batch_size: int = 64,
         learning_rate: float = 1e-3,
         seed: int = 0,
+        net_arch: tuple[int, ...] | None = None,
     ) -> None:
         if env_id not in ENV_IDS:
             raise ValueError(f"env must be an attitude id {list(ENV_IDS)}, got {env_id!r}")
@@ -86,6 +87,11 @@ class DistillConfig:
         ):
             if isinstance(value, bool) or not isinstance(value, int) or value < low:
                 raise ValueError(f"{name} must be an integer >= {low}, got {value!r}")
+        if net_arch is not None and (
+            not net_arch
+            or any(isinstance(n, bool) or not isinstance(n, int) or n < 1 for n in net_arch)
+        ):
+            raise ValueError(f"net_arch must be positive layer widths, got {net_arch!r}")
         if not (isinstance(learning_rate, float) and 0.0 < learning_rate < 1.0):
             raise ValueError(f"learning_rate must be in (0, 1), got {learning_rate!r}")
         self.env_id, self.expert, self.rounds, self.envs = env_id, expert, rounds, envs
@@ -95,19 +101,26 @@ class DistillConfig:
             learning_rate,
             seed,
         )
+        self.net_arch = None if net_arch is None else tuple(net_arch)
 
     def as_dict(self) -> dict[str, Any]:
         return dict(vars(self))
 
 
-def student_model(env_id: str, seed: int) -> Any:
-    """An untrained SB3 ``PPO`` with the shipped PPO agents' policy network."""
+def student_model(env_id: str, seed: int, net_arch: tuple[int, ...] | None = None) -> Any:
+    """An untrained SB3 ``PPO`` with the shipped PPO agents' policy network (``net_arch``:
+    other hidden layers for the actor and critic, a control experiment of capacity)."""
     from stable_baselines3 import PPO
     from stable_baselines3.common.vec_env import DummyVecEnv
 
     section = load_section(DEFAULT_CONF_DIR / "ppo.yml", env_id)
+    kwargs = dict(section.algo_kwargs)
+    if net_arch is not None:
+        policy_kwargs = dict(kwargs.get("policy_kwargs", {}))
+        policy_kwargs["net_arch"] = {"pi": list(net_arch), "vf": list(net_arch)}
+        kwargs["policy_kwargs"] = policy_kwargs
     venv = DummyVecEnv([lambda: gym.make(env_id, **section.env_kwargs)])
-    return PPO(section.policy, venv, seed=seed, device="cpu", **section.algo_kwargs)
+    return PPO(section.policy, venv, seed=seed, device="cpu", **kwargs)
 
 
 def fit(
@@ -206,7 +219,7 @@ def distill(cfg: DistillConfig, out: Path, dataset: Any = None, log: Any = print
     from training.serialization import save_model, save_vecnormalize
 
     check_output_folder(out)
-    model = student_model(cfg.env_id, cfg.seed)
+    model = student_model(cfg.env_id, cfg.seed, cfg.net_arch)
     history: list[dict[str, Any]] = []
     if dataset is not None:
         obs = np.concatenate([e.observations[:-1] for e in dataset.iterate_episodes()])
@@ -324,11 +337,26 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--epochs", type=int, default=30, help="fitting epochs per round")
     parser.add_argument("--seed", type=int, default=0, help="student and mixing seed")
     parser.add_argument("--dataset", default=None, help="a Minari dataset id to start from")
+    parser.add_argument(
+        "--net-arch", default=None, help="hidden widths, e.g. 256,256 (default: the PPO agents')"
+    )
     parser.add_argument("--out", required=True, help="run folder")
     args = parser.parse_args(argv)
     try:
+        widths = None
+        if args.net_arch is not None:
+            try:
+                widths = tuple(int(w) for w in args.net_arch.split(","))
+            except ValueError:
+                parser.error(f"--net-arch must be comma-separated widths, got {args.net_arch!r}")
         cfg = DistillConfig(
-            args.env, args.expert, args.rounds, args.envs, args.epochs, seed=args.seed
+            args.env,
+            args.expert,
+            args.rounds,
+            args.envs,
+            args.epochs,
+            seed=args.seed,
+            net_arch=widths,
         )
     except ValueError as exc:
         parser.error(str(exc))

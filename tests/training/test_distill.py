@@ -23,6 +23,7 @@ def test_config_names_the_bad_field():
         ({"env_id": ENV, "rounds": 0}, "rounds"),
         ({"env_id": ENV, "envs": True}, "envs"),
         ({"env_id": ENV, "learning_rate": 2.0}, "learning_rate"),
+        ({"env_id": ENV, "net_arch": (64, 0)}, "net_arch"),
     ):
         with pytest.raises(ValueError, match=field):
             DistillConfig(**kwargs)
