@@ -63,6 +63,7 @@ nav:
       - Expert datasets: datasets.md
       - Tuning: tuning.md
       - Limits: limits.md
+      - Speed: speed.md
       - Security: security.md
   - Figures: figures.md
   - API reference:
