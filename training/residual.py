@@ -1,0 +1,82 @@
+"""Residual policy learning (Silver et al. 2018; Johannink et al. 2019): the agent learns a
+bounded correction on top of a model-based law.
+
+:class:`ResidualAction` wraps an attitude env so that the agent's action ``a`` in
+[-1, 1]^3 becomes the env action ``clip(law(obs) + scale * a, -1, 1)``, with ``law`` the
+smooth backstepping law (or any :data:`baselines.POLICY_REGISTRY` name) evaluated on the
+same raw observation. At ``a = 0`` the wrapped env flies the law exactly, so training
+starts from the law's return and PPO/SAC only has to find what improves on it. ``info``
+gains ``base_action`` (the law's) and ``residual`` (the applied correction), at reset and
+at every step, and the observation is unchanged: the policy sees what the law sees.
+
+``seff-gym train`` does not build this wrapper yet; :func:`make_residual_env` is the
+factory for SB3's ``make_vec_env(..., wrapper_class=...)``.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from numpy.typing import NDArray
+
+__all__ = ["DEFAULT_SCALE", "ResidualAction", "make_residual_env"]
+
+DEFAULT_SCALE: float = 0.3
+"""The correction's bound as a share of the full action (30 % of the torque limit)."""
+
+
+class ResidualAction(gym.ActionWrapper):
+    """``env``'s action is ``clip(law(obs) + scale * a, -1, 1)`` (see the module docstring).
+
+    Raises
+    ------
+    ValueError
+        For a ``scale`` outside (0, 2] or an unknown ``law``.
+    """
+
+    def __init__(
+        self, env: gym.Env, law: str = "backstepping-smooth", scale: float = DEFAULT_SCALE
+    ) -> None:
+        super().__init__(env)
+        from baselines import POLICY_REGISTRY
+
+        if law not in POLICY_REGISTRY:
+            raise ValueError(f"law must be one of {list(POLICY_REGISTRY)}, got {law!r}")
+        if isinstance(scale, bool) or not (isinstance(scale, (int, float)) and 0 < scale <= 2):
+            raise ValueError(f"scale must be in (0, 2], got {scale!r}")
+        self.law = POLICY_REGISTRY[law](env)
+        self.scale = float(scale)
+        self._obs: NDArray[np.float32] | None = None
+        self._base = np.zeros(env.action_space.shape, np.float32)
+
+    def reset(self, **kwargs: Any) -> tuple[Any, dict[str, Any]]:
+        obs, info = self.env.reset(**kwargs)
+        self._obs = obs
+        base, _ = self.law.predict(obs, deterministic=True)
+        zero = np.zeros(self.action_space.shape, np.float32)
+        # the same keys at reset as at step: the law's first action, no correction yet
+        return obs, {**info, "base_action": np.asarray(base, np.float32), "residual": zero}
+
+    def action(self, action: Any) -> NDArray[np.float32]:
+        if self._obs is None:
+            raise RuntimeError("reset() before step()")
+        base, _ = self.law.predict(self._obs, deterministic=True)
+        self._base = np.asarray(base, np.float32)
+        correction = self.scale * np.clip(np.asarray(action, np.float32), -1.0, 1.0)
+        return np.clip(self._base + correction, -1.0, 1.0).astype(np.float32)
+
+    def step(self, action: Any) -> tuple[Any, float, bool, bool, dict[str, Any]]:
+        env_action = self.action(action)
+        obs, reward, terminated, truncated, info = self.env.step(env_action)
+        self._obs = obs
+        info = {**info, "base_action": self._base.copy(), "residual": env_action - self._base}
+        return obs, reward, terminated, truncated, info
+
+
+def make_residual_env(
+    env_id: str, law: str = "backstepping-smooth", scale: float = DEFAULT_SCALE, **kwargs: Any
+) -> ResidualAction:
+    """``gym.make(env_id, **kwargs)`` wrapped in :class:`ResidualAction`."""
+    return ResidualAction(gym.make(env_id, **kwargs), law=law, scale=scale)
