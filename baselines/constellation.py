@@ -132,21 +132,28 @@ class PlanetPhasing:
         return _bang_bang(target, w, band, episode.charge[0], self.guard, _power_action(model))
 
 
-def fly(env: Any, law: Any, seed: int = 0) -> dict[str, Any]:
+def fly(env: Any, law: Any, seed: int = 0, trace: bool = False) -> dict[str, Any]:
     """One episode of ``law`` on ``env``: days to capture (NaN if none), the smallest
-    separation [m] and charge over the episode, the bounds at release [days]."""
+    separation [m] and charge over the episode, the bounds at release [days]; with
+    ``trace``, also ``"trace"``: the days and the phase errors [rad] at every decision."""
     obs, info = env.reset(seed=seed)
     if hasattr(law, "reset"):
         law.reset()
     e, w, model = _state(env)
     lower, estimate = minimum_time_bounds(e, w, model.alpha)
     min_sep, min_charge, done = math.inf, math.inf, False
+    days, errors = [0.0], [info["phase_error"].copy()]
     while not done:
         obs, reward, terminated, truncated, info = env.step(law(obs))
         min_sep = min(min_sep, float(info["min_separation_m"]))
         min_charge = min(min_charge, float(info["min_charge"]))
+        if trace:
+            days.append(float(info["t_days"]))
+            errors.append(info["phase_error"].copy())
         done = terminated or truncated
+    extra = {"trace": (np.array(days), np.array(errors))} if trace else {}
     return {
+        **extra,
         "captured": bool(info["captured"]),
         "days": (float(info["t"]) - model.config.hold_seconds) / 86400.0
         if info["captured"]
@@ -171,16 +178,10 @@ def scenario(n_satellites: int = 12, seeds: int = 3) -> dict[str, Any]:
     for law in (MinimumTimeBangBang(env), PlanetPhasing(env)):
         name = type(law).__name__
         for seed in range(seeds):
-            records.append({"policy": name, "seed": seed, **fly(env, law, seed=seed)})
-        obs, info = env.reset(seed=0)
-        law.reset() if hasattr(law, "reset") else None
-        days, errors, done = [0.0], [info["phase_error"].copy()], False
-        while not done:
-            obs, _, terminated, truncated, info = env.step(law(obs))
-            days.append(float(info["t_days"]))
-            errors.append(info["phase_error"].copy())
-            done = terminated or truncated
-        traces[name] = (np.array(days), np.array(errors))
+            record = fly(env, law, seed=seed, trace=seed == 0)
+            if seed == 0:
+                traces[name] = record.pop("trace")
+            records.append({"policy": name, "seed": seed, **record})
     return {"n_satellites": n_satellites, "records": records, "traces": traces}
 
 

@@ -150,7 +150,7 @@ def test_reproduction_figures(figure_layout, case):
 
 def test_formation_and_constellation_figures(figure_layout, tmp_path):
     from baselines.constellation import plot
-    from baselines.formation.evaluate import _figure as formation_figure  # noqa: PLC2701
+    from baselines.formation.evaluate import rendezvous_figure as formation_figure
     from seff_gym.envs.constellation.rendering import render_frame as fleet_frame
     from seff_gym.envs.formation.rendering import render_frame
 

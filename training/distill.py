@@ -39,6 +39,7 @@ import seff_gym  # noqa: F401  (registers the ids)
 from seff_gym.envs.registration import ENV_IDS
 from seff_gym.io import atomic_write_text, check_output_folder
 from training.datasets import SEED_BASE, episode_env_kwargs
+from training.serialization import ObsNormalizer
 from training.train import DEFAULT_CONF_DIR
 from training.zoo_config import load_section
 
@@ -166,16 +167,14 @@ def fit(
     return loss_value
 
 
-def _normaliser(obs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    return obs.mean(axis=0), obs.var(axis=0)
-
-
-def _normalise(obs: np.ndarray, mean: np.ndarray, var: np.ndarray) -> np.ndarray:
-    return np.clip((obs - mean) / np.sqrt(var + 1e-8), -10.0, 10.0).astype(np.float32)
+def _normaliser(obs: np.ndarray) -> ObsNormalizer:
+    """Frozen statistics of ``obs`` with SB3's defaults (epsilon 1e-8, clip 10): the same
+    normalisation the saved ``vecnormalize.npz`` gives the agent at evaluation."""
+    return ObsNormalizer(obs.mean(axis=0), obs.var(axis=0), 1e-8, 10.0, True)
 
 
 def fly_round(
-    cfg: DistillConfig, model: Any, stats: tuple | None, beta: float, round_index: int
+    cfg: DistillConfig, model: Any, stats: ObsNormalizer | None, beta: float, round_index: int
 ) -> tuple[np.ndarray, np.ndarray]:
     """One episode per env under the mixture; every visited observation with the expert's
     action for it."""
@@ -189,7 +188,7 @@ def fly_round(
     rng = np.random.default_rng([cfg.seed, round_index])
     first = DAGGER_SEED_BASE + (cfg.seed * 1000 + round_index) * cfg.envs
     obs, _ = venv.reset(seed=first)
-    steps = venv.unwrapped.model.config.max_episode_steps if hasattr(venv, "unwrapped") else 400
+    steps = venv.unwrapped.model.config.max_episode_steps
     start = np.ones(cfg.envs, bool)
     seen_obs, seen_act = [], []
     alive = np.ones(cfg.envs, bool)
@@ -198,7 +197,7 @@ def fly_round(
         if stats is None or beta >= 1.0:
             act = label
         else:
-            mine, _ = model.predict(_normalise(obs, *stats), deterministic=True)
+            mine, _ = model.predict(stats.normalize_obs(obs), deterministic=True)
             act = np.where(rng.random(cfg.envs)[:, None] < beta, label, mine)
         seen_obs.append(obs[alive].copy())
         seen_act.append(np.asarray(label)[alive].copy())
@@ -238,7 +237,7 @@ def distill(cfg: DistillConfig, out: Path, dataset: Any = None, log: Any = print
         stats = _normaliser(obs)  # frozen for this round's fit
         loss = fit(
             model,
-            _normalise(obs, *stats),
+            stats.normalize_obs(obs),
             act,
             cfg.epochs,
             cfg.batch_size,
@@ -255,8 +254,8 @@ def distill(cfg: DistillConfig, out: Path, dataset: Any = None, log: Any = print
         history.append(record)
         log(json.dumps(record))
     vn = VecNormalize(DummyVecEnv([lambda: gym.make(cfg.env_id)]), norm_obs=True, norm_reward=False)
-    vn.obs_rms.mean, vn.obs_rms.var, vn.obs_rms.count = stats[0], stats[1], float(len(obs))
-    vn.clip_obs, vn.epsilon = 10.0, 1e-8
+    vn.obs_rms.mean, vn.obs_rms.var, vn.obs_rms.count = stats.mean, stats.var, float(len(obs))
+    vn.clip_obs, vn.epsilon = stats.clip_obs, stats.epsilon
     out.mkdir(parents=True, exist_ok=True)
     save_model(model, out / "model.zip")
     save_vecnormalize(vn, out / "vecnormalize.npz")

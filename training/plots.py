@@ -23,6 +23,7 @@ import numpy as np
 
 from seff_gym.io import atomic_write_bytes
 from training.artifacts import ShippedAgent, env_short
+from training.policies import BASELINE_POLICIES
 from training.statistics import bootstrap_mean_ci_over_seeds
 
 __all__ = ["write_plots", "learning_curves", "paper_traces", "chattering_scatter"]
@@ -39,14 +40,6 @@ _COLORS = {
 }
 
 
-MODEL_BASED: tuple[str, ...] = (
-    "backstepping-tracking",
-    "backstepping-sun",
-    "backstepping-smooth",
-    "mppi",
-)
-"""The model-based policies of the evaluation rows (the learning curves' reference)."""
-
 OUTSIDE_RIGHT: dict[str, Any] = {
     "loc": "upper left",
     "bbox_to_anchor": (1.01, 1.0),
@@ -58,7 +51,7 @@ OUTSIDE_RIGHT: dict[str, Any] = {
 
 def _best_baseline_row(rows: list[dict[str, Any]], env_id: str) -> dict[str, Any] | None:
     """The model-based row of ``env_id`` with the highest return (None if there is none)."""
-    candidates = [r for r in rows if r["env"] == env_id and r["policy"] in MODEL_BASED]
+    candidates = [r for r in rows if r["env"] == env_id and r["policy"] in BASELINE_POLICIES]
     return max(candidates, key=lambda r: r["return"]) if candidates else None
 
 

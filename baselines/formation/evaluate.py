@@ -40,6 +40,7 @@ __all__ = [
     "PassiveDragFree",
     "decision_steps",
     "run_episode",
+    "rendezvous_figure",
     "evaluate_formation",
     "main",
 ]
@@ -170,7 +171,8 @@ def summarize_episodes(rows: list[dict[str, float]]) -> dict[str, Any]:
     return out
 
 
-def _figure(path: Path, name: str, ep: dict[str, Any], area_range) -> None:
+def rendezvous_figure(path: Path, name: str, ep: dict[str, Any], area_range) -> None:
+    """The PNG of one rendezvous episode ``ep`` of policy ``name`` (trajectory and area)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -250,7 +252,9 @@ def evaluate_formation(
             }
             if task == "rendezvous" and figures:
                 stem = "".join(c if c.isalnum() or c in "-_" else "_" for c in name)
-                _figure(out / f"formation_rendezvous_{stem}.png", name, eps[0], env.command_range)
+                rendezvous_figure(
+                    out / f"formation_rendezvous_{stem}.png", name, eps[0], env.command_range
+                )
         results["results"][name] = per_task
     if attitude_hours > 0:
         results["attitude_check"] = _attitude_check(baselines, attitude_hours, env_kwargs)
