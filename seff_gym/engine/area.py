@@ -56,6 +56,7 @@ if TYPE_CHECKING:  # the geometry imports this module, never the other way round
 
 __all__ = [
     "EDGE_ON",
+    "MODE_BITS",
     "NEED_AREA",
     "NEED_CENTROID",
     "NEED_G",
@@ -98,7 +99,7 @@ _NEED_LEVEL = 3
 #: (their squares would under- or overflow); inside it, directly.
 _NORM_MIN, _NORM_MAX = 1e-150, 1e150
 #: mode ids travel in a float64 slot: 52 bits stay exact
-_MODE_BITS = 52
+MODE_BITS = 52
 
 #: The result of one direction: the last RESULT_SIZE floats of ``fwork`` (and one row of
 #: the batched output). The RESULT_* offsets count from the END: S_eff is
@@ -397,7 +398,7 @@ def _classify_faces(normals, polygon_body, front, ux, uy, uz):
         d = normals[3 * p] * ux + normals[3 * p + 1] * uy + normals[3 * p + 2] * uz
         front[p] = 1 if d > EDGE_ON else (-1 if d < -EDGE_ON else 0)
         if polygon_body[p] >= 0 and front[p] == 1:
-            mode |= np.int64(1) << (p % _MODE_BITS)
+            mode |= np.int64(1) << (p % MODE_BITS)
     return mode
 
 
@@ -855,7 +856,7 @@ def _direction(ux, uy, uz, w, need, with_centroid, tol, grid_min, grid_path, geo
                             hz += pg[5]
                 covered += ev[_EVENT_SIZE * o1 + _EV_STEP]
         if contributes and region_poly[i] >= 0:
-            mode |= np.int64(1) << (region_poly[i] % _MODE_BITS)
+            mode |= np.int64(1) << (region_poly[i] % MODE_BITS)
     cx = cy = cz = 0.0
     if with_centroid:
         cx, cy, cz = _centroid_in_body(moment_x, moment_y, area, basis, geo.centre, ux, uy, uz)

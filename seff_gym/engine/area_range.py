@@ -38,7 +38,8 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
-from seff_gym.engine.area import NEED_AREA, RESULT_SEFF, eval_one, packed
+from seff_gym.engine.area import NEED_AREA, RESULT_SEFF, RESULT_SIZE, eval_one, packed
+from seff_gym.engine.mesh_area import mesh_area_of_each
 
 if TYPE_CHECKING:  # the geometry imports this module, never the other way round
     from seff_gym.engine.geometry import Satellite
@@ -188,19 +189,32 @@ def _areas(
 ) -> NDArray[np.float64]:
     """S_eff of each row of ``dirs`` (unit vectors): on the calling thread, or (threaded)
     in one chunk per core, each with its own scratch. Every direction's value is the same
-    either way (each is computed alone)."""
-    fgeo, igeo, tol, fwork, iwork = packed(sat)
+    either way (each is computed alone). A satellite whose :attr:`~seff_gym.engine.geometry.
+    Satellite.engine` is ``"mesh"`` is evaluated by the mesh engine."""
+    if sat.engine == "mesh":
+        k = sat.mesh.kernel_arrays
+        fgeo, igeo, fwork, iwork = k.fbuf, k.ibuf, np.zeros(RESULT_SIZE), k.scratch
+
+        def each(vf, fwork, iwork, out):
+            mesh_area_of_each(vf, fgeo, igeo, fwork, iwork, out)
+
+    else:
+        fgeo, igeo, tol, fwork, iwork = packed(sat)
+
+        def each(vf, fwork, iwork, out):
+            _area_of_each(vf, fgeo, igeo, tol, fwork, iwork, out)
+
     out = np.empty(dirs.shape[0])
     vf = np.ascontiguousarray(dirs, dtype=np.float64).reshape(-1)
     n_threads = min(_threads(), dirs.shape[0]) if threaded else 1
     if n_threads <= 1:
-        _area_of_each(vf, fgeo, igeo, tol, fwork, iwork, out)
+        each(vf, fwork, iwork, out)
         return out
     bounds = np.linspace(0, dirs.shape[0], n_threads + 1).astype(int)
 
     def chunk(k: int) -> None:
         a, b = bounds[k], bounds[k + 1]
-        _area_of_each(vf[3 * a : 3 * b], fgeo, igeo, tol, fwork.copy(), iwork.copy(), out[a:b])
+        each(vf[3 * a : 3 * b], fwork.copy(), iwork.copy(), out[a:b])
 
     with ThreadPoolExecutor(n_threads) as pool:
         list(pool.map(chunk, range(n_threads)))  # re-raises a chunk's exception

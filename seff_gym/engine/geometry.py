@@ -34,6 +34,7 @@ from typing import Any
 import numpy as np
 
 from seff_gym.engine import area as _area
+from seff_gym.engine import mesh_area
 from seff_gym.engine.area_range import DEFAULT_N_DIRECTIONS, search_area_range
 from seff_gym.engine.polygons import polygon_moments, polygon_normal_area
 from seff_gym.io import load_data_file
@@ -65,6 +66,16 @@ MAX_VALUES = 2_000_000
 MESH_SUFFIXES = (".stl", ".obj", ".ply", ".glb", ".gltf", ".off")
 #: Most mesh faces :meth:`Satellite.from_mesh` turns into polygons (by default).
 MESH_POLYGON_LIMIT = 20_000
+#: The S_eff engines a satellite evaluates with (:attr:`Satellite.engine`): the polygon
+#: engine (:mod:`seff_gym.engine.area`) or, for a satellite built from a mesh, the mesh
+#: engine (:mod:`seff_gym.engine.mesh_area`), whose cost grows with the silhouette's
+#: outline rather than with the face count.
+ENGINES = ("polygon", "mesh")
+#: ``engine="auto"`` takes the mesh engine for meshes of more faces than this. Measured on
+#: the gallery (S, G, G' for one direction, from Python): 6u-wings (16 faces) 11 us with the
+#: polygon engine against 16 us with the mesh engine, 3u-drag-sail (64) 35 against 40 us,
+#: 12u-dish (288, deep self-shadowing) 1,110 against 32 us.
+MESH_ENGINE_MIN_FACES = 64
 
 
 def _real_array(value: Any, name: str) -> np.ndarray:
@@ -282,6 +293,12 @@ class Satellite:
     mass : total mass [kg] (0 when the inertia was given directly).
     center_of_mass : (3,) [m].
     panel_normal : (3,) unit solar-panel normal in body axes (docs/physics.md: default +x_b).
+    mesh : the triangle mesh the polygons were made from
+        (:class:`~seff_gym.engine.mesh.MeshGeometry`, :meth:`from_mesh`), or None.
+    engine : ``"polygon"`` or ``"mesh"`` (:data:`ENGINES`): which exact engine evaluates
+        S_eff, its derivatives and centroid, here and in the environments' compiled step.
+        Both give the same figures to rounding (1e-15 relative on the gallery); ``"mesh"``
+        needs ``mesh``.
     """
 
     polygons: tuple[np.ndarray, ...]
@@ -290,6 +307,8 @@ class Satellite:
     mass: float = 0.0
     center_of_mass: np.ndarray = field(default_factory=lambda: np.zeros(3))
     panel_normal: np.ndarray = field(default_factory=lambda: np.array([1.0, 0.0, 0.0]))
+    mesh: Any = None
+    engine: str = "polygon"
 
     def __post_init__(self) -> None:
         if len(self.polygons) == 0:
@@ -309,6 +328,10 @@ class Satellite:
             raise ValueError(f"panel_normal must be a non-zero finite 3-vector, got {pn!r}")
         object.__setattr__(self, "panel_normal", pn / np.linalg.norm(pn))
         object.__setattr__(self, "center_of_mass", np.asarray(self.center_of_mass, float))
+        if self.engine not in ENGINES:
+            raise ValueError(f"engine must be one of {ENGINES}, got {self.engine!r}")
+        if self.engine == "mesh" and self.mesh is None:
+            raise ValueError("engine='mesh' needs the satellite's mesh (build it with from_mesh)")
 
     # ------------------------------------------------------------------ cached
     # functools.cached_property stores into the instance __dict__ directly, so it works on
@@ -331,27 +354,40 @@ class Satellite:
     # ------------------------------------------------------------------ S_eff
     def effective_area(self, v_body: Any) -> float | np.ndarray:
         """S_eff [m^2] seen along ``v_body`` ((3,) or (N, 3)); see :mod:`seff_gym.engine.area`."""
+        if self.engine == "mesh":
+            return mesh_area.mesh_effective_area(self.mesh, v_body)
         return _area.effective_area(self, v_body)
 
     def area_jacobian(self, v_body: Any) -> np.ndarray:
         """G with S' = G w (docs/physics.md); see :func:`seff_gym.engine.area.area_jacobian`."""
+        if self.engine == "mesh":
+            return mesh_area.mesh_area_jacobian(self.mesh, v_body)
         return _area.area_jacobian(self, v_body)
 
     def area_jacobian_rate(self, v_body: Any, w: Any) -> np.ndarray:
         """G' along body rate ``w``; see :func:`seff_gym.engine.area.area_jacobian_rate`."""
+        if self.engine == "mesh":
+            return mesh_area.mesh_area_jacobian_rate(self.mesh, v_body, w)
         return _area.area_jacobian_rate(self, v_body, w)
 
     def area_derivatives(self, v_body: Any, w: Any) -> tuple[Any, np.ndarray, np.ndarray]:
         """(S, G, G') in one pass; see :func:`seff_gym.engine.area.area_derivatives`."""
+        if self.engine == "mesh":
+            return mesh_area.mesh_area_derivatives(self.mesh, v_body, w)
         return _area.area_derivatives(self, v_body, w)
 
     def silhouette_centroid(self, v_body: Any) -> np.ndarray:
         """Silhouette centroid [m], body axes; see
         :func:`seff_gym.engine.area.silhouette_centroid`."""
+        if self.engine == "mesh":
+            return mesh_area.mesh_silhouette_centroid(self.mesh, v_body)
         return _area.silhouette_centroid(self, v_body)
 
     def visibility_mode(self, v_body: Any) -> int | np.ndarray:
-        """Face-visibility mode id; see :func:`seff_gym.engine.area.visibility_mode`."""
+        """Face-visibility mode id; see :func:`seff_gym.engine.area.visibility_mode` (the
+        mesh engine's: :func:`seff_gym.engine.mesh_area.mesh_visibility_mode`)."""
+        if self.engine == "mesh":
+            return mesh_area.mesh_visibility_mode(self.mesh, v_body)
         return _area.visibility_mode(self, v_body)
 
     # ------------------------------------------------------------------ builders
@@ -433,6 +469,7 @@ class Satellite:
         units: str = "m",
         panel_normal: Sequence[float] = (1.0, 0.0, 0.0),
         max_faces: int = MESH_POLYGON_LIMIT,
+        engine: str = "auto",
     ) -> Satellite:
         """A satellite from a triangle mesh: an OBJ, STL, PLY or glTF file, a trimesh
         object or a :class:`~seff_gym.engine.mesh.MeshGeometry` (needs the ``[mesh]``
@@ -444,9 +481,9 @@ class Satellite:
         and ``center_of_mass`` (CAD figures, about the centre of mass, body axes) or
         ``density`` [kg/m^3] for trimesh's mass properties of the closed parts; a partial
         set is a ValueError naming what is missing; none gives S_eff only. Meshes of up to
-        ``max_faces`` faces (the environments' compiled step uses this polygon form; for
-        large meshes outside an environment, :func:`seff_gym.engine.mesh.satellite_mesh`
-        has the mesh engine, whose cost grows with the outline, not the face count).
+        ``max_faces`` faces. ``engine`` (:attr:`engine`): ``"polygon"``, ``"mesh"``, or
+        ``"auto"``, the mesh engine beyond :data:`MESH_ENGINE_MIN_FACES` faces; the
+        environments step with the satellite's engine.
         """
         from seff_gym.engine.mesh import satellite_mesh
 
@@ -459,7 +496,7 @@ class Satellite:
             units=units,
             panel_normal=panel_normal,
         )
-        return mesh_sat.to_satellite(max_faces)
+        return mesh_sat.to_satellite(max_faces, engine)
 
     @classmethod
     def from_dict(cls, data: dict[str, Any], base: str | Path | None = None) -> Satellite:
@@ -516,7 +553,16 @@ class Satellite:
             raise ValueError(
                 "mesh: expected a file name or a mapping like {file: sat.stl, density: 2700}"
             )
-        keys = {"file", "units", "mass", "inertia", "center_of_mass", "density", "max_faces"}
+        keys = {
+            "file",
+            "units",
+            "mass",
+            "inertia",
+            "center_of_mass",
+            "density",
+            "max_faces",
+            "engine",
+        }
         unknown = set(spec) - keys
         if unknown:
             raise ValueError(f"mesh: unknown keys {sorted(unknown)} (known: {sorted(keys)})")
@@ -583,6 +629,8 @@ class Satellite:
             mass=self.mass,
             center_of_mass=self.center_of_mass * factor,
             panel_normal=self.panel_normal.copy(),
+            mesh=None if self.mesh is None else self.mesh.scaled(factor),
+            engine=self.engine,
         )
 
     def require_inertia(self) -> np.ndarray:

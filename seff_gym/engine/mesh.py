@@ -41,7 +41,13 @@ import numpy as np
 from numba import njit
 
 from seff_gym.engine import mesh_area
-from seff_gym.engine.geometry import MAX_COORDINATE, Satellite, check_inertia
+from seff_gym.engine.geometry import (
+    ENGINES,
+    MAX_COORDINATE,
+    MESH_ENGINE_MIN_FACES,
+    Satellite,
+    check_inertia,
+)
 from seff_gym.engine.mesh_area import (
     EDGE_A,
     EDGE_B,
@@ -613,15 +619,21 @@ class MeshSatellite:
             )
         return self.inertia
 
-    def to_satellite(self, max_faces: int = 20_000) -> Satellite:
-        """The same shape as a polygon :class:`Satellite` (exact), for code that needs one
-        (the environments' compiled step); up to ``max_faces`` faces.
+    def to_satellite(self, max_faces: int = 20_000, engine: str = "auto") -> Satellite:
+        """The same shape as a :class:`Satellite` (exact) that keeps this mesh, for code
+        that needs one (the environments); up to ``max_faces`` faces. ``engine``: the
+        satellite's S_eff engine, ``"polygon"``, ``"mesh"`` or ``"auto"`` (the mesh engine
+        beyond :data:`~seff_gym.engine.geometry.MESH_ENGINE_MIN_FACES` faces).
 
         A closed convex component becomes a closed convex body of the polygon engine (its
         triangles wound outward); every other face is a two-sided plate, which is exact for
         concave closed parts too (a closed surface covers its silhouette twice).
         """
         g = self.geometry
+        if engine == "auto":
+            engine = "mesh" if g.n_faces > MESH_ENGINE_MIN_FACES else "polygon"
+        if engine not in ENGINES:
+            raise ValueError(f"engine must be 'auto' or one of {ENGINES}, got {engine!r}")
         if g.n_faces > max_faces:
             raise ValueError(
                 f"{g.name}: {g.n_faces} faces, more than max_faces = {max_faces} for a "
@@ -646,6 +658,8 @@ class MeshSatellite:
             mass=float(self.mass),
             center_of_mass=np.array(self.center_of_mass, float),
             panel_normal=np.array(self.panel_normal, float),
+            mesh=g,
+            engine=engine,
         )
 
 

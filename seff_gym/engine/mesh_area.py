@@ -76,6 +76,18 @@ from typing import TYPE_CHECKING, Any, NamedTuple
 import numpy as np
 from numba import njit, prange
 
+from seff_gym.engine.area import MODE_BITS
+from seff_gym.engine.area import NEED_AREA as AREA_NEED_AREA
+from seff_gym.engine.area import NEED_CENTROID as AREA_NEED_CENTROID
+from seff_gym.engine.area import NEED_G as AREA_NEED_G
+from seff_gym.engine.area import NEED_GDOT as AREA_NEED_GDOT
+from seff_gym.engine.area import RESULT_CENTROID as AREA_CENTROID
+from seff_gym.engine.area import RESULT_G as AREA_G
+from seff_gym.engine.area import RESULT_GDOT as AREA_GDOT
+from seff_gym.engine.area import RESULT_MODE as AREA_MODE
+from seff_gym.engine.area import RESULT_SEFF as AREA_SEFF
+from seff_gym.engine.area import RESULT_SIZE as AREA_RESULT_SIZE
+
 if TYPE_CHECKING:  # the mesh module imports this one, never the other way round
     from seff_gym.engine.mesh import MeshGeometry
 
@@ -106,9 +118,13 @@ __all__ = [
     "mesh_area_derivatives",
     "mesh_area_jacobian",
     "mesh_area_jacobian_rate",
+    "mesh_area_of_each",
     "mesh_area_rows",
     "mesh_effective_area",
+    "mesh_eval_one",
     "mesh_rows",
+    "mesh_scratch_size",
+    "mesh_visibility_mode",
     "mesh_silhouette_centroid",
     "pack_mesh",
     "patch_size_limit",
@@ -144,6 +160,8 @@ RESULT_AREA, RESULT_CENTROID, RESULT_G, RESULT_GDOT, RESULT_SIZE = 0, 1, 4, 7, 1
 #: What a call computes (``need``): the area and the centroid; and G; and G'.
 NEED_AREA, NEED_G, NEED_GDOT = 0, 1, 2
 
+#: The derivative level of a ``need`` in the polygon engine's encoding (its centroid flag off).
+_AREA_LEVEL = AREA_NEED_G | AREA_NEED_GDOT
 #: Direction norms outside this range are computed after scaling by the largest component.
 _NORM_MIN, _NORM_MAX = 1e-150, 1e150
 #: The plane basis is turned by _TURN_OFFSET + k _TURN_ANGLE [rad] about u, k = 0, 1, ... up
@@ -1000,13 +1018,13 @@ def _centroid_in_body(px, py, basis, centre, ux, uy, uz):
 @njit(cache=True)
 def _direction(mesh, sc, vx, vy, vz, w, need, out):
     """One direction v (any non-zero length) and body rate w (3-tuple) into the result row
-    ``out`` (RESULT_* columns; G and G' NaN when not in ``need``); False (a row of NaN)
-    when v is zero or not finite."""
+    ``out`` (RESULT_* columns; G and G' NaN when not in ``need``); returns the number of
+    chain edges (``sc.picked[:n]``), or -1 (a row of NaN) when v is zero or not finite."""
     ux, uy, uz, ok = _unit(vx, vy, vz)
     if not ok:
         for k in range(RESULT_SIZE):
             out[k] = np.nan
-        return False
+        return -1
     status, side, picked, weight = sc.status, sc.side, sc.picked, sc.weight
     _facing(mesh.cones, mesh.normals, mesh.patch_face_start, status, side, ux, uy, uz)
     n = _pick_chain(mesh, status, side, picked, weight)
@@ -1031,7 +1049,7 @@ def _direction(mesh, sc, vx, vy, vz, w, need, out):
     for c in range(3):
         out[RESULT_G + c] = g[c] if need >= NEED_G else np.nan
         out[RESULT_GDOT + c] = gdot[c] if need >= NEED_GDOT else np.nan
-    return True
+    return n
 
 
 @njit(cache=True)
@@ -1051,9 +1069,81 @@ def mesh_rows(fbuf, ibuf, scratch, vf, wf, need, out):
     for r in range(vf.shape[0]):
         if wf.shape[0] > 0:
             w = (wf[r, 0], wf[r, 1], wf[r, 2])
-        if not _direction(mesh, sc, vf[r, 0], vf[r, 1], vf[r, 2], w, need, out[r]) and bad < 0:
+        if _direction(mesh, sc, vf[r, 0], vf[r, 1], vf[r, 2], w, need, out[r]) < 0 and bad < 0:
             bad = r
     return bad
+
+
+@njit(cache=True, inline="always")
+def _chain_mode(picked, n):
+    """The face-visibility mode id of a chain: bit ``e mod`` :data:`MODE_BITS` set for each
+    of its edges ``e`` (the contour is what the mode is: it changes exactly when a face
+    turns edge-on)."""
+    mode = np.int64(0)
+    for i in range(n):
+        mode |= np.int64(1) << (picked[i] % MODE_BITS)
+    return mode
+
+
+@njit(cache=True)
+def mesh_eval_one(v, w, need, fbuf, ibuf, tol, fwork, iwork):
+    """:func:`seff_gym.engine.area.eval_one` for a mesh: the same arguments and results,
+    so that the environments' compiled step runs on either engine (their mesh tiers).
+
+    Evaluates direction ``v`` (3,) with body rate ``w`` (3,), or ``w`` empty for w = 0,
+    into the end of ``fwork`` in the polygon engine's layout (S_eff at
+    ``- area.RESULT_SEFF``, G, G', the mode id, and with ``need | area.NEED_CENTROID`` the
+    centroid); ``need`` is encoded as there. ``fbuf``, ``ibuf`` are the packed mesh
+    (:func:`pack_mesh`), ``iwork`` its scratch (:func:`mesh_scratch_size` ints), ``fwork``
+    at least ``area.RESULT_SIZE`` floats; ``tol`` is unused (nothing here has a
+    tolerance). False if ``v`` is zero or not finite.
+    """
+    mesh = _views(fbuf, ibuf)
+    sc, _ = _scratch_views(ibuf, iwork)
+    w3 = (w[0], w[1], w[2]) if w.shape[0] > 0 else (0.0, 0.0, 0.0)
+    level = need & _AREA_LEVEL
+    row = np.empty(RESULT_SIZE)
+    n = _direction(mesh, sc, v[0], v[1], v[2], w3, level, row)
+    if n < 0:
+        return False
+    end = fwork.shape[0]
+    fwork[end - AREA_SEFF] = row[RESULT_AREA]
+    for c in range(3):
+        fwork[end - AREA_G + c] = row[RESULT_G + c]
+        fwork[end - AREA_GDOT + c] = row[RESULT_GDOT + c]
+    fwork[end - AREA_MODE] = _chain_mode(sc.picked, n)
+    if need & AREA_NEED_CENTROID:
+        for c in range(3):
+            fwork[end - AREA_CENTROID + c] = row[RESULT_CENTROID + c]
+    return True
+
+
+@njit(cache=True, nogil=True)
+def mesh_area_of_each(vf, fbuf, ibuf, fwork, iwork, out):  # pragma: no cover (compiled)
+    """S_eff of each direction ``vf[3 i : 3 i + 3]`` into ``out[i]`` (NaN if bad), through
+    :func:`mesh_eval_one` with the argument types of an environment's call, so that the
+    range search and the step share one compiled engine (as
+    :mod:`seff_gym.engine.area_range` does for the polygon engine). Runs without the GIL."""
+    no_rate = vf[:0]
+    for i in range(out.shape[0]):
+        v = vf[3 * i : 3 * i + 3]
+        ok = mesh_eval_one(v, no_rate, AREA_NEED_AREA, fbuf, ibuf, 0.0, fwork, iwork)
+        out[i] = fwork[fwork.shape[0] - AREA_SEFF] if ok else np.nan
+
+
+@njit(cache=True)
+def _modes_of_each(vf, fbuf, ibuf, fwork, iwork, out):  # pragma: no cover (compiled)
+    """The mode id (:func:`mesh_eval_one`) of each direction ``vf[3 i : 3 i + 3]``."""
+    no_rate = vf[:0]
+    for i in range(out.shape[0]):
+        v = vf[3 * i : 3 * i + 3]
+        ok = mesh_eval_one(v, no_rate, AREA_NEED_AREA, fbuf, ibuf, 0.0, fwork, iwork)
+        out[i] = np.int64(fwork[fwork.shape[0] - AREA_MODE]) if ok else -1
+
+
+def mesh_scratch_size(geom: MeshGeometry) -> int:
+    """Scratch ints (``iwork``) one evaluation of ``geom`` needs."""
+    return int(geom.kernel_arrays.scratch.shape[0])
 
 
 @njit(cache=True, parallel=True)
@@ -1169,3 +1259,20 @@ def mesh_area_derivatives(geom: MeshGeometry, v_body: Any, w: Any):
         _columns(out, RESULT_G, 3),
         _columns(out, RESULT_GDOT, 3),
     )
+
+
+def mesh_visibility_mode(geom: MeshGeometry, v_body: Any) -> int | np.ndarray:
+    """Face-visibility mode id (:func:`mesh_eval_one`: a bit per contour edge) along
+    ``v_body``, (3,) or (N, 3): it changes exactly when a face turns edge-on."""
+    k = geom.kernel_arrays
+    v = np.asarray(v_body, dtype=np.float64)
+    one = v.shape == (3,)
+    if not one and (v.ndim != 2 or v.shape[1] != 3):
+        raise ValueError(f"v_body must have shape (3,) or (N, 3), got {v.shape}")
+    rows = np.ascontiguousarray(v).reshape(-1, 3)
+    out = np.empty(rows.shape[0], np.int64)
+    _modes_of_each(rows.reshape(-1), k.fbuf, k.ibuf, np.zeros(AREA_RESULT_SIZE), k.scratch, out)
+    bad = np.flatnonzero(out < 0)
+    if bad.size:
+        raise ValueError(f"v_body must be finite and non-zero, got {rows[bad[0]]}")
+    return int(out[0]) if one else out

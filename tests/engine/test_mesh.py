@@ -387,3 +387,75 @@ def test_mesh_vertices_beyond_the_coordinate_range_are_refused():
         MeshGeometry(v * 1e6, f, name="huge")
     with pytest.raises(ValueError, match=r"beyond MAX_COORDINATE"):
         load_mesh(trimesh.Trimesh(v * 1e5, f, process=False))
+
+
+# --------------------------------------------------------------------------- the engine
+def test_a_mesh_satellite_evaluates_with_either_engine_to_rounding():
+    paper = paper_cubesat()
+    sats = {
+        engine: Satellite.from_mesh(
+            _cubesat_scene(),
+            mass=3.0,
+            inertia=paper.inertia,
+            center_of_mass=[0.0, 0.0, 0.0],
+            engine=engine,
+        )  # fmt: skip
+        for engine in ("polygon", "mesh")
+    }
+    assert sats["mesh"].engine == "mesh" and sats["mesh"].mesh is not None
+    assert sats["polygon"].engine == "polygon" and sats["polygon"].mesh is not None
+    # random directions: G and G' are one-sided on the switching surfaces (a face edge-on,
+    # such as along a body axis), where the two engines may take different sides
+    dirs = _directions(6, 300)
+    w = np.random.default_rng(7).normal(size=dirs.shape)
+    for got, want in zip(
+        sats["mesh"].area_derivatives(dirs, w), paper.area_derivatives(dirs, w), strict=True
+    ):
+        np.testing.assert_allclose(got, want, rtol=1e-9, atol=1e-14)
+    np.testing.assert_allclose(sats["mesh"].effective_area(dirs), paper.effective_area(dirs),
+                               rtol=1e-12)  # fmt: skip
+    np.testing.assert_allclose(sats["mesh"].silhouette_centroid(dirs),
+                               paper.silhouette_centroid(dirs), atol=1e-12)  # fmt: skip
+    np.testing.assert_allclose(sats["mesh"].area_jacobian(dirs), paper.area_jacobian(dirs),
+                               atol=1e-14)  # fmt: skip
+    rate = sats["mesh"].area_jacobian_rate(dirs, w)
+    np.testing.assert_allclose(rate, paper.area_jacobian_rate(dirs, w), rtol=1e-9, atol=1e-14)
+    # the achievable range, searched with each engine
+    np.testing.assert_allclose(sats["mesh"].area_range, paper.area_range, rtol=1e-12)
+    # scaling keeps the mesh and the engine
+    half = sats["mesh"].scaled(0.5)
+    assert half.engine == "mesh"
+    np.testing.assert_allclose(half.effective_area(dirs), 0.25 * paper.effective_area(dirs),
+                               rtol=1e-12)  # fmt: skip
+
+
+def test_the_mesh_engine_mode_id_changes_exactly_when_a_face_turns_edge_on():
+    sat = Satellite.from_mesh(MeshGeometry.from_arrays(*box_mesh((0.2, 0.1, 0.3))),
+                              engine="mesh")  # fmt: skip
+    # inside one octant every face keeps its side: one mode; crossing x = 0 changes it
+    inside = np.array([[0.3, 0.5, 0.8], [0.31, 0.52, 0.79], [0.6, 0.2, 0.3]])
+    modes = sat.visibility_mode(inside)
+    assert modes.dtype == np.int64 and len(set(modes.tolist())) == 1
+    assert sat.visibility_mode(np.array([-0.3, 0.5, 0.8])) != modes[0]
+    assert isinstance(sat.visibility_mode(np.array([0.3, 0.5, 0.8])), int)
+    with pytest.raises(ValueError, match="v_body"):
+        sat.visibility_mode(np.zeros(3))
+
+
+def test_the_engine_is_chosen_by_size_or_given_and_checked():
+    small = Satellite.from_mesh(_cubesat_scene())
+    assert small.engine == "polygon"  # 16 faces: the polygon engine is as fast
+    sphere = trimesh.creation.icosphere(subdivisions=2, radius=0.3)  # 320 faces
+    big = Satellite.from_mesh(sphere)
+    assert big.engine == "mesh"
+    # a convex body: S = pi r^2 up to the facets, the same on either engine
+    dirs = _directions(8, 50)
+    as_polygons = Satellite.from_mesh(sphere, engine="polygon")
+    np.testing.assert_allclose(big.effective_area(dirs), as_polygons.effective_area(dirs),
+                               rtol=1e-12)  # fmt: skip
+    with pytest.raises(ValueError, match="engine must be 'auto' or one of"):
+        Satellite.from_mesh(sphere, engine="gpu")
+    with pytest.raises(ValueError, match="engine='mesh' needs the satellite's mesh"):
+        Satellite(paper_cubesat().polygons, paper_cubesat().body, engine="mesh")
+    with pytest.raises(ValueError, match="engine must be one of"):
+        Satellite(paper_cubesat().polygons, paper_cubesat().body, engine="fast")

@@ -77,7 +77,7 @@ def _flow_direction(par, t):
 
 
 @nb.njit(inline="always", **_JIT)
-def _area(par, fgeo, igeo, fwork, iwork, buf, v0, v1, v2, need):
+def area_and_centroid(par, fgeo, igeo, fwork, iwork, buf, v0, v1, v2, need):
     """``(S_eff, mode, c0, c1, c2)`` along body direction ``v`` from one call of the area
     engine; the silhouette centroid ``c`` (body axes) only with ``need`` including
     :data:`~seff_gym.engine.area.NEED_CENTROID` (else zeros)."""
@@ -112,7 +112,9 @@ def observe_flight(state, par, ref, fgeo, igeo, fwork, iwork, buf, obs, out):
     aero = par[P.aero] > 0.0
     # S_eff and, for the drag torque, the centre of pressure (the silhouette centroid)
     need = NEED_AREA | NEED_CENTROID if aero else NEED_AREA
-    s_eff, mode, c0, c1, c2 = _area(par, fgeo, igeo, fwork, iwork, buf, v0, v1, v2, need)
+    s_eff, mode, c0, c1, c2 = area_and_centroid(
+        par, fgeo, igeo, fwork, iwork, buf, v0, v1, v2, need
+    )
     eclipse = par[P.eclipse] > 0.0 and in_shadow(r0, r1, r2, ki0, ki1, ki2, par[P.shadow_ratio])
     # in the shadow there is no Sun to point at: e_s = 1, as where it is undefined
     e_s = 1.0 if eclipse else sun_error_scalar(v0, v1, v2, k0, k1, k2, n0, n1, n2)
@@ -195,7 +197,7 @@ def observe_flight(state, par, ref, fgeo, igeo, fwork, iwork, buf, obs, out):
         mw2, state[b + 2] = gyro_sample(w2, state[b + 2], noise[5], noise[8], arw, rrw, period)
         mv0, mv1, mv2 = rotate_to_body(mq0, mq1, mq2, mq3, vi0, vi1, vi2)
         mk0, mk1, mk2 = rotate_to_body(mq0, mq1, mq2, mq3, ki0, ki1, ki2)
-        ms_eff = _area(par, fgeo, igeo, fwork, iwork, buf, mv0, mv1, mv2, NEED_AREA)[0]
+        ms_eff = area_and_centroid(par, fgeo, igeo, fwork, iwork, buf, mv0, mv1, mv2, NEED_AREA)[0]
         me_e = s_d - ms_eff
         if not eclipse:
             me_s = sun_error_scalar(mv0, mv1, mv2, mk0, mk1, mk2, n0, n1, n2)

@@ -21,7 +21,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from seff_gym.dynamics.flight import draw_plant
-from seff_gym.engine.area import packed
+from seff_gym.engine.area import RESULT_SIZE, packed
 from seff_gym.engine.geometry import Satellite
 from seff_gym.envs.attitude import kernel
 from seff_gym.envs.attitude.config import EnvConfig, achievable_area_range
@@ -29,6 +29,7 @@ from seff_gym.envs.attitude.episode import RESET_OPTIONS, draw_reference, sample
 from seff_gym.envs.attitude.flight_kernel import FLIGHT
 from seff_gym.envs.attitude.kernel import IDEAL, Tier
 from seff_gym.envs.attitude.layout import MAX_WHEELS, OBSERVATION, OUTPUTS, PARAMS, STATE, widths
+from seff_gym.envs.attitude.mesh_kernel import MESH_FLIGHT, MESH_IDEAL
 from seff_gym.envs.attitude.references import Reference
 
 __all__ = ["INFO_DOC", "Episode", "Model", "PARALLEL_MIN_ROWS", "Rows"]
@@ -95,16 +96,23 @@ class Model:
         self.config = config
         self.satellite: Satellite = config.satellite_model
         self.area_range: tuple[float, float] = achievable_area_range(self.satellite)
-        fgeo, igeo, tol, fwork, iwork = packed(self.satellite)
+        if self.satellite.engine == "mesh":  # the packed mesh and its scratch
+            k = self.satellite.mesh.kernel_arrays
+            fgeo, igeo, tol, n_fwork, n_iwork = k.fbuf, k.ibuf, 0.0, RESULT_SIZE, k.scratch.size
+        else:
+            fgeo, igeo, tol, fwork, iwork = packed(self.satellite)
+            n_fwork, n_iwork = fwork.shape[0], iwork.shape[0]
         self.fgeo, self.igeo, self.area_tol = fgeo, igeo, tol
-        self.n_fwork, self.n_iwork = fwork.shape[0], iwork.shape[0]
+        self.n_fwork, self.n_iwork = n_fwork, n_iwork
         self.params = kernel.pack_parameters(
             config, self.satellite.require_inertia(), tol, *self.area_range
         )
         self.obs_low, self.obs_high = kernel.observation_bounds(config, *self.area_range)
         self.obs_dim = config.obs_dim
-        # the tier's own compiled entry points: an ideal model never compiles a flight one
-        self.kernels: Tier = IDEAL if config.flight is None else FLIGHT
+        # the tier's own compiled entry points: an ideal model never compiles a flight one,
+        # a polygon satellite's model never a mesh one
+        tiers = (MESH_IDEAL, MESH_FLIGHT) if self.satellite.engine == "mesh" else (IDEAL, FLIGHT)
+        self.kernels: Tier = tiers[0] if config.flight is None else tiers[1]
         self._flight_vectors: dict[str, tuple[int, int]] = {}
         self._flight_scalars: dict[str, tuple[int, type]] = {}
         if config.flight is not None:
@@ -128,7 +136,9 @@ class Model:
     def from_config(cls, config: EnvConfig | None = None) -> Model:
         """The model of ``config`` (default ``EnvConfig()``), with the kernels of its tier
         (:data:`~seff_gym.envs.attitude.kernel.IDEAL` or
-        :data:`~seff_gym.envs.attitude.flight_kernel.FLIGHT`)."""
+        :data:`~seff_gym.envs.attitude.flight_kernel.FLIGHT`, or their
+        :mod:`~seff_gym.envs.attitude.mesh_kernel` counterparts for a satellite whose
+        engine is the mesh engine)."""
         return cls(EnvConfig() if config is None else config)
 
     # ------------------------------------------------------------------ sizes and buffers
