@@ -14,6 +14,12 @@ the same run (ratio = reference time / engine time, so > 1 means faster):
 * a scaling table, icospheres of 80 to 1,310,720 faces, with the exponents of time ~ N^p
   fitted to the engine and to the floor (from 1,280 faces up).
 
+:func:`mesh_env_figures` (the part ``mesh-env``) times the environments' step on a mesh:
+the gallery's 12U with a dish (288 faces) on the mesh tiers against the polygon tiers, in
+both tiers, and tori of 1,024 and 10,000 faces on the mesh tier against the mesh engine
+alone on the flow directions of such an episode (the ratio is the engine's share of the
+step).
+
 Targets (the issue's): 100k faces <= 0.5 ms per direction on one core and within 10x the
 floor; 1,000 faces <= 10 us; >= 1,000x shapely at 10k faces. The meshes are built here
 with numpy (the package reads files through trimesh only in :mod:`seff_gym.engine.mesh`).
@@ -30,7 +36,7 @@ import numpy as np
 
 from seff_gym.bench.core import best_time, figure_row
 
-__all__ = ["icosphere", "mesh_figures", "main", "torus"]
+__all__ = ["icosphere", "mesh_env_figures", "mesh_figures", "main", "torus"]
 
 
 def icosphere(subdivisions: int) -> tuple[np.ndarray, np.ndarray]:
@@ -249,6 +255,82 @@ def mesh_figures(quick: bool = False) -> list[dict[str, Any]]:
             )
     except ImportError:
         pass
+    return rows
+
+
+def _torus_satellite(n_major: int, n_minor: int):
+    """A torus (non-convex: it shadows itself) as a mesh-engine satellite of 10 kg."""
+    from seff_gym.engine.mesh import MeshGeometry, satellite_mesh
+
+    geom = MeshGeometry.from_arrays(*torus(n_major, n_minor), name="torus")
+    inertia = [0.5, 0.5, 0.8]
+    sat = satellite_mesh(geom, mass=10.0, inertia=inertia, center_of_mass=[0.0, 0.0, 0.0])
+    return sat.to_satellite(engine="mesh")
+
+
+def mesh_env_figures(quick: bool = False) -> list[dict[str, Any]]:
+    """The environments' step on a mesh (module docstring); ``quick``: fewer steps."""
+    from dataclasses import replace
+
+    import gymnasium as gym
+
+    from seff_gym.bench.core import steps_per_second
+
+    n_steps = 300 if quick else 2_000
+    rows: list[dict[str, Any]] = []
+    try:
+        from seff_gym.gallery import gallery_satellite
+
+        dish = gallery_satellite("12u-dish")  # needs trimesh to read the file
+    except ImportError:
+        dish = None
+    if dish is not None:
+        for env_id in ("seff_gym/SeffTracking-v0", "seff_gym/SeffTrackingFlight-v0"):
+            on_mesh = steps_per_second(gym.make(env_id, satellite=dish), n_steps)
+            polygons = replace(dish, engine="polygon")
+            on_polygons = steps_per_second(gym.make(env_id, satellite=polygons), n_steps // 10)
+            rows.append(
+                figure_row(
+                    f"{env_id.split('/')[1]} step, 12u-dish (288 faces)",
+                    1e6 / on_mesh,
+                    "us/step",
+                    "polygon engine's tier",
+                    1e6 / on_polygons,
+                    on_mesh / on_polygons,
+                    "-",
+                )
+            )
+    from seff_gym.dynamics.attitude import rotation_matrix
+
+    for n_major, n_minor in ((32, 16), (100, 50)):
+        sat = _torus_satellite(n_major, n_minor)
+        env = gym.make("seff_gym/SeffTracking-v0", satellite=sat, initial_state="random")
+        rate = steps_per_second(env, n_steps)
+        # the engine alone on the flow directions of one such episode (serial calls)
+        obs, _ = env.reset(seed=0)
+        v_inertial = np.asarray(env.unwrapped.config.velocity_inertial)
+        dirs = [rotation_matrix(np.asarray(obs[:4], float)).T @ v_inertial]
+        for _ in range(199):
+            obs, *_ = env.step(np.zeros(3, np.float32))
+            dirs.append(rotation_matrix(np.asarray(obs[:4], float)).T @ v_inertial)
+        v = np.array(dirs)
+
+        def engine_only(sat=sat, v=v):
+            for i in range(0, len(v), 50):  # batches below the threaded size
+                sat.effective_area(v[i : i + 50])
+
+        t_area = _per_call(engine_only, 0.3 if quick else 1.0, 3) / len(v)
+        rows.append(
+            figure_row(
+                f"SeffTracking-v0 step, torus of {sat.mesh.n_faces:,} faces",
+                1e6 / rate,
+                "us/step",
+                "the engine alone, same flow",
+                t_area * 1e6,
+                t_area * rate,
+                "-",
+            )
+        )
     return rows
 
 

@@ -1,4 +1,4 @@
-"""Aerodynamic drag force and torque from the exact silhouette (flight tier).
+"""Aerodynamic drag and solar radiation pressure from the exact silhouette (flight tier).
 
 Free-molecular drag on a projected-area model (the paper's premise: drag scales with the
 effective surface area ``S_eff`` seen along the flow). With ``v^b`` the unit direction of
@@ -22,6 +22,21 @@ which vanishes when the centre of mass lies on the flow line through the centroi
 The atmosphere co-rotation and the thermal/specular details of the gas-surface
 interaction are folded into ``C_D`` (default 2.2, the customary free-molecular value for
 compact satellites).
+
+**Solar radiation pressure** comes from the same engine along the Sun line. With ``k^b``
+the unit direction to the Sun in body axes, ``A_lit = S_eff(k^b)`` the lit silhouette (the
+area of the union of the faces' projections along the Sun line: a face shadowed by
+another part receives no light, so self-shadowing is exact), ``c_s`` its centroid and
+``P`` the solar pressure (the solar irradiance over the speed of light, 4.54e-6 N/m^2 at 1 AU),
+
+    F_srp = -P C_R A_lit k^b,        tau_srp = (c_s - r_cm) x F_srp,
+
+with the radiation-pressure coefficient ``C_R = 1 + reflectivity`` (1 for a black body,
+2 for a mirror seen face-on), and both zero in the Earth's shadow. What it omits: the
+direction of the reflected light (a specular or diffuse facet also pushes along its own
+normal; here all of the force is along the Sun line, exact for absorbed light and for a
+reflecting plate face-on), thermal re-emission, Earth albedo and infrared, the penumbra
+and the variation of ``P`` with the distance to the Sun.
 """
 
 from __future__ import annotations
@@ -33,15 +48,19 @@ import numba as nb
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from seff_gym.validation import at_most, finite_array, positive
+from seff_gym.validation import at_most, finite_array, non_negative, positive
 
 __all__ = [
     "DEFAULT_DRAG_COEFFICIENT",
     "MAX_DRAG_COEFFICIENT",
     "MAX_CENTER_OF_MASS_OFFSET",
+    "SOLAR_PRESSURE_1AU",
     "AerodynamicsConfig",
+    "SolarPressureConfig",
     "aerodynamic_force_torque",
     "aerodynamic_wrench",
+    "solar_pressure_force_torque",
+    "solar_pressure_wrench",
 ]
 
 DEFAULT_DRAG_COEFFICIENT: float = 2.2
@@ -53,6 +72,10 @@ _JIT = {"cache": True, "fastmath": False, "error_model": "numpy"}
 MAX_DRAG_COEFFICIENT: float = 10.0
 """Upper bound of ``C_D``: free-molecular drag coefficients of LEO bodies are 2-4 (a flat
 plate at normal incidence with full accommodation reaches about 3.5)."""
+
+SOLAR_PRESSURE_1AU: float = 1361.0 / 299_792_458.0
+"""Solar radiation pressure at 1 AU [N/m^2]: the total solar irradiance (1361 W/m^2) over
+the speed of light, 4.54e-6 N/m^2."""
 
 MAX_CENTER_OF_MASS_OFFSET: float = 10.0
 """Upper bound of each centre-of-mass offset component [m] (larger than any satellite the
@@ -123,4 +146,66 @@ def aerodynamic_wrench(
     out = aerodynamic_force_torque(
         float(rho), float(drag_coefficient), float(s_eff), float(speed), *v, *c, *m
     )
+    return np.array(out[:3]), np.array(out[3:])
+
+
+@dataclass(frozen=True)
+class SolarPressureConfig:
+    """Solar radiation pressure parameters (validated, immutable; module docstring).
+
+    Parameters
+    ----------
+    reflectivity : float
+        Fraction of the light reflected, in [0, 1]: ``C_R = 1 + reflectivity`` (default
+        0.3, a typical CubeSat of solar cells and anodised aluminium).
+    pressure : float
+        Solar pressure ``P`` [N/m^2] > 0 (default :data:`SOLAR_PRESSURE_1AU`).
+    """
+
+    reflectivity: float = 0.3
+    pressure: float = SOLAR_PRESSURE_1AU
+
+    def __post_init__(self) -> None:
+        r = float(non_negative("reflectivity", self.reflectivity))
+        at_most("reflectivity", r, 1.0)
+        object.__setattr__(self, "reflectivity", r)
+        p = positive("pressure", self.pressure)
+        at_most("pressure", p, 1.0, " N/m^2")
+        object.__setattr__(self, "pressure", p)
+
+    @property
+    def coefficient(self) -> float:
+        """``P C_R`` [N/m^2]: the force per unit of lit area."""
+        return self.pressure * (1.0 + self.reflectivity)
+
+
+@nb.njit(inline="always", **_JIT)
+def solar_pressure_force_torque(p_cr, a_lit, k0, k1, k2, c0, c1, c2, m0, m1, m2):
+    """Radiation-pressure force ``-P C_R A_lit k`` [N] and torque ``(c - r_cm) x F`` [N m]
+    in body axes (six scalars): ``p_cr`` = P C_R [N/m^2], ``a_lit`` [m^2], ``k`` the unit
+    Sun direction, ``c`` the lit silhouette's centroid, ``m`` the centre of mass [m]."""
+    k = -p_cr * a_lit
+    f0 = k * k0
+    f1 = k * k1
+    f2 = k * k2
+    d0 = c0 - m0
+    d1 = c1 - m1
+    d2 = c2 - m2
+    return f0, f1, f2, d1 * f2 - d2 * f1, d2 * f0 - d0 * f2, d0 * f1 - d1 * f0
+
+
+def solar_pressure_wrench(
+    config: SolarPressureConfig,
+    a_lit: float,
+    sun_body: ArrayLike,
+    centroid: ArrayLike,
+    center_of_mass: ArrayLike,
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Plain-Python form of :func:`solar_pressure_force_torque`: ``(F, tau)`` as (3,)
+    arrays; ``sun_body`` is normalised here."""
+    k = np.asarray(sun_body, float)
+    k = k / np.linalg.norm(k)
+    c = np.asarray(centroid, float)
+    m = np.asarray(center_of_mass, float)
+    out = solar_pressure_force_torque(config.coefficient, float(a_lit), *k, *c, *m)
     return np.array(out[:3]), np.array(out[3:])

@@ -38,7 +38,7 @@ import numpy as np
 
 from seff_gym.dynamics.atmosphere import AtmosphereConfig
 from seff_gym.dynamics.attitude import quaternion_rate, rotate_to_body
-from seff_gym.dynamics.disturbances import AerodynamicsConfig
+from seff_gym.dynamics.disturbances import AerodynamicsConfig, SolarPressureConfig
 from seff_gym.dynamics.orbit import OrbitConfig, gravity_gradient_torque
 from seff_gym.dynamics.randomization import RandomizationConfig
 from seff_gym.dynamics.sensors import MAX_COUNTER_SEED, SensorConfig
@@ -72,6 +72,7 @@ _COMPONENTS: dict[str, type] = {
     "sensors": SensorConfig,
     "randomization": RandomizationConfig,
     "atmosphere": AtmosphereConfig,
+    "solar_pressure": SolarPressureConfig,
 }
 
 
@@ -111,6 +112,10 @@ class FlightConfig:
     atmosphere : AtmosphereConfig or None
         The density model (:mod:`seff_gym.dynamics.atmosphere`), evaluated at the orbit's altitude;
         needed by ``aerodynamics``.
+    solar_pressure : SolarPressureConfig or None
+        Solar radiation pressure on the lit silhouette along the Sun line, through its
+        centroid, zero in eclipse (:mod:`seff_gym.dynamics.disturbances`; default None:
+        off, as in the versions before it).
     """
 
     wheels: Any = field(default_factory=ReactionWheelConfig)
@@ -121,6 +126,7 @@ class FlightConfig:
     sensors: Any = field(default_factory=SensorConfig)
     randomization: Any = field(default_factory=RandomizationConfig)
     atmosphere: Any = field(default_factory=AtmosphereConfig)
+    solar_pressure: Any = None
 
     def __post_init__(self) -> None:
         for name in _COMPONENTS:

@@ -22,7 +22,7 @@ from seff_gym.io import atomic_write_bytes, atomic_write_text
 
 __all__ = ["equal_area_grid", "gallery_rows", "markdown", "page", "sky_map", "main"]
 
-TABLE_COLUMNS = ("satellite", "faces", "mass_kg", "S_min_cm2", "S_max_cm2", "ratio")
+TABLE_COLUMNS = ("satellite", "faces", "engine", "mass_kg", "S_min_cm2", "S_max_cm2", "ratio")
 
 
 def equal_area_grid(n_azimuth: int, n_height: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -54,6 +54,7 @@ def gallery_rows() -> list[dict[str, Any]]:
             {
                 "satellite": name,
                 "faces": sat.n_polygons,
+                "engine": sat.engine,
                 "mass_kg": sat.mass,
                 "S_min_cm2": lo * 1e4,
                 "S_max_cm2": hi * 1e4,
@@ -66,12 +67,13 @@ def gallery_rows() -> list[dict[str, Any]]:
 def markdown(rows: list[dict[str, Any]]) -> str:
     """The table of :func:`gallery_rows` in Markdown."""
     lines = [
-        "| satellite | faces | mass [kg] | S_min [cm^2] | S_max [cm^2] | S_max / S_min |",
-        "|---|---:|---:|---:|---:|---:|",
+        "| satellite | faces | engine | mass [kg] | S_min [cm^2] | S_max [cm^2] | S_max / S_min |",
+        "|---|---:|---|---:|---:|---:|---:|",
     ]
     for r in rows:
         lines.append(
-            f"| `{r['satellite']}` | {r['faces']} | {r['mass_kg']:.1f} | {r['S_min_cm2']:.2f} | "
+            f"| `{r['satellite']}` | {r['faces']} | {r['engine']} | {r['mass_kg']:.1f} | "
+            f"{r['S_min_cm2']:.2f} | "
             f"{r['S_max_cm2']:.2f} | {r['ratio']:.2f} |"
         )
     return "\n".join(lines) + "\n"
@@ -117,9 +119,13 @@ def page(rows: list[dict[str, Any]]) -> str:
         "",
         'Each is a satellite of every environment: `gym.make(id, satellite="12u-dish")`, and '
         "`seff-gym evaluate --satellite 12u-dish` scores the model-based policies on it. "
-        "Closed convex parts are bodies of the polygon engine, every other face a two-sided "
-        "plate: the S_eff is exact, self-shadowing included. Achievable ranges over all flow "
-        "directions:",
+        "Two exact engines evaluate S_eff, self-shadowing included: the polygon engine "
+        "(closed convex parts are its bodies, every other face a two-sided plate) and the "
+        "mesh engine, whose cost grows with the silhouette's outline rather than with the "
+        "face count. A mesh of more than 64 faces takes the mesh engine, in Python and in "
+        "the environments' compiled step (the 12u-dish steps about 45 times faster on it: "
+        "`seff-gym bench --only mesh-env`); the engines agree to rounding. Achievable "
+        "ranges over all flow directions:",
         "",
         markdown(rows),
         "S_eff over every flow direction in body axes (equal-area maps: equal areas of the map "

@@ -10,7 +10,13 @@ from shapely.geometry import Polygon  # noqa: E402
 from shapely.ops import unary_union  # noqa: E402
 
 from seff_gym import paper_cubesat  # noqa: E402
-from seff_gym.dynamics.disturbances import AerodynamicsConfig, aerodynamic_wrench  # noqa: E402
+from seff_gym.dynamics.disturbances import (  # noqa: E402
+    SOLAR_PRESSURE_1AU,
+    AerodynamicsConfig,
+    SolarPressureConfig,
+    aerodynamic_wrench,
+    solar_pressure_wrench,
+)
 
 RHO, CD, SPEED = 3e-12, 2.2, 7.67e3
 
@@ -113,3 +119,49 @@ def test_drag_opposes_the_velocity_and_scales_with_density():
 def test_bad_input_names_the_field(kwargs, field):
     with pytest.raises(ValueError, match=field):
         AerodynamicsConfig(**kwargs)
+
+
+# --------------------------------------------------------------------------- solar pressure
+def test_solar_pressure_on_a_flat_plate_is_the_closed_form():
+    """A 0.3 x 0.2 m plate (normal +x) on a 0.4 m arm, lit at angle theta: F = -P C_R A
+    |cos theta| k and tau = (p - r_cm) x F, p the plate's centre."""
+    from seff_gym import Satellite
+
+    centre = np.array([0.0, 0.4, 0.1])
+    plate = centre + np.array([[0, -0.15, -0.1], [0, 0.15, -0.1], [0, 0.15, 0.1], [0, -0.15, 0.1]])
+    sat = Satellite.from_polygons([plate])
+    cfg = SolarPressureConfig(reflectivity=0.5)
+    assert cfg.coefficient == pytest.approx(1.5 * SOLAR_PRESSURE_1AU)
+    r_cm = np.array([0.01, -0.02, 0.0])
+    for theta in np.radians([0.0, 20.0, 55.0, 89.0, 130.0]):
+        k = np.array([np.cos(theta), np.sin(theta), 0.0])
+        f, tau = solar_pressure_wrench(
+            cfg, sat.effective_area(k), k, sat.silhouette_centroid(k), r_cm
+        )
+        want_f = -cfg.coefficient * 0.06 * abs(np.cos(theta)) * k
+        np.testing.assert_allclose(f, want_f, rtol=1e-12, atol=1e-25)
+        np.testing.assert_allclose(tau, np.cross(centre - r_cm, want_f), rtol=1e-11, atol=1e-24)
+
+
+@pytest.mark.parametrize("k", DIRECTIONS)
+def test_solar_pressure_matches_the_shapely_silhouette(k):
+    """The lit silhouette of the non-convex CubeSat (panels flush with the hull) along the
+    Sun line: the engine's area and centroid against shapely's union."""
+    sat = paper_cubesat()
+    cfg = SolarPressureConfig()
+    area, centroid = _union_centroid(sat, np.asarray(k))
+    r_cm = sat.center_of_mass + np.array([0.003, -0.002, 0.004])
+    f, tau = solar_pressure_wrench(cfg, sat.effective_area(k), k, sat.silhouette_centroid(k), r_cm)
+    want_f, want_tau = solar_pressure_wrench(cfg, area, k, centroid, r_cm)
+    np.testing.assert_allclose(f, want_f, rtol=1e-9)
+    np.testing.assert_allclose(tau, want_tau, rtol=1e-7, atol=1e-9 * np.abs(want_tau).max())
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "field"),
+    [({"reflectivity": -0.1}, "reflectivity"), ({"reflectivity": 1.5}, "reflectivity"),
+     ({"pressure": 0.0}, "pressure"), ({"pressure": float("nan")}, "pressure")],
+)  # fmt: skip
+def test_bad_solar_pressure_names_the_field(kwargs, field):
+    with pytest.raises(ValueError, match=field):
+        SolarPressureConfig(**kwargs)

@@ -110,9 +110,9 @@ def _module_imports(path: Path) -> set[str]:
 
 
 def test_engine_imports_go_one_way():
-    """polygons <- area <- area_range <- geometry: no module-level import cycle (the
-    shared file and field utilities below them all)."""
-    engine = ["polygons", "area", "area_range", "geometry"]
+    """polygons <- area <- mesh_area <- area_range <- geometry: no module-level import
+    cycle (the shared file and field utilities below them all)."""
+    engine = ["polygons", "area", "mesh_area", "area_range", "geometry"]
     shared = {"seff_gym.io", "seff_gym.validation"}
     graph = {m: _module_imports(ENGINE / f"{m}.py") for m in engine}
     for i, m in enumerate(engine):

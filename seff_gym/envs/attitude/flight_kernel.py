@@ -9,8 +9,11 @@ reaction wheels (:func:`seff_gym.dynamics.wheels.wheel_command`), the body + whe
 + gravity-gradient equations over the period (:func:`seff_gym.dynamics.flight.flight_rk4`),
 then the flow direction on the orbit, the eclipse, the drag torque held over the next
 period (:func:`seff_gym.dynamics.disturbances.aerodynamic_force_torque`, through the
-silhouette centroid), the sensors' measurement and the observation built from it, and the
-ideal tier's reward. The scratch past the features in the per-thread buffer is
+silhouette centroid) and, when configured, the solar-pressure torque held likewise (the
+same engine along the Sun line,
+:func:`seff_gym.dynamics.disturbances.solar_pressure_force_torque`), the sensors'
+measurement and the observation built from it, and the ideal tier's reward. The scratch
+past the features in the per-thread buffer is
 :data:`~seff_gym.envs.attitude.kernel.FLIGHT_SCRATCH`.
 """
 
@@ -21,7 +24,7 @@ import math
 import numba as nb
 
 from seff_gym.dynamics.attitude import rotate_to_body
-from seff_gym.dynamics.disturbances import aerodynamic_force_torque
+from seff_gym.dynamics.disturbances import aerodynamic_force_torque, solar_pressure_force_torque
 from seff_gym.dynamics.flight import flight_rk4
 from seff_gym.dynamics.orbit import gravity_gradient_torque, in_shadow, orbit_directions
 from seff_gym.dynamics.sensors import NOISE_SIZE, counter_normals, gyro_sample, star_tracker_sample
@@ -140,6 +143,21 @@ def observe_flight(state, par, ref, fgeo, igeo, fwork, iwork, buf, obs, out):
             state[m + 2],
         )
     state[S.aero_torque], state[S.aero_torque + 1], state[S.aero_torque + 2] = a0, a1, a2
+    # solar pressure on the lit silhouette (the engine along the Sun line), held likewise;
+    # none in the shadow
+    p0 = p1 = p2 = s0 = s1 = s2 = 0.0
+    if par[P.srp] > 0.0 and not eclipse:
+        need_lit = NEED_AREA | NEED_CENTROID
+        lit, _, l0, l1, l2 = area_and_centroid(
+            par, fgeo, igeo, fwork, iwork, buf, k0, k1, k2, need_lit
+        )
+        m = S.center_of_mass
+        p0, p1, p2, s0, s1, s2 = solar_pressure_force_torque(
+            par[P.srp], lit, k0, k1, k2, l0, l1, l2, state[m], state[m + 1], state[m + 2]
+        )
+    state[S.srp_torque], state[S.srp_torque + 1], state[S.srp_torque + 2] = s0, s1, s2
+    out[OUT.srp_force], out[OUT.srp_force + 1], out[OUT.srp_force + 2] = p0, p1, p2
+    out[OUT.srp_torque], out[OUT.srp_torque + 1], out[OUT.srp_torque + 2] = s0, s1, s2
     out[OUT.S_eff] = s_eff
     out[OUT.S_d] = s_d
     out[OUT.S_d_dot] = s_d_dot
@@ -238,6 +256,10 @@ def step_flight(state, action, par, ref, fgeo, igeo, fwork, iwork, buf, obs, out
     hold[0] = state[S.aero_torque]
     hold[1] = state[S.aero_torque + 1]
     hold[2] = state[S.aero_torque + 2]
+    if par[P.srp] > 0.0:
+        hold[0] += state[S.srp_torque]
+        hold[1] += state[S.srp_torque + 1]
+        hold[2] += state[S.srp_torque + 2]
     h = state[S.wheel_momentum : S.wheel_momentum + n]
     n_wheel_clipped = 0
     n_wheel_saturated = 0

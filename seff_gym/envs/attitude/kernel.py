@@ -196,6 +196,7 @@ def _pack_flight(par: NDArray[np.float64], config: EnvConfig) -> None:
     par[P.gravity_gradient] = float(fl.gravity_gradient)
     par[P.eclipse] = float(fl.eclipse)
     par[P.aero] = float(fl.aerodynamics is not None)
+    par[P.srp] = 0.0 if fl.solar_pressure is None else fl.solar_pressure.coefficient
     if fl.sensors is not None:
         par[P.sensors] = 1.0
         par[P.star_sigma : P.star_sigma + 3] = fl.sensors.star_tracker_sigma

@@ -64,6 +64,7 @@ STATE = make_layout(
         ("wheel_max_torque", 1),  # [N m]
         ("wheel_max_momentum", 1),  # [N m s]
         ("noise_scale", 1),  # factor on the sensor noise levels
+        ("srp_torque", 3),  # solar-pressure torque held over the next period [N m]
     ),
 )
 """State of one satellite (in the flight tier also this episode's drawn plant)."""
@@ -126,6 +127,7 @@ PARAMS = make_layout(
         ("gyro_arw", 1),  # [rad/s^(1/2)]
         ("gyro_rrw", 1),  # [rad/s^(3/2)]
         ("delay", 1),  # one control period of actuation delay
+        ("srp", 1),  # P C_R [N/m^2] of the solar pressure (0: off)
     ),
 )
 """Packed parameters of one model (:func:`seff_gym.envs.attitude.kernel.pack_parameters`)."""
@@ -162,6 +164,8 @@ OUTPUTS = make_layout(
         ("drag_force", 3),  # [N], body axes
         ("q_true", 4),  # true attitude (the observation holds the measured one)
         ("w_true", 3),  # true body rate [rad/s]
+        ("srp_force", 3),  # solar radiation pressure force [N], body axes
+        ("srp_torque", 3),  # its torque, held over the period [N m]
     ),
 )
 """Outputs of one step or observation (decoded into ``info`` by the model)."""

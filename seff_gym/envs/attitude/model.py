@@ -68,6 +68,10 @@ INFO_DOC: dict[str, str] = {
     "wheel_saturated": "[-] wheels at their momentum capacity (flight tier)",
     "density": "[kg/m^3] atmospheric density at the satellite (flight tier)",
     "eclipse": "[-] the satellite is in the Earth's shadow (flight tier)",
+    "srp_force": "[N] (3,) solar radiation pressure force in body axes (flight tier with "
+    "solar_pressure)",
+    "srp_torque": "[N m] (3,) solar radiation pressure torque about the centre of mass "
+    "(flight tier with solar_pressure)",
 }
 """Every ``info`` key of the attitude ids: unit and meaning (the env cards print it)."""
 
@@ -125,6 +129,9 @@ class Model:
                 "q_true": (OUT.q_true, 4),
                 "w_true": (OUT.w_true, 3),
             }
+            if config.flight.solar_pressure is not None:
+                self._flight_vectors["srp_force"] = (OUT.srp_force, 3)
+                self._flight_vectors["srp_torque"] = (OUT.srp_torque, 3)
             self._flight_scalars = {
                 "wheel_clipped": (OUT.wheel_clipped, np.int64),
                 "wheel_saturated": (OUT.wheel_saturated, np.int64),

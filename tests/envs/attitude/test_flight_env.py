@@ -321,3 +321,65 @@ def test_the_flight_tiers_own_entry_points_load_from_the_cache():
     assert len(rows) == 6 and {r[0].split(".")[0] for r in rows} == {"flight"}
     for name, hits, misses in rows:
         assert int(hits) >= 1 and int(misses) == 0, (name, hits, misses)
+
+
+def _srp_config(**kw):
+    """The eclipse orbit's plant with solar pressure as its only disturbance besides the
+    command (no wheels, drag, gravity gradient, noise or randomisation)."""
+    cfg = _eclipse_config(
+        solar_pressure={"reflectivity": 0.4},
+        wheels=None,
+        aerodynamics=None,
+        gravity_gradient=False,
+        **kw,
+    )
+    return cfg
+
+
+def test_solar_pressure_is_the_lit_silhouette_and_zero_in_the_shadow():
+    from seff_gym.dynamics.disturbances import solar_pressure_wrench
+
+    for eclipse in (True, False):
+        cfg = _srp_config(eclipse=eclipse)
+        env = SeffEnv(cfg)
+        _, info = env.reset(seed=0)
+        sat = env.satellite
+        seen = set()
+        for _ in range(20):
+            _, _, _, _, info = env.step(np.zeros(3))
+            seen.add(bool(info["eclipse"]))
+            if info["eclipse"]:
+                assert not np.any(info["srp_torque"]) and not np.any(info["srp_force"])
+                continue
+            k = rotation_matrix(info["q_true"]).T @ np.asarray(cfg.sun_inertial)
+            f, tau = solar_pressure_wrench(
+                cfg.flight.solar_pressure,
+                sat.effective_area(k),
+                k,
+                sat.silhouette_centroid(k),
+                sat.center_of_mass,
+            )
+            np.testing.assert_allclose(info["srp_force"], f, rtol=1e-12)
+            np.testing.assert_allclose(info["srp_torque"], tau, rtol=1e-9, atol=1e-22)
+            assert np.linalg.norm(f) > 0
+        assert seen == {eclipse}  # the orbit starts in the shadow: the model decides
+
+
+def test_solar_pressure_torque_turns_the_satellite():
+    """From rest with a zero command, the only torque is the solar pressure's: after one
+    period w = I^-1 tau T to first order (the rate stays tiny)."""
+    cfg = _srp_config(eclipse=False)
+    env = SeffEnv(cfg, initial_state=((1.0, 0.0, 0.0, 0.0), (0.0, 0.0, 0.0)))
+    _, info = env.reset(seed=0)
+    tau = info["srp_torque"]
+    assert np.linalg.norm(tau) > 0
+    _, _, _, _, info = env.step(np.zeros(3))
+    want = np.linalg.solve(env.satellite.inertia, tau) * cfg.control_period
+    np.testing.assert_allclose(info["w_true"], want, rtol=1e-3, atol=1e-6 * np.abs(want).max())
+    # without it the satellite stays at rest
+    off = SeffEnv(_eclipse_config(wheels=None, aerodynamics=None, gravity_gradient=False,
+                                  eclipse=False),
+                  initial_state=((1.0, 0.0, 0.0, 0.0), (0.0, 0.0, 0.0)))  # fmt: skip
+    off.reset(seed=0)
+    _, _, _, _, info_off = off.step(np.zeros(3))
+    assert not np.any(info_off["w_true"]) and "srp_torque" not in info_off

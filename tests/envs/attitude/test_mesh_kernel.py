@@ -50,7 +50,7 @@ def _fly(env_id, sat, n_steps, seed=3, **kwargs):
 
 def test_the_model_picks_the_mesh_tier_for_a_mesh_engine_satellite(dish):
     assert Model(EnvConfig(satellite=dish["mesh"])).kernels is MESH_IDEAL
-    flight = EnvConfig(satellite=dish["mesh"], flight="default")
+    flight = EnvConfig(satellite=dish["mesh"], flight={})
     assert Model(flight).kernels is MESH_FLIGHT
     assert Model(EnvConfig(satellite=dish["polygon"])).kernels.name == "ideal"
     # a tier pickles by its name (an environment does, with its model)
