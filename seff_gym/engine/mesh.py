@@ -48,6 +48,7 @@ from seff_gym.engine.geometry import (
     Satellite,
     check_inertia,
 )
+from seff_gym.engine.intersection import first_self_intersection
 from seff_gym.engine.mesh_area import (
     EDGE_A,
     EDGE_B,
@@ -698,6 +699,18 @@ def _density_mass_properties(geom: MeshGeometry, density: float):
         raise ValueError(
             f"{geom.name}: density= needs a closed component (a volume); this mesh has only "
             "open sheets: give mass=, inertia= and center_of_mass="
+        )
+    # volumes are integrals over the closed surfaces: faces that cross (one part through
+    # itself or through another) would count a region twice
+    solid = np.flatnonzero(geom.closed[geom.component])
+    crossing = first_self_intersection(geom.vertices, geom.faces[solid])
+    if crossing is not None:
+        f, g = (int(solid[i]) for i in crossing)
+        parts = sorted({int(geom.component[f]), int(geom.component[g])})
+        raise ValueError(
+            f"{geom.name}: faces {f} and {g} of closed component(s) {parts} cross each other "
+            "(a self-intersecting or interpenetrating solid), so density= cannot give its "
+            "mass properties: repair the mesh or give mass=, inertia= and center_of_mass="
         )
     mass, first, second = 0.0, np.zeros(3), np.zeros((3, 3))
     for k in closed:
