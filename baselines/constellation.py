@@ -18,7 +18,11 @@ command high or low drag only (the bang-bang of Foster et al., 2018):
 :func:`minimum_time_bounds` gives, for a fleet's state, the lower bound (the slowest pair's
 minimum time at the full relative acceleration ``alpha``) and the per-satellite estimate
 (each against the fleet at ``alpha / 2``). The laws read the model's state (they are
-model-based), not the observation.
+model-based), not the observation. With a ``solar_activity`` series the authority changes
+from day to day: the laws use the current day's ``alpha``
+(:meth:`~seff_gym.envs.constellation.model.ConstellationModel.alpha_on`), Planet's plan
+the release day's, and the lower bound the largest of the series (``alpha_max``), so that
+it stays a bound.
 """
 
 from __future__ import annotations
@@ -85,7 +89,7 @@ class MinimumTimeBangBang:
 
     def __call__(self, obs: Any = None) -> NDArray[np.float32]:
         e, w, model = _state(self.env)
-        alpha = 0.5 * model.alpha
+        alpha = 0.5 * model.alpha_on(self.env.unwrapped.episode.step[0])
         target = -np.sign(e) * np.sqrt(2.0 * alpha * np.abs(e))
         target = np.where(np.abs(e) < model.config.slot_tolerance, 0.0, target)
         charge = self.env.unwrapped.episode.charge[0]
@@ -121,9 +125,9 @@ class PlanetPhasing:
     def __call__(self, obs: Any = None) -> NDArray[np.float32]:
         e, w, model = _state(self.env)
         episode = self.env.unwrapped.episode
-        alpha = 0.5 * model.alpha
+        alpha = 0.5 * model.alpha_on(episode.step[0])
         if self._cruise is None or episode.step[0] == 0:
-            _, estimate = minimum_time_bounds(e, w, model.alpha)
+            _, estimate = minimum_time_bounds(e, w, 2.0 * alpha)
             reach = alpha * self.margin * estimate
             self._cruise = 0.5 * (reach - np.sqrt(np.maximum(reach**2 - 4 * alpha * np.abs(e), 0)))
         target = -np.sign(e) * np.minimum(self._cruise, np.sqrt(2.0 * alpha * np.abs(e)))
@@ -140,7 +144,8 @@ def fly(env: Any, law: Any, seed: int = 0, trace: bool = False) -> dict[str, Any
     if hasattr(law, "reset"):
         law.reset()
     e, w, model = _state(env)
-    lower, estimate = minimum_time_bounds(e, w, model.alpha)
+    lower, _ = minimum_time_bounds(e, w, model.alpha_max)
+    _, estimate = minimum_time_bounds(e, w, model.alpha_on(0))
     min_sep, min_charge, done = math.inf, math.inf, False
     days, errors = [0.0], [info["phase_error"].copy()]
     while not done:

@@ -200,6 +200,9 @@ class ConstellationModel:
         self.daily_scale = daily_density_scale(config)
         """Each day's density factor on the exponential profile (one 1.0 without a
         ``solar_activity`` series)."""
+        self.alpha_max = self.alpha * float(np.max(self.daily_scale))
+        """The largest pair bound of the episode [rad/s^2]: :attr:`alpha` on the day of the
+        densest atmosphere (:attr:`alpha` without ``solar_activity``)."""
         slots = even_slots(n) if config.target_phases is None else np.array(config.target_phases)
         self.offsets = slots - slots.mean()
         """Each slot's phase about the fleet's mean phase [rad], in release order reversed
@@ -211,6 +214,17 @@ class ConstellationModel:
 
     def cap_episode_steps(self, steps: int) -> None:
         self.max_steps = min(self.max_steps, int(steps))
+
+    def day_of(self, step: Any) -> Any:
+        """The index into :attr:`daily_scale` of decision ``step`` (the last day holds)."""
+        day = np.asarray(step) * self.config.decision_period // 86400
+        return np.minimum(day, self.daily_scale.size - 1).astype(np.int64)
+
+    def alpha_on(self, step: int) -> float:
+        """The pair bound [rad/s^2] at decision ``step``: :attr:`alpha` times that day's
+        density factor (the authority follows the atmosphere; :attr:`alpha` itself
+        without ``solar_activity``)."""
+        return self.alpha * float(self.daily_scale[self.day_of(step)])
 
     # ------------------------------------------------------------------ batches
     def new_rows(self, e: int) -> FleetRows:
@@ -265,8 +279,7 @@ class ConstellationModel:
         rows.area[idx] = area
         b = cfg.drag_coefficient * area / self.mass
         a, u = rows.a[idx].ravel(), rows.u[idx].ravel()
-        day = np.minimum(rows.step[idx] * cfg.decision_period // 86400, self.daily_scale.size - 1)
-        scale = np.repeat(cfg.density_scale * self.daily_scale[day.astype(np.int64)], self.n)
+        scale = np.repeat(cfg.density_scale * self.daily_scale[self.day_of(rows.step[idx])], self.n)
         big = a.size >= PARALLEL_MIN_SATELLITES
         propagate = propagate_mean_elements_parallel if big else propagate_mean_elements
         propagate(a, u, b.ravel(), scale, cfg.integration_step, cfg.substeps)

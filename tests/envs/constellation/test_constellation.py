@@ -219,3 +219,31 @@ def test_a_solar_activity_series_scales_each_days_decay_by_nrlmsis() -> None:
     storm_1, _ = loss(solar_activity=storm)
     # nine times the decay: the orbit sinks ~0.4 % of a scale height within the day
     np.testing.assert_allclose(storm_1 / plain_1, storm_factor, rtol=1e-2)
+
+
+def test_the_baselines_authority_follows_the_days_density() -> None:
+    """With a solar-activity series the pair bound is alpha times each day's factor: the
+    laws fly the day's, the lower bound takes the largest (so that it stays a bound) and
+    the estimate the release day's."""
+    pytest.importorskip("pymsis")
+    from baselines.constellation import fly, minimum_time_bounds
+
+    activity = {"f107": [70.0, 250.0], "ap": [4.0, 30.0]}
+    env = ConstellationEnv(**SMALL, solar_activity=activity, max_episode_steps=5)
+    model = env.model
+    low, high = model.daily_scale
+    steps_per_day = 86400 // model.config.decision_period
+    assert model.alpha_on(0) == model.alpha * low
+    assert model.alpha_on(steps_per_day) == model.alpha * high
+    assert model.alpha_on(100 * steps_per_day) == model.alpha * high  # the last day holds
+    assert model.alpha_max == model.alpha * high
+    plain = ConstellationEnv(**SMALL).model
+    assert plain.alpha_on(5) == plain.alpha == plain.alpha_max
+    env.reset(seed=0)
+    e, w = env.episode.phase_error[0], env.episode.drift_error[0]
+    lower, _ = minimum_time_bounds(e, w, model.alpha * high)
+    _, estimate = minimum_time_bounds(e, w, model.alpha * low)
+    result = fly(env, lambda obs: np.zeros(env.action_space.shape, np.float32))
+    assert result["bound_days"] * 86400 == pytest.approx(lower, rel=1e-14)
+    assert result["estimate_days"] * 86400 == pytest.approx(estimate, rel=1e-14)
+    assert lower < minimum_time_bounds(e, w, model.alpha * low)[0]
