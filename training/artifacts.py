@@ -224,6 +224,15 @@ class ShippedAgent:
         cfg = json.loads(self.config_path.read_text(encoding="utf-8"))
         return dict((cfg.get("resolved") or {}).get("env_kwargs") or {})
 
+    def residual(self) -> tuple[str, float] | None:
+        """``(law, scale)`` when it was trained as a residual on a law
+        (:mod:`training.residual`; ``config.json``), else None."""
+        from training.residual import residual_of
+
+        if self.config_path is None:
+            return None
+        return residual_of(json.loads(self.config_path.read_text(encoding="utf-8")))
+
     def normalization_problem(self) -> str | None:
         """Why the agent's observation normalisation is unusable, or None: trained with
         normalisation (``config.json``) but no ``vecnormalize.npz`` beside it, or only a

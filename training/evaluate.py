@@ -53,6 +53,7 @@ from training.policies import (
 )
 from training.recording import EpisodeSpec, Trajectory, episode_specs, make_envs, run_episodes
 from training.report import markdown_table, write_results
+from training.residual import ResidualPolicy
 from training.scoring import ROW_METRICS, clean, score_rows, summarize
 
 __all__ = [
@@ -302,6 +303,10 @@ def _policies_for(
             notes.append(f"skipped {agent.model_path}: {problem}")
             continue
         policy = AgentPolicy(agent.algo, agent.model_path, agent.vecnormalize_path, spaces=spaces)
+        residual = agent.residual()
+        if residual is not None:  # trained as a correction on a law: put it back on it
+            law, scale = residual
+            policy = ResidualPolicy(policy, make_backstepping(law, env), scale)
         entries.append((agent.policy, agent.seed, policy))
     order = {n: float(i) for i, n in enumerate(POLICY_NAMES)}
     user = order["sac"] + 0.5

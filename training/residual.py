@@ -9,8 +9,10 @@ starts from the law's return and PPO/SAC only has to find what improves on it. `
 gains ``base_action`` (the law's) and ``residual`` (the applied correction), at reset and
 at every step, and the observation is unchanged: the policy sees what the law sees.
 
-``seff-gym train`` does not build this wrapper yet; :func:`make_residual_env` is the
-factory for SB3's ``make_vec_env(..., wrapper_class=...)``.
+``seff-gym train --residual-scale S`` trains in this wrapper (``--residual-law`` names
+the law) and writes both into the run's ``config.json``; at evaluation
+:class:`ResidualPolicy` puts the trained agent back on top of the same law, so that
+``seff-gym evaluate --model ...`` scores what was trained.
 """
 
 from __future__ import annotations
@@ -21,10 +23,43 @@ import gymnasium as gym
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["DEFAULT_SCALE", "ResidualAction", "make_residual_env"]
+__all__ = [
+    "DEFAULT_LAW",
+    "DEFAULT_SCALE",
+    "ResidualAction",
+    "ResidualPolicy",
+    "check_residual",
+    "make_residual_env",
+    "residual_of",
+]
 
 DEFAULT_SCALE: float = 0.3
 """The correction's bound as a share of the full action (30 % of the torque limit)."""
+
+DEFAULT_LAW: str = "backstepping-smooth"
+"""The law the correction is added to."""
+
+
+def check_residual(law: Any, scale: Any) -> tuple[str, float]:
+    """``(law, scale)`` checked: a :data:`baselines.POLICY_REGISTRY` name and a number in
+    (0, 2]; ValueError naming the field otherwise."""
+    from baselines import POLICY_REGISTRY
+
+    if law not in POLICY_REGISTRY:
+        raise ValueError(f"residual_law must be one of {list(POLICY_REGISTRY)}, got {law!r}")
+    if isinstance(scale, bool) or not (isinstance(scale, (int, float)) and 0 < scale <= 2):
+        raise ValueError(f"residual_scale must be in (0, 2], got {scale!r}")
+    return str(law), float(scale)
+
+
+def residual_of(record: dict[str, Any]) -> tuple[str, float] | None:
+    """``(law, scale)`` of a run trained as a residual (its ``config.json`` as a dict), or
+    None for a plain agent."""
+    train = record.get("train_config") or {}
+    scale = train.get("residual_scale")
+    if scale is None:
+        return None
+    return check_residual(train.get("residual_law", DEFAULT_LAW), scale)
 
 
 class ResidualAction(gym.ActionWrapper):
@@ -36,18 +71,12 @@ class ResidualAction(gym.ActionWrapper):
         For a ``scale`` outside (0, 2] or an unknown ``law``.
     """
 
-    def __init__(
-        self, env: gym.Env, law: str = "backstepping-smooth", scale: float = DEFAULT_SCALE
-    ) -> None:
+    def __init__(self, env: gym.Env, law: str = DEFAULT_LAW, scale: float = DEFAULT_SCALE) -> None:
         super().__init__(env)
         from baselines import POLICY_REGISTRY
 
-        if law not in POLICY_REGISTRY:
-            raise ValueError(f"law must be one of {list(POLICY_REGISTRY)}, got {law!r}")
-        if isinstance(scale, bool) or not (isinstance(scale, (int, float)) and 0 < scale <= 2):
-            raise ValueError(f"scale must be in (0, 2], got {scale!r}")
+        law, self.scale = check_residual(law, scale)
         self.law = POLICY_REGISTRY[law](env)
-        self.scale = float(scale)
         self._obs: NDArray[np.float32] | None = None
         self._base = np.zeros(env.action_space.shape, np.float32)
 
@@ -76,7 +105,35 @@ class ResidualAction(gym.ActionWrapper):
 
 
 def make_residual_env(
-    env_id: str, law: str = "backstepping-smooth", scale: float = DEFAULT_SCALE, **kwargs: Any
+    env_id: str, law: str = DEFAULT_LAW, scale: float = DEFAULT_SCALE, **kwargs: Any
 ) -> ResidualAction:
     """``gym.make(env_id, **kwargs)`` wrapped in :class:`ResidualAction`."""
     return ResidualAction(gym.make(env_id, **kwargs), law=law, scale=scale)
+
+
+class ResidualPolicy:
+    """A residual agent back on its law: ``clip(law(obs) + scale * clip(agent(obs)), -1, 1)``
+    (SB3-style :meth:`predict`), the action :class:`ResidualAction` applied in training.
+
+    ``agent`` is the trained policy (e.g. :class:`training.policies.AgentPolicy`), ``law``
+    the model-based policy built for the env it acts in.
+    """
+
+    def __init__(self, agent: Any, law: Any, scale: float) -> None:
+        self.agent = agent
+        self.law = law
+        self.scale = float(scale)
+
+    def _one(self, obs: NDArray[np.float32]) -> NDArray[np.float32]:
+        base, _ = self.law.predict(obs, deterministic=True)
+        a, _ = self.agent.predict(obs, deterministic=True)
+        correction = self.scale * np.clip(np.asarray(a, np.float32), -1.0, 1.0)
+        return np.clip(np.asarray(base, np.float32) + correction, -1.0, 1.0).astype(np.float32)
+
+    def predict(
+        self, obs: Any, state: Any = None, episode_start: Any = None, deterministic: bool = True
+    ) -> tuple[NDArray[np.float32], Any]:
+        o = np.asarray(obs, dtype=np.float32)
+        if o.ndim == 1:
+            return self._one(o), state
+        return np.stack([self._one(x) for x in o]), state

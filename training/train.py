@@ -234,6 +234,12 @@ class TrainConfig:
         Training envs: ``'native'`` (the batched ``SeffVectorEnv`` through
         :class:`training.sb3_vec_env.SeffSb3VecEnv`, same trajectories, faster) or
         ``'dummy'`` (SB3's ``DummyVecEnv`` of single envs).
+    residual_scale : float or None
+        Train a residual on ``residual_law`` (:class:`training.residual.ResidualAction`:
+        the env action is ``clip(law(obs) + residual_scale * a, -1, 1)``), in (0, 2];
+        None: a plain agent. Needs ``vec_env='dummy'`` (the law runs in each env).
+    residual_law : str
+        The law of a residual (a :data:`baselines.POLICY_REGISTRY` name).
     """
 
     algo: str = "ppo"
@@ -260,6 +266,8 @@ class TrainConfig:
     overwrite: bool = False
     verbose: int = 0
     vec_env: str = "native"
+    residual_scale: float | None = None
+    residual_law: str = "backstepping-smooth"
 
     def validate(self) -> None:
         """Raise ``ValueError`` for an unknown algo or env id, a bad seed or budget."""
@@ -283,6 +291,15 @@ class TrainConfig:
             raise ValueError(f"torch_threads must be >= 1, got {self.torch_threads!r}")
         if self.vec_env not in VEC_ENVS:
             raise ValueError(f"vec_env must be one of {VEC_ENVS}, got {self.vec_env!r}")
+        if self.residual_scale is not None:
+            from training.residual import check_residual
+
+            check_residual(self.residual_law, self.residual_scale)
+            if self.vec_env != "dummy":
+                raise ValueError(
+                    "residual_scale needs vec_env='dummy' (--vec-env dummy): the law runs "
+                    "in each env"
+                )
         _check_device(self.device)
         ensure_registered(self.env_id)
 
@@ -386,13 +403,16 @@ def make_env(
     monitor_dir: Path | None = None,
     append_monitor: bool = False,
     vec_env: str = "dummy",
+    residual: tuple[str, float] | None = None,
 ) -> Any:
     """``make_vec_env`` with a ``DummyVecEnv`` of seeded, monitored envs, or with
     ``vec_env='native'`` the same envs batched (:func:`training.sb3_vec_env.make_sb3_vec_env`,
     SB3's info keys only).
 
     ``append_monitor``: continue the monitor logs in ``monitor_dir`` (resume) instead of
-    starting them afresh. Raises ``ValueError`` for bad ``env_kwargs``.
+    starting them afresh. ``residual`` ``(law, scale)``: each env in
+    :class:`training.residual.ResidualAction` (dummy envs only). Raises ``ValueError`` for
+    bad ``env_kwargs``.
     """
     from stable_baselines3.common.env_util import make_vec_env
     from stable_baselines3.common.vec_env import DummyVecEnv
@@ -413,6 +433,12 @@ def make_env(
             env_info=False,
             append_monitor=append_monitor,
         )
+    wrapper: dict[str, Any] = {}
+    if residual is not None:
+        from training.residual import ResidualAction
+
+        law, scale = residual
+        wrapper = {"wrapper_class": ResidualAction, "wrapper_kwargs": {"law": law, "scale": scale}}
     return make_vec_env(
         env_id,
         n_envs=n_envs,
@@ -421,6 +447,7 @@ def make_env(
         monitor_dir=None if monitor_dir is None else str(monitor_dir),
         monitor_kwargs={"override_existing": not append_monitor},
         vec_env_cls=DummyVecEnv,
+        **wrapper,
     )
 
 
@@ -642,6 +669,7 @@ def build_envs(run: Run) -> None:
 
     cfg, section = run.config, run.section
     seed = int(cfg.seed)
+    residual = None if cfg.residual_scale is None else (cfg.residual_law, cfg.residual_scale)
     venv = make_env(
         cfg.env_id,
         section.n_envs,
@@ -650,6 +678,7 @@ def build_envs(run: Run) -> None:
         run.out / "monitor",
         append_monitor=run.resume is not None,
         vec_env=cfg.vec_env,
+        residual=residual,
     )
     if section.normalize is not None:
         if run.resume is not None:
@@ -657,7 +686,9 @@ def build_envs(run: Run) -> None:
             venv = restore_vecnormalize(run.resume.vecnormalize, venv, norm_reward=norm_reward)
         else:
             venv = VecNormalize(venv, **section.normalize)
-    eval_env = make_env(cfg.env_id, 1, seed + EVAL_SEED_OFFSET, section.env_kwargs)
+    eval_env = make_env(
+        cfg.env_id, 1, seed + EVAL_SEED_OFFSET, section.env_kwargs, residual=residual
+    )
     if section.normalize is not None:
         eval_env = VecNormalize(
             eval_env, training=False, norm_obs=True, norm_reward=False, clip_obs=venv.clip_obs
@@ -1065,6 +1096,19 @@ def build_parser() -> argparse.ArgumentParser:
         "--force", action="store_true", help="let --ship-to replace an agent already shipped there"
     )
     p.add_argument("--verbose", type=int, default=d.verbose, help="SB3 verbosity (default 0)")
+    p.add_argument(
+        "--residual-scale",
+        type=float,
+        default=None,
+        metavar="S",
+        help="train a residual: the env action is clip(law(obs) + S a, -1, 1) (needs "
+        "--vec-env dummy; training.residual)",
+    )
+    p.add_argument(
+        "--residual-law",
+        default=d.residual_law,
+        help=f"the residual's law (default {d.residual_law})",
+    )
     return p
 
 

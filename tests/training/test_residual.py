@@ -47,3 +47,118 @@ def test_corrections_are_bounded_and_infos_keep_their_keys():
         ResidualAction(gym.make(ENV), scale=0.0)
     with pytest.raises(ValueError, match="law"):
         ResidualAction(gym.make(ENV), law="ppo")
+
+
+# --------------------------------------------------------------------------- training and scoring
+def test_train_validates_the_residual_and_records_it(tmp_path):
+    import json
+
+    from training.artifacts import discover_agents
+    from training.train import TrainConfig, train
+
+    base = dict(
+        algo="ppo",
+        env_id=ENV,
+        seed=1,
+        total_timesteps=128,
+        out_dir=tmp_path,
+        n_envs=2,
+        eval_freq=0,
+        checkpoint_freq=0,
+        progress_bar=False,
+        tensorboard=False,
+        env_kwargs={"episode_seconds": 3.0, "reference_rise_time": 0.5},
+        hyperparams={"n_steps": 64, "batch_size": 64, "n_epochs": 1},
+    )
+    with pytest.raises(ValueError, match="vec_env='dummy'"):
+        TrainConfig(**base, residual_scale=0.3).validate()
+    with pytest.raises(ValueError, match="residual_scale"):
+        TrainConfig(**base, vec_env="dummy", residual_scale=3.0).validate()
+    with pytest.raises(ValueError, match="residual_law"):
+        TrainConfig(**base, vec_env="dummy", residual_scale=0.3, residual_law="x").validate()
+    out = train(TrainConfig(**base, vec_env="dummy", residual_scale=0.25))
+    record = json.loads((out / "config.json").read_text())
+    assert record["train_config"]["residual_scale"] == 0.25
+    assert record["train_config"]["residual_law"] == "backstepping-smooth"
+    (agent,) = discover_agents(tmp_path, (ENV,))
+    assert agent.residual() == ("backstepping-smooth", 0.25)
+
+
+def test_a_residual_policy_is_the_law_plus_the_bounded_correction():
+    from baselines import POLICY_REGISTRY
+    from training.residual import ResidualAction, ResidualPolicy
+
+    class Constant:
+        def __init__(self, a):
+            self.a = np.asarray(a, np.float32)
+
+        def predict(self, obs, deterministic=True):
+            return self.a, None
+
+    env = gym.make(ENV, episode_seconds=2.0)
+    law = POLICY_REGISTRY["backstepping-smooth"](env.unwrapped)
+    obs, _ = env.reset(seed=2)
+    base, _ = law.predict(obs, deterministic=True)
+    zero = ResidualPolicy(Constant([0.0, 0.0, 0.0]), law, 0.3)
+    np.testing.assert_array_equal(zero.predict(obs)[0], np.asarray(base, np.float32))
+    push = ResidualPolicy(Constant([4.0, -0.5, 0.2]), law, 0.3)
+    want = np.clip(np.asarray(base) + 0.3 * np.array([1.0, -0.5, 0.2]), -1, 1)
+    np.testing.assert_allclose(push.predict(obs)[0], want, atol=1e-6)
+    np.testing.assert_allclose(push.predict(np.stack([obs, obs]))[0], [want, want], atol=1e-6)
+    # the action the wrapper applies in training for the same agent output
+    wrapped = ResidualAction(gym.make(ENV, episode_seconds=2.0), scale=0.3)
+    wrapped.reset(seed=2)
+    np.testing.assert_allclose(wrapped.action(np.array([4.0, -0.5, 0.2])), want, atol=1e-6)
+
+
+def test_evaluate_scores_a_residual_agent_on_its_law(tmp_path, monkeypatch):
+    """A residual run scored by seff-gym evaluate --model: its row is the agent put back
+    on its law (a ResidualPolicy of the recorded law and scale), not the bare agent."""
+    from training import evaluate as ev
+    from training.residual import ResidualPolicy
+    from training.train import TrainConfig, train
+
+    out = train(
+        TrainConfig(
+            algo="ppo",
+            env_id=ENV,
+            seed=0,
+            total_timesteps=128,
+            out_dir=tmp_path / "runs",
+            n_envs=2,
+            eval_freq=0,
+            checkpoint_freq=0,
+            progress_bar=False,
+            tensorboard=False,
+            hyperparams={"n_steps": 64, "batch_size": 64, "n_epochs": 1},
+            vec_env="dummy",
+            residual_scale=0.3,
+        )
+    )
+    built = []
+
+    class Spy(ResidualPolicy):
+        def __init__(self, agent, law, scale):
+            super().__init__(agent, law, scale)
+            built.append((type(law).__name__, scale))
+
+    monkeypatch.setattr(ev, "ResidualPolicy", Spy)
+    agent = ev._parse_model(f"{ENV}:ppo:0:{out / 'model.zip'}", "residual")
+    (tmp_path / "agents").mkdir()
+    res = ev.evaluate(
+        ev.EvalConfig(
+            policies=("zero",),
+            extra_agents=[agent],
+            out=None,
+            agents_dir=tmp_path / "agents",
+            plots=False,
+            envs=(ENV,),
+            episodes=1,
+            episode_seconds=2.0,
+            n_boot=200,
+            quiet=True,
+            formation_seeds=1,
+        )
+    )
+    assert {(r["policy"], r["seed"]) for r in res["rows"]} == {("residual", 0), ("zero", None)}
+    assert built and all(scale == 0.3 for _, scale in built)
