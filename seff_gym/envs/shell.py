@@ -44,6 +44,7 @@ __all__ = [
     "check_max_episode_steps",
     "check_options",
     "check_reset_mask",
+    "levels_to_actions",
     "make_config",
     "seed_list",
 ]
@@ -69,7 +70,10 @@ class EnvModel(Protocol):
     ``action_dim`` (one env) or finite float64 ``(n, action_dim)`` (rows); the model
     clips them to [-1, 1] and counts the clipped components in ``info['saturated']``.
     ``info`` holds numpy scalars (one env) or arrays with a leading ``n`` (rows) of the
-    same keys and dtypes, at reset and at every step.
+    same keys and dtypes, at reset and at every step. A model with an ``action_levels``
+    attribute ``L`` (not None) has discrete actions: the shells give it a
+    ``MultiDiscrete([L] * action_dim)`` space and turn each level ``i`` into the action
+    ``2 i / (L - 1) - 1`` (:func:`levels_to_actions`) before the model sees it.
     """
 
     config: Any
@@ -237,14 +241,32 @@ def check_autoreset_mode(mode: Any) -> AutoresetMode:
         ) from None
 
 
-def _spaces(model: EnvModel) -> tuple[spaces.Box, spaces.Box]:
-    """One env's observation and action spaces (float32, actions in [-1, 1])."""
+def _spaces(model: EnvModel) -> tuple[spaces.Box, spaces.Space]:
+    """One env's observation and action spaces (float32, actions in [-1, 1], or levels
+    ``0 .. L - 1`` for a model with ``action_levels``)."""
     obs = spaces.Box(
         np.asarray(model.obs_low).astype(np.float32),
         np.asarray(model.obs_high).astype(np.float32),
         dtype=np.float32,
     )
+    levels = getattr(model, "action_levels", None)
+    if levels is not None:
+        return obs, spaces.MultiDiscrete(np.full(model.action_dim, levels, np.int64))
     return obs, spaces.Box(-1.0, 1.0, shape=(model.action_dim,), dtype=np.float32)
+
+
+def levels_to_actions(levels: NDArray[Any], n_levels: int, name: str) -> NDArray[np.float64]:
+    """Discrete actions (whole numbers in ``[0, n_levels - 1]``) as the evenly spaced
+    actions ``2 i / (n_levels - 1) - 1`` in [-1, 1]; ValueError naming ``name`` for any
+    other value (a level is not clipped: it is a choice, not a magnitude)."""
+    a = np.asarray(levels, dtype=np.float64)
+    bad = ~np.isfinite(a) | (a != np.round(a)) | (a < 0) | (a > n_levels - 1)
+    if bad.any():
+        raise ValueError(
+            f"{name} must be whole numbers in [0, {n_levels - 1}] (action_levels={n_levels}), "
+            f"got {levels!r}"
+        )
+    return 2.0 * a / (n_levels - 1) - 1.0
 
 
 # ---------------------------------------------------------------------- single env
@@ -318,6 +340,9 @@ class ModelEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
             if a.size != d:
                 raise ValueError(f"action must have shape ({d},), got {a.shape}")
             a = a.reshape(d)
+        levels = getattr(self.model, "action_levels", None)
+        if levels is not None:
+            a = levels_to_actions(a, levels, "action")
         model, episode = self.model, self.episode
         if not model.step_episode(episode, a):
             raise ValueError(f"action must be finite, got {action!r}")
@@ -480,6 +505,9 @@ class ModelVectorEnv(VectorEnv):
         if not np.isfinite(a).all():
             bad = np.flatnonzero(~np.isfinite(a).all(axis=1)).tolist()
             raise ValueError(f"actions must be finite (rows {bad} are not)")
+        levels = getattr(self.model, "action_levels", None)
+        if levels is not None:
+            a = levels_to_actions(a, levels, "actions")
         return a
 
     def step(

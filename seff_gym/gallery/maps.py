@@ -4,8 +4,10 @@ For each gallery satellite: an equal-area sky map of S_eff over every flow direc
 (Lambert's cylindrical projection: azimuth across, ``sin(elevation)`` up, body axes, so
 equal map areas are equal solid angles) and its achievable range
 (:func:`~seff_gym.engine.area_range.achievable_area_range`). Writes
-``<docs>/gallery/<name>.png`` per satellite and the page ``<docs>/gallery.md``. Needs the
-``[mesh]`` extra.
+``<docs>/gallery/<name>.png`` per satellite and the page ``<docs>/gallery.md``, with the
+model-based policies' scores from the committed ``results/gallery/<name>/summary.json``
+(``seff-gym evaluate --satellite <name> --out results/gallery/<name> --no-plots``) where
+they exist. Needs the ``[mesh]`` extra.
 """
 
 from __future__ import annotations
@@ -20,7 +22,19 @@ import numpy as np
 from seff_gym.gallery import GALLERY, gallery_satellite
 from seff_gym.io import atomic_write_bytes, atomic_write_text
 
-__all__ = ["equal_area_grid", "gallery_rows", "markdown", "page", "sky_map", "main"]
+__all__ = [
+    "RESULTS",
+    "baseline_table",
+    "equal_area_grid",
+    "gallery_rows",
+    "markdown",
+    "page",
+    "sky_map",
+    "main",
+]
+
+RESULTS = Path(__file__).resolve().parents[2] / "results" / "gallery"
+"""The committed scores of the gallery (one ``seff-gym evaluate --satellite`` folder each)."""
 
 TABLE_COLUMNS = ("satellite", "faces", "engine", "mass_kg", "S_min_cm2", "S_max_cm2", "ratio")
 
@@ -102,6 +116,30 @@ def sky_map(name: str, path: Path, n_azimuth: int = 240, n_height: int = 120) ->
     atomic_write_bytes(path, png.getvalue())
 
 
+def baseline_table(results: Path = RESULTS) -> str:
+    """RMS e_e [cm^2] (mean over the episodes) of each policy on each attitude id, per
+    gallery satellite, from the committed summaries (empty when there are none)."""
+    import json
+
+    lines: list[str] = []
+    for name in GALLERY:
+        path = results / name / "summary.json"
+        if not path.is_file():
+            continue
+        summary = json.loads(path.read_text(encoding="utf-8"))
+        ids = [k for k in summary if k != "meta"]
+        if not lines:
+            short = [i.split("/")[-1] for i in ids]
+            lines = [
+                "| satellite | policy | " + " | ".join(short) + " |",
+                "|---|---|" + "---:|" * len(ids),
+            ]
+        for policy in summary[ids[0]]:
+            cells = [f"{summary[i][policy]['rms_e_e_cm2']['mean']:.1f}" for i in ids]
+            lines.append(f"| `{name}` | {policy} | " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n" if lines else ""
+
+
 def page(rows: list[dict[str, Any]]) -> str:
     """The docs page: what the gallery is, its table, and the maps."""
     from seff_gym.gallery import __doc__ as about
@@ -134,6 +172,20 @@ def page(rows: list[dict[str, Any]]) -> str:
     ]
     for r in rows:
         parts += [f"![{r['satellite']}](gallery/{r['satellite']}.png)", ""]
+    table = baseline_table()
+    if table:
+        parts += [
+            "## The baselines on each satellite",
+            "",
+            "RMS e_e [cm^2] of the model-based policies, from `seff-gym evaluate --satellite "
+            "NAME --out results/gallery/NAME --no-plots` (the quick protocol: per id, the "
+            "paper's initial attitude with a random reference in the satellite's range and "
+            "8 random episodes; the committed folders hold every figure with its interval). "
+            "The laws and MPPI run with their default settings, chosen for the paper's "
+            "CubeSat, and every reference is drawn in the satellite's own range:",
+            "",
+            table,
+        ]
     return "\n".join(parts)
 
 

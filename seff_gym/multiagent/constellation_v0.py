@@ -29,7 +29,7 @@ from pettingzoo import ParallelEnv
 
 from seff_gym.envs.constellation.config import OBS_BOUND, OBS_PER_SATELLITE, ConstellationConfig
 from seff_gym.envs.constellation.model import ConstellationModel
-from seff_gym.envs.shell import make_config
+from seff_gym.envs.shell import levels_to_actions, make_config
 
 __all__ = ["ConstellationParallelEnv", "parallel_env"]
 
@@ -56,7 +56,9 @@ class ConstellationParallelEnv(ParallelEnv):
         return spaces.Box(-OBS_BOUND, OBS_BOUND, (OBS_PER_SATELLITE,), np.float32)
 
     @functools.cache  # noqa: B019
-    def action_space(self, agent: str) -> spaces.Box:
+    def action_space(self, agent: str) -> spaces.Space:
+        if self.model.action_levels is not None:  # one level per satellite
+            return spaces.Discrete(self.model.action_levels)
         return spaces.Box(-1.0, 1.0, (1,), np.float32)
 
     def _observations(self) -> dict[str, np.ndarray]:
@@ -92,6 +94,8 @@ class ConstellationParallelEnv(ParallelEnv):
             if value.size != 1:
                 raise ValueError(f"action of {a} must be one number, got {actions[a]!r}")
             vector[k] = value[0]
+        if self.model.action_levels is not None:
+            vector = levels_to_actions(vector, self.model.action_levels, "actions")
         if not self.model.step_episode(self._episode, vector):
             raise ValueError(f"actions must be finite, got {actions!r}")
         reward, terminated, truncated = self.model.episode_outcome(self._episode)

@@ -67,3 +67,17 @@ def test_shared_parameter_ppo_trains_through_supersuit() -> None:
     actions, _ = model.predict(venv.reset(), deterministic=True)
     assert model.num_timesteps == 256 and actions.shape == (8, 1)
     assert np.all(np.abs(actions) <= 1.0)
+
+
+def test_discrete_commands_pass_pettingzoos_api_test() -> None:
+    env = parallel_env(n=4, action_levels=2)
+    assert env.action_space("sat_0") == gym.spaces.Discrete(2)
+    parallel_api_test(env, num_cycles=50)
+    # level 1 is high drag: the continuous view's +1
+    cont = parallel_env(n=4)
+    env.reset(seed=3)
+    cont.reset(seed=3)
+    obs_d, *_ = env.step({a: 1 for a in env.agents})
+    obs_c, *_ = cont.step({a: np.ones(1, np.float32) for a in cont.agents})
+    for a in obs_d:
+        np.testing.assert_array_equal(obs_d[a], obs_c[a])

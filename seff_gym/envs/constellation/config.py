@@ -19,13 +19,23 @@ from seff_gym.engine.geometry import Satellite
 from seff_gym.envs.attitude.config import MAX_EPISODE_STEPS, EnvConfig
 from seff_gym.validation import finite, finite_array, integer, non_negative, positive, valid
 
-__all__ = ["DAY", "MAX_SATELLITES", "OBS_PER_SATELLITE", "OBS_BOUND", "ConstellationConfig"]
+__all__ = [
+    "DAY",
+    "MAX_ACTION_LEVELS",
+    "MAX_SATELLITES",
+    "OBS_PER_SATELLITE",
+    "OBS_BOUND",
+    "ConstellationConfig",
+]
 
 DAY: float = 86400.0
 """Seconds in a day."""
 
 MAX_SATELLITES: int = 256
 """Most satellites in one constellation (Planet's simulations phased 100)."""
+
+MAX_ACTION_LEVELS: int = 256
+"""Most levels of a discrete command (``action_levels``)."""
 
 OBS_PER_SATELLITE: int = 8
 """Features per satellite (see :class:`~seff_gym.envs.constellation.env.ConstellationEnv`)."""
@@ -118,6 +128,12 @@ class ConstellationConfig:
         2.1's at the release altitude under that day's activity (the ``[atmosphere]``
         extra), applied as a factor on the exponential profile; the last day holds
         beyond the series.
+    action_levels : None or int
+        None: continuous commands, ``Box(-1, 1)`` per satellite (the default). An integer
+        ``L`` in 2 .. :data:`MAX_ACTION_LEVELS`: discrete commands,
+        ``MultiDiscrete([L] * n_satellites)``, level ``i`` commanding ``2 i / (L - 1) - 1``
+        of the range: 2 is the high/low drag of Planet's and Foster et al.'s bang-bang (0
+        low, 1 high), 3 adds the mid area.
     """
 
     n_satellites: int = field(default=12, metadata=valid(2, MAX_SATELLITES, integer=True))
@@ -162,6 +178,9 @@ class ConstellationConfig:
     recover_charge: float = field(default=0.3, metadata=valid(0, low_open=True, high=1.0))
     target_phases: Any = None
     solar_activity: Any = None
+    action_levels: int | None = field(
+        default=None, metadata=valid(2, MAX_ACTION_LEVELS, integer=True, note="or None")
+    )
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
@@ -208,6 +227,9 @@ class ConstellationConfig:
             set_(self, name, v)
         if self.solar_activity is not None:
             set_(self, "solar_activity", _check_activity(self.solar_activity))
+        if self.action_levels is not None:
+            levels = integer("action_levels", self.action_levels, 2, MAX_ACTION_LEVELS)
+            set_(self, "action_levels", levels)
         if self.target_phases is not None:
             phases = finite_array("target_phases", self.target_phases, (self.n_satellites,))
             set_(self, "target_phases", tuple(phases.tolist()))

@@ -185,6 +185,8 @@ class ConstellationModel:
         n = config.n_satellites
         self.n = n
         self.action_dim = n
+        self.action_levels = config.action_levels
+        """Levels of a discrete command (None: continuous; the shells map them)."""
         self.obs_dim = n * OBS_PER_SATELLITE
         self.obs_low = np.full(self.obs_dim, -OBS_BOUND, np.float32)
         self.obs_high = np.full(self.obs_dim, OBS_BOUND, np.float32)

@@ -247,3 +247,38 @@ def test_the_baselines_authority_follows_the_days_density() -> None:
     assert result["bound_days"] * 86400 == pytest.approx(lower, rel=1e-14)
     assert result["estimate_days"] * 86400 == pytest.approx(estimate, rel=1e-14)
     assert lower < minimum_time_bounds(e, w, model.alpha * low)[0]
+
+
+@pytest.mark.parametrize("levels", [2, 3])
+def test_discrete_commands_are_the_evenly_spaced_continuous_ones(levels: int) -> None:
+    """action_levels=L: MultiDiscrete([L] * n), level i flies exactly the continuous
+    command 2 i / (L - 1) - 1 (2: high/low drag), in the single and the vector env."""
+    env = gym.make(CONSTELLATION_ID, action_levels=levels, **SMALL)
+    assert env.action_space == gym.spaces.MultiDiscrete([levels] * 4)
+    check_env(env.unwrapped, skip_render_check=True)
+    plain = gym.make(CONSTELLATION_ID, **SMALL)
+    rng = np.random.default_rng(levels)
+    obs_d, _ = env.reset(seed=1)
+    obs_c, _ = plain.reset(seed=1)
+    np.testing.assert_array_equal(obs_d, obs_c)
+    for _ in range(20):
+        level = rng.integers(0, levels, 4)
+        out_d = env.step(level)
+        out_c = plain.step((2.0 * level / (levels - 1) - 1.0).astype(np.float32))
+        np.testing.assert_array_equal(out_d[0], out_c[0])
+        assert out_d[1:4] == out_c[1:4]
+    venv = gym.make_vec(
+        CONSTELLATION_ID, 2, vectorization_mode="vector_entry_point", action_levels=levels, **SMALL
+    )
+    # Gymnasium's batch of a MultiDiscrete (an integer Box), as SyncVectorEnv's
+    assert venv.action_space == gym.vector.utils.batch_space(env.action_space, 2)
+    venv.reset(seed=1)
+    venv.step(np.zeros((2, 4), np.int64))
+    for bad in (np.full(4, levels), np.full(4, 0.5), np.full(4, -1)):
+        with pytest.raises(ValueError, match=rf"whole numbers in \[0, {levels - 1}\]"):
+            env.step(bad)
+    with pytest.raises(ValueError, match="whole numbers"):
+        venv.step(np.full((2, 4), levels))
+    for value in (1, 2.5, 10**6):
+        with pytest.raises(ValueError, match="action_levels"):
+            ConstellationConfig(action_levels=value)
