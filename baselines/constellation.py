@@ -12,13 +12,15 @@ command high or low drag only (the bang-bang of Foster et al., 2018):
   planned time (``margin`` times the slowest satellite's minimum time), and flies high
   drag when its drift rate is below the target, low drag when above, mid drag on target;
 * :class:`MinimumTimeBangBang`: the switching curve of the double integrator,
-  ``w* = -sign(e) sqrt(2 alpha' |e|)``, with ``alpha'`` = half the pair bound (a satellite
-  against a fleet that flies mid-range on average).
+  ``w* = -sign(e) sqrt(2 alpha' |e|)``, with ``alpha'`` = half the satellite's own span of
+  acceleration (the pair bound in a uniform fleet: a satellite against a fleet that flies
+  mid-range on average).
 
 :func:`minimum_time_bounds` gives, for a fleet's state, the lower bound (the slowest pair's
 minimum time at the full relative acceleration ``alpha``) and the per-satellite estimate
-(each against the fleet at ``alpha / 2``). The laws read the model's state (they are
-model-based), not the observation. With a ``solar_activity`` series the authority changes
+(each against the fleet at half its own span, ``alpha / 2`` in a uniform fleet; a
+heterogeneous fleet's satellites differ in area range and mass). The laws read the
+model's state (they are model-based), not the observation. With a ``solar_activity`` series the authority changes
 from day to day: the laws use the current day's ``alpha``
 (:meth:`~seff_gym.envs.constellation.model.ConstellationModel.alpha_on`), Planet's plan
 the release day's, and the lower bound the largest of the series (``alpha_max``), so that
@@ -46,20 +48,27 @@ def _state(env: Any) -> tuple[NDArray[np.float64], NDArray[np.float64], Any]:
 
 
 def minimum_time_bounds(
-    phase_error: NDArray[np.float64], drift_error: NDArray[np.float64], alpha: float
+    phase_error: NDArray[np.float64],
+    drift_error: NDArray[np.float64],
+    alpha: float,
+    authority: Any = None,
 ) -> tuple[float, float]:
     """``(lower bound, estimate)`` [s] of the time to bring every satellite to rest in its
     slot: the slowest pair's minimum time with the pair bound ``alpha`` (no control can do
     better: a pair's relative acceleration is at most ``alpha``), and the slowest
-    satellite's against a mid-drag fleet at ``alpha / 2``."""
+    satellite's against a mid-drag fleet at half its ``authority`` (each satellite's
+    span of acceleration, ``(n,)``; default ``alpha`` for all)."""
     e = np.asarray(phase_error, float)
     w = np.asarray(drift_error, float)
+    span = np.full(e.size, alpha) if authority is None else np.asarray(authority, float)
     lower = max(
         min_time_double_integrator(e[i] - e[j], w[i] - w[j], alpha)
         for i in range(e.size)
         for j in range(i + 1, e.size)
     )
-    estimate = max(min_time_double_integrator(x, v, 0.5 * alpha) for x, v in zip(e, w, strict=True))
+    estimate = max(
+        min_time_double_integrator(x, v, 0.5 * a) for x, v, a in zip(e, w, span, strict=True)
+    )
     return lower, estimate
 
 
@@ -73,8 +82,9 @@ def _bang_bang(target, drift, deadband, charge, guard, power_action):
     return np.where(charge < guard, power_action, act).astype(np.float32)
 
 
-def _power_action(model: Any) -> float:
-    lo, hi = model.area_range
+def _power_action(model: Any) -> NDArray[np.float64]:
+    """Each satellite's command of its best-power area."""
+    lo, hi = model.area_lo, model.area_hi
     return 2.0 * (model.power_area - lo) / (hi - lo) - 1.0
 
 
@@ -89,7 +99,7 @@ class MinimumTimeBangBang:
 
     def __call__(self, obs: Any = None) -> NDArray[np.float32]:
         e, w, model = _state(self.env)
-        alpha = 0.5 * model.alpha_on(self.env.unwrapped.episode.step[0])
+        alpha = 0.5 * model.authority_on(self.env.unwrapped.episode.step[0])
         target = -np.sign(e) * np.sqrt(2.0 * alpha * np.abs(e))
         target = np.where(np.abs(e) < model.config.slot_tolerance, 0.0, target)
         charge = self.env.unwrapped.episode.charge[0]
@@ -104,7 +114,7 @@ class PlanetPhasing:
     At the first decision of an episode the arrival time ``T`` is set to ``margin`` times
     the slowest satellite's minimum time (:func:`minimum_time_bounds`' estimate) and each
     satellite's cruise drift ``w_c`` to the trapezoid (accelerate, coast, brake at
-    ``alpha' = alpha / 2``) that covers its phase error ``e0`` in ``T``:
+    ``alpha'``, half the satellite's span) that covers its phase error ``e0`` in ``T``:
     ``w_c = (alpha' T - sqrt((alpha' T)^2 - 4 alpha' |e0|)) / 2``. The target drift is then
     ``-sign(e) min(w_c, sqrt(2 alpha' |e|))`` (brake on the switching curve), 0 in the slot.
     """
@@ -125,9 +135,10 @@ class PlanetPhasing:
     def __call__(self, obs: Any = None) -> NDArray[np.float32]:
         e, w, model = _state(self.env)
         episode = self.env.unwrapped.episode
-        alpha = 0.5 * model.alpha_on(episode.step[0])
-        if self._cruise is None or episode.step[0] == 0:
-            _, estimate = minimum_time_bounds(e, w, 2.0 * alpha)
+        step = episode.step[0]
+        alpha = 0.5 * model.authority_on(step)
+        if self._cruise is None or step == 0:
+            _, estimate = minimum_time_bounds(e, w, model.alpha_on(step), model.authority_on(step))
             reach = alpha * self.margin * estimate
             self._cruise = 0.5 * (reach - np.sqrt(np.maximum(reach**2 - 4 * alpha * np.abs(e), 0)))
         target = -np.sign(e) * np.minimum(self._cruise, np.sqrt(2.0 * alpha * np.abs(e)))
@@ -145,7 +156,7 @@ def fly(env: Any, law: Any, seed: int = 0, trace: bool = False) -> dict[str, Any
         law.reset()
     e, w, model = _state(env)
     lower, _ = minimum_time_bounds(e, w, model.alpha_max)
-    _, estimate = minimum_time_bounds(e, w, model.alpha_on(0))
+    _, estimate = minimum_time_bounds(e, w, model.alpha_on(0), model.authority_on(0))
     min_sep, min_charge, done = math.inf, math.inf, False
     days, errors = [0.0], [info["phase_error"].copy()]
     while not done:

@@ -75,12 +75,13 @@ class ConstellationConfig:
     ----------
     n_satellites : int
         Fleet size, 2 to :data:`MAX_SATELLITES` (default 12).
-    satellite : None, str or Satellite
+    satellite : None, str, Satellite, or a sequence of ``n_satellites`` of these
         Every satellite's geometry and mass (the attitude envs' ``satellite``: None is
-        the paper's CubeSat, a gallery name, a geometry file); its achievable S_eff range
-        is the drag-area command range.
-    mass : float or None
-        Mass [kg]; None: the satellite's.
+        the paper's CubeSat, a gallery name, a geometry file), or one per satellite in
+        release order (a heterogeneous fleet); each one's achievable S_eff range is its
+        drag-area command range.
+    mass : float, None, or a sequence of ``n_satellites`` floats
+        Mass [kg] of every satellite, or of each; None: the satellites' own.
     drag_coefficient : float
         ``C_D`` (default 2.2).
     altitude_m : float
@@ -138,8 +139,9 @@ class ConstellationConfig:
 
     n_satellites: int = field(default=12, metadata=valid(2, MAX_SATELLITES, integer=True))
     satellite: Any = None
-    mass: float | None = field(
-        default=None, metadata=valid(0, low_open=True, unit="kg", note="or None")
+    mass: Any = field(
+        default=None,
+        metadata=valid(0, low_open=True, unit="kg", note="or None, or one per satellite"),
     )
     drag_coefficient: float = field(default=2.2, metadata=valid(0, low_open=True))
     altitude_m: float = field(
@@ -185,11 +187,27 @@ class ConstellationConfig:
     def __post_init__(self) -> None:
         set_ = object.__setattr__
         set_(self, "n_satellites", integer("n_satellites", self.n_satellites, 2, MAX_SATELLITES))
-        if self.satellite is not None and not isinstance(self.satellite, (str, Satellite)):
+        if isinstance(self.satellite, (list, tuple)):
+            if len(self.satellite) != self.n_satellites:
+                raise ValueError(
+                    f"satellite: a fleet of {self.n_satellites} needs one geometry per "
+                    f"satellite, got {len(self.satellite)}"
+                )
+            for k, s in enumerate(self.satellite):
+                if s is not None and not isinstance(s, (str, Satellite)):
+                    raise ValueError(
+                        f"satellite[{k}] must be None, a name, a path or a Satellite, got {s!r}"
+                    )
+            set_(self, "satellite", tuple(self.satellite))
+        elif self.satellite is not None and not isinstance(self.satellite, (str, Satellite)):
             raise ValueError(
-                f"satellite must be None, a name, a path or a Satellite, got {self.satellite!r}"
+                f"satellite must be None, a name, a path, a Satellite or a sequence of them, "
+                f"got {self.satellite!r}"
             )
-        if self.mass is not None:
+        if isinstance(self.mass, (list, tuple, np.ndarray)):
+            masses = finite_array("mass", self.mass, (self.n_satellites,))
+            set_(self, "mass", tuple(positive(f"mass[{k}]", m) for k, m in enumerate(masses)))
+        elif self.mass is not None:
             set_(self, "mass", positive("mass", self.mass))
         for name in (
             "drag_coefficient",
@@ -263,20 +281,62 @@ class ConstellationConfig:
         """Decisions a capture must hold to end the episode."""
         return max(1, int(math.ceil(self.hold_seconds / self.decision_period - 1e-9)))
 
+    @property
+    def heterogeneous(self) -> bool:
+        """True when the satellites are given one by one (``satellite`` or ``mass`` a
+        sequence)."""
+        return isinstance(self.satellite, tuple) or isinstance(self.mass, tuple)
+
     @cached_property
     def satellite_model(self) -> Satellite:
-        """The satellite (loaded as the attitude envs load it)."""
+        """The satellite of a uniform fleet (loaded as the attitude envs load it);
+        :attr:`satellite_models` has one per satellite."""
+        if isinstance(self.satellite, tuple):
+            raise ValueError("satellite_model: this fleet has one per satellite (satellite_models)")
         return EnvConfig(satellite=self.satellite).satellite_model
+
+    @cached_property
+    def satellite_models(self) -> tuple[Satellite, ...]:
+        """Each satellite's geometry, in release order; satellites given the same entry
+        share one loaded :class:`Satellite`."""
+        if not isinstance(self.satellite, tuple):
+            return (self.satellite_model,) * self.n_satellites
+        loaded: dict[Any, Satellite] = {}
+        keys = [id(s) if isinstance(s, Satellite) else s for s in self.satellite]
+        for key, spec in zip(keys, self.satellite, strict=True):
+            if key not in loaded:
+                loaded[key] = EnvConfig(satellite=spec).satellite_model
+        return tuple(loaded[k] for k in keys)
 
     @property
     def satellite_mass(self) -> float:
-        """``mass``, or the satellite's (ValueError if neither is known)."""
+        """``mass``, or the satellite's, of a uniform fleet (ValueError if neither is
+        known); :attr:`satellite_masses` has one per satellite."""
+        if self.heterogeneous:
+            raise ValueError("satellite_mass: this fleet has one per satellite (satellite_masses)")
         if self.mass is not None:
             return self.mass
         m = float(self.satellite_model.mass)
         if not m > 0:
             raise ValueError("mass is required: the satellite has no mass")
         return m
+
+    @property
+    def satellite_masses(self) -> np.ndarray:
+        """Each satellite's mass [kg] (``mass``, or the satellite's), ``(n_satellites,)``."""
+        if not self.heterogeneous:
+            return np.full(self.n_satellites, self.satellite_mass)
+        if isinstance(self.mass, tuple):
+            return np.array(self.mass, float)
+        if self.mass is not None:
+            return np.full(self.n_satellites, float(self.mass))
+        masses = np.array([float(s.mass) for s in self.satellite_models])
+        missing = np.flatnonzero(~(masses > 0))
+        if missing.size:
+            raise ValueError(
+                f"mass is required: satellites {missing.tolist()} have no mass of their own"
+            )
+        return masses
 
     @classmethod
     def field_names(cls) -> tuple[str, ...]:

@@ -32,6 +32,7 @@ from seff_gym.dynamics.earth import MU_EARTH, R_EARTH
 from seff_gym.dynamics.mean_elements import (
     even_slots,
     phase_acceleration_bound,
+    phase_gain,
     propagate_mean_elements,
     propagate_mean_elements_parallel,
     wrap_angle,
@@ -177,12 +178,29 @@ class ConstellationModel:
 
     def __init__(self, config: ConstellationConfig) -> None:
         self.config = config
-        sat = config.satellite_model
-        self.area_range = sat.area_range
-        self.mass = config.satellite_mass
-        self.areas, self.projection = power_curve(sat)
-        self.power_area = float(self.areas[int(np.argmax(self.projection))])
         n = config.n_satellites
+        # the distinct geometries of the fleet (one for a uniform fleet), and each
+        # satellite's: its area range, mass, power curve and best-power area
+        unique: list[Any] = []
+        group = np.empty(n, np.int64)
+        for k, sat in enumerate(config.satellite_models):
+            same = [g for g, u in enumerate(unique) if u is sat]
+            group[k] = same[0] if same else len(unique)
+            if not same:
+                unique.append(sat)
+        ranges = np.array([s.area_range for s in unique])
+        self.area_lo, self.area_hi = ranges[group, 0], ranges[group, 1]
+        """Each satellite's achievable S_eff range [m^2], ``(n,)`` each."""
+        self.area_range = (float(self.area_lo.min()), float(self.area_hi.max()))
+        """The fleet's overall range (every satellite's in a uniform fleet)."""
+        self.mass = config.satellite_masses
+        curves = [power_curve(s) for s in unique]
+        self.power_curves = [(curves[g], np.flatnonzero(group == g)) for g in range(len(unique))]
+        """``((areas, projection), satellites)`` per distinct geometry."""
+        self.areas, self.projection = curves[0]
+        """The first geometry's power curve (every satellite's in a uniform fleet)."""
+        self.power_area = np.array([a[int(np.argmax(p))] for a, p in curves])[group]
+        """Each satellite's area of best panel projection [m^2], ``(n,)``."""
         self.n = n
         self.action_dim = n
         self.action_levels = config.action_levels
@@ -193,10 +211,14 @@ class ConstellationModel:
         self.max_steps = config.max_episode_steps
         a0 = R_EARTH + config.altitude_m
         rho = config.density_scale * float(exponential_density_array(config.altitude_m))
-        lo, hi = (config.drag_coefficient * s / self.mass for s in self.area_range)
-        self.b_range = (lo, hi)
-        self.alpha = phase_acceleration_bound(a0, rho, lo, hi)
+        b_lo = config.drag_coefficient * self.area_lo / self.mass
+        b_hi = config.drag_coefficient * self.area_hi / self.mass
+        self.b_range = (float(b_lo.min()), float(b_hi.max()))
+        self.alpha = phase_acceleration_bound(a0, rho, *self.b_range)
         """Largest relative phase acceleration of two satellites at release [rad/s^2]."""
+        self.authority = phase_gain(a0, rho) * (b_hi - b_lo)
+        """Each satellite's own span of phase acceleration at release [rad/s^2], ``(n,)``
+        (:attr:`alpha` for every satellite of a uniform fleet)."""
         self.drift_scale = math.sqrt(0.5 * self.alpha * math.pi)
         """Feature scale of drift rates [rad/s]: the peak drift of a half-orbit move."""
         self.daily_scale = daily_density_scale(config)
@@ -221,6 +243,10 @@ class ConstellationModel:
         """The index into :attr:`daily_scale` of decision ``step`` (the last day holds)."""
         day = np.asarray(step) * self.config.decision_period // 86400
         return np.minimum(day, self.daily_scale.size - 1).astype(np.int64)
+
+    def authority_on(self, step: int) -> NDArray[np.float64]:
+        """:attr:`authority` at decision ``step`` (times that day's density factor)."""
+        return self.authority * float(self.daily_scale[self.day_of(step)])
 
     def alpha_on(self, step: int) -> float:
         """The pair bound [rad/s^2] at decision ``step``: :attr:`alpha` times that day's
@@ -250,7 +276,7 @@ class ConstellationModel:
         rows.u[i] = -(np.arange(n) - 0.5 * (n - 1)) * cfg.release_spacing_m / a0
         rows.charge[i] = cfg.initial_charge
         rows.safe[i] = False
-        rows.area[i] = 0.5 * sum(self.area_range)
+        rows.area[i] = 0.5 * (self.area_lo + self.area_hi)
         rows.offsets[i] = self.offsets[::-1]  # satellite 0 leads: the largest slot phase
         rows.step[i] = 0
         rows.held[i] = 0
@@ -275,7 +301,7 @@ class ConstellationModel:
         act = np.asarray(actions, float)[idx]
         clipped = np.clip(act, -1.0, 1.0)
         rows.saturated[idx] = np.sum(clipped != act, axis=1)
-        lo, hi = self.area_range
+        lo, hi = self.area_lo, self.area_hi
         area = lo + 0.5 * (clipped + 1.0) * (hi - lo)
         area = np.where(rows.safe[idx], self.power_area, area)
         rows.area[idx] = area
@@ -287,7 +313,10 @@ class ConstellationModel:
         propagate(a, u, b.ravel(), scale, cfg.integration_step, cfg.substeps)
         rows.a[idx], rows.u[idx] = a.reshape(len(idx), -1), u.reshape(len(idx), -1)
         sunlit = 1.0 - np.arcsin(np.minimum(R_EARTH / rows.a[idx], 1.0)) / math.pi
-        power = cfg.panel_power_w * np.interp(area, self.areas, self.projection) * sunlit
+        projection = np.empty_like(area)
+        for (areas, proj), sats in self.power_curves:
+            projection[:, sats] = np.interp(area[:, sats], areas, proj)
+        power = cfg.panel_power_w * projection * sunlit
         energy = (power - cfg.load_w) * cfg.decision_period / 3600.0  # Wh
         charge = np.clip(rows.charge[idx] + energy / cfg.battery_wh, 0.0, 1.0)
         safe = rows.safe[idx]

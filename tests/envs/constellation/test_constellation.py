@@ -282,3 +282,49 @@ def test_discrete_commands_are_the_evenly_spaced_continuous_ones(levels: int) ->
     for value in (1, 2.5, 10**6):
         with pytest.raises(ValueError, match="action_levels"):
             ConstellationConfig(action_levels=value)
+
+
+def test_a_heterogeneous_fleet_flies_each_satellite_with_its_own_range_and_mass() -> None:
+    """One geometry and mass per satellite: each one's command maps into its own area
+    range, its drag into its own ballistic coefficient, its power into its own curve; a
+    fleet of one geometry given one by one is the uniform fleet exactly."""
+    pytest.importorskip("trimesh")
+    from baselines.constellation import MinimumTimeBangBang, fly
+
+    uniform = ConstellationEnv(**SMALL)
+    listed = ConstellationEnv(n_satellites=4, satellite=[None] * 4, mass=[3.0] * 4)
+    assert listed.config.heterogeneous and not uniform.config.heterogeneous
+    for env in (uniform, listed):
+        env.reset(seed=2)
+    act = np.array([-1.0, 1.0, 0.3, -0.2], np.float32)
+    for _ in range(5):
+        a, b = uniform.step(act), listed.step(act)
+        np.testing.assert_array_equal(a[0], b[0])
+        assert a[1] == b[1]
+    mixed = ConstellationEnv(
+        n_satellites=4, satellite=[None, "6u-wings", None, "6u-wings"], mass=[3.0, 10.8, 3.0, 10.8]
+    )
+    model = mixed.model
+    wings = gym.make("seff_gym/SeffTracking-v0", satellite="6u-wings").unwrapped.area_range
+    paper = uniform.model.area_range
+    np.testing.assert_allclose(model.area_lo, [paper[0], wings[0]] * 2)
+    np.testing.assert_allclose(model.area_hi, [paper[1], wings[1]] * 2)
+    mixed.reset(seed=0)
+    _, _, _, _, info = mixed.step(np.array([1.0, 1.0, -1.0, -1.0], np.float32))
+    np.testing.assert_allclose(info["area"], [paper[1], wings[1], paper[0], wings[0]])
+    # each satellite's authority is its own span; the pair bound the fleet's widest
+    b_lo = 2.2 * model.area_lo / model.mass
+    b_hi = 2.2 * model.area_hi / model.mass
+    gain = model.alpha / (b_hi.max() - b_lo.min())
+    np.testing.assert_allclose(model.authority, gain * (b_hi - b_lo), rtol=1e-12)
+    # the baselines fly it (a short episode: no capture asked)
+    short = ConstellationEnv(
+        n_satellites=4, satellite=[None, "6u-wings", None, "6u-wings"], mass=[3.0, 10.8, 3.0, 10.8],
+        max_episode_steps=48,
+    )  # fmt: skip
+    result = fly(short, MinimumTimeBangBang(short))
+    assert np.isfinite(result["bound_days"]) and result["min_charge"] > 0
+    with pytest.raises(ValueError, match="one geometry per satellite"):
+        ConstellationConfig(n_satellites=4, satellite=[None, None])
+    with pytest.raises(ValueError, match=r"mass\[1\]"):
+        ConstellationConfig(n_satellites=2, mass=[3.0, -1.0])
