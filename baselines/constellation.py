@@ -20,11 +20,11 @@ command high or low drag only (the bang-bang of Foster et al., 2018):
 minimum time at the full relative acceleration ``alpha``) and the per-satellite estimate
 (each against the fleet at half its own span, ``alpha / 2`` in a uniform fleet; a
 heterogeneous fleet's satellites differ in area range and mass). The laws read the
-model's state (they are model-based), not the observation. With a ``solar_activity`` series the authority changes
-from day to day: the laws use the current day's ``alpha``
-(:meth:`~seff_gym.envs.constellation.model.ConstellationModel.alpha_on`), Planet's plan
-the release day's, and the lower bound the largest of the series (``alpha_max``), so that
-it stays a bound.
+model's state (they are model-based), not the observation. With a ``solar_activity``
+series the authority changes from day to day: the laws use the current day's
+(:meth:`~seff_gym.envs.constellation.model.ConstellationModel.authority_on`), Planet's plan
+the release day's, and the lower bound the largest ``alpha`` of the series
+(``alpha_max``), so that it stays a bound.
 """
 
 from __future__ import annotations
