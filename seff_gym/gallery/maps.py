@@ -181,8 +181,12 @@ def page(rows: list[dict[str, Any]]) -> str:
             "NAME --out results/gallery/NAME --no-plots` (the quick protocol: per id, the "
             "paper's initial attitude with a random reference in the satellite's range and "
             "8 random episodes; the committed folders hold every figure with its interval). "
-            "The laws and MPPI run with their default settings, chosen for the paper's "
-            "CubeSat, and every reference is drawn in the satellite's own range:",
+            "The laws and MPPI run with their default settings, and every id keeps its "
+            "torque limit (5 mN m per axis in the ideal tier, 1 mN m wheels in the flight "
+            "tier) and 40 s episodes, all sized for the paper's 3 kg CubeSat; every "
+            "reference is drawn in the satellite's own range. The larger satellites turn "
+            "too slowly for that: on the 262 kg broadband-flat every policy stays within "
+            "about 1 % of zero torque.",
             "",
             table,
         ]
