@@ -162,3 +162,41 @@ def test_evaluate_scores_a_residual_agent_on_its_law(tmp_path, monkeypatch):
     )
     assert {(r["policy"], r["seed"]) for r in res["rows"]} == {("residual", 0), ("zero", None)}
     assert built and all(scale == 0.3 for _, scale in built)
+
+
+def test_the_shipped_residual_agent_reproduces_its_committed_paper_case(tmp_path):
+    """results/residual (seff-gym evaluate --protocol full ... --model-label residual, the
+    agent in training/residual_agents) against a re-run of the paper's case: the residual
+    agent's figures within 2e-3 relative, the learned agents' tolerance (torch's CPU
+    kernels round differently across machines, and the episode compounds it)."""
+    import json
+    from pathlib import Path
+
+    from training import evaluate as ev
+
+    root = Path(__file__).resolve().parents[2]
+    model = root / "training" / "residual_agents" / "SeffTracking-v0" / "ppo" / "seed0"
+    committed = json.loads((root / "results" / "residual" / "episodes.json").read_text())
+    (want,) = [
+        e for e in committed if e["policy"] == "residual" and e["paper_case"]
+    ]  # fmt: skip
+    agent = ev._parse_model(f"{ENV}:ppo:0:{model / 'model.zip'}", "residual")
+    assert agent.residual() == ("backstepping-smooth", 0.3)
+    (tmp_path / "agents").mkdir()
+    res = ev.evaluate(
+        ev.EvalConfig(
+            policies=(),
+            extra_agents=[agent],
+            out=None,
+            agents_dir=tmp_path / "agents",
+            plots=False,
+            envs=(ENV,),
+            episodes=0,
+            n_boot=200,
+            quiet=True,
+            formation_seeds=1,
+        )
+    )
+    (got,) = [e for e in res["episodes"] if e["policy"] == "residual"]
+    for key in ("return", "rms_e_e_cm2", "torque_tv_per_s", "max_abs_e_e_cm2"):
+        assert got[key] == pytest.approx(want[key], rel=2e-3), key
