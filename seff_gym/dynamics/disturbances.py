@@ -59,6 +59,7 @@ __all__ = [
     "SolarPressureConfig",
     "aerodynamic_force_torque",
     "aerodynamic_wrench",
+    "force_and_torque",
     "solar_pressure_force_torque",
     "solar_pressure_wrench",
 ]
@@ -108,6 +109,21 @@ class AerodynamicsConfig:
 
 
 @nb.njit(inline="always", **_JIT)
+def force_and_torque(k, u0, u1, u2, c0, c1, c2, m0, m1, m2):
+    """A pressure resultant along a line: the force ``F = k u`` [N] and its torque
+    ``(c - m) x F`` [N m] about ``m``, for the line of action through ``c`` (six scalars;
+    any point of the line gives the same torque since ``F || u``). Drag and solar pressure
+    are both of this form."""
+    f0 = k * u0
+    f1 = k * u1
+    f2 = k * u2
+    d0 = c0 - m0
+    d1 = c1 - m1
+    d2 = c2 - m2
+    return f0, f1, f2, d1 * f2 - d2 * f1, d2 * f0 - d0 * f2, d0 * f1 - d1 * f0
+
+
+@nb.njit(inline="always", **_JIT)
 def aerodynamic_force_torque(
     rho, drag_coefficient, s_eff, speed, v0, v1, v2, c0, c1, c2, m0, m1, m2
 ):
@@ -117,13 +133,7 @@ def aerodynamic_force_torque(
     ``c`` the silhouette centroid and ``m`` the centre of mass [m], all in body axes.
     """
     k = -0.5 * rho * drag_coefficient * s_eff * speed * speed
-    f0 = k * v0
-    f1 = k * v1
-    f2 = k * v2
-    d0 = c0 - m0
-    d1 = c1 - m1
-    d2 = c2 - m2
-    return f0, f1, f2, d1 * f2 - d2 * f1, d2 * f0 - d0 * f2, d0 * f1 - d1 * f0
+    return force_and_torque(k, v0, v1, v2, c0, c1, c2, m0, m1, m2)
 
 
 def aerodynamic_wrench(
@@ -184,14 +194,7 @@ def solar_pressure_force_torque(p_cr, a_lit, k0, k1, k2, c0, c1, c2, m0, m1, m2)
     """Radiation-pressure force ``-P C_R A_lit k`` [N] and torque ``(c - r_cm) x F`` [N m]
     in body axes (six scalars): ``p_cr`` = P C_R [N/m^2], ``a_lit`` [m^2], ``k`` the unit
     Sun direction, ``c`` the lit silhouette's centroid, ``m`` the centre of mass [m]."""
-    k = -p_cr * a_lit
-    f0 = k * k0
-    f1 = k * k1
-    f2 = k * k2
-    d0 = c0 - m0
-    d1 = c1 - m1
-    d2 = c2 - m2
-    return f0, f1, f2, d1 * f2 - d2 * f1, d2 * f0 - d0 * f2, d0 * f1 - d1 * f0
+    return force_and_torque(-p_cr * a_lit, k0, k1, k2, c0, c1, c2, m0, m1, m2)
 
 
 def solar_pressure_wrench(

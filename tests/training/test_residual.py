@@ -50,18 +50,18 @@ def test_corrections_are_bounded_and_infos_keep_their_keys():
 
 
 # --------------------------------------------------------------------------- training and scoring
-def test_train_validates_the_residual_and_records_it(tmp_path):
-    import json
 
-    from training.artifacts import discover_agents
-    from training.train import TrainConfig, train
+
+def _smoke_run(out_dir, seed: int = 1, **kw):
+    """A smoke-sized TrainConfig on the tracking id (PPO, 128 steps)."""
+    from training.train import TrainConfig
 
     base = dict(
         algo="ppo",
         env_id=ENV,
-        seed=1,
+        seed=seed,
         total_timesteps=128,
-        out_dir=tmp_path,
+        out_dir=out_dir,
         n_envs=2,
         eval_freq=0,
         checkpoint_freq=0,
@@ -70,18 +70,38 @@ def test_train_validates_the_residual_and_records_it(tmp_path):
         env_kwargs={"episode_seconds": 3.0, "reference_rise_time": 0.5},
         hyperparams={"n_steps": 64, "batch_size": 64, "n_epochs": 1},
     )
+    return TrainConfig(**{**base, **kw})
+
+
+def test_train_validates_the_residual_and_records_it(tmp_path):
+    import json
+
+    from training.artifacts import discover_agents
+    from training.train import train
+
     with pytest.raises(ValueError, match="vec_env='dummy'"):
-        TrainConfig(**base, residual_scale=0.3).validate()
+        _smoke_run(tmp_path, residual_scale=0.3).validate()
     with pytest.raises(ValueError, match="residual_scale"):
-        TrainConfig(**base, vec_env="dummy", residual_scale=3.0).validate()
+        _smoke_run(tmp_path, vec_env="dummy", residual_scale=3.0).validate()
     with pytest.raises(ValueError, match="residual_law"):
-        TrainConfig(**base, vec_env="dummy", residual_scale=0.3, residual_law="x").validate()
-    out = train(TrainConfig(**base, vec_env="dummy", residual_scale=0.25))
+        _smoke_run(tmp_path, vec_env="dummy", residual_scale=0.3, residual_law="x").validate()
+    out = train(_smoke_run(tmp_path, vec_env="dummy", residual_scale=0.25))
     record = json.loads((out / "config.json").read_text())
     assert record["train_config"]["residual_scale"] == 0.25
     assert record["train_config"]["residual_law"] == "backstepping-smooth"
     (agent,) = discover_agents(tmp_path, (ENV,))
     assert agent.residual() == ("backstepping-smooth", 0.25)
+
+
+def _evaluate(agent, tmp_path, **kw):
+    """``training.evaluate.evaluate`` of ``agent`` on the tracking id (no shipped agents,
+    no files written)."""
+    from training import evaluate as ev
+
+    (tmp_path / "agents").mkdir(exist_ok=True)
+    config = dict(out=None, agents_dir=tmp_path / "agents", plots=False, envs=(ENV,))
+    config.update(n_boot=200, quiet=True, formation_seeds=1)
+    return ev.evaluate(ev.EvalConfig(extra_agents=[agent], **config, **kw))
 
 
 def test_a_residual_policy_is_the_law_plus_the_bounded_correction():
@@ -116,25 +136,9 @@ def test_evaluate_scores_a_residual_agent_on_its_law(tmp_path, monkeypatch):
     on its law (a ResidualPolicy of the recorded law and scale), not the bare agent."""
     from training import evaluate as ev
     from training.residual import ResidualPolicy
-    from training.train import TrainConfig, train
+    from training.train import train
 
-    out = train(
-        TrainConfig(
-            algo="ppo",
-            env_id=ENV,
-            seed=0,
-            total_timesteps=128,
-            out_dir=tmp_path / "runs",
-            n_envs=2,
-            eval_freq=0,
-            checkpoint_freq=0,
-            progress_bar=False,
-            tensorboard=False,
-            hyperparams={"n_steps": 64, "batch_size": 64, "n_epochs": 1},
-            vec_env="dummy",
-            residual_scale=0.3,
-        )
-    )
+    out = train(_smoke_run(tmp_path / "runs", seed=0, vec_env="dummy", residual_scale=0.3))
     built = []
 
     class Spy(ResidualPolicy):
@@ -144,22 +148,7 @@ def test_evaluate_scores_a_residual_agent_on_its_law(tmp_path, monkeypatch):
 
     monkeypatch.setattr(ev, "ResidualPolicy", Spy)
     agent = ev._parse_model(f"{ENV}:ppo:0:{out / 'model.zip'}", "residual")
-    (tmp_path / "agents").mkdir()
-    res = ev.evaluate(
-        ev.EvalConfig(
-            policies=("zero",),
-            extra_agents=[agent],
-            out=None,
-            agents_dir=tmp_path / "agents",
-            plots=False,
-            envs=(ENV,),
-            episodes=1,
-            episode_seconds=2.0,
-            n_boot=200,
-            quiet=True,
-            formation_seeds=1,
-        )
-    )
+    res = _evaluate(agent, tmp_path, policies=("zero",), episodes=1, episode_seconds=2.0)
     assert {(r["policy"], r["seed"]) for r in res["rows"]} == {("residual", 0), ("zero", None)}
     assert built and all(scale == 0.3 for _, scale in built)
 
@@ -182,21 +171,7 @@ def test_the_shipped_residual_agent_reproduces_its_committed_paper_case(tmp_path
     ]  # fmt: skip
     agent = ev._parse_model(f"{ENV}:ppo:0:{model / 'model.zip'}", "residual")
     assert agent.residual() == ("backstepping-smooth", 0.3)
-    (tmp_path / "agents").mkdir()
-    res = ev.evaluate(
-        ev.EvalConfig(
-            policies=(),
-            extra_agents=[agent],
-            out=None,
-            agents_dir=tmp_path / "agents",
-            plots=False,
-            envs=(ENV,),
-            episodes=0,
-            n_boot=200,
-            quiet=True,
-            formation_seeds=1,
-        )
-    )
+    res = _evaluate(agent, tmp_path, policies=(), episodes=0)
     (got,) = [e for e in res["episodes"] if e["policy"] == "residual"]
     for key in ("return", "rms_e_e_cm2", "torque_tv_per_s", "max_abs_e_e_cm2"):
         assert got[key] == pytest.approx(want[key], rel=2e-3), key
