@@ -18,6 +18,7 @@ import threading
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
+from typing import Any
 
 from seff_gym.envs.registration import ALL_IDS
 from training.site.cards import slug
@@ -75,6 +76,23 @@ _CHECK = """() => {
 }"""
 
 
+def _watched_page(browser: Any, problems: list[str]) -> Any:
+    """A new page whose console errors, page errors, failed requests and HTTP errors are
+    appended to ``problems``."""
+    page = browser.new_page(viewport={"width": 1280, "height": 900})
+    page.on(
+        "console",
+        lambda m: problems.append(f"console {m.type}: {m.text}") if m.type == "error" else None,
+    )
+    page.on("pageerror", lambda e: problems.append(f"page error: {e}"))
+    page.on("requestfailed", lambda r: problems.append(f"request failed: {r.url}"))
+    page.on(
+        "response",
+        lambda r: problems.append(f"HTTP {r.status}: {r.url}") if r.status >= 400 else None,
+    )
+    return page
+
+
 def check_site(
     site: Path, pages: tuple[str, ...] = PAGES, screenshots: Path | None = None
 ) -> dict[str, dict]:
@@ -91,22 +109,12 @@ def check_site(
     with _served(site) as base, sync_playwright() as pw:
         browser = pw.chromium.launch(executable_path=exe, args=["--no-sandbox"])
         try:
-            page = browser.new_page(viewport={"width": 1280, "height": 900})
-            problems: list[str] = []
-            page.on(
-                "console",
-                lambda m: (
-                    problems.append(f"console {m.type}: {m.text}") if m.type == "error" else None
-                ),
-            )
-            page.on("pageerror", lambda e: problems.append(f"page error: {e}"))
-            page.on("requestfailed", lambda r: problems.append(f"request failed: {r.url}"))
-            page.on(
-                "response",
-                lambda r: problems.append(f"HTTP {r.status}: {r.url}") if r.status >= 400 else None,
-            )
             for rel in pages:
-                problems.clear()
+                # a page of its own per address: requests that a page still has in flight
+                # when it is left (the search worker, fetched late) are aborted by leaving
+                # it, and must not count against the next page
+                problems: list[str] = []
+                page = _watched_page(browser, problems)
                 page.goto(base + rel, wait_until="networkidle")
                 found = page.evaluate(_CHECK)
                 issues = list(problems)
@@ -124,6 +132,7 @@ def check_site(
                 if screenshots is not None and rel in SCREENSHOTS:
                     screenshots.mkdir(parents=True, exist_ok=True)
                     page.screenshot(path=str(screenshots / SCREENSHOTS[rel]))
+                page.close()  # what its closing aborts lands in this page's own list
         finally:
             browser.close()
     return reports
