@@ -30,6 +30,7 @@ __all__ = [
     "ResidualPolicy",
     "check_residual",
     "make_residual_env",
+    "residual_action",
     "residual_of",
 ]
 
@@ -50,6 +51,13 @@ def check_residual(law: Any, scale: Any) -> tuple[str, float]:
     if isinstance(scale, bool) or not (isinstance(scale, (int, float)) and 0 < scale <= 2):
         raise ValueError(f"residual_scale must be in (0, 2], got {scale!r}")
     return str(law), float(scale)
+
+
+def residual_action(base: NDArray[np.float32], a: Any, scale: float) -> NDArray[np.float32]:
+    """The env action of a residual agent: ``clip(base + scale * clip(a, -1, 1), -1, 1)``
+    (float32), ``base`` the law's action; what training applies and evaluation scores."""
+    correction = scale * np.clip(np.asarray(a, np.float32), -1.0, 1.0)
+    return np.clip(base + correction, -1.0, 1.0).astype(np.float32)
 
 
 def residual_of(record: dict[str, Any]) -> tuple[str, float] | None:
@@ -93,8 +101,7 @@ class ResidualAction(gym.ActionWrapper):
             raise RuntimeError("reset() before step()")
         base, _ = self.law.predict(self._obs, deterministic=True)
         self._base = np.asarray(base, np.float32)
-        correction = self.scale * np.clip(np.asarray(action, np.float32), -1.0, 1.0)
-        return np.clip(self._base + correction, -1.0, 1.0).astype(np.float32)
+        return residual_action(self._base, action, self.scale)
 
     def step(self, action: Any) -> tuple[Any, float, bool, bool, dict[str, Any]]:
         env_action = self.action(action)
@@ -127,8 +134,7 @@ class ResidualPolicy:
     def _one(self, obs: NDArray[np.float32]) -> NDArray[np.float32]:
         base, _ = self.law.predict(obs, deterministic=True)
         a, _ = self.agent.predict(obs, deterministic=True)
-        correction = self.scale * np.clip(np.asarray(a, np.float32), -1.0, 1.0)
-        return np.clip(np.asarray(base, np.float32) + correction, -1.0, 1.0).astype(np.float32)
+        return residual_action(np.asarray(base, np.float32), a, self.scale)
 
     def predict(
         self, obs: Any, state: Any = None, episode_start: Any = None, deterministic: bool = True

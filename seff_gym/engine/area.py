@@ -61,6 +61,7 @@ __all__ = [
     "NEED_CENTROID",
     "NEED_G",
     "NEED_GDOT",
+    "NEED_LEVEL",
     "REL_TOL",
     "RESULT_CENTROID",
     "RESULT_G",
@@ -94,7 +95,8 @@ _GRID_CELLS_PER_REGION, _GRID_ITEMS_PER_REGION = 4, 16
 NEED_AREA, NEED_G, NEED_GDOT = 0, 1, 2
 #: ... plus, or-ed in, the flag for the silhouette's centroid (``NEED_AREA | NEED_CENTROID``)
 NEED_CENTROID = 4
-_NEED_LEVEL = 3
+#: The level bits of a ``need`` (without its centroid flag): ``need & NEED_LEVEL``
+NEED_LEVEL = 3
 #: Direction norms outside this range are computed after scaling by the largest component
 #: (their squares would under- or overflow); inside it, directly.
 _NORM_MIN, _NORM_MAX = 1e-150, 1e150
@@ -904,7 +906,7 @@ def _rows(vf, wf, lo, hi, need, tol, geo, sc, outf):
     """
     has_w = wf.shape[0] > 0
     w = (0.0, 0.0, 0.0)
-    level, with_centroid = need & _NEED_LEVEL, (need & NEED_CENTROID) != 0
+    level, with_centroid = need & NEED_LEVEL, (need & NEED_CENTROID) != 0
     grid_min = geo.grid_min
     may_use_grid = sc.region_poly.shape[0] > grid_min  # more regions than grid_min possible
     first_bad = -1

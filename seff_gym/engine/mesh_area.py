@@ -79,8 +79,7 @@ from numba import njit, prange
 from seff_gym.engine.area import MODE_BITS
 from seff_gym.engine.area import NEED_AREA as AREA_NEED_AREA
 from seff_gym.engine.area import NEED_CENTROID as AREA_NEED_CENTROID
-from seff_gym.engine.area import NEED_G as AREA_NEED_G
-from seff_gym.engine.area import NEED_GDOT as AREA_NEED_GDOT
+from seff_gym.engine.area import NEED_LEVEL as AREA_NEED_LEVEL
 from seff_gym.engine.area import RESULT_CENTROID as AREA_CENTROID
 from seff_gym.engine.area import RESULT_G as AREA_G
 from seff_gym.engine.area import RESULT_GDOT as AREA_GDOT
@@ -123,7 +122,6 @@ __all__ = [
     "mesh_effective_area",
     "mesh_eval_one",
     "mesh_rows",
-    "mesh_scratch_size",
     "mesh_visibility_mode",
     "mesh_silhouette_centroid",
     "pack_mesh",
@@ -160,8 +158,6 @@ RESULT_AREA, RESULT_CENTROID, RESULT_G, RESULT_GDOT, RESULT_SIZE = 0, 1, 4, 7, 1
 #: What a call computes (``need``): the area and the centroid; and G; and G'.
 NEED_AREA, NEED_G, NEED_GDOT = 0, 1, 2
 
-#: The derivative level of a ``need`` in the polygon engine's encoding (its centroid flag off).
-_AREA_LEVEL = AREA_NEED_G | AREA_NEED_GDOT
 #: Direction norms outside this range are computed after scaling by the largest component.
 _NORM_MIN, _NORM_MAX = 1e-150, 1e150
 #: The plane basis is turned by _TURN_OFFSET + k _TURN_ANGLE [rad] about u, k = 0, 1, ... up
@@ -1094,14 +1090,14 @@ def mesh_eval_one(v, w, need, fbuf, ibuf, tol, fwork, iwork):
     into the end of ``fwork`` in the polygon engine's layout (S_eff at
     ``- area.RESULT_SEFF``, G, G', the mode id, and with ``need | area.NEED_CENTROID`` the
     centroid); ``need`` is encoded as there. ``fbuf``, ``ibuf`` are the packed mesh
-    (:func:`pack_mesh`), ``iwork`` its scratch (:func:`mesh_scratch_size` ints), ``fwork``
+    (:func:`pack_mesh`), ``iwork`` its scratch (as long as ``MeshArrays.scratch``), ``fwork``
     at least ``area.RESULT_SIZE`` floats; ``tol`` is unused (nothing here has a
     tolerance). False if ``v`` is zero or not finite.
     """
     mesh = _views(fbuf, ibuf)
     sc, _ = _scratch_views(ibuf, iwork)
     w3 = (w[0], w[1], w[2]) if w.shape[0] > 0 else (0.0, 0.0, 0.0)
-    level = need & _AREA_LEVEL
+    level = need & AREA_NEED_LEVEL
     row = np.empty(RESULT_SIZE)
     n = _direction(mesh, sc, v[0], v[1], v[2], w3, level, row)
     if n < 0:
@@ -1139,11 +1135,6 @@ def _modes_of_each(vf, fbuf, ibuf, fwork, iwork, out):  # pragma: no cover (comp
         v = vf[3 * i : 3 * i + 3]
         ok = mesh_eval_one(v, no_rate, AREA_NEED_AREA, fbuf, ibuf, 0.0, fwork, iwork)
         out[i] = np.int64(fwork[fwork.shape[0] - AREA_MODE]) if ok else -1
-
-
-def mesh_scratch_size(geom: MeshGeometry) -> int:
-    """Scratch ints (``iwork``) one evaluation of ``geom`` needs."""
-    return int(geom.kernel_arrays.scratch.shape[0])
 
 
 @njit(cache=True, parallel=True)

@@ -244,15 +244,19 @@ class ConstellationModel:
         day = np.asarray(step) * self.config.decision_period // 86400
         return np.minimum(day, self.daily_scale.size - 1).astype(np.int64)
 
+    def day_factor(self, step: int) -> float:
+        """The density factor of decision ``step``'s day (1.0 without ``solar_activity``)."""
+        return float(self.daily_scale[self.day_of(step)])
+
     def authority_on(self, step: int) -> NDArray[np.float64]:
         """:attr:`authority` at decision ``step`` (times that day's density factor)."""
-        return self.authority * float(self.daily_scale[self.day_of(step)])
+        return self.authority * self.day_factor(step)
 
     def alpha_on(self, step: int) -> float:
         """The pair bound [rad/s^2] at decision ``step``: :attr:`alpha` times that day's
         density factor (the authority follows the atmosphere; :attr:`alpha` itself
         without ``solar_activity``)."""
-        return self.alpha * float(self.daily_scale[self.day_of(step)])
+        return self.alpha * self.day_factor(step)
 
     # ------------------------------------------------------------------ batches
     def new_rows(self, e: int) -> FleetRows:
