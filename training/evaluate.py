@@ -39,7 +39,7 @@ from typing import Any
 
 from seff_gym.envs import ENV_IDS as _REGISTERED
 from seff_gym.envs import EnvConfig
-from seff_gym.envs.registration import FORMATION_ID
+from seff_gym.envs.registration import CONSTELLATION_ID, FORMATION_ID
 from seff_gym.io import output_unit
 from training.artifacts import ALGOS, ShippedAgent, companion_paths, discover_agents, env_short
 from training.artifacts import verify_manifest as _verify_manifest
@@ -76,9 +76,14 @@ __all__ = [
 ENV_IDS: tuple[str, ...] = tuple(_REGISTERED)
 """The attitude environments scored, in table order."""
 
-EVAL_IDS: tuple[str, ...] = (*ENV_IDS, FORMATION_ID)
+EVAL_IDS: tuple[str, ...] = (*ENV_IDS, FORMATION_ID, CONSTELLATION_ID)
 """Everything ``seff-gym evaluate`` scores by default: the attitude ids, then the
-formation env (:mod:`training.formation_scoring`)."""
+formation env (:mod:`training.formation_scoring`) and the constellation
+(:mod:`training.constellation_scoring`)."""
+
+OWN_SCORING: tuple[str, ...] = (FORMATION_ID, CONSTELLATION_ID)
+"""The ids scored by a module of their own (their own episodes and figures), not on the
+attitude ids' episode set."""
 
 POLICY_NAMES: tuple[str, ...] = (
     *BASELINE_POLICIES,
@@ -206,7 +211,7 @@ def _check(config: EvalConfig) -> list[EpisodeSpec]:
         raise ValueError(f"protocol must be one of {PROTOCOLS}, got {config.protocol!r}")
     _check_user_models(config)
     if config.protocol == "full":
-        specs = _heldout_specs(tuple(e for e in config.envs if e != FORMATION_ID))
+        specs = _heldout_specs(tuple(e for e in config.envs if e not in OWN_SCORING))
     else:
         specs = episode_specs(config.episodes, config.seed, config.reference)
     if config.episode_indices is not None:  # a subset (reproduction checks)
@@ -247,7 +252,7 @@ def _on_another_satellite(
         "a random reference in that range (the paper's case is the paper CubeSat's), and "
         "the shipped agents and the formation env are not scored (the paper's CubeSat)"
     )
-    envs = tuple(e for e in config.envs if e != FORMATION_ID)
+    envs = tuple(e for e in config.envs if e not in OWN_SCORING)
     policies = tuple(p for p in config.policies if p not in ALGOS)
     first = specs[0]
     if first.paper_case:
@@ -377,7 +382,7 @@ def _score(config: EvalConfig, specs: list[EpisodeSpec]) -> dict[str, Any]:
     episodes: list[dict[str, Any]] = []
     traces: dict[str, dict[str, list[tuple[Any, Trajectory]]]] = {}
     t0 = time.perf_counter()
-    for env_id in (e for e in config.envs if e != FORMATION_ID):
+    for env_id in (e for e in config.envs if e not in OWN_SCORING):
         envs = make_envs(env_id, len(specs), env_kwargs)
         limit = float(envs[0].config.torque_limit)
         traces[env_id] = {}
@@ -406,6 +411,16 @@ def _score(config: EvalConfig, specs: list[EpisodeSpec]) -> dict[str, Any]:
             f"  {env_short(FORMATION_ID)}: {len(formation['results'])} rows "
             f"({len(formation['seeds'])} episodes per task, {time.perf_counter() - t1:.1f} s)",
         )
+    constellation = None
+    if CONSTELLATION_ID in config.envs:
+        t1 = time.perf_counter()
+        constellation = _constellation(config, agents, notes)
+        constellation["protocol"] = config.protocol
+        _progress(
+            config,
+            f"  {env_short(CONSTELLATION_ID)}: {len(constellation['rows'])} rows "
+            f"({len(constellation['episode_seeds'])} releases, {time.perf_counter() - t1:.1f} s)",
+        )
     summary = summarize(rows, episodes, n_boot=config.n_boot, seed=config.seed)
     summary["meta"] = _meta(config, specs, env_kwargs, notes)
     md = markdown_table(rows, summary, notes) if rows else ""
@@ -421,6 +436,10 @@ def _score(config: EvalConfig, specs: list[EpisodeSpec]) -> dict[str, Any]:
         from baselines.formation.evaluate import results_table
 
         md += f"\n### {env_short(FORMATION_ID)}\n\n{results_table(formation)}\n"
+    if constellation is not None:
+        from training.constellation_scoring import results_table as constellation_table
+
+        md += f"\n### {env_short(CONSTELLATION_ID)}\n\n{constellation_table(constellation)}\n"
     result = {
         "rows": clean(rows),
         "summary": clean(summary),
@@ -429,6 +448,7 @@ def _score(config: EvalConfig, specs: list[EpisodeSpec]) -> dict[str, Any]:
         "markdown": md,
         "traces": traces,
         "formation": formation,
+        "constellation": constellation,
         "protocol_v2": protocol,
         "elapsed_s": time.perf_counter() - t0,
     }
@@ -454,6 +474,21 @@ def _formation(config: EvalConfig, agents: list[ShippedAgent], notes: list[str])
     out = None if config.out is None else Path(config.out) / "formation"
     seeds = FULL_FORMATION_SEEDS if config.protocol == "full" else config.formation_seeds
     return score_formation(out, mine, seeds, notes, figures=config.plots)
+
+
+def _constellation(
+    config: EvalConfig, agents: list[ShippedAgent], notes: list[str]
+) -> dict[str, Any]:
+    """The constellation rows (the laws, then the shared-parameter agents) on seeded
+    releases (:mod:`training.constellation_scoring`)."""
+    from training.constellation_scoring import FULL_SEEDS, score_constellation
+
+    mine = [a for a in agents if a.env_id == CONSTELLATION_ID]
+    if _sb3_missing() is not None:
+        mine = []
+    out = None if config.out is None else Path(config.out) / "constellation"
+    seeds = FULL_SEEDS if config.protocol == "full" else config.formation_seeds
+    return score_constellation(out, mine, seeds, notes, n_boot=config.n_boot, seed=config.seed)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -517,7 +552,8 @@ def build_parser() -> argparse.ArgumentParser:
         "--formation-seeds",
         type=int,
         default=d.formation_seeds,
-        help=f"episodes per formation task (default {d.formation_seeds})",
+        help=f"quick protocol: episodes per formation task and constellation releases "
+        f"(default {d.formation_seeds}; the full protocol flies 50)",
     )
     p.add_argument(
         "--policies",

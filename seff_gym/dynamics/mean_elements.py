@@ -10,7 +10,9 @@ satellite of ballistic coefficient ``B = C_D S / m`` [m^2/kg]:
     du/dt = n(a) = sqrt(mu / a^3)
 
 with the density of :mod:`seff_gym.dynamics.atmosphere` at the altitude ``a - R_E``
-(times a scale factor). Differentiating ``n``, the mean motion grows at
+(the exponential model, times a scale factor and, optionally, a factor per day and
+altitude: a :class:`DensityProfile`, which carries NRLMSIS's profile under each day's
+solar activity). Differentiating ``n``, the mean motion grows at
 ``dn/dt = 3/2 rho B mu / a^2``: the phase of satellite i relative to j obeys the double
 integrator
 
@@ -30,6 +32,7 @@ radians.
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numba as nb
 import numpy as np
@@ -39,12 +42,16 @@ from seff_gym.dynamics.atmosphere import exponential_density
 from seff_gym.dynamics.earth import MU_EARTH, R_EARTH
 
 __all__ = [
+    "FLAT_PROFILE",
+    "DensityProfile",
     "constant_density_solution",
     "even_slots",
     "mean_element_rates",
     "min_time_double_integrator",
+    "min_time_double_integrator_array",
     "phase_acceleration_bound",
     "phase_gain",
+    "profile_factor",
     "propagate_mean_elements",
     "propagate_mean_elements_parallel",
     "rk4_mean_elements",
@@ -55,42 +62,84 @@ _JIT = {"cache": True, "fastmath": False, "error_model": "numpy"}
 
 
 @nb.njit(inline="always", **_JIT)
-def mean_element_rates(a, b, density_scale):  # pragma: no cover (compiled)
+def profile_factor(h, h0, dh, log_ratio):  # pragma: no cover (compiled)
+    """A density profile's factor on the exponential model at altitude ``h`` [m]:
+    ``exp`` of ``log_ratio`` (one value per altitude node ``h0 + j dh``) interpolated
+    linearly, held beyond the end nodes. One node: ``exp(log_ratio[0])`` everywhere (1.0
+    for the flat profile :data:`FLAT_PROFILE`, exactly)."""
+    g = log_ratio.shape[0]
+    if g == 1:
+        return 1.0 if log_ratio[0] == 0.0 else math.exp(log_ratio[0])
+    x = min(max((h - h0) / dh, 0.0), g - 1.0)
+    j = min(int(x), g - 2)
+    w = x - j
+    return math.exp(log_ratio[j] + w * (log_ratio[j + 1] - log_ratio[j]))
+
+
+@nb.njit(inline="always", **_JIT)
+def mean_element_rates(a, b, density_scale, h0, dh, log_ratio):  # pragma: no cover
     """``(da/dt, du/dt)`` of a circular orbit of semi-major axis ``a`` [m] and ballistic
-    coefficient ``b`` [m^2/kg] in the exponential atmosphere times ``density_scale``."""
-    rho = density_scale * exponential_density(a - R_EARTH)
+    coefficient ``b`` [m^2/kg] in the exponential atmosphere times ``density_scale`` and
+    the profile's factor (:func:`profile_factor`)."""
+    h = a - R_EARTH
+    rho = density_scale * exponential_density(h) * profile_factor(h, h0, dh, log_ratio)
     return -rho * b * math.sqrt(MU_EARTH * a), math.sqrt(MU_EARTH / (a * a * a))
 
 
 @nb.njit(inline="always", **_JIT)
-def rk4_mean_elements(a, u, b, density_scale, dt, steps):  # pragma: no cover (compiled)
-    """``(a, u)`` of one satellite after ``steps`` RK4 steps of ``dt`` [s], ``b`` and
-    ``density_scale`` held: the one integration both drivers below share."""
+def rk4_mean_elements(a, u, b, density_scale, h0, dh, log_ratio, dt, steps):  # pragma: no cover
+    """``(a, u)`` of one satellite after ``steps`` RK4 steps of ``dt`` [s], ``b``,
+    ``density_scale`` and the profile held: the one integration both drivers below share."""
     for _ in range(steps):
-        k1a, k1u = mean_element_rates(a, b, density_scale)
-        k2a, k2u = mean_element_rates(a + 0.5 * dt * k1a, b, density_scale)
-        k3a, k3u = mean_element_rates(a + 0.5 * dt * k2a, b, density_scale)
-        k4a, k4u = mean_element_rates(a + dt * k3a, b, density_scale)
+        k1a, k1u = mean_element_rates(a, b, density_scale, h0, dh, log_ratio)
+        k2a, k2u = mean_element_rates(a + 0.5 * dt * k1a, b, density_scale, h0, dh, log_ratio)
+        k3a, k3u = mean_element_rates(a + 0.5 * dt * k2a, b, density_scale, h0, dh, log_ratio)
+        k4a, k4u = mean_element_rates(a + dt * k3a, b, density_scale, h0, dh, log_ratio)
         a += dt * (k1a + 2.0 * k2a + 2.0 * k3a + k4a) / 6.0
         u += dt * (k1u + 2.0 * k2u + 2.0 * k3u + k4u) / 6.0
     return a, u
 
 
 @nb.njit(**_JIT)
-def propagate_mean_elements(a, u, b, density_scale, dt, steps):  # pragma: no cover
+def propagate_mean_elements(a, u, b, density_scale, day, profile, dt, steps):  # pragma: no cover
     """Advance every satellite ``i`` (``a[i]`` [m], ``u[i]`` [rad], in place) by ``steps``
-    RK4 steps of ``dt`` [s] with its ballistic coefficient ``b[i]`` and density scale
-    ``density_scale[i]`` held."""
+    RK4 steps of ``dt`` [s] with its ballistic coefficient ``b[i]``, density scale
+    ``density_scale[i]`` and row ``day[i]`` of the :class:`DensityProfile` ``profile``
+    held."""
+    h0, dh, table = profile
     for i in range(a.shape[0]):
-        a[i], u[i] = rk4_mean_elements(a[i], u[i], b[i], density_scale[i], dt, steps)
+        a[i], u[i] = rk4_mean_elements(
+            a[i], u[i], b[i], density_scale[i], h0, dh, table[day[i]], dt, steps
+        )
 
 
 @nb.njit(cache=True, fastmath=False, error_model="numpy", parallel=True)
-def propagate_mean_elements_parallel(a, u, b, density_scale, dt, steps):  # pragma: no cover
+def propagate_mean_elements_parallel(
+    a, u, b, density_scale, day, profile, dt, steps
+):  # pragma: no cover
     """:func:`propagate_mean_elements` over the satellites in parallel (numba's threads):
     each satellite's arithmetic is the same, so are its bits."""
+    h0, dh, table = profile
     for i in nb.prange(a.shape[0]):
-        a[i], u[i] = rk4_mean_elements(a[i], u[i], b[i], density_scale[i], dt, steps)
+        a[i], u[i] = rk4_mean_elements(
+            a[i], u[i], b[i], density_scale[i], h0, dh, table[day[i]], dt, steps
+        )
+
+
+class DensityProfile(NamedTuple):
+    """A density factor on the exponential model per day and altitude: row ``d`` of
+    ``log_ratio`` holds ``log(rho_d(h) / rho_exp(h))`` at the altitudes ``h0 + j dh`` [m]
+    (one column: the same factor at every altitude). The compiled step reads it as the
+    tuple ``(h0, dh, log_ratio)``."""
+
+    h0: float
+    dh: float
+    log_ratio: NDArray[np.float64]
+
+
+FLAT_PROFILE: DensityProfile = DensityProfile(0.0, 1.0, np.zeros((1, 1)))
+"""The exponential model itself: one day, one node, factor 1."""
+FLAT_PROFILE.log_ratio.flags.writeable = False
 
 
 def constant_density_solution(
@@ -130,6 +179,19 @@ def min_time_double_integrator(x: float, v: float, alpha: float) -> float:
         raise ValueError(f"alpha must be > 0, got {alpha!r}")
     s = math.copysign(1.0, x + v * abs(v) / (2.0 * alpha))
     return s * v / alpha + 2.0 * math.sqrt(max(0.5 * v * v + s * alpha * x, 0.0)) / alpha
+
+
+def min_time_double_integrator_array(
+    x: NDArray[np.float64], v: NDArray[np.float64], alpha: NDArray[np.float64] | float
+) -> NDArray[np.float64]:
+    """:func:`min_time_double_integrator` element by element (arrays broadcast; every
+    ``alpha`` must be > 0), with the same operations in the same order."""
+    x, v = np.asarray(x, dtype=np.float64), np.asarray(v, dtype=np.float64)
+    alpha = np.asarray(alpha, dtype=np.float64)
+    if not np.all(alpha > 0.0):
+        raise ValueError(f"alpha must be > 0, got {alpha!r}")
+    s = np.copysign(1.0, x + v * np.abs(v) / (2.0 * alpha))
+    return s * v / alpha + 2.0 * np.sqrt(np.maximum(0.5 * v * v + s * alpha * x, 0.0)) / alpha
 
 
 def even_slots(n: int, offset: float = 0.0) -> NDArray[np.float64]:

@@ -126,9 +126,10 @@ class ConstellationConfig:
         None: the exponential density (the light default). A dict of daily series
         ``{"f107": [...], "ap": [...]}`` (sfu; the Ap index), optionally ``"f107a"`` (the
         81-day mean; default: the series' running mean): each day's density is NRLMSIS
-        2.1's at the release altitude under that day's activity (the ``[atmosphere]``
-        extra), applied as a factor on the exponential profile; the last day holds
-        beyond the series.
+        2.1's under that day's activity (the ``[atmosphere]`` extra) at every altitude
+        from the re-entry altitude to 20 km above the release, as a factor on the
+        exponential model sampled every 5 km (log-linear between the nodes); the last
+        day holds beyond the series.
     action_levels : None or int
         None: continuous commands, ``Box(-1, 1)`` per satellite (the default). An integer
         ``L`` in 2 .. :data:`MAX_ACTION_LEVELS`: discrete commands,

@@ -14,7 +14,9 @@ mode flies its best-power area instead), ``B = C_D S / m``; the battery gains
 (:func:`seff_gym.engine.power.power_curve`) and ``f_sun = 1 - asin(R_E / a) / pi`` the
 sunlit share of the orbit with the Sun in its plane (the longest eclipse). Simplifications:
 the Sun stays square to the flow, the attitude loop realises each area at once, power is
-orbit-averaged, the density is the exponential model (times ``density_scale``), orbits
+orbit-averaged, the density is the exponential model (times ``density_scale``; under a
+``solar_activity`` series, times NRLMSIS's factor of each day at each altitude, taken at
+one place and hour: :func:`density_profile`), orbits
 stay circular, no J2 (the fleet shares one inclination, so J2 moves every satellite alike
 to first order).
 """
@@ -28,8 +30,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 from seff_gym.dynamics.atmosphere import exponential_density_array
-from seff_gym.dynamics.earth import MU_EARTH, R_EARTH
+from seff_gym.dynamics.earth import MIN_ALTITUDE_M, MU_EARTH, R_EARTH
 from seff_gym.dynamics.mean_elements import (
+    FLAT_PROFILE,
+    DensityProfile,
     even_slots,
     phase_acceleration_bound,
     phase_gain,
@@ -48,7 +52,9 @@ __all__ = [
     "PARALLEL_MIN_SATELLITES",
     "ConstellationModel",
     "FleetRows",
-    "daily_density_scale",
+    "PROFILE_ABOVE_M",
+    "PROFILE_STEP_M",
+    "density_profile",
 ]
 
 PARALLEL_MIN_SATELLITES: int = 1024
@@ -114,30 +120,54 @@ OBSERVATION_FEATURES: tuple[str, ...] = (
 satellite, in order (satellite ``i`` at ``obs[8 i : 8 i + 8]``)."""
 
 
-def daily_density_scale(config: ConstellationConfig) -> NDArray[np.float64]:
-    """NRLMSIS 2.1's density at the release altitude under each day's solar activity,
-    divided by the exponential model's there (``[1.0]`` without ``solar_activity``)."""
-    activity = config.solar_activity
-    if activity is None:
-        return np.ones(1)
-    from seff_gym.dynamics.atmosphere import AtmosphereConfig
+PROFILE_STEP_M: float = 5e3
+"""Altitude spacing [m] of the NRLMSIS profile's nodes (:func:`density_profile`)."""
 
+PROFILE_ABOVE_M: float = 20e3
+"""The profile's top node lies this far above the release altitude [m]."""
+
+
+def _f107a(activity: dict[str, Any]) -> NDArray[np.float64]:
+    """The series' 81-day mean F10.7 (given, or the running mean of the series so far)."""
     f107 = np.array(activity["f107"])
     if "f107a" in activity:
-        f107a = np.array(activity["f107a"])
-    else:  # the running mean of the series so far, over at most 81 days
-        csum = np.cumsum(f107)
-        days = np.arange(1, f107.size + 1)
-        start = np.maximum(days - 81, 0)
-        f107a = (csum - np.concatenate([[0.0], csum])[start]) / (days - start)
-    h = config.altitude_m
-    base = float(exponential_density_array(h))
-    return np.array(
+        return np.array(activity["f107a"])
+    csum = np.cumsum(f107)
+    days = np.arange(1, f107.size + 1)
+    start = np.maximum(days - 81, 0)
+    return (csum - np.concatenate([[0.0], csum])[start]) / (days - start)
+
+
+def density_profile(config: ConstellationConfig) -> tuple[DensityProfile, NDArray[np.float64]]:
+    """``(profile, daily_scale)``: NRLMSIS 2.1 under each day's solar activity as a factor
+    on the exponential model, per day and altitude, and that factor at the release
+    altitude per day. Without ``solar_activity``: the flat profile and ``[1.0]``.
+
+    The nodes run every :data:`PROFILE_STEP_M` from the re-entry altitude (or NRLMSIS's
+    floor) to :data:`PROFILE_ABOVE_M` above the release altitude, which is a node; between
+    nodes the log of the factor is linear (:func:`~seff_gym.dynamics.mean_elements.profile_factor`).
+    """
+    activity = config.solar_activity
+    if activity is None:
+        return FLAT_PROFILE, np.ones(1)
+    from seff_gym.dynamics.atmosphere import AtmosphereConfig
+
+    h_rel = config.altitude_m
+    bottom = max(config.reentry_altitude_m, MIN_ALTITUDE_M)
+    below = math.ceil((h_rel - bottom) / PROFILE_STEP_M - 1e-9)
+    above = math.ceil(PROFILE_ABOVE_M / PROFILE_STEP_M)
+    nodes = h_rel + PROFILE_STEP_M * np.arange(-below, above + 1)
+    nodes[0] = max(nodes[0], MIN_ALTITUDE_M)
+    nodes[below] = h_rel
+    base = exponential_density_array(nodes)
+    ratio = np.array(
         [
-            float(AtmosphereConfig("msis", f107=f, f107a=fa, ap=ap).density(h)) / base
-            for f, fa, ap in zip(f107, f107a, activity["ap"], strict=True)
+            AtmosphereConfig("msis", f107=f, f107a=fa, ap=ap).density(nodes) / base
+            for f, fa, ap in zip(activity["f107"], _f107a(activity), activity["ap"], strict=True)
         ]
     )
+    h0 = h_rel - PROFILE_STEP_M * below
+    return DensityProfile(h0, PROFILE_STEP_M, np.log(ratio)), ratio[:, below].copy()
 
 
 class FleetRows:
@@ -221,8 +251,9 @@ class ConstellationModel:
         (:attr:`alpha` for every satellite of a uniform fleet)."""
         self.drift_scale = math.sqrt(0.5 * self.alpha * math.pi)
         """Feature scale of drift rates [rad/s]: the peak drift of a half-orbit move."""
-        self.daily_scale = daily_density_scale(config)
-        """Each day's density factor on the exponential profile (one 1.0 without a
+        self.profile, self.daily_scale = density_profile(config)
+        """The density factor on the exponential model per day and altitude
+        (:func:`density_profile`), and each day's at the release altitude (one 1.0 without a
         ``solar_activity`` series)."""
         self.alpha_max = self.alpha * float(np.max(self.daily_scale))
         """The largest pair bound of the episode [rad/s^2]: :attr:`alpha` on the day of the
@@ -311,10 +342,13 @@ class ConstellationModel:
         rows.area[idx] = area
         b = cfg.drag_coefficient * area / self.mass
         a, u = rows.a[idx].ravel(), rows.u[idx].ravel()
-        scale = np.repeat(cfg.density_scale * self.daily_scale[self.day_of(rows.step[idx])], self.n)
+        scale = np.full(a.size, cfg.density_scale)
+        day = np.repeat(self.day_of(rows.step[idx]), self.n)
         big = a.size >= PARALLEL_MIN_SATELLITES
         propagate = propagate_mean_elements_parallel if big else propagate_mean_elements
-        propagate(a, u, b.ravel(), scale, cfg.integration_step, cfg.substeps)
+        propagate(
+            a, u, b.ravel(), scale, day, tuple(self.profile), cfg.integration_step, cfg.substeps
+        )
         rows.a[idx], rows.u[idx] = a.reshape(len(idx), -1), u.reshape(len(idx), -1)
         sunlit = 1.0 - np.arcsin(np.minimum(R_EARTH / rows.a[idx], 1.0)) / math.pi
         projection = np.empty_like(area)
