@@ -38,6 +38,7 @@ __all__ = [
     "LAWS",
     "TRAINING_ONLY_KEYS",
     "constellation_agent",
+    "main",
     "results_table",
     "score_constellation",
 ]
@@ -59,9 +60,12 @@ TRAINING_ONLY_KEYS: frozenset[str] = frozenset({"action_levels"})
 three levels command the same areas as the laws' -1, 0 and +1."""
 
 
-def constellation_agent(agent: ShippedAgent, config: Any) -> tuple[Any, str | None]:
-    """``(policy, None)`` for a shipped agent scored on an env built from ``config``,
-    or ``(None, why not)``."""
+def constellation_agent(
+    agent: ShippedAgent, config: Any, command: str = "mean"
+) -> tuple[Any, str | None]:
+    """``(policy, None)`` for a shipped agent scored on an env built from ``config``
+    (commanding the mean of its levels, or with ``command="level"`` the most probable
+    one: :class:`~training.fleet_agents.FleetPolicy`), or ``(None, why not)``."""
     from training.fleet_agents import FleetPolicy
 
     problem = agent.config_mismatch(config, TRAINING_ONLY_KEYS)
@@ -69,7 +73,7 @@ def constellation_agent(agent: ShippedAgent, config: Any) -> tuple[Any, str | No
         return None, problem
     if agent.algo != "ppo":
         return None, f"a constellation agent must be PPO with discrete levels, got {agent.algo}"
-    return FleetPolicy(agent.model_path), None
+    return FleetPolicy(agent.model_path, command=command), None
 
 
 def _row(name: str, recs: list[dict[str, Any]], ref: dict[int, float], n_boot: int, seed: int):
@@ -107,10 +111,12 @@ def score_constellation(
     *,
     n_boot: int = 2000,
     seed: int = 0,
+    command: str = "mean",
 ) -> dict[str, Any]:
     """Fly the laws and ``agents`` on ``episodes`` seeded releases; the rows (each law, each
     agent seed, then one pooled row per algo over its seeds), the per-episode records, and
-    with ``out_dir`` its ``constellation_eval.json`` and ``.md``."""
+    with ``out_dir`` its ``constellation_eval.json`` and ``.md``. ``command``: how the
+    agents turn their levels into commands (rows of ``"level"`` are marked so)."""
     import gymnasium as gym
 
     from baselines.constellation import MinimumTimeBangBang, PlanetPhasing, fly
@@ -123,13 +129,14 @@ def score_constellation(
     }
     groups: dict[str, list[str]] = {}
     for agent in agents:
-        policy, problem = constellation_agent(agent, cfg)
+        policy, problem = constellation_agent(agent, cfg, command)
         if policy is None:
             notes.append(f"skipped {agent.model_path}: {problem}")
             continue
-        name = f"{agent.policy} seed{agent.seed}"
+        label = agent.policy if command == "mean" else f"{agent.policy} ({command})"
+        name = f"{label} seed{agent.seed}"
         policies[name] = policy
-        groups.setdefault(agent.policy, []).append(name)
+        groups.setdefault(label, []).append(name)
     records: list[dict[str, Any]] = []
     for name, policy in policies.items():
         for k in range(int(episodes)):
@@ -147,6 +154,7 @@ def score_constellation(
             rows.append(_row(f"{algo} ({len(names)} seeds)", pooled, ref, n_boot, seed))
     result = {
         "env_id": CONSTELLATION_ID,
+        "agent_command": command,
         "episode_seeds": [EPISODE_SEED_BASE + k for k in range(int(episodes))],
         "rows": rows,
         "records": [{k: v for k, v in r.items() if k != "episode_days"} for r in records],
@@ -181,3 +189,36 @@ def results_table(result: dict[str, Any]) -> str:
             f"{r['min_separation_m']:.0f} | {r['min_charge']:.3f} |"
         )
     return "\n".join(lines) + "\n"
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python -m training.constellation_scoring [--episodes K] [--command level]
+    [--out DIR]``: the laws and the shipped agents on ``K`` releases (default 50, the full
+    protocol's), their table printed (and with ``--out``, written there)."""
+    import argparse
+
+    from seff_gym.io import check_output_folder
+    from training.artifacts import discover_agents
+    from training.fleet_agents import COMMANDS
+    from training.options import AGENTS_DIR
+
+    parser = argparse.ArgumentParser(prog="python -m training.constellation_scoring")
+    parser.add_argument("--episodes", type=int, default=FULL_SEEDS, help="releases")
+    parser.add_argument("--command", choices=COMMANDS, default="mean", help="agents' command")
+    parser.add_argument("--agents", default=str(AGENTS_DIR), help="shipped agents' folder")
+    parser.add_argument("--out", default=None, help="folder for the JSON and Markdown")
+    args = parser.parse_args(argv)
+    out = None if args.out is None else Path(args.out)
+    if out is not None:
+        check_output_folder(out)
+    agents = discover_agents(args.agents, (CONSTELLATION_ID,))
+    notes: list[str] = []
+    result = score_constellation(out, agents, args.episodes, notes, command=args.command)
+    print(results_table(result), end="")
+    for note in notes:
+        print(f"note: {note}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

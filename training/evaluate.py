@@ -1,7 +1,7 @@
-"""``seff-gym evaluate``: every policy on both environments, on the same fixed episodes.
+"""``seff-gym evaluate``: every policy on every environment, on the same fixed episodes.
 
-The project's main job. For each env id (``seff_gym/SeffTracking-v0``,
-``seff_gym/SeffSunTracking-v0``) it scores
+The project's main job. For each attitude id (``seff_gym/SeffTracking-v0``,
+``seff_gym/SeffSunTracking-v0`` and their flight tiers) it scores
 
 * the paper's two controllers (``backstepping-tracking``, ``backstepping-sun``;
   model-based, they read the true state),
@@ -18,6 +18,10 @@ from seeds ``--seed + 1 ..``. Every policy sees the env's default actuator limit
 control period; an agent trained with a different limit, rate, observation or reward is
 skipped with a note (the settings that only change which episodes are drawn, marked
 ``distribution`` in :class:`~seff_gym.envs.EnvConfig`, may differ).
+
+The formation env (:mod:`training.formation_scoring`) and the constellation
+(:mod:`training.constellation_scoring`: the phasing laws and the shared-parameter agents,
+days to capture) are scored on episodes of their own, beside the attitude ids.
 
 The steps live in their own modules: :mod:`training.recording` (episodes, recording),
 :mod:`training.scoring` (figures, summary with bootstrap intervals), :mod:`training.report`
@@ -250,7 +254,8 @@ def _on_another_satellite(
     notes.append(
         f"satellite {name}: S_eff range {lo * 1e4:.2f}-{hi * 1e4:.2f} cm^2; every episode has "
         "a random reference in that range (the paper's case is the paper CubeSat's), and "
-        "the shipped agents and the formation env are not scored (the paper's CubeSat)"
+        "the shipped agents and the formation and constellation envs are not scored (the "
+        "paper's CubeSat)"
     )
     envs = tuple(e for e in config.envs if e not in OWN_SCORING)
     policies = tuple(p for p in config.policies if p not in ALGOS)
@@ -439,7 +444,8 @@ def _score(config: EvalConfig, specs: list[EpisodeSpec]) -> dict[str, Any]:
     if constellation is not None:
         from training.constellation_scoring import results_table as constellation_table
 
-        md += f"\n### {env_short(CONSTELLATION_ID)}\n\n{constellation_table(constellation)}\n"
+        head = f"{env_short(CONSTELLATION_ID)}: the phasing laws and the shared-parameter agents"
+        md += f"\n### {head}\n\n{constellation_table(constellation)}\n"
     result = {
         "rows": clean(rows),
         "summary": clean(summary),

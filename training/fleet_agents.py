@@ -59,6 +59,7 @@ from seff_gym.envs.shell import levels_to_actions
 
 __all__ = [
     "ACTION_LEVELS",
+    "COMMANDS",
     "FLEET_ID",
     "FleetAgentsVecEnv",
     "FleetPolicy",
@@ -227,38 +228,56 @@ class FleetAgentsVecEnv(VecEnv):
         return [False for _ in self._get_indices(indices)]
 
 
+COMMANDS: tuple[str, ...] = ("mean", "level")
+"""How :class:`FleetPolicy` turns the network's three level probabilities into a command."""
+
+
 class FleetPolicy:
     """A shipped shared-parameter agent as a law of :func:`baselines.constellation.fly`:
-    ``policy(obs)`` takes the centralised observation ``(8 N,)`` and returns the
-    continuous commands ``(N,)`` of the levels the network picks (deterministic: the most
-    probable level), one batched forward pass for the whole fleet."""
+    ``policy(obs)`` takes the centralised observation ``(8 N,)`` and returns the commands
+    ``(N,)``, one batched forward pass for the whole fleet.
 
-    def __init__(self, model_path: str | Path, device: str = "cpu") -> None:
+    ``command="mean"`` (the default, how the agents are scored) commands each satellite
+    the mean of its level distribution, ``p(high) - p(low)`` in [-1, 1]: deterministic, and,
+    since the drag over a decision is linear in the command, the mean effect of the
+    stochastic policy PPO trained. ``command="level"`` commands the most probable level
+    (-1, 0 or +1). The argmax is brittle here: near the slots the commands of all
+    satellites tie up at one level, which moves no satellite relative to the others, and
+    the fleet stops short of capture (:mod:`training.constellation_scoring` reports it).
+    """
+
+    def __init__(self, model_path: str | Path, command: str = "mean", device: str = "cpu") -> None:
         import torch
 
         from training.serialization import load_algo
 
+        if command not in COMMANDS:
+            raise ValueError(f"command must be one of {COMMANDS}, got {command!r}")
         obs_space = spaces.Box(-OBS_BOUND, OBS_BOUND, (OBS_PER_SATELLITE,), np.float32)
         self.model = load_algo(
             "ppo", model_path, spaces=(obs_space, spaces.Discrete(ACTION_LEVELS)), device=device
         )
+        self.command = command
         self._torch = torch
 
-    def levels(self, obs: NDArray[np.float32]) -> NDArray[np.int64]:
-        """The network's level for each satellite of the observation."""
+    def probabilities(self, obs: NDArray[np.float32]) -> NDArray[np.float32]:
+        """``(N, 3)``: each satellite's probabilities of the low, mid and high levels."""
         torch, policy = self._torch, self.model.policy
         x = torch.as_tensor(np.asarray(obs, np.float32).reshape(-1, OBS_PER_SATELLITE))
         with torch.no_grad():
-            logits = policy.action_net(
-                policy.mlp_extractor.forward_actor(
-                    policy.extract_features(x, policy.pi_features_extractor)
-                )
-            )
-        return logits.argmax(dim=1).numpy()
+            features = policy.extract_features(x, policy.pi_features_extractor)
+            logits = policy.action_net(policy.mlp_extractor.forward_actor(features))
+            return torch.softmax(logits, dim=1).numpy()
+
+    def levels(self, obs: NDArray[np.float32]) -> NDArray[np.int64]:
+        """The most probable level of each satellite."""
+        return self.probabilities(obs).argmax(axis=1)
 
     def __call__(self, obs: NDArray[np.float32]) -> NDArray[np.float32]:
-        levels = self.levels(obs)
-        return levels_to_actions(levels, ACTION_LEVELS, "levels").astype(np.float32)
+        if self.command == "mean":
+            p = self.probabilities(obs)
+            return (p[:, 2] - p[:, 0]).astype(np.float32)
+        return levels_to_actions(self.levels(obs), ACTION_LEVELS, "levels").astype(np.float32)
 
 
 @dataclass(frozen=True)

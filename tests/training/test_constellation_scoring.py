@@ -67,3 +67,32 @@ def test_evaluate_scores_the_constellation_beside_the_other_ids(tmp_path) -> Non
     ]
     assert "### DragConstellation-v0" in (out / "results.md").read_text()
     assert (out / "constellation" / "constellation_eval.json").is_file()
+
+
+def test_each_shipped_agent_flies_its_committed_first_release_again() -> None:
+    """The committed figures of every shipped constellation agent (``results/
+    constellation_eval``) re-run on release 0. Tolerance 2e-3 relative, as for every learned
+    figure: torch's CPU kernels round differently across machines, and a level picked
+    differently in a near-tie shifts the capture by hours (on this machine: equal)."""
+    from training.artifacts import discover_agents
+    from training.evaluate import COMMITTED_RESULTS, DEFAULT_AGENTS_DIR
+    from training.fleet_agents import FleetPolicy
+
+    committed = json.loads(
+        (
+            COMMITTED_RESULTS / "constellation_eval" / "constellation" / "constellation_eval.json"
+        ).read_text()
+    )
+    agents = discover_agents(DEFAULT_AGENTS_DIR, (CONSTELLATION_ID,))
+    assert len(agents) >= 3  # the committed table pools three seeds
+    env = gym.make(CONSTELLATION_ID)
+    for agent in agents:
+        want = next(
+            r
+            for r in committed["records"]
+            if r["policy"] == f"ppo seed{agent.seed}" and r["episode"] == 0
+        )
+        got = fly(env, FleetPolicy(agent.model_path), seed=committed["episode_seeds"][0])
+        assert got["captured"] == want["captured"] and not got["collision"]
+        assert got["days"] == pytest.approx(want["days"], rel=2e-3)
+        assert got["min_charge"] == pytest.approx(want["min_charge"], rel=2e-3)

@@ -649,7 +649,10 @@ def test_shipped_manifest_lists_every_shipped_file() -> None:
         if p.name in SHIPPED_FILES
     )
     agents = discover_agents(DEFAULT_AGENTS_DIR, EVAL_IDS)
-    assert len(files) == len(SHIPPED_FILES) * len(agents) and sorted(manifest) == files
+    listed = sorted(p.relative_to(DEFAULT_AGENTS_DIR).as_posix() for a in agents for p in a.files())
+    assert sorted(manifest) == files == listed  # no stray file, none unlisted
+    # every agent has its config; those trained with observation normalisation its statistics
+    assert all(a.config_path is not None and a.normalization_problem() is None for a in agents)
     assert all(sha256_file(DEFAULT_AGENTS_DIR / f) == h for f, h in manifest.items())
     assert not list(DEFAULT_AGENTS_DIR.rglob("*.pkl"))
 

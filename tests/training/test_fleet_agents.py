@@ -124,10 +124,16 @@ def test_a_smoke_run_resumes_from_its_checkpoint_and_loads_as_a_law(tmp_path) ->
     path = train(more, tmp_path, log=False)  # goes on from the checkpoint
     record = json.loads((tmp_path / "config.json").read_text())
     assert record["timesteps"] == 256 and [h["timesteps"] for h in record["history"]] == [128, 256]
-    policy = FleetPolicy(path)
     env = ConstellationEnv(**SMALL)
     obs, _ = env.reset(seed=0)
-    action = policy(obs)
+    level = FleetPolicy(path, command="level")
+    action = level(obs)
     assert action.shape == (4,) and set(action.tolist()) <= {-1.0, 0.0, 1.0}
-    sb3 = policy.model.predict(obs.reshape(4, 8), deterministic=True)[0]
-    np.testing.assert_array_equal(policy.levels(obs), sb3)
+    sb3 = level.model.predict(obs.reshape(4, 8), deterministic=True)[0]
+    np.testing.assert_array_equal(level.levels(obs), sb3)
+    mean = FleetPolicy(path)  # the mean of SB3's own distribution: p(high) - p(low)
+    obs_t, _ = mean.model.policy.obs_to_tensor(obs.reshape(4, 8))
+    probs = mean.model.policy.get_distribution(obs_t).distribution.probs.detach().numpy()
+    np.testing.assert_allclose(mean(obs), probs[:, 2] - probs[:, 0], rtol=1e-6, atol=1e-7)
+    with pytest.raises(ValueError, match="command"):
+        FleetPolicy(path, command="sample")

@@ -129,10 +129,15 @@ def _argument_table(config_class: type, id_kwargs: dict[str, Any]) -> list[str]:
 def baseline_tables(env_id: str, results: Path) -> list[str]:
     """The committed Markdown tables of ``env_id``'s results: the sections of
     ``results/results.md`` headed by the id's short name, and for the constellation
-    ``results/constellation/constellation_results.md``."""
+    ``results/constellation/constellation_results.md`` and the evaluation of its laws and
+    agents, ``results/constellation_eval/results.md``."""
     name = short_name(env_id)
     out: list[str] = []
-    sources = [results / "results.md", results / "constellation" / "constellation_results.md"]
+    sources = [
+        results / "results.md",
+        results / "constellation" / "constellation_results.md",
+        results / "constellation_eval" / "results.md",
+    ]
     for source in sources:
         if not source.is_file():
             continue
