@@ -94,14 +94,14 @@ def test_train_validates_the_residual_and_records_it(tmp_path):
 
 
 def _evaluate(agent, tmp_path, **kw):
-    """``training.evaluate.evaluate`` of ``agent`` on the tracking id (no shipped agents,
-    no files written)."""
+    """``training.evaluate.evaluate`` of ``agent`` on the tracking id (or ``envs``; no
+    shipped agents, no files written)."""
     from training import evaluate as ev
 
     (tmp_path / "agents").mkdir(exist_ok=True)
     config = dict(out=None, agents_dir=tmp_path / "agents", plots=False, envs=(ENV,))
-    config.update(n_boot=200, quiet=True, formation_seeds=1)
-    return ev.evaluate(ev.EvalConfig(extra_agents=[agent], **config, **kw))
+    config.update(n_boot=200, quiet=True, formation_seeds=1, **kw)
+    return ev.evaluate(ev.EvalConfig(extra_agents=[agent], **config))
 
 
 def test_a_residual_policy_is_the_law_plus_the_bounded_correction():
@@ -153,9 +153,10 @@ def test_evaluate_scores_a_residual_agent_on_its_law(tmp_path, monkeypatch):
     assert built and all(scale == 0.3 for _, scale in built)
 
 
-def test_the_shipped_residual_agent_reproduces_its_committed_paper_case(tmp_path):
+@pytest.mark.parametrize("env_id", [ENV, "seff_gym/SeffSunTracking-v0"])
+def test_the_shipped_residual_agent_reproduces_its_committed_paper_case(tmp_path, env_id):
     """results/residual (seff-gym evaluate --protocol full ... --model-label residual, the
-    agent in training/residual_agents) against a re-run of the paper's case: the residual
+    agents in training/residual_agents) against a re-run of the paper's case: the residual
     agent's figures within 2e-3 relative, the learned agents' tolerance (torch's CPU
     kernels round differently across machines, and the episode compounds it)."""
     import json
@@ -164,14 +165,16 @@ def test_the_shipped_residual_agent_reproduces_its_committed_paper_case(tmp_path
     from training import evaluate as ev
 
     root = Path(__file__).resolve().parents[2]
-    model = root / "training" / "residual_agents" / "SeffTracking-v0" / "ppo" / "seed0"
+    short = env_id.split("/")[-1]
+    model = root / "training" / "residual_agents" / short / "ppo" / "seed0"
     committed = json.loads((root / "results" / "residual" / "episodes.json").read_text())
     (want,) = [
-        e for e in committed if e["policy"] == "residual" and e["paper_case"]
+        e for e in committed
+        if e["policy"] == "residual" and e["paper_case"] and e["env"] == env_id
     ]  # fmt: skip
-    agent = ev._parse_model(f"{ENV}:ppo:0:{model / 'model.zip'}", "residual")
+    agent = ev._parse_model(f"{env_id}:ppo:0:{model / 'model.zip'}", "residual")
     assert agent.residual() == ("backstepping-smooth", 0.3)
-    res = _evaluate(agent, tmp_path, policies=(), episodes=0)
+    res = _evaluate(agent, tmp_path, policies=(), episodes=0, envs=(env_id,))
     (got,) = [e for e in res["episodes"] if e["policy"] == "residual"]
     for key in ("return", "rms_e_e_cm2", "torque_tv_per_s", "max_abs_e_e_cm2"):
         assert got[key] == pytest.approx(want[key], rel=2e-3), key
