@@ -10,11 +10,11 @@ satellite of ballistic coefficient ``B = C_D S / m`` [m^2/kg]:
     du/dt = n(a) = sqrt(mu / a^3)
 
 with the density of :mod:`seff_gym.dynamics.atmosphere` at the altitude ``a - R_E``
-(the exponential model, times a scale factor and, optionally, a factor per day and
-altitude: a :class:`DensityProfile`, which carries NRLMSIS's profile under each day's
-solar activity). Differentiating ``n``, the mean motion grows at
-``dn/dt = 3/2 rho B mu / a^2``: the phase of satellite i relative to j obeys the double
-integrator
+(the exponential model times a scale factor per satellite; a :class:`DensityProfile`,
+which carries NRLMSIS's profile under each day's solar activity, gives that factor at
+each satellite's altitude and day, :func:`profile_factor`). Differentiating ``n``, the
+mean motion grows at ``dn/dt = 3/2 rho B mu / a^2``: the phase of satellite i relative to
+j obeys the double integrator
 
     theta_ij'' = k (B_i - B_j),   k = 3/2 rho mu / a^2                         (1)
 
@@ -62,75 +62,48 @@ _JIT = {"cache": True, "fastmath": False, "error_model": "numpy"}
 
 
 @nb.njit(inline="always", **_JIT)
-def profile_factor(h, h0, dh, log_ratio):  # pragma: no cover (compiled)
-    """A density profile's factor on the exponential model at altitude ``h`` [m]:
-    ``exp`` of ``log_ratio`` (one value per altitude node ``h0 + j dh``) interpolated
-    linearly, held beyond the end nodes. One node: ``exp(log_ratio[0])`` everywhere (1.0
-    for the flat profile :data:`FLAT_PROFILE`, exactly)."""
-    g = log_ratio.shape[0]
-    if g == 1:
-        return 1.0 if log_ratio[0] == 0.0 else math.exp(log_ratio[0])
-    x = min(max((h - h0) / dh, 0.0), g - 1.0)
-    j = min(int(x), g - 2)
-    w = x - j
-    return math.exp(log_ratio[j] + w * (log_ratio[j + 1] - log_ratio[j]))
-
-
-@nb.njit(inline="always", **_JIT)
-def mean_element_rates(a, b, density_scale, h0, dh, log_ratio):  # pragma: no cover
+def mean_element_rates(a, b, density_scale):  # pragma: no cover (compiled)
     """``(da/dt, du/dt)`` of a circular orbit of semi-major axis ``a`` [m] and ballistic
-    coefficient ``b`` [m^2/kg] in the exponential atmosphere times ``density_scale`` and
-    the profile's factor (:func:`profile_factor`)."""
-    h = a - R_EARTH
-    rho = density_scale * exponential_density(h) * profile_factor(h, h0, dh, log_ratio)
+    coefficient ``b`` [m^2/kg] in the exponential atmosphere times ``density_scale``."""
+    rho = density_scale * exponential_density(a - R_EARTH)
     return -rho * b * math.sqrt(MU_EARTH * a), math.sqrt(MU_EARTH / (a * a * a))
 
 
 @nb.njit(inline="always", **_JIT)
-def rk4_mean_elements(a, u, b, density_scale, h0, dh, log_ratio, dt, steps):  # pragma: no cover
-    """``(a, u)`` of one satellite after ``steps`` RK4 steps of ``dt`` [s], ``b``,
-    ``density_scale`` and the profile held: the one integration both drivers below share."""
+def rk4_mean_elements(a, u, b, density_scale, dt, steps):  # pragma: no cover (compiled)
+    """``(a, u)`` of one satellite after ``steps`` RK4 steps of ``dt`` [s], ``b`` and
+    ``density_scale`` held: the one integration both drivers below share."""
     for _ in range(steps):
-        k1a, k1u = mean_element_rates(a, b, density_scale, h0, dh, log_ratio)
-        k2a, k2u = mean_element_rates(a + 0.5 * dt * k1a, b, density_scale, h0, dh, log_ratio)
-        k3a, k3u = mean_element_rates(a + 0.5 * dt * k2a, b, density_scale, h0, dh, log_ratio)
-        k4a, k4u = mean_element_rates(a + dt * k3a, b, density_scale, h0, dh, log_ratio)
+        k1a, k1u = mean_element_rates(a, b, density_scale)
+        k2a, k2u = mean_element_rates(a + 0.5 * dt * k1a, b, density_scale)
+        k3a, k3u = mean_element_rates(a + 0.5 * dt * k2a, b, density_scale)
+        k4a, k4u = mean_element_rates(a + dt * k3a, b, density_scale)
         a += dt * (k1a + 2.0 * k2a + 2.0 * k3a + k4a) / 6.0
         u += dt * (k1u + 2.0 * k2u + 2.0 * k3u + k4u) / 6.0
     return a, u
 
 
 @nb.njit(**_JIT)
-def propagate_mean_elements(a, u, b, density_scale, day, profile, dt, steps):  # pragma: no cover
+def propagate_mean_elements(a, u, b, density_scale, dt, steps):  # pragma: no cover
     """Advance every satellite ``i`` (``a[i]`` [m], ``u[i]`` [rad], in place) by ``steps``
-    RK4 steps of ``dt`` [s] with its ballistic coefficient ``b[i]``, density scale
-    ``density_scale[i]`` and row ``day[i]`` of the :class:`DensityProfile` ``profile``
-    held."""
-    h0, dh, table = profile
+    RK4 steps of ``dt`` [s] with its ballistic coefficient ``b[i]`` and density scale
+    ``density_scale[i]`` held."""
     for i in range(a.shape[0]):
-        a[i], u[i] = rk4_mean_elements(
-            a[i], u[i], b[i], density_scale[i], h0, dh, table[day[i]], dt, steps
-        )
+        a[i], u[i] = rk4_mean_elements(a[i], u[i], b[i], density_scale[i], dt, steps)
 
 
 @nb.njit(cache=True, fastmath=False, error_model="numpy", parallel=True)
-def propagate_mean_elements_parallel(
-    a, u, b, density_scale, day, profile, dt, steps
-):  # pragma: no cover
+def propagate_mean_elements_parallel(a, u, b, density_scale, dt, steps):  # pragma: no cover
     """:func:`propagate_mean_elements` over the satellites in parallel (numba's threads):
     each satellite's arithmetic is the same, so are its bits."""
-    h0, dh, table = profile
     for i in nb.prange(a.shape[0]):
-        a[i], u[i] = rk4_mean_elements(
-            a[i], u[i], b[i], density_scale[i], h0, dh, table[day[i]], dt, steps
-        )
+        a[i], u[i] = rk4_mean_elements(a[i], u[i], b[i], density_scale[i], dt, steps)
 
 
 class DensityProfile(NamedTuple):
     """A density factor on the exponential model per day and altitude: row ``d`` of
     ``log_ratio`` holds ``log(rho_d(h) / rho_exp(h))`` at the altitudes ``h0 + j dh`` [m]
-    (one column: the same factor at every altitude). The compiled step reads it as the
-    tuple ``(h0, dh, log_ratio)``."""
+    (one column: the same factor at every altitude)."""
 
     h0: float
     dh: float
@@ -140,6 +113,25 @@ class DensityProfile(NamedTuple):
 FLAT_PROFILE: DensityProfile = DensityProfile(0.0, 1.0, np.zeros((1, 1)))
 """The exponential model itself: one day, one node, factor 1."""
 FLAT_PROFILE.log_ratio.flags.writeable = False
+
+
+def profile_factor(
+    profile: DensityProfile, day: NDArray[np.int64] | int, altitude_m: NDArray[np.float64] | float
+) -> NDArray[np.float64]:
+    """The profile's factor on the exponential model for each ``(day, altitude)`` pair
+    (arrays broadcast): ``exp`` of row ``day``'s ``log_ratio`` interpolated linearly in
+    altitude, held beyond the end nodes (one node: that factor everywhere)."""
+    h0, dh, table = profile
+    day = np.asarray(day, dtype=np.int64)
+    h = np.asarray(altitude_m, dtype=np.float64)
+    day, h = np.broadcast_arrays(day, h)
+    g = table.shape[1]
+    if g == 1:
+        return np.exp(table[day, 0])
+    x = np.clip((h - h0) / dh, 0.0, g - 1.0)
+    j = np.minimum(x.astype(np.int64), g - 2)
+    w = x - j
+    return np.exp(table[day, j] + w * (table[day, j + 1] - table[day, j]))
 
 
 def constant_density_solution(

@@ -26,7 +26,6 @@ from seff_gym.dynamics.mean_elements import (
 
 A0 = R_EARTH + 510e3
 DAY = 86400.0
-FLAT = tuple(FLAT_PROFILE)
 
 
 def _dopri(rates, y0, t_end, rtol=1e-12):
@@ -69,9 +68,7 @@ def test_compiled_rk4_matches_an_independent_integration_over_30_days() -> None:
 
     ref = _dopri(rates, [A0, 0.3], 30 * DAY)
     a, u = np.array([A0]), np.array([0.3])
-    day = np.zeros(1, np.int64)
-    steps = int(30 * DAY / 300.0)
-    propagate_mean_elements(a, u, np.array([b]), np.array([scale]), day, FLAT, 300.0, steps)
+    propagate_mean_elements(a, u, np.array([b]), np.array([scale]), 300.0, int(30 * DAY / 300.0))
     assert A0 - ref[0] > 1e3  # the orbit decays by kilometres: a real test of the drag term
     assert abs(a[0] - ref[0]) < 1e-6 * (A0 - ref[0])
     assert abs(u[0] - ref[1]) < 1e-9 * ref[1]
@@ -97,7 +94,7 @@ def test_relative_phase_is_the_double_integrator_of_eq_1() -> None:
     b = np.array([2.2 * 0.01 / 4.0, 2.2 * 0.06 / 4.0])
     a, u = np.full(2, A0), np.zeros(2)
     t = 2 * DAY
-    propagate_mean_elements(a, u, b, np.ones(2), np.zeros(2, np.int64), FLAT, 60.0, int(t / 60.0))
+    propagate_mean_elements(a, u, b, np.ones(2), 60.0, int(t / 60.0))
     rho = float(exponential_density_array(A0 - R_EARTH))
     alpha = phase_acceleration_bound(A0, rho, b[0], b[1])
     assert alpha == pytest.approx(phase_gain(A0, rho) * (b[1] - b[0]))
@@ -136,41 +133,20 @@ def test_slots_and_wrapping() -> None:
     )
 
 
-def test_a_density_profile_scales_the_decay_by_its_factor_at_each_altitude() -> None:
-    """A two-day profile whose factor is log-linear in altitude: the compiled RK4 decays
-    the orbit as the adaptive integration of the same rates does, on each day's row; the
-    flat profile is the exponential model itself, bit for bit."""
-    b = 2.2 * 0.06 / 4.0
+def test_a_density_profile_is_log_linear_between_its_nodes_and_held_beyond() -> None:
     h0, dh = 400e3, 50e3
     log_ratio = np.array([[0.0, 0.4, 1.2, 1.5], [-0.7, -0.5, -0.5, 0.1]])
     profile = DensityProfile(h0, dh, log_ratio)
-
-    def factor(h, d):
-        x = min(max((h - h0) / dh, 0.0), 3.0)
-        j = min(int(x), 2)
-        return math.exp(log_ratio[d, j] + (x - j) * (log_ratio[d, j + 1] - log_ratio[d, j]))
-
+    h = np.array([300e3, 400e3, 437.5e3, 450e3, 512.3e3, 550e3, 700e3])
     for d in (0, 1):
-
-        def rates(t, y, d=d):
-            h = y[0] - R_EARTH
-            rho = float(exponential_density_array(h)) * factor(h, d)
-            return [-rho * b * math.sqrt(MU_EARTH * y[0]), math.sqrt(MU_EARTH / y[0] ** 3)]
-
-        ref = _dopri(rates, [A0, 0.0], 10 * DAY)
-        a, u = np.array([A0]), np.array([0.0])
-        day = np.array([d], np.int64)
-        propagate_mean_elements(a, u, np.array([b]), np.ones(1), day, tuple(profile), 300.0, 2880)
-        assert abs(a[0] - ref[0]) < 1e-6 * (A0 - ref[0])
-        assert abs(u[0] - ref[1]) < 1e-9 * ref[1]
-    h0_flat, dh_flat, table = FLAT
-    assert all(profile_factor(h, h0_flat, dh_flat, table[0]) == 1.0 for h in (2e5, 5.1e5, 9e5))
-    held = np.array([0.3])  # one node: the same factor everywhere
-    assert profile_factor(3e5, 0.0, 1.0, held) == profile_factor(7e5, 0.0, 1.0, held)
-    assert profile_factor(3e5, 0.0, 1.0, held) == pytest.approx(math.exp(0.3), rel=1e-15)
-    # held beyond the end nodes
-    assert profile_factor(1e5, h0, dh, log_ratio[1]) == pytest.approx(math.exp(-0.7))
-    assert profile_factor(9e5, h0, dh, log_ratio[1]) == pytest.approx(math.exp(0.1))
+        want = np.exp(np.interp(h, h0 + dh * np.arange(4), log_ratio[d]))
+        np.testing.assert_allclose(profile_factor(profile, d, h), want, rtol=1e-14)
+    both = profile_factor(profile, np.array([0, 1]), 437.5e3)  # arrays broadcast
+    assert both[0] == pytest.approx(math.exp(0.3)) and both[1] == pytest.approx(math.exp(-0.55))
+    assert np.all(profile_factor(FLAT_PROFILE, 0, h) == 1.0)  # the exponential model itself
+    assert profile_factor(DensityProfile(0.0, 1.0, np.array([[0.3]])), 0, h) == pytest.approx(
+        np.full(h.shape, math.exp(0.3)), rel=1e-15
+    )
 
 
 def test_min_time_array_is_the_scalar_element_by_element() -> None:

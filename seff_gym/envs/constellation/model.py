@@ -15,8 +15,9 @@ mode flies its best-power area instead), ``B = C_D S / m``; the battery gains
 sunlit share of the orbit with the Sun in its plane (the longest eclipse). Simplifications:
 the Sun stays square to the flow, the attitude loop realises each area at once, power is
 orbit-averaged, the density is the exponential model (times ``density_scale``; under a
-``solar_activity`` series, times NRLMSIS's factor of each day at each altitude, taken at
-one place and hour: :func:`density_profile`), orbits
+``solar_activity`` series, times NRLMSIS's factor of the day at each satellite's altitude,
+taken at one place and hour and held over a decision like the command:
+:func:`density_profile`), orbits
 stay circular, no J2 (the fleet shares one inclination, so J2 moves every satellite alike
 to first order).
 """
@@ -37,6 +38,7 @@ from seff_gym.dynamics.mean_elements import (
     even_slots,
     phase_acceleration_bound,
     phase_gain,
+    profile_factor,
     propagate_mean_elements,
     propagate_mean_elements_parallel,
     wrap_angle,
@@ -342,13 +344,15 @@ class ConstellationModel:
         rows.area[idx] = area
         b = cfg.drag_coefficient * area / self.mass
         a, u = rows.a[idx].ravel(), rows.u[idx].ravel()
-        scale = np.full(a.size, cfg.density_scale)
-        day = np.repeat(self.day_of(rows.step[idx]), self.n)
+        day = self.day_of(rows.step[idx])
+        scale = np.repeat(cfg.density_scale * self.daily_scale[day], self.n)
+        if self.profile is not FLAT_PROFILE:  # the day's factor at each satellite's altitude
+            scale = cfg.density_scale * profile_factor(
+                self.profile, np.repeat(day, self.n), a - R_EARTH
+            )
         big = a.size >= PARALLEL_MIN_SATELLITES
         propagate = propagate_mean_elements_parallel if big else propagate_mean_elements
-        propagate(
-            a, u, b.ravel(), scale, day, tuple(self.profile), cfg.integration_step, cfg.substeps
-        )
+        propagate(a, u, b.ravel(), scale, cfg.integration_step, cfg.substeps)
         rows.a[idx], rows.u[idx] = a.reshape(len(idx), -1), u.reshape(len(idx), -1)
         sunlit = 1.0 - np.arcsin(np.minimum(R_EARTH / rows.a[idx], 1.0)) / math.pi
         projection = np.empty_like(area)

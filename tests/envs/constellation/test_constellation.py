@@ -223,9 +223,9 @@ def test_a_solar_activity_series_scales_each_days_decay_by_nrlmsis() -> None:
 
 def test_below_the_release_the_decay_follows_nrlmsis_not_the_exponential_profile() -> None:
     """The factor on the exponential model is NRLMSIS's at every altitude the fleet can
-    reach, not only at the release: off the nodes within 0.5 % of NRLMSIS itself, and an
-    orbit 137 km below the release (where the two models' scale heights differ) decays in
-    the compiled step at NRLMSIS's density there."""
+    reach, not only at the release: off the nodes within 0.5 % of NRLMSIS itself; and a
+    fleet moved 137 km below its release (where the two models' scale heights differ by
+    more than 5 %) decays over a decision at NRLMSIS's density there, each day's."""
     pytest.importorskip("pymsis")
     from seff_gym.dynamics.atmosphere import (
         AtmosphereConfig,
@@ -233,7 +233,7 @@ def test_below_the_release_the_decay_follows_nrlmsis_not_the_exponential_profile
         msis_density,
     )
     from seff_gym.dynamics.earth import MU_EARTH, R_EARTH
-    from seff_gym.dynamics.mean_elements import profile_factor, propagate_mean_elements
+    from seff_gym.dynamics.mean_elements import profile_factor
     from seff_gym.envs.constellation.model import density_profile
 
     activity = {"f107": [70.0, 250.0], "ap": [4.0, 30.0]}
@@ -242,26 +242,25 @@ def test_below_the_release_the_decay_follows_nrlmsis_not_the_exponential_profile
     assert profile.h0 <= config.reentry_altitude_m
     assert profile.h0 + profile.dh * (profile.log_ratio.shape[1] - 1) >= config.altitude_m + 20e3
     h = np.array([213.7e3, 333.3e3, 402.5e3, 497.9e3, 522.2e3])
+    env = ConstellationEnv(**SMALL, solar_activity=activity)
+    env.reset(seed=0)
+    low = R_EARTH + 373e3
     for d, (f107, ap) in enumerate(zip(activity["f107"], activity["ap"], strict=True)):
         f107a = np.mean(activity["f107"][: d + 1])  # the series' running mean
         msis = msis_density(h, f107, f107a, ap)
-        ours = exponential_density_array(h) * np.array(
-            [profile_factor(x, profile.h0, profile.dh, profile.log_ratio[d]) for x in h]
-        )
+        ours = exponential_density_array(h) * profile_factor(profile, d, h)
         np.testing.assert_allclose(ours, msis, rtol=5e-3)
         at_release = AtmosphereConfig("msis", f107=f107, f107a=f107a, ap=ap).density(510e3)
         assert daily[d] == pytest.approx(at_release / exponential_density_array(510e3), 1e-12)
-        # one hour of decay at 373 km against drag at NRLMSIS's density there
-        a = np.array([R_EARTH + 373e3])
-        b = 0.02
-        day = np.array([d], np.int64)
-        propagate_mean_elements(
-            a, np.zeros(1), np.array([b]), np.ones(1), day, tuple(profile), 60.0, 60
-        )
-        expected = msis_density(373e3, f107, f107a, ap) * b * np.sqrt(MU_EARTH * (R_EARTH + 373e3))
-        assert (R_EARTH + 373e3 - a[0]) / 3600.0 == pytest.approx(expected, rel=5e-3)
-        exponential = exponential_density_array(373e3) * b * np.sqrt(MU_EARTH * (R_EARTH + 373e3))
-        assert abs(expected / exponential - daily[d]) > 0.05 * daily[d]  # the profiles differ
+        # one decision of the fleet at 373 km (satellite 0 at the largest area)
+        env.episode.a[0] = low
+        env.episode.step[0] = 24 * d
+        env.step(np.array([1.0, -1.0, -1.0, -1.0], np.float32))
+        b = env.model.config.drag_coefficient * env.model.area_hi[0] / env.model.mass[0]
+        rate = msis_density(373e3, f107, f107a, ap) * b * np.sqrt(MU_EARTH * low)
+        assert (low - env.episode.a[0, 0]) / 3600.0 == pytest.approx(rate, rel=5e-3)
+        plain = exponential_density_array(373e3) * b * np.sqrt(MU_EARTH * low)
+        assert abs(rate / plain - daily[d]) > 0.05 * daily[d]  # the profiles differ there
 
 
 def test_the_baselines_authority_follows_the_days_density() -> None:
