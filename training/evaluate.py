@@ -47,7 +47,7 @@ from seff_gym.envs.registration import CONSTELLATION_ID, FORMATION_ID
 from seff_gym.io import output_unit
 from training.artifacts import ALGOS, ShippedAgent, companion_paths, discover_agents, env_short
 from training.artifacts import verify_manifest as _verify_manifest
-from training.options import AGENTS_DIR, agents_options
+from training.options import AGENTS_DIR, RESIDUAL_AGENTS_DIR, agents_options
 from training.policies import (
     BASELINE_POLICIES,
     AgentPolicy,
@@ -93,10 +93,13 @@ POLICY_NAMES: tuple[str, ...] = (
     *BASELINE_POLICIES,
     "ppo",
     "sac",
+    "residual",
     "zero",
     "random",
 )
-"""Policy names, in table order (user models' rows come after ``sac``)."""
+"""Policy names, in table order (user models' rows come after ``sac``). ``residual``: the
+shipped residual agents (:data:`~training.options.RESIDUAL_AGENTS_DIR`), each scored on its
+law (:class:`~training.residual.ResidualPolicy`)."""
 
 DISTRIBUTION_KEYS: frozenset[str] = frozenset(
     f.name for f in dataclasses.fields(EnvConfig) if f.metadata.get("distribution")
@@ -129,6 +132,7 @@ class EvalConfig:
 
     out: Path | None = DEFAULT_OUT
     agents_dir: Path = DEFAULT_AGENTS_DIR
+    residual_dir: Path = RESIDUAL_AGENTS_DIR
     episodes: int = 8
     seed: int = 2024
     envs: tuple[str, ...] = EVAL_IDS
@@ -289,7 +293,22 @@ def _select_agents(config: EvalConfig, notes: list[str]) -> list[ShippedAgent]:
         )
     if missing:  # the default list: say so in the notes
         notes.append(f"no {' or '.join(missing)} agents {where}; not in this table")
+    if "residual" in config.policies:
+        agents += _residual_agents(config, notes)
     return agents + list(config.extra_agents)
+
+
+def _residual_agents(config: EvalConfig, notes: list[str]) -> list[ShippedAgent]:
+    """The shipped residual agents of the scored ids (hash-checked; rows ``residual``)."""
+    root = Path(config.residual_dir)
+    found = discover_agents(root, tuple(config.envs)) if root.is_dir() else []
+    for a in found:
+        _verify_manifest(root, a.files(), required=config.verify_agents)
+        if a.residual() is None:
+            raise ValueError(f"{a.model_path}: not a residual agent (config.json names no law)")
+    if not found:
+        notes.append(f"no residual agents under {root} for the scored ids; not in this table")
+    return [dataclasses.replace(a, label="residual") for a in found]
 
 
 def _policies_for(
@@ -308,7 +327,7 @@ def _policies_for(
     for agent in (a for a in agents if a.env_id == env_id):
         problem = agent.config_mismatch(env.config, DISTRIBUTION_KEYS) or _sb3_missing()
         if problem is not None:
-            if agent.label is not None:  # the user named it: an error, not a note
+            if agent in config.extra_agents:  # the user named it: an error, not a note
                 raise ValueError(f"--model {agent.model_path}: {problem}")
             notes.append(f"skipped {agent.model_path}: {problem}")
             continue
@@ -406,26 +425,18 @@ def _score(config: EvalConfig, specs: list[EpisodeSpec]) -> dict[str, Any]:
             )
         for env in envs:
             env.close()
-    formation = None
-    if FORMATION_ID in config.envs:
-        t1 = time.perf_counter()
-        formation = _formation(config, agents, notes)
-        formation["protocol"] = config.protocol
-        _progress(
-            config,
-            f"  {env_short(FORMATION_ID)}: {len(formation['results'])} rows "
-            f"({len(formation['seeds'])} episodes per task, {time.perf_counter() - t1:.1f} s)",
-        )
-    constellation = None
-    if CONSTELLATION_ID in config.envs:
-        t1 = time.perf_counter()
-        constellation = _constellation(config, agents, notes)
-        constellation["protocol"] = config.protocol
-        _progress(
-            config,
-            f"  {env_short(CONSTELLATION_ID)}: {len(constellation['rows'])} rows "
-            f"({len(constellation['episode_seeds'])} releases, {time.perf_counter() - t1:.1f} s)",
-        )
+    formation = _scored_apart(
+        config,
+        FORMATION_ID,
+        lambda: _formation(config, agents, notes),
+        lambda f: f"{len(f['results'])} rows ({len(f['seeds'])} episodes per task",
+    )
+    constellation = _scored_apart(
+        config,
+        CONSTELLATION_ID,
+        lambda: _constellation(config, agents, notes),
+        lambda c: f"{len(c['rows'])} rows ({len(c['episode_seeds'])} releases",
+    )
     summary = summarize(rows, episodes, n_boot=config.n_boot, seed=config.seed)
     summary["meta"] = _meta(config, specs, env_kwargs, notes)
     md = markdown_table(rows, summary, notes) if rows else ""
@@ -467,6 +478,22 @@ def _score(config: EvalConfig, specs: list[EpisodeSpec]) -> dict[str, Any]:
             write_plots(
                 Path(config.out) / "plots", rows, traces, agents, config.envs, limit, protocol
             )
+    return result
+
+
+def _scored_apart(
+    config: EvalConfig, env_id: str, score: Any, describe: Any
+) -> dict[str, Any] | None:
+    """``score()`` of an id of :data:`OWN_SCORING` when it is among ``config.envs`` (with
+    the protocol recorded and a progress line, ``describe(result)`` and the seconds)."""
+    if env_id not in config.envs:
+        return None
+    t1 = time.perf_counter()
+    result = score()
+    result["protocol"] = config.protocol
+    _progress(
+        config, f"  {env_short(env_id)}: {describe(result)}, {time.perf_counter() - t1:.1f} s)"
+    )
     return result
 
 
@@ -530,6 +557,14 @@ def build_parser() -> argparse.ArgumentParser:
         default=None,
         metavar="NAME",
         help="row label of the --model rows (default <algo>-user)",
+    )
+    p.add_argument(
+        "--residual-agents",
+        dest="residual_dir",
+        type=Path,
+        default=d.residual_dir,
+        help="folder of the residual agents scored as 'residual' (default: the shipped "
+        "ones, training/residual_agents)",
     )
     p.add_argument(
         "--episodes",
@@ -656,6 +691,7 @@ def main(argv: list[str] | None = None) -> int:
     cfg = EvalConfig(
         out=_out_folder(args),
         agents_dir=args.agents_dir,
+        residual_dir=args.residual_dir,
         episodes=args.episodes,
         seed=args.seed,
         envs=tuple(resolve_env_id(e) for e in args.envs),

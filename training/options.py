@@ -29,6 +29,7 @@ from training.serialization import ALGOS
 __all__ = [
     "AGENTS_DIR",
     "DEFAULT_ENV_ID",
+    "RESIDUAL_AGENTS_DIR",
     "VEC_ENVS",
     "parse_key_value",
     "env_options",
@@ -39,6 +40,10 @@ __all__ = [
 
 AGENTS_DIR: Path = Path(__file__).resolve().parent / "agents"
 """The shipped agents' folder (``training/agents``), the default ``--agents``."""
+
+RESIDUAL_AGENTS_DIR: Path = Path(__file__).resolve().parent / "residual_agents"
+"""The shipped residual agents' folder (``training/residual_agents``: the same layout, each
+agent trained as a correction on a law, :mod:`training.residual`)."""
 
 DEFAULT_ENV_ID: str = "seff_gym/SeffTracking-v0"
 """The env the training commands use unless ``--env`` names another."""

@@ -93,8 +93,12 @@ def test_rows_for_every_policy_with_expected_keys(agents_dir: Path, tmp_path: Pa
             assert (env_id, name, None) in got
     assert (ENV_IDS[0], "ppo", 0) in got and (ENV_IDS[0], "ppo", 1) in got
     assert (ENV_IDS[1], "sac", 0) in got
-    # per env: the model-based policies, zero and random; learned: 2 + 1 agents in the fixture
-    assert len(rows) == len(got) == len(ENV_IDS) * (len(BASELINE_POLICIES) + 2) + 3
+    # the shipped residual agents, one on each ideal id (training/residual_agents)
+    residual = {(e, p, s) for e, p, s in got if p == "residual"}
+    assert residual == {(ENV_IDS[0], "residual", 0), (ENV_IDS[1], "residual", 0)}
+    # per env: the model-based policies, zero and random; learned: 2 + 1 agents in the
+    # fixture and the 2 residual agents
+    assert len(rows) == len(got) == len(ENV_IDS) * (len(BASELINE_POLICIES) + 2) + 3 + 2
     keys = {"env", "policy", "seed", *ROW_METRICS, *(f"paper_case_{k}" for k in ROW_METRICS)}
     for r in rows:
         assert keys <= set(r)
@@ -390,7 +394,9 @@ def _committed_paper_case(**overrides):
         seed=meta["seed"],
         reference=meta["random_reference"],
         episode_indices=(0,),
-        policies=tuple(p for p in POLICY_NAMES if p != "random"),
+        # the residual agents' committed figures are results/residual (tests/training/
+        # test_residual.py re-runs them)
+        policies=tuple(p for p in POLICY_NAMES if p not in ("random", "residual")),
         plots=False,
         quiet=True,
         n_boot=10,

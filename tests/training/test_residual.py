@@ -94,14 +94,15 @@ def test_train_validates_the_residual_and_records_it(tmp_path):
 
 
 def _evaluate(agent, tmp_path, **kw):
-    """``training.evaluate.evaluate`` of ``agent`` on the tracking id (or ``envs``; no
-    shipped agents, no files written)."""
+    """``training.evaluate.evaluate`` of ``agent`` (None: none) on the tracking id (or
+    ``envs``; no shipped plain agents, no files written)."""
     from training import evaluate as ev
 
     (tmp_path / "agents").mkdir(exist_ok=True)
     config = dict(out=None, agents_dir=tmp_path / "agents", plots=False, envs=(ENV,))
     config.update(n_boot=200, quiet=True, formation_seeds=1, **kw)
-    return ev.evaluate(ev.EvalConfig(extra_agents=[agent], **config))
+    extra = [] if agent is None else [agent]
+    return ev.evaluate(ev.EvalConfig(extra_agents=extra, **config))
 
 
 def test_a_residual_policy_is_the_law_plus_the_bounded_correction():
@@ -147,34 +148,48 @@ def test_evaluate_scores_a_residual_agent_on_its_law(tmp_path, monkeypatch):
             built.append((type(law).__name__, scale))
 
     monkeypatch.setattr(ev, "ResidualPolicy", Spy)
-    agent = ev._parse_model(f"{ENV}:ppo:0:{out / 'model.zip'}", "residual")
+    agent = ev._parse_model(f"{ENV}:ppo:0:{out / 'model.zip'}", "mine")
     res = _evaluate(agent, tmp_path, policies=("zero",), episodes=1, episode_seconds=2.0)
-    assert {(r["policy"], r["seed"]) for r in res["rows"]} == {("residual", 0), ("zero", None)}
+    assert {(r["policy"], r["seed"]) for r in res["rows"]} == {("mine", 0), ("zero", None)}
     assert built and all(scale == 0.3 for _, scale in built)
 
 
 @pytest.mark.parametrize("env_id", [ENV, "seff_gym/SeffSunTracking-v0"])
 def test_the_shipped_residual_agent_reproduces_its_committed_paper_case(tmp_path, env_id):
-    """results/residual (seff-gym evaluate --protocol full ... --model-label residual, the
-    agents in training/residual_agents) against a re-run of the paper's case: the residual
-    agent's figures within 2e-3 relative, the learned agents' tolerance (torch's CPU
-    kernels round differently across machines, and the episode compounds it)."""
+    """results/residual (seff-gym evaluate --protocol full ... --policies ... residual: the
+    agents in training/residual_agents, found by default) against a re-run of the paper's
+    case: the residual agent's figures within 2e-3 relative, the learned agents' tolerance
+    (torch's CPU kernels round differently across machines, and the episode compounds it)."""
     import json
     from pathlib import Path
 
-    from training import evaluate as ev
-
     root = Path(__file__).resolve().parents[2]
-    short = env_id.split("/")[-1]
-    model = root / "training" / "residual_agents" / short / "ppo" / "seed0"
     committed = json.loads((root / "results" / "residual" / "episodes.json").read_text())
     (want,) = [
         e for e in committed
         if e["policy"] == "residual" and e["paper_case"] and e["env"] == env_id
     ]  # fmt: skip
-    agent = ev._parse_model(f"{env_id}:ppo:0:{model / 'model.zip'}", "residual")
-    assert agent.residual() == ("backstepping-smooth", 0.3)
-    res = _evaluate(agent, tmp_path, policies=(), episodes=0, envs=(env_id,))
+    res = _evaluate(None, tmp_path, policies=("residual",), episodes=0, envs=(env_id,))
     (got,) = [e for e in res["episodes"] if e["policy"] == "residual"]
+    assert got["seed"] == 0
     for key in ("return", "rms_e_e_cm2", "torque_tv_per_s", "max_abs_e_e_cm2"):
         assert got[key] == pytest.approx(want[key], rel=2e-3), key
+
+
+def test_the_default_evaluation_finds_the_residual_agents_and_names_a_wrong_one(tmp_path):
+    """``residual`` rows come from the residual agents' folder, hash-checked; a folder
+    without any gives a note; an agent there trained without a law is refused by name."""
+    import shutil
+
+    from training.artifacts import write_manifest
+    from training.options import RESIDUAL_AGENTS_DIR
+
+    res = _evaluate(None, tmp_path, policies=("residual",), episodes=0, residual_dir=tmp_path)
+    assert res["rows"] == [] and any("no residual agents" in n for n in res["notes"])
+    fake = tmp_path / "fake" / "SeffTracking-v0" / "ppo" / "seed0"
+    fake.mkdir(parents=True)
+    source = RESIDUAL_AGENTS_DIR / "SeffTracking-v0" / "ppo" / "seed0"
+    shutil.copy(source / "model.zip", fake / "model.zip")
+    write_manifest(tmp_path / "fake")  # no config.json: no law recorded
+    with pytest.raises(ValueError, match="not a residual agent"):
+        _evaluate(None, tmp_path, policies=("residual",), residual_dir=tmp_path / "fake")
