@@ -76,9 +76,20 @@ def constellation_agent(
     return FleetPolicy(agent.model_path, command=command), None
 
 
-def _row(name: str, recs: list[dict[str, Any]], ref: dict[int, float], n_boot: int, seed: int):
-    limit = recs[0]["episode_days"]
-    days = np.array([r["days"] if r["captured"] else limit for r in recs])
+def _scored_days(record: dict[str, Any], limit: float) -> float:
+    """An episode's score: its days to capture, or the episode's ``limit`` [days] without."""
+    return record["days"] if record["captured"] else limit
+
+
+def _row(
+    name: str,
+    recs: list[dict[str, Any]],
+    ref: dict[int, float],
+    limit: float,
+    n_boot: int,
+    seed: int,
+) -> dict[str, Any]:
+    days = np.array([_scored_days(r, limit) for r in recs])
     point, low, high = stratified_bootstrap_ci(days, n_boot=n_boot, seed=seed)
     row: dict[str, Any] = {
         "policy": name,
@@ -141,23 +152,22 @@ def score_constellation(
     for name, policy in policies.items():
         for k in range(int(episodes)):
             rec = fly(env, policy, seed=EPISODE_SEED_BASE + k)
-            records.append(
-                {"policy": name, "episode": k, "episode_days": cfg.episode_seconds / 86400, **rec}
-            )
+            records.append({"policy": name, "episode": k, **rec})
     env.close()
+    limit = cfg.episode_seconds / 86400.0
     by = {name: [r for r in records if r["policy"] == name] for name in policies}
-    ref = {r["episode"]: r["days"] if r["captured"] else r["episode_days"] for r in by[REFERENCE]}
-    rows = [_row(name, recs, ref, n_boot, seed) for name, recs in by.items()]
+    ref = {r["episode"]: _scored_days(r, limit) for r in by[REFERENCE]}
+    rows = [_row(name, recs, ref, limit, n_boot, seed) for name, recs in by.items()]
     for algo, names in groups.items():
         if len(names) > 1:
             pooled = [r for n in names for r in by[n]]
-            rows.append(_row(f"{algo} ({len(names)} seeds)", pooled, ref, n_boot, seed))
+            rows.append(_row(f"{algo} ({len(names)} seeds)", pooled, ref, limit, n_boot, seed))
     result = {
         "env_id": CONSTELLATION_ID,
         "agent_command": command,
         "episode_seeds": [EPISODE_SEED_BASE + k for k in range(int(episodes))],
         "rows": rows,
-        "records": [{k: v for k, v in r.items() if k != "episode_days"} for r in records],
+        "records": records,
     }
     if out_dir is not None:
         from seff_gym.io import atomic_write_text

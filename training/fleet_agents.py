@@ -40,7 +40,6 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
-import math
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -50,12 +49,13 @@ import numpy as np
 from gymnasium import spaces
 from gymnasium.vector import AutoresetMode
 from numpy.typing import NDArray
-from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices
 
 from seff_gym.dynamics.mean_elements import min_time_double_integrator_array
 from seff_gym.envs.constellation.config import OBS_BOUND, OBS_PER_SATELLITE
 from seff_gym.envs.constellation.env import ConstellationVectorEnv
 from seff_gym.envs.shell import levels_to_actions
+from seff_gym.validation import positive
+from training.sb3_vec_env import SharedNativeVecEnv
 
 __all__ = [
     "ACTION_LEVELS",
@@ -84,12 +84,11 @@ def time_to_go(model: Any, rows: Any) -> NDArray[np.float64]:
     """Each satellite's minimum time [s] to rest in its slot, ``(E, N)``: the double
     integrator ``e'' = u``, ``|u| <= a/2`` with ``a`` its span of phase acceleration on
     its fleet's current day (``ConstellationModel.authority_on``)."""
-    day = model.daily_scale[model.day_of(rows.step)]
-    half_span = 0.5 * model.authority[None, :] * day[:, None]
+    half_span = 0.5 * model.authority_on(rows.step)
     return min_time_double_integrator_array(rows.phase_error, rows.drift_error, half_span)
 
 
-class FleetAgentsVecEnv(VecEnv):
+class FleetAgentsVecEnv(SharedNativeVecEnv):
     """SB3 ``VecEnv`` whose rows are the satellites of ``n_fleets`` fleets.
 
     Row ``f N + k`` is satellite ``k`` of fleet ``f``: its observation is that satellite's
@@ -165,7 +164,7 @@ class FleetAgentsVecEnv(VecEnv):
     def step_async(self, actions: NDArray[np.int64]) -> None:
         self._actions = np.asarray(actions).reshape(self.n_fleets, self.n_agents)
 
-    def _reward(self, team, terminated, rows) -> NDArray[np.float64]:
+    def _reward(self, team, rows) -> NDArray[np.float64]:
         e, n = self.n_fleets, self.n_agents
         if self.reward_kind == "team":
             return np.repeat(team, n).reshape(e, n)
@@ -180,7 +179,7 @@ class FleetAgentsVecEnv(VecEnv):
         actions, self._actions = self._actions, None
         obs, team, terminated, truncated, info = self.venv.step(actions)
         rows = self.venv.rows
-        reward = self._reward(team, terminated, rows)
+        reward = self._reward(team, rows)
         ended = terminated | truncated
         n = self.n_agents
         dones = np.repeat(ended, n)
@@ -213,19 +212,6 @@ class FleetAgentsVecEnv(VecEnv):
 
     def close(self) -> None:
         self.venv.close()
-
-    def get_attr(self, attr_name: str, indices: VecEnvIndices = None) -> list[Any]:
-        return [getattr(self.venv, attr_name) for _ in self._get_indices(indices)]
-
-    def set_attr(self, attr_name: str, value: Any, indices: VecEnvIndices = None) -> None:
-        setattr(self.venv, attr_name, value)
-
-    def env_method(self, method_name: str, *args: Any, indices: VecEnvIndices = None, **kw):
-        result = getattr(self.venv, method_name)(*args, **kw)
-        return [result for _ in self._get_indices(indices)]
-
-    def env_is_wrapped(self, wrapper_class: Any, indices: VecEnvIndices = None) -> list[bool]:
-        return [False for _ in self._get_indices(indices)]
 
 
 COMMANDS: tuple[str, ...] = ("mean", "level")
@@ -261,13 +247,12 @@ class FleetPolicy:
         self._torch = torch
 
     def probabilities(self, obs: NDArray[np.float32]) -> NDArray[np.float32]:
-        """``(N, 3)``: each satellite's probabilities of the low, mid and high levels."""
-        torch, policy = self._torch, self.model.policy
-        x = torch.as_tensor(np.asarray(obs, np.float32).reshape(-1, OBS_PER_SATELLITE))
-        with torch.no_grad():
-            features = policy.extract_features(x, policy.pi_features_extractor)
-            logits = policy.action_net(policy.mlp_extractor.forward_actor(features))
-            return torch.softmax(logits, dim=1).numpy()
+        """``(N, 3)``: each satellite's probabilities of the low, mid and high levels (the
+        policy's own categorical distribution)."""
+        policy = self.model.policy
+        x, _ = policy.obs_to_tensor(np.asarray(obs, np.float32).reshape(-1, OBS_PER_SATELLITE))
+        with self._torch.no_grad():
+            return policy.get_distribution(x).distribution.probs.numpy()
 
     def levels(self, obs: NDArray[np.float32]) -> NDArray[np.int64]:
         """The most probable level of each satellite."""
@@ -318,8 +303,7 @@ class FleetTrainConfig:
             raise ValueError(f"reward must be one of {REWARDS}, got {self.reward!r}")
         if not (0.0 < self.gamma <= 1.0 and 0.0 <= self.gae_lambda <= 1.0):
             raise ValueError("gamma must be in (0, 1] and gae_lambda in [0, 1]")
-        if not (self.learning_rate > 0 and math.isfinite(self.learning_rate)):
-            raise ValueError(f"learning_rate must be > 0, got {self.learning_rate!r}")
+        positive("learning_rate", self.learning_rate)
 
 
 def _record(config: FleetTrainConfig, steps: int, history: list[dict[str, Any]]) -> dict:

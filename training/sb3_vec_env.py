@@ -49,10 +49,60 @@ from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices
 
 from seff_gym.envs.shell import ModelVectorEnv
 
-__all__ = ["SeffSb3VecEnv", "make_sb3_vec_env"]
+__all__ = ["SeffSb3VecEnv", "SharedNativeVecEnv", "make_sb3_vec_env"]
 
 
-class SeffSb3VecEnv(VecEnv):
+class SharedNativeVecEnv(VecEnv):
+    """An SB3 ``VecEnv`` whose rows all live in one native env, :attr:`venv`: what SB3 asks
+    of the rows' attributes and methods reaches that shared object. Subclasses set
+    ``self.venv`` and implement the reset and the steps."""
+
+    venv: Any
+
+    def get_attr(self, attr_name: str, indices: VecEnvIndices = None) -> list[Any]:
+        """The shared native env's attribute, once per requested index."""
+        value = getattr(self.venv, attr_name)
+        return [value for _ in self._get_indices(indices)]
+
+    def set_attr(self, attr_name: str, value: Any, indices: VecEnvIndices = None) -> None:
+        """Set an attribute of the shared native env (all sub-envs at once).
+
+        Raises
+        ------
+        ValueError
+            If ``indices`` selects a strict subset (the sub-envs share one object).
+        """
+        idx = sorted({int(i) % self.num_envs for i in self._get_indices(indices)})
+        if idx != list(range(self.num_envs)):
+            raise ValueError(
+                f"set_attr({attr_name!r}): the sub-envs share one native env, so indices "
+                "must select all of them"
+            )
+        setattr(self.venv, attr_name, value)
+
+    def env_method(
+        self,
+        method_name: str,
+        *method_args: Any,
+        indices: VecEnvIndices = None,
+        **method_kwargs: Any,
+    ) -> list[Any]:
+        """Call the shared native env's method once; its result once per requested index."""
+        result = getattr(self.venv, method_name)(*method_args, **method_kwargs)
+        return [result for _ in self._get_indices(indices)]
+
+    def env_is_wrapped(
+        self, wrapper_class: type[gym.Wrapper], indices: VecEnvIndices = None
+    ) -> list[bool]:
+        """No Gymnasium wrapper is involved (the adapter keeps the episode statistics)."""
+        return [False for _ in self._get_indices(indices)]
+
+    def get_images(self) -> Sequence[NDArray[np.uint8] | None]:
+        """The native env does not render: one None per sub-env."""
+        return [None for _ in range(self.num_envs)]
+
+
+class SeffSb3VecEnv(SharedNativeVecEnv):
     """SB3 ``VecEnv`` adapter over one native batched env (see the module docstring).
 
     Parameters
@@ -243,48 +293,6 @@ class SeffSb3VecEnv(VecEnv):
         if self.results_writer is not None:
             self.results_writer.close()
             self.results_writer = None
-
-    def get_attr(self, attr_name: str, indices: VecEnvIndices = None) -> list[Any]:
-        """The shared native env's attribute, once per requested index."""
-        value = getattr(self.venv, attr_name)
-        return [value for _ in self._get_indices(indices)]
-
-    def set_attr(self, attr_name: str, value: Any, indices: VecEnvIndices = None) -> None:
-        """Set an attribute of the shared native env (all sub-envs at once).
-
-        Raises
-        ------
-        ValueError
-            If ``indices`` selects a strict subset (the sub-envs share one object).
-        """
-        idx = sorted({int(i) % self.num_envs for i in self._get_indices(indices)})
-        if idx != list(range(self.num_envs)):
-            raise ValueError(
-                f"set_attr({attr_name!r}): the sub-envs share one native env, so indices "
-                "must select all of them"
-            )
-        setattr(self.venv, attr_name, value)
-
-    def env_method(
-        self,
-        method_name: str,
-        *method_args: Any,
-        indices: VecEnvIndices = None,
-        **method_kwargs: Any,
-    ) -> list[Any]:
-        """Call the shared native env's method once; its result once per requested index."""
-        result = getattr(self.venv, method_name)(*method_args, **method_kwargs)
-        return [result for _ in self._get_indices(indices)]
-
-    def env_is_wrapped(
-        self, wrapper_class: type[gym.Wrapper], indices: VecEnvIndices = None
-    ) -> list[bool]:
-        """No Gymnasium wrapper is involved (the adapter keeps the episode statistics)."""
-        return [False for _ in self._get_indices(indices)]
-
-    def get_images(self) -> Sequence[NDArray[np.uint8] | None]:
-        """The native env does not render: one None per sub-env."""
-        return [None for _ in range(self.num_envs)]
 
 
 def make_sb3_vec_env(

@@ -281,9 +281,12 @@ class ConstellationModel:
         """The density factor of decision ``step``'s day (1.0 without ``solar_activity``)."""
         return float(self.daily_scale[self.day_of(step)])
 
-    def authority_on(self, step: int) -> NDArray[np.float64]:
-        """:attr:`authority` at decision ``step`` (times that day's density factor)."""
-        return self.authority * self.day_factor(step)
+    def authority_on(self, step: Any) -> NDArray[np.float64]:
+        """:attr:`authority` at decision ``step`` (times that day's density factor):
+        ``(n,)`` for one step, ``(E, n)`` for an array of ``E`` fleets' steps."""
+        if np.ndim(step) == 0:
+            return self.authority * self.day_factor(step)
+        return self.authority * self.daily_scale[self.day_of(step)][:, None]
 
     def alpha_on(self, step: int) -> float:
         """The pair bound [rad/s^2] at decision ``step``: :attr:`alpha` times that day's
@@ -345,11 +348,11 @@ class ConstellationModel:
         b = cfg.drag_coefficient * area / self.mass
         a, u = rows.a[idx].ravel(), rows.u[idx].ravel()
         day = self.day_of(rows.step[idx])
-        scale = np.repeat(cfg.density_scale * self.daily_scale[day], self.n)
-        if self.profile is not FLAT_PROFILE:  # the day's factor at each satellite's altitude
-            scale = cfg.density_scale * profile_factor(
-                self.profile, np.repeat(day, self.n), a - R_EARTH
-            )
+        if self.profile is FLAT_PROFILE:
+            scale = np.repeat(cfg.density_scale * self.daily_scale[day], self.n)
+        else:  # the day's factor at each satellite's altitude
+            factor = profile_factor(self.profile, np.repeat(day, self.n), a - R_EARTH)
+            scale = cfg.density_scale * factor
         big = a.size >= PARALLEL_MIN_SATELLITES
         propagate = propagate_mean_elements_parallel if big else propagate_mean_elements
         propagate(a, u, b.ravel(), scale, cfg.integration_step, cfg.substeps)
