@@ -73,6 +73,9 @@ __all__ = [
     "area_jacobian",
     "area_jacobian_rate",
     "effective_area",
+    "eval_one",
+    "eval_one_scan",
+    "may_use_grid",
     "packed",
     "silhouette_centroid",
     "visibility_mode",
@@ -895,6 +898,53 @@ def _direction_with_grid(ux, uy, uz, w, need, with_centroid, tol, geo, sc):
 
 
 @njit(cache=True, inline="always", error_model="numpy")
+def _unit(vf, row):
+    """``(ok, ux, uy, uz)``: the unit vector of direction ``vf[3 row : 3 row + 3]`` (any
+    non-zero length; scaled by its largest component first where its squares would under-
+    or overflow), ``ok`` False for a zero or non-finite direction."""
+    vx, vy, vz = vf[3 * row], vf[3 * row + 1], vf[3 * row + 2]
+    vn = np.sqrt(vx * vx + vy * vy + vz * vz)
+    if not (vn > _NORM_MIN and vn < _NORM_MAX):
+        big = max(abs(vx), abs(vy), abs(vz))
+        if np.isfinite(vx) and np.isfinite(vy) and np.isfinite(vz) and big > 0.0:
+            vx, vy, vz = vx / big, vy / big, vz / big
+            vn = np.sqrt(vx * vx + vy * vy + vz * vz)
+    if not (vn > 0.0 and vn < np.inf):
+        return False, 0.0, 0.0, 0.0
+    return True, vx / vn, vy / vn, vz / vn
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _rate(wf, row):
+    """Body rate of row ``row``: ``wf[3 row : 3 row + 3]``, or zero for an empty ``wf``."""
+    if wf.shape[0] > 0:
+        return (wf[3 * row], wf[3 * row + 1], wf[3 * row + 2])
+    return (0.0, 0.0, 0.0)
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _store(outf, row, res, with_centroid):
+    """Row ``row`` of ``outf`` (:data:`RESULT_SIZE` floats laid out as the end of fwork)
+    from one :func:`_direction` result; the centroid only ``with_centroid``."""
+    area, gx, gy, gz, hx, hy, hz, mode, cx, cy, cz = res
+    o = RESULT_SIZE * (row + 1)
+    if with_centroid:
+        c = o - RESULT_CENTROID
+        outf[c], outf[c + 1], outf[c + 2] = cx, cy, cz
+    outf[o - RESULT_SEFF] = area
+    outf[o - RESULT_G], outf[o - RESULT_G + 1], outf[o - RESULT_G + 2] = gx, gy, gz
+    outf[o - RESULT_GDOT], outf[o - RESULT_GDOT + 1], outf[o - RESULT_GDOT + 2] = hx, hy, hz
+    outf[o - RESULT_MODE] = mode
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _store_bad(outf, row):
+    """Row ``row`` of ``outf`` all NaN (a zero or non-finite direction)."""
+    for k in range(RESULT_SIZE * row, RESULT_SIZE * (row + 1)):
+        outf[k] = np.nan
+
+
+@njit(cache=True, inline="always", error_model="numpy")
 def _rows(vf, wf, lo, hi, need, tol, geo, sc, outf):
     """Directions lo..hi-1 of vf (flat, 3 per row) into rows of RESULT_SIZE floats of outf.
 
@@ -904,44 +954,43 @@ def _rows(vf, wf, lo, hi, need, tol, geo, sc, outf):
     NEED_AREA, NEED_G, NEED_GDOT wanted, or-ed with NEED_CENTROID for the centroid. A zero
     or non-finite direction gives NaN in its row. Returns the first bad row, or -1.
     """
-    has_w = wf.shape[0] > 0
-    w = (0.0, 0.0, 0.0)
     level, with_centroid = need & NEED_LEVEL, (need & NEED_CENTROID) != 0
     grid_min = geo.grid_min
     may_use_grid = sc.region_poly.shape[0] > grid_min  # more regions than grid_min possible
     first_bad = -1
     for row in range(lo, hi):
-        o = RESULT_SIZE * (row + 1)
-        vx, vy, vz = vf[3 * row], vf[3 * row + 1], vf[3 * row + 2]
-        vn = np.sqrt(vx * vx + vy * vy + vz * vz)
-        if not (vn > _NORM_MIN and vn < _NORM_MAX):
-            # the squares under- or overflow (or v is zero or not finite): scale by the
-            # largest component first
-            big = max(abs(vx), abs(vy), abs(vz))
-            if np.isfinite(vx) and np.isfinite(vy) and np.isfinite(vz) and big > 0.0:
-                vx, vy, vz = vx / big, vy / big, vz / big
-                vn = np.sqrt(vx * vx + vy * vy + vz * vz)
-        if not (vn > 0.0 and vn < np.inf):
-            for k in range(RESULT_SIZE):
-                outf[o - RESULT_SIZE + k] = np.nan
-            if first_bad < 0:
-                first_bad = row
+        ok, ux, uy, uz = _unit(vf, row)
+        if not ok:
+            _store_bad(outf, row)
+            first_bad = row if first_bad < 0 else first_bad
             continue
-        if has_w:
-            w = (wf[3 * row], wf[3 * row + 1], wf[3 * row + 2])
-        ux, uy, uz = vx / vn, vy / vn, vz / vn
+        w = _rate(wf, row)
         if may_use_grid:  # a separate compiled copy, so that the small satellites' is lean
             res = _direction_with_grid(ux, uy, uz, w, level, with_centroid, tol, geo, sc)
         else:
             res = _direction(ux, uy, uz, w, level, with_centroid, tol, grid_min, False, geo, sc)
-        area, gx, gy, gz, hx, hy, hz, mode, cx, cy, cz = res
-        if with_centroid:
-            c = o - RESULT_CENTROID
-            outf[c], outf[c + 1], outf[c + 2] = cx, cy, cz
-        outf[o - RESULT_SEFF] = area
-        outf[o - RESULT_G], outf[o - RESULT_G + 1], outf[o - RESULT_G + 2] = gx, gy, gz
-        outf[o - RESULT_GDOT], outf[o - RESULT_GDOT + 1], outf[o - RESULT_GDOT + 2] = hx, hy, hz
-        outf[o - RESULT_MODE] = mode
+        _store(outf, row, res, with_centroid)
+    return first_bad
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _rows_scan(vf, wf, lo, hi, need, tol, geo, sc, outf):
+    """:func:`_rows` testing each edge against every region (no region grid): the same
+    results for a satellite that never shows more than ``grid_min`` regions (those
+    :func:`may_use_grid` is false for), and for any other in more time. Numba compiles
+    every callee a function names, taken or not, so this copy, which names no grid path,
+    compiles in about half the time of :func:`_rows`."""
+    level, with_centroid = need & NEED_LEVEL, (need & NEED_CENTROID) != 0
+    first_bad = -1
+    for row in range(lo, hi):
+        ok, ux, uy, uz = _unit(vf, row)
+        if not ok:
+            _store_bad(outf, row)
+            first_bad = row if first_bad < 0 else first_bad
+            continue
+        w = _rate(wf, row)
+        res = _direction(ux, uy, uz, w, level, with_centroid, tol, geo.grid_min, False, geo, sc)
+        _store(outf, row, res, with_centroid)
     return first_bad
 
 
@@ -956,6 +1005,23 @@ def eval_one(v, w, need, fgeo, igeo, tol, fwork, iwork):
     """
     geo, sc, _, _ = _views(fgeo, igeo, fwork, iwork)
     return _rows(v, w, 0, 1, need, tol, geo, sc, sc.result) < 0
+
+
+@njit(cache=True, error_model="numpy")
+def eval_one_scan(v, w, need, fgeo, igeo, tol, fwork, iwork):
+    """:func:`eval_one` without the region grid (:func:`_rows_scan`): bit for bit the same
+    results for a satellite that :func:`may_use_grid` is false for (the paper's CubeSat and
+    every satellite of up to ``GRID_MIN_REGIONS`` plates and bodies), from a compiled copy
+    half the size. The environments of such a satellite step with it."""
+    geo, sc, _, _ = _views(fgeo, igeo, fwork, iwork)
+    return _rows_scan(v, w, 0, 1, need, tol, geo, sc, sc.result) < 0
+
+
+def may_use_grid(igeo: np.ndarray) -> bool:
+    """Whether the packed satellite ``igeo`` can show more regions (plates and bodies'
+    silhouettes) than its ``grid_min`` in one view, so that :func:`eval_one` may look the
+    regions up in the grid; if not, :func:`eval_one_scan` gives the same results."""
+    return bool(igeo[_H_MAX_REGIONS] > igeo[_H_GRID_MIN])
 
 
 @njit(cache=True, error_model="numpy")

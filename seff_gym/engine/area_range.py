@@ -38,7 +38,15 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
-from seff_gym.engine.area import NEED_AREA, RESULT_SEFF, RESULT_SIZE, eval_one, packed
+from seff_gym.engine.area import (
+    NEED_AREA,
+    RESULT_SEFF,
+    RESULT_SIZE,
+    eval_one,
+    eval_one_scan,
+    may_use_grid,
+    packed,
+)
 from seff_gym.engine.mesh_area import mesh_area_of_each
 
 if TYPE_CHECKING:  # the geometry imports this module, never the other way round
@@ -176,6 +184,16 @@ def _area_of_each(vf, fgeo, igeo, tol, fwork, iwork, out):  # pragma: no cover (
         out[i] = fwork[fwork.shape[0] - RESULT_SEFF] if ok else np.nan
 
 
+@njit(cache=True, error_model="numpy", nogil=True)
+def _area_of_each_scan(vf, fgeo, igeo, tol, fwork, iwork, out):  # pragma: no cover (compiled)
+    """:func:`_area_of_each` through :func:`~seff_gym.engine.area.eval_one_scan`, the
+    engine that the environments of a satellite with few regions step with."""
+    no_rate = vf[:0]
+    for i in range(out.shape[0]):
+        ok = eval_one_scan(vf[3 * i : 3 * i + 3], no_rate, NEED_AREA, fgeo, igeo, tol, fwork, iwork)
+        out[i] = fwork[fwork.shape[0] - RESULT_SEFF] if ok else np.nan
+
+
 def _threads() -> int:
     """Cores this process may use."""
     try:
@@ -200,9 +218,10 @@ def _areas(
 
     else:
         fgeo, igeo, tol, fwork, iwork = packed(sat)
+        area_of_each = _area_of_each if may_use_grid(igeo) else _area_of_each_scan
 
         def each(vf, fwork, iwork, out):
-            _area_of_each(vf, fgeo, igeo, tol, fwork, iwork, out)
+            area_of_each(vf, fgeo, igeo, tol, fwork, iwork, out)
 
     out = np.empty(dirs.shape[0])
     vf = np.ascontiguousarray(dirs, dtype=np.float64).reshape(-1)

@@ -517,3 +517,36 @@ def test_region_grid_gives_the_same_floats_as_the_full_scan():
     polys = list(sat.polygons)
     for x, s in zip(u[:8], sat.effective_area(u[:8]), strict=True):
         assert s == pytest.approx(_shapely_area(polys, _unit(x)), abs=1e-12)
+
+
+def test_the_scan_entry_gives_the_engines_floats():
+    """``eval_one_scan`` (no region grid, the scan tiers' engine) against ``eval_one``:
+    the same floats for every need, on the paper's CubeSat (which never takes the grid)
+    and on a satellite that does (where the scan tests every region instead)."""
+    from seff_gym.engine.area import (
+        NEED_AREA,
+        NEED_CENTROID,
+        NEED_G,
+        NEED_GDOT,
+        RESULT_SIZE,
+        eval_one,
+        eval_one_scan,
+        may_use_grid,
+        packed,
+    )
+
+    rng = np.random.default_rng(23)
+    sats = [paper_cubesat(), _many_part_satellite(rng)]
+    assert [may_use_grid(packed(s)[1]) for s in sats] == [False, True]
+    for sat in sats:
+        fgeo, igeo, tol, fwork, iwork = packed(sat)
+        n = fwork.shape[0]
+        for v, w in zip(rng.normal(size=(40, 3)), rng.normal(size=(40, 3)), strict=True):
+            for need in (NEED_AREA, NEED_G, NEED_GDOT, NEED_AREA | NEED_CENTROID):
+                rows = []
+                for entry in (eval_one, eval_one_scan):
+                    fwork[:] = 0.0
+                    assert entry(v, w, need, fgeo, igeo, tol, fwork, iwork)
+                    rows.append(fwork[n - RESULT_SIZE :].copy())
+                np.testing.assert_array_equal(rows[0], rows[1])
+    assert not eval_one_scan(np.zeros(3), np.zeros(3), NEED_AREA, fgeo, igeo, tol, fwork, iwork)

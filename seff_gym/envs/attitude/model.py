@@ -26,11 +26,10 @@ from seff_gym.engine.geometry import Satellite
 from seff_gym.envs.attitude import kernel
 from seff_gym.envs.attitude.config import EnvConfig, achievable_area_range
 from seff_gym.envs.attitude.episode import RESET_OPTIONS, draw_reference, sample_initial_state
-from seff_gym.envs.attitude.flight_kernel import FLIGHT
-from seff_gym.envs.attitude.kernel import IDEAL, Tier
+from seff_gym.envs.attitude.kernel import Tier
 from seff_gym.envs.attitude.layout import MAX_WHEELS, OBSERVATION, OUTPUTS, PARAMS, STATE, widths
-from seff_gym.envs.attitude.mesh_kernel import MESH_FLIGHT, MESH_IDEAL
 from seff_gym.envs.attitude.references import Reference
+from seff_gym.envs.attitude.tiers import tier_for
 
 __all__ = ["INFO_DOC", "Episode", "Model", "PARALLEL_MIN_ROWS", "Rows"]
 
@@ -115,8 +114,7 @@ class Model:
         self.obs_dim = config.obs_dim
         # the tier's own compiled entry points: an ideal model never compiles a flight one,
         # a polygon satellite's model never a mesh one
-        tiers = (MESH_IDEAL, MESH_FLIGHT) if self.satellite.engine == "mesh" else (IDEAL, FLIGHT)
-        self.kernels: Tier = tiers[0] if config.flight is None else tiers[1]
+        self.kernels: Tier = tier_for(self.satellite, igeo, config.flight is not None)
         self._flight_vectors: dict[str, tuple[int, int]] = {}
         self._flight_scalars: dict[str, tuple[int, type]] = {}
         if config.flight is not None:
@@ -142,10 +140,8 @@ class Model:
     @classmethod
     def from_config(cls, config: EnvConfig | None = None) -> Model:
         """The model of ``config`` (default ``EnvConfig()``), with the kernels of its tier
-        (:data:`~seff_gym.envs.attitude.kernel.IDEAL` or
-        :data:`~seff_gym.envs.attitude.flight_kernel.FLIGHT`, or their
-        :mod:`~seff_gym.envs.attitude.mesh_kernel` counterparts for a satellite whose
-        engine is the mesh engine)."""
+        (:func:`seff_gym.envs.attitude.tiers.tier_for`: the ideal or the flight tier on
+        the engine its satellite needs)."""
         return cls(EnvConfig() if config is None else config)
 
     # ------------------------------------------------------------------ sizes and buffers

@@ -22,7 +22,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from seff_gym.envs.attitude.kernel import FEATURE_BUFFER, Tier, retarget, step_one
-from seff_gym.envs.attitude.layout import OUTPUTS, STATE
+from seff_gym.envs.attitude.layout import OUTPUTS, STATE, make_layout
 from seff_gym.envs.attitude.model import PARALLEL_MIN_ROWS, Model
 
 __all__ = ["Rollout", "rollout"]
@@ -60,13 +60,46 @@ class Rollout:
     done: NDArray[np.bool_]
 
 
+TERMS = make_layout(
+    "RolloutTerms",
+    (
+        ("reward", 1),
+        ("S_eff", 1),
+        ("S_d", 1),
+        ("e_e", 1),
+        ("e_s", 1),
+        ("torque", 3),
+        ("tumbled", 1),
+        ("non_finite", 1),
+    ),
+)
+"""The per-step outputs a rollout keeps (``OUTPUTS``' fields of the same names): ten floats
+a step instead of the step's whole output row, so that a rollout writes a fifth as much
+memory for them (a planner's rollouts are allocated anew at each call)."""
+
+
+@nb.njit(inline="always", **_JIT)
+def _keep_terms(out, terms):
+    """``terms`` (:data:`TERMS`) from one step's output row ``out`` (``OUTPUTS``)."""
+    terms[TERMS.reward] = out[OUT.reward]
+    terms[TERMS.S_eff] = out[OUT.S_eff]
+    terms[TERMS.S_d] = out[OUT.S_d]
+    terms[TERMS.e_e] = out[OUT.e_e]
+    terms[TERMS.e_s] = out[OUT.e_s]
+    for i in range(3):
+        terms[TERMS.torque + i] = out[OUT.torque + i]
+    terms[TERMS.tumbled] = out[OUT.tumbled]
+    terms[TERMS.non_finite] = out[OUT.non_finite]
+
+
 @nb.njit(**_JIT)
-def _rows(lo, hi, states, refs, actions, par, fgeo, igeo, n_fwork, n_iwork, traj, obs, out, done):
+def _rows(lo, hi, states, refs, actions, par, fgeo, igeo, n_fwork, n_iwork, traj, obs, terms, done):
     """Rows ``lo:hi`` of :func:`rollout`, with their own scratch arrays."""
     fwork = np.zeros(n_fwork)
     iwork = np.zeros(n_iwork, np.int64)
     buf = np.zeros(FEATURE_BUFFER)
     state = np.zeros(STATE.size)
+    out = np.zeros(OUT.size)
     n_steps = actions.shape[1]
     for b in range(lo, hi):
         state[:] = states[b]
@@ -74,6 +107,7 @@ def _rows(lo, hi, states, refs, actions, par, fgeo, igeo, n_fwork, n_iwork, traj
         ended = False
         for k in range(n_steps):
             if not ended:
+                out[:] = 0.0  # each step writes a zeroed output row, as a fresh one
                 step_one(
                     state,
                     actions[b, k],
@@ -85,22 +119,23 @@ def _rows(lo, hi, states, refs, actions, par, fgeo, igeo, n_fwork, n_iwork, traj
                     iwork,
                     buf,
                     obs[b, k],
-                    out[b, k],
+                    out,
                 )
-                ended = out[b, k, OUT.tumbled] > 0.0
+                _keep_terms(out, terms[b, k])
+                ended = out[OUT.tumbled] > 0.0
             else:
                 obs[b, k] = obs[b, k - 1]
-                out[b, k] = out[b, k - 1]
-                out[b, k, OUT.reward] = 0.0
+                terms[b, k] = terms[b, k - 1]
+                terms[b, k, TERMS.reward] = 0.0
                 for i in range(3):
-                    out[b, k, OUT.torque + i] = 0.0
+                    terms[b, k, TERMS.torque + i] = 0.0
             done[b, k] = ended
             traj[b, k + 1] = state
 
 
 @nb.njit(cache=True, fastmath=False, error_model="numpy", parallel=True)
 def _rows_parallel(
-    states, refs, actions, par, fgeo, igeo, n_fwork, n_iwork, traj, obs, out, done, n_chunks
+    states, refs, actions, par, fgeo, igeo, n_fwork, n_iwork, traj, obs, terms, done, n_chunks
 ):
     n = states.shape[0]
     for ch in nb.prange(n_chunks):
@@ -117,7 +152,7 @@ def _rows_parallel(
             n_iwork,
             traj,
             obs,
-            out,
+            terms,
             done,
         )
 
@@ -186,7 +221,7 @@ def rollout(
     n_steps = a.shape[1]
     traj = np.zeros((n_rows, n_steps + 1, STATE.size))
     obs = np.zeros((n_rows, n_steps, model.obs_dim), np.float32)
-    out = np.zeros((n_rows, n_steps, OUT.size))
+    terms = np.zeros((n_rows, n_steps, TERMS.size))
     done = np.zeros((n_rows, n_steps), bool)
     args = (
         s,
@@ -199,7 +234,7 @@ def rollout(
         model.n_iwork,
         traj,
         obs,
-        out,
+        terms,
         done,
     )
     drivers = _drivers(model.kernels)
@@ -207,19 +242,19 @@ def rollout(
         drivers["_rows"](0, n_rows, *args)
     else:
         drivers["_rows_parallel"](*args, min(n_rows, 4 * nb.get_num_threads()))
-    torque = out[:, :, OUT.torque : OUT.torque + 3].copy()
+    torque = terms[:, :, TERMS.torque : TERMS.torque + 3].copy()
     previous = np.concatenate([prev[:, None, :], torque[:, :-1]], axis=1)
     return Rollout(
         states=traj,
         obs=obs,
-        reward=out[:, :, OUT.reward].copy(),
-        S_eff=out[:, :, OUT.S_eff].copy(),
-        S_d=out[:, :, OUT.S_d].copy(),
-        e_e=out[:, :, OUT.e_e].copy(),
-        e_s=out[:, :, OUT.e_s].copy(),
+        reward=terms[:, :, TERMS.reward].copy(),
+        S_eff=terms[:, :, TERMS.S_eff].copy(),
+        S_d=terms[:, :, TERMS.S_d].copy(),
+        e_e=terms[:, :, TERMS.e_e].copy(),
+        e_s=terms[:, :, TERMS.e_s].copy(),
         torque=torque,
         torque_change=np.abs(torque - previous).sum(axis=2),
-        tumbled=out[:, :, OUT.tumbled] > 0.0,
-        non_finite=out[:, :, OUT.non_finite] > 0.0,
+        tumbled=terms[:, :, TERMS.tumbled] > 0.0,
+        non_finite=terms[:, :, TERMS.non_finite] > 0.0,
         done=done,
     )

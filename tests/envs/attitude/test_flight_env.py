@@ -283,7 +283,7 @@ _STEP_THE_FLIGHT_TIER = """
 import numpy as np, gymnasium as gym
 import seff_gym
 from seff_gym.envs import SeffVectorEnv
-from seff_gym.envs.attitude import flight_kernel, rollout
+from seff_gym.envs.attitude import rollout
 
 e = gym.make("seff_gym/SeffTrackingFlight-v0"); e.reset(seed=0); e.step(e.action_space.sample())
 v = SeffVectorEnv(40, e.unwrapped.config)
@@ -294,7 +294,7 @@ m = e.unwrapped.model
 for n in (1, 40):
     q = np.tile([1.0, 0, 0, 0], (n, 1))
     rollout.rollout(m, m.initial_states(q, np.zeros((n, 3))), e.unwrapped._ref, np.zeros((2, 3)))
-t = flight_kernel.FLIGHT
+t = m.kernels
 drivers = [t.observe_reset, t.step_single, t.step_rows, t.step_rows_parallel]
 drivers += list(rollout._drivers(t).values())
 for d in drivers:
@@ -318,7 +318,8 @@ def test_the_flight_tiers_own_entry_points_load_from_the_cache():
         )
         assert done.returncode == 0, done.stderr[-3000:]
     rows = [line.split() for line in done.stdout.splitlines()]
-    assert len(rows) == 6 and {r[0].split(".")[0] for r in rows} == {"flight"}
+    # the paper's CubeSat steps with the flight tier on the scan engine (no region grid)
+    assert len(rows) == 6 and {r[0].split(".")[0] for r in rows} == {"flight-scan"}
     for name, hits, misses in rows:
         assert int(hits) >= 1 and int(misses) == 0, (name, hits, misses)
 

@@ -56,9 +56,10 @@ def test_cap_episode_steps_only_shortens():
 
 def test_the_model_picks_its_tiers_kernels():
     from seff_gym.dynamics.flight import FlightConfig
-    from seff_gym.envs.attitude.flight_kernel import FLIGHT
-    from seff_gym.envs.attitude.kernel import IDEAL
+    from seff_gym.envs.attitude.tiers import SCAN_FLIGHT as FLIGHT
+    from seff_gym.envs.attitude.tiers import SCAN_IDEAL as IDEAL
 
+    # the paper's CubeSat never shows more than grid_min regions: the scan tiers
     assert Model.from_config().kernels is IDEAL
     assert Model.from_config(EnvConfig(flight=FlightConfig())).kernels is FLIGHT
     for name in ("observe", "step_one", "observe_reset", "step_single", "step_rows"):
@@ -77,8 +78,9 @@ _NO_FLIGHT_COMPILE = """
 import numba, numpy as np, gymnasium as gym
 import seff_gym
 from seff_gym.envs import SeffVectorEnv
-from seff_gym.envs.attitude import flight_kernel, kernel, rollout
+from seff_gym.envs.attitude import flight_kernel, rollout, tiers
 from seff_gym.dynamics import disturbances, flight, orbit, sensors, wheels
+from seff_gym.engine import area
 
 e = gym.make("seff_gym/SeffTracking-v0"); e.reset(seed=0); e.step(e.action_space.sample())
 v = SeffVectorEnv(40); v.reset(seed=0); v.step(np.zeros((40, 3), np.float32))
@@ -90,20 +92,26 @@ flight_only = [v for mod in (flight_kernel, flight, wheels, orbit, disturbances,
                for v in vars(mod).values()
                if isinstance(v, numba.core.dispatcher.Dispatcher)
                and v.py_func.__module__ == mod.__name__]
-tiers = [getattr(flight_kernel.FLIGHT, f) for f in ("observe_reset", "step_single",
-         "step_rows", "step_rows_parallel")]
-tiers += list(rollout._drivers(flight_kernel.FLIGHT).values())
-compiled = [d.py_func.__qualname__ for d in flight_only + tiers if d.signatures]
+drivers = []
+for t in (flight_kernel.FLIGHT, tiers.SCAN_FLIGHT):
+    drivers += [getattr(t, f) for f in ("observe_reset", "step_single", "step_rows",
+                "step_rows_parallel")]
+    drivers += list(rollout._drivers(t).values())
+# nor the polygon engine's grid path, which the paper's CubeSat never takes
+grid = [area.eval_one, area._direction_with_grid]
+compiled = [d.py_func.__qualname__ for d in flight_only + drivers + grid if d.signatures]
 assert not compiled, compiled
-ideal = kernel.IDEAL
+ideal = m.kernels
+assert ideal is tiers.SCAN_IDEAL
 assert all(d.signatures for d in (ideal.step_single, ideal.step_rows_parallel))  # entry points
-print("ok", len(flight_only + tiers))
+print("ok", len(flight_only + drivers))
 """
 
 
 def test_an_ideal_model_compiles_and_loads_no_flight_kernel():
     """Stepping the ideal tier (single env, threaded vector env, rollout) in a fresh process
-    leaves every flight-tier kernel without a compiled or cache-loaded overload."""
+    leaves every flight-tier kernel, and the area engine's grid path, without a compiled or
+    cache-loaded overload."""
     import subprocess
     import sys
 

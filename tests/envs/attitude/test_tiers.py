@@ -1,6 +1,8 @@
-"""The mesh tiers: the environments' compiled step on the mesh engine.
+"""The tiers over other engines: the scan tiers, and the mesh tiers.
 
-The oracle of each test is the same satellite on the polygon engine (the polygon tiers,
+The scan tiers' oracle is the polygon tiers themselves: the scan entry gives the same floats
+as the engine with its grid, so a flight on either is the same flight, bit for bit. The
+mesh tiers' oracle of each test is the same satellite on the polygon engine (the polygon tiers,
 verified on their own): the two engines agree to rounding on every direction, so in the
 ideal tier, where S_eff does not act on the dynamics, the two flights are the same flight,
 and in the flight tier, where drag acts through S_eff and the centroid, they stay within
@@ -17,18 +19,20 @@ import numpy as np
 import pytest
 
 import seff_gym  # noqa: F401  (registers the ids)
+from seff_gym.engine.geometry import Satellite
 from seff_gym.envs import SeffVectorEnv
+from seff_gym.envs.attitude import flight_kernel, kernel
 from seff_gym.envs.attitude.config import EnvConfig
-from seff_gym.envs.attitude.mesh_kernel import MESH_FLIGHT, MESH_IDEAL
 from seff_gym.envs.attitude.model import Model
-
-pytest.importorskip("trimesh")
-from seff_gym.gallery import gallery_satellite  # noqa: E402
+from seff_gym.envs.attitude.tiers import MESH_FLIGHT, MESH_IDEAL, SCAN_FLIGHT, SCAN_IDEAL
 
 
 @pytest.fixture(scope="module")
 def dish():
     """The gallery's 12U with a parabolic dish (deep self-shadowing) on each engine."""
+    pytest.importorskip("trimesh")
+    from seff_gym.gallery import gallery_satellite
+
     sat = gallery_satellite("12u-dish")
     assert sat.engine == "mesh"  # 288 faces: "auto" takes the mesh engine
     return {"mesh": sat, "polygon": replace(sat, engine="polygon")}
@@ -46,6 +50,62 @@ def _fly(env_id, sat, n_steps, seed=3, **kwargs):
         if term or trunc:
             break
     return env, np.array(trace), infos
+
+
+# --------------------------------------------------------------------------- scan tiers
+def _many_plates(n=40, seed=0):
+    """A satellite of ``n`` square plates (more regions than ``GRID_MIN_REGIONS``)."""
+    rng = np.random.default_rng(seed)
+    sq = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]], float) * 0.05
+    plates = [
+        sq @ np.linalg.qr(rng.normal(size=(3, 3)))[0] + rng.normal(size=3) * 0.2 for _ in range(n)
+    ]
+    return Satellite.from_polygons(plates, np.diag([0.04, 0.05, 0.06]))
+
+
+def test_the_model_picks_the_scan_tier_for_a_satellite_that_never_takes_the_grid():
+    assert Model(EnvConfig()).kernels is SCAN_IDEAL  # the paper's CubeSat: 7 regions at most
+    assert Model(EnvConfig(flight={})).kernels is SCAN_FLIGHT
+    many = _many_plates()
+    assert Model(EnvConfig(satellite=many)).kernels is kernel.IDEAL
+    assert Model(EnvConfig(satellite=many, flight={})).kernels is flight_kernel.FLIGHT
+    for tier in (SCAN_IDEAL, SCAN_FLIGHT):  # a tier pickles by its name
+        assert pickle.loads(pickle.dumps(tier)) is tier
+    assert SCAN_FLIGHT.step_rows_parallel.targetoptions["parallel"]
+
+
+@pytest.mark.parametrize(
+    ("env_id", "grid_tier"),
+    [
+        ("seff_gym/SeffTracking-v0", kernel.IDEAL),
+        ("seff_gym/SeffSunTrackingFlight-v0", flight_kernel.FLIGHT),
+    ],
+)
+def test_the_scan_tier_flies_the_polygon_tiers_flight_bit_for_bit(env_id, grid_tier):
+    """The same episode on the scan tier (the id's own) and, swapped in, on the polygon
+    tier with the grid-capable engine: every observation, reward and info value equal."""
+    flights, names = [], []
+    for tier in (None, grid_tier):
+        env = gym.make(env_id)
+        if tier is not None:
+            env.unwrapped.model.kernels = tier
+        obs, info = env.reset(seed=5)
+        trace = [(obs, 0.0, info)]
+        for a in np.random.default_rng(5).uniform(-1.2, 1.2, (80, 3)):
+            obs, reward, term, trunc, info = env.step(a)
+            trace.append((obs, reward, info))
+            if term or trunc:
+                break
+        flights.append(trace)
+        names.append(env.unwrapped.model.kernels.name)
+    assert names == [f"{grid_tier.name}-scan", grid_tier.name]
+    assert len(flights[0]) == len(flights[1]) > 40
+    for (o0, r0, i0), (o1, r1, i1) in zip(*flights, strict=True):
+        np.testing.assert_array_equal(o0, o1)
+        assert r0 == r1
+        assert i0.keys() == i1.keys()
+        for key in i0:
+            np.testing.assert_array_equal(i0[key], i1[key], err_msg=key)
 
 
 def test_the_model_picks_the_mesh_tier_for_a_mesh_engine_satellite(dish):
