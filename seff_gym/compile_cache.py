@@ -42,7 +42,7 @@ PROGRESS_LINE = (
 """The line printed when a kernel of the package first compiles in a process (the seconds
 are ``python -m seff_gym.bench.compile``'s cold starts on the 2-core development machine)."""
 
-_COLD_START_SECONDS = {"ideal": 60, "flight": 100}
+_COLD_START_SECONDS = {"ideal": 45, "flight": 100}
 
 SourceKeyedLocator: Any = None
 """The cache locator class of the package's files (None where numba has no locator API)."""

@@ -78,6 +78,7 @@ __all__ = [
     "may_use_grid",
     "packed",
     "silhouette_centroid",
+    "unit_vector",
     "visibility_mode",
 ]
 
@@ -891,18 +892,11 @@ def _centroid_in_body(moment_x, moment_y, area, basis, centre, ux, uy, uz):
     )
 
 
-@njit(cache=True, error_model="numpy")
-def _direction_with_grid(ux, uy, uz, w, need, with_centroid, tol, geo, sc):
-    """:func:`_direction` with the region grid (a satellite that may show many regions)."""
-    return _direction(ux, uy, uz, w, need, with_centroid, tol, geo.grid_min, True, geo, sc)
-
-
-@njit(cache=True, inline="always", error_model="numpy")
-def _unit(vf, row):
-    """``(ok, ux, uy, uz)``: the unit vector of direction ``vf[3 row : 3 row + 3]`` (any
-    non-zero length; scaled by its largest component first where its squares would under-
-    or overflow), ``ok`` False for a zero or non-finite direction."""
-    vx, vy, vz = vf[3 * row], vf[3 * row + 1], vf[3 * row + 2]
+@njit(cache=True, inline="always")
+def unit_vector(vx, vy, vz):
+    """``(ux, uy, uz, ok)``: v / |v| for any non-zero length, scaling by the largest
+    component first where |v|^2 would under- or overflow; ``ok`` False (and zeros) for a
+    zero or non-finite v."""
     vn = np.sqrt(vx * vx + vy * vy + vz * vz)
     if not (vn > _NORM_MIN and vn < _NORM_MAX):
         big = max(abs(vx), abs(vy), abs(vz))
@@ -910,16 +904,8 @@ def _unit(vf, row):
             vx, vy, vz = vx / big, vy / big, vz / big
             vn = np.sqrt(vx * vx + vy * vy + vz * vz)
     if not (vn > 0.0 and vn < np.inf):
-        return False, 0.0, 0.0, 0.0
-    return True, vx / vn, vy / vn, vz / vn
-
-
-@njit(cache=True, inline="always", error_model="numpy")
-def _rate(wf, row):
-    """Body rate of row ``row``: ``wf[3 row : 3 row + 3]``, or zero for an empty ``wf``."""
-    if wf.shape[0] > 0:
-        return (wf[3 * row], wf[3 * row + 1], wf[3 * row + 2])
-    return (0.0, 0.0, 0.0)
+        return 0.0, 0.0, 0.0, False
+    return vx / vn, vy / vn, vz / vn, True
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -938,60 +924,48 @@ def _store(outf, row, res, with_centroid):
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def _store_bad(outf, row):
-    """Row ``row`` of ``outf`` all NaN (a zero or non-finite direction)."""
-    for k in range(RESULT_SIZE * row, RESULT_SIZE * (row + 1)):
-        outf[k] = np.nan
-
-
-@njit(cache=True, inline="always", error_model="numpy")
-def _rows(vf, wf, lo, hi, need, tol, geo, sc, outf):
+def _row_loop(vf, wf, lo, hi, need, tol, geo, sc, outf, grid_path):
     """Directions lo..hi-1 of vf (flat, 3 per row) into rows of RESULT_SIZE floats of outf.
 
     Row r, ``outf[RESULT_SIZE r : RESULT_SIZE (r + 1)]``, is laid out as the end of fwork
     (:data:`RESULT_SEFF`, ...), for direction ``vf[3 r : 3 r + 3]`` (any non-zero length) and
     body rate ``wf[3 r : 3 r + 3]`` (``wf`` empty: w = 0); ``need`` is the highest of
     NEED_AREA, NEED_G, NEED_GDOT wanted, or-ed with NEED_CENTROID for the centroid. A zero
-    or non-finite direction gives NaN in its row. Returns the first bad row, or -1.
+    or non-finite direction gives NaN in its row. ``grid_path``: views of more than
+    ``grid_min`` regions look the regions up in the grid, else every region is scanned (the
+    same floats). Returns the first bad row, or -1.
     """
     level, with_centroid = need & NEED_LEVEL, (need & NEED_CENTROID) != 0
-    grid_min = geo.grid_min
-    may_use_grid = sc.region_poly.shape[0] > grid_min  # more regions than grid_min possible
     first_bad = -1
+    w = (0.0, 0.0, 0.0)
     for row in range(lo, hi):
-        ok, ux, uy, uz = _unit(vf, row)
+        ux, uy, uz, ok = unit_vector(vf[3 * row], vf[3 * row + 1], vf[3 * row + 2])
         if not ok:
-            _store_bad(outf, row)
+            for k in range(RESULT_SIZE * row, RESULT_SIZE * (row + 1)):
+                outf[k] = np.nan
             first_bad = row if first_bad < 0 else first_bad
             continue
-        w = _rate(wf, row)
-        if may_use_grid:  # a separate compiled copy, so that the small satellites' is lean
-            res = _direction_with_grid(ux, uy, uz, w, level, with_centroid, tol, geo, sc)
-        else:
-            res = _direction(ux, uy, uz, w, level, with_centroid, tol, grid_min, False, geo, sc)
+        if wf.shape[0] > 0:
+            w = (wf[3 * row], wf[3 * row + 1], wf[3 * row + 2])
+        res = _direction(ux, uy, uz, w, level, with_centroid, tol, geo.grid_min, grid_path, geo, sc)
         _store(outf, row, res, with_centroid)
     return first_bad
+
+
+@njit(cache=True, error_model="numpy")
+def _rows_with_grid(vf, wf, lo, hi, need, tol, geo, sc, outf):
+    """:func:`_row_loop` with the region grid: a compiled copy of its own, which only a
+    satellite that may show more than ``grid_min`` regions calls."""
+    return _row_loop(vf, wf, lo, hi, need, tol, geo, sc, outf, True)
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def _rows_scan(vf, wf, lo, hi, need, tol, geo, sc, outf):
-    """:func:`_rows` testing each edge against every region (no region grid): the same
-    results for a satellite that never shows more than ``grid_min`` regions (those
-    :func:`may_use_grid` is false for), and for any other in more time. Numba compiles
-    every callee a function names, taken or not, so this copy, which names no grid path,
-    compiles in about half the time of :func:`_rows`."""
-    level, with_centroid = need & NEED_LEVEL, (need & NEED_CENTROID) != 0
-    first_bad = -1
-    for row in range(lo, hi):
-        ok, ux, uy, uz = _unit(vf, row)
-        if not ok:
-            _store_bad(outf, row)
-            first_bad = row if first_bad < 0 else first_bad
-            continue
-        w = _rate(wf, row)
-        res = _direction(ux, uy, uz, w, level, with_centroid, tol, geo.grid_min, False, geo, sc)
-        _store(outf, row, res, with_centroid)
-    return first_bad
+def _rows(vf, wf, lo, hi, need, tol, geo, sc, outf):
+    """:func:`_row_loop` for any satellite: with the grid if it may show more regions than
+    ``grid_min`` (:func:`_rows_with_grid`), else the scan of every region."""
+    if sc.region_poly.shape[0] > geo.grid_min:  # more regions than grid_min possible
+        return _rows_with_grid(vf, wf, lo, hi, need, tol, geo, sc, outf)
+    return _row_loop(vf, wf, lo, hi, need, tol, geo, sc, outf, False)
 
 
 @njit(cache=True, error_model="numpy")
@@ -1009,12 +983,14 @@ def eval_one(v, w, need, fgeo, igeo, tol, fwork, iwork):
 
 @njit(cache=True, error_model="numpy")
 def eval_one_scan(v, w, need, fgeo, igeo, tol, fwork, iwork):
-    """:func:`eval_one` without the region grid (:func:`_rows_scan`): bit for bit the same
+    """:func:`eval_one` without the region grid: bit for bit the same
     results for a satellite that :func:`may_use_grid` is false for (the paper's CubeSat and
     every satellite of up to ``GRID_MIN_REGIONS`` plates and bodies), from a compiled copy
-    half the size. The environments of such a satellite step with it."""
+    half the size: numba compiles every function a kernel names, whether the branch that
+    calls it is taken or not, and this entry names no grid path. The environments of such
+    a satellite step with it."""
     geo, sc, _, _ = _views(fgeo, igeo, fwork, iwork)
-    return _rows_scan(v, w, 0, 1, need, tol, geo, sc, sc.result) < 0
+    return _row_loop(v, w, 0, 1, need, tol, geo, sc, sc.result, False) < 0
 
 
 def may_use_grid(igeo: np.ndarray) -> bool:

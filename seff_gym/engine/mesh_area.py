@@ -76,7 +76,7 @@ from typing import TYPE_CHECKING, Any, NamedTuple
 import numpy as np
 from numba import njit, prange
 
-from seff_gym.engine.area import MODE_BITS
+from seff_gym.engine.area import MODE_BITS, unit_vector
 from seff_gym.engine.area import NEED_AREA as AREA_NEED_AREA
 from seff_gym.engine.area import NEED_CENTROID as AREA_NEED_CENTROID
 from seff_gym.engine.area import NEED_LEVEL as AREA_NEED_LEVEL
@@ -158,8 +158,6 @@ RESULT_AREA, RESULT_CENTROID, RESULT_G, RESULT_GDOT, RESULT_SIZE = 0, 1, 4, 7, 1
 #: What a call computes (``need``): the area and the centroid; and G; and G'.
 NEED_AREA, NEED_G, NEED_GDOT = 0, 1, 2
 
-#: Direction norms outside this range are computed after scaling by the largest component.
-_NORM_MIN, _NORM_MAX = 1e-150, 1e150
 #: The plane basis is turned by _TURN_OFFSET + k _TURN_ANGLE [rad] about u, k = 0, 1, ... up
 #: to _MAX_TURNS - 1, until no chain edge projects exactly vertical (such an edge spans no
 #: slab: harmless for the area, but G needs it).
@@ -456,20 +454,6 @@ def _height(chain_f, e, x):
     s = (x - chain_f[e, CHAIN_X0]) * chain_f[e, CHAIN_INV_DX]
     y0 = chain_f[e, CHAIN_Y0]
     return y0 + s * (chain_f[e, CHAIN_Y1] - y0), s
-
-
-@njit(cache=True, inline="always")
-def _unit(vx, vy, vz):
-    """(ux, uy, uz, ok): v / |v|, scaling first when |v|^2 would under- or overflow."""
-    vn = np.sqrt(vx * vx + vy * vy + vz * vz)
-    if not (vn > _NORM_MIN and vn < _NORM_MAX):
-        big = max(abs(vx), abs(vy), abs(vz))
-        if np.isfinite(vx) and np.isfinite(vy) and np.isfinite(vz) and big > 0.0:
-            vx, vy, vz = vx / big, vy / big, vz / big
-            vn = np.sqrt(vx * vx + vy * vy + vz * vz)
-    if not (vn > 0.0 and vn < np.inf):
-        return 0.0, 0.0, 0.0, False
-    return vx / vn, vy / vn, vz / vn, True
 
 
 # --------------------------------------------------------------------------- the steps
@@ -1016,7 +1000,7 @@ def _direction(mesh, sc, vx, vy, vz, w, need, out):
     """One direction v (any non-zero length) and body rate w (3-tuple) into the result row
     ``out`` (RESULT_* columns; G and G' NaN when not in ``need``); returns the number of
     chain edges (``sc.picked[:n]``), or -1 (a row of NaN) when v is zero or not finite."""
-    ux, uy, uz, ok = _unit(vx, vy, vz)
+    ux, uy, uz, ok = unit_vector(vx, vy, vz)
     if not ok:
         for k in range(RESULT_SIZE):
             out[k] = np.nan

@@ -98,7 +98,7 @@ for t in (flight_kernel.FLIGHT, tiers.SCAN_FLIGHT):
                 "step_rows_parallel")]
     drivers += list(rollout._drivers(t).values())
 # nor the polygon engine's grid path, which the paper's CubeSat never takes
-grid = [area.eval_one, area._direction_with_grid]
+grid = [area.eval_one, area._rows_with_grid]
 compiled = [d.py_func.__qualname__ for d in flight_only + drivers + grid if d.signatures]
 assert not compiled, compiled
 ideal = m.kernels
