@@ -93,12 +93,19 @@ def test_rows_for_every_policy_with_expected_keys(agents_dir: Path, tmp_path: Pa
             assert (env_id, name, None) in got
     assert (ENV_IDS[0], "ppo", 0) in got and (ENV_IDS[0], "ppo", 1) in got
     assert (ENV_IDS[1], "sac", 0) in got
-    # the shipped residual agents, one on each ideal id (training/residual_agents)
-    residual = {(e, p, s) for e, p, s in got if p == "residual"}
-    assert residual == {(ENV_IDS[0], "residual", 0), (ENV_IDS[1], "residual", 0)}
+    # the shipped residual agents (training/residual_agents/<env>/<algo>/seed<N>)
+    from training.options import RESIDUAL_AGENTS_DIR
+
+    shipped = {
+        (f"seff_gym/{seed.parts[-3]}", "residual", int(seed.name.removeprefix("seed")))
+        for seed in RESIDUAL_AGENTS_DIR.glob("*/*/seed*")
+    }
+    assert len(shipped) >= 3  # one per ideal id and one on SeffTrackingFlight-v0, at least
+    assert {(e, p, s) for e, p, s in got if p == "residual"} == shipped
     # per env: the model-based policies, zero and random; learned: 2 + 1 agents in the
-    # fixture and the 2 residual agents
-    assert len(rows) == len(got) == len(ENV_IDS) * (len(BASELINE_POLICIES) + 2) + 3 + 2
+    # fixture and the residual agents
+    n_fixed = len(ENV_IDS) * (len(BASELINE_POLICIES) + 2) + 3
+    assert len(rows) == len(got) == n_fixed + len(shipped)
     keys = {"env", "policy", "seed", *ROW_METRICS, *(f"paper_case_{k}" for k in ROW_METRICS)}
     for r in rows:
         assert keys <= set(r)
