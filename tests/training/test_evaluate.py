@@ -93,14 +93,14 @@ def test_rows_for_every_policy_with_expected_keys(agents_dir: Path, tmp_path: Pa
             assert (env_id, name, None) in got
     assert (ENV_IDS[0], "ppo", 0) in got and (ENV_IDS[0], "ppo", 1) in got
     assert (ENV_IDS[1], "sac", 0) in got
-    # the shipped residual agents (training/residual_agents/<env>/<algo>/seed<N>)
+    # the shipped residual agents (training/residual_agents), one per attitude id at least
+    from training.artifacts import discover_agents
     from training.options import RESIDUAL_AGENTS_DIR
 
     shipped = {
-        (f"seff_gym/{seed.parts[-3]}", "residual", int(seed.name.removeprefix("seed")))
-        for seed in RESIDUAL_AGENTS_DIR.glob("*/*/seed*")
+        (a.env_id, "residual", a.seed) for a in discover_agents(RESIDUAL_AGENTS_DIR, ENV_IDS)
     }
-    assert len(shipped) >= 3  # one per ideal id and one on SeffTrackingFlight-v0, at least
+    assert {e for e, _, _ in shipped} == set(ENV_IDS)
     assert {(e, p, s) for e, p, s in got if p == "residual"} == shipped
     # per env: the model-based policies, zero and random; learned: 2 + 1 agents in the
     # fixture and the residual agents
