@@ -57,7 +57,7 @@ from training.policies import (
 )
 from training.recording import EpisodeSpec, Trajectory, episode_specs, make_envs, run_episodes
 from training.report import markdown_table, write_results
-from training.residual import ResidualPolicy
+from training.residual import RESIDUAL_LABELS, ResidualPolicy
 from training.scoring import ROW_METRICS, clean, score_rows, summarize
 
 __all__ = [
@@ -93,12 +93,13 @@ POLICY_NAMES: tuple[str, ...] = (
     *BASELINE_POLICIES,
     "ppo",
     "sac",
-    "residual",
+    *RESIDUAL_LABELS.values(),
     "zero",
     "random",
 )
-"""Policy names, in table order (user models' rows come after ``sac``). ``residual``: the
-shipped residual agents (:data:`~training.options.RESIDUAL_AGENTS_DIR`), each scored on its
+"""Policy names, in table order (user models' rows come after ``sac``). ``residual`` and
+``residual-sac``: the shipped residual agents (:data:`~training.options.RESIDUAL_AGENTS_DIR`)
+trained with PPO and SAC (:data:`~training.residual.RESIDUAL_LABELS`), each scored on its
 law (:class:`~training.residual.ResidualPolicy`)."""
 
 DISTRIBUTION_KEYS: frozenset[str] = frozenset(
@@ -293,22 +294,25 @@ def _select_agents(config: EvalConfig, notes: list[str]) -> list[ShippedAgent]:
         )
     if missing:  # the default list: say so in the notes
         notes.append(f"no {' or '.join(missing)} agents {where}; not in this table")
-    if "residual" in config.policies:
+    if any(p in RESIDUAL_LABELS.values() for p in config.policies):
         agents += _residual_agents(config, notes)
     return agents + list(config.extra_agents)
 
 
 def _residual_agents(config: EvalConfig, notes: list[str]) -> list[ShippedAgent]:
-    """The shipped residual agents of the scored ids (hash-checked; rows ``residual``)."""
+    """The shipped residual agents of the scored ids and the asked rows (hash-checked;
+    rows :data:`~training.residual.RESIDUAL_LABELS` by algorithm)."""
     root = Path(config.residual_dir)
     found = discover_agents(root, tuple(config.envs)) if root.is_dir() else []
+    found = [a for a in found if RESIDUAL_LABELS.get(a.algo) in config.policies]
     for a in found:
         _verify_manifest(root, a.files(), required=config.verify_agents)
         if a.residual() is None:
             raise ValueError(f"{a.model_path}: not a residual agent (config.json names no law)")
     if not found:
-        notes.append(f"no residual agents under {root} for the scored ids; not in this table")
-    return [dataclasses.replace(a, label="residual") for a in found]
+        asked = " or ".join(p for p in config.policies if p in RESIDUAL_LABELS.values())
+        notes.append(f"no {asked} agents under {root} for the scored ids; not in this table")
+    return [dataclasses.replace(a, label=RESIDUAL_LABELS[a.algo]) for a in found]
 
 
 def _policies_for(

@@ -1,7 +1,8 @@
 """Figures of ``seff-gym evaluate`` (matplotlib, Agg backend, atomic PNG writes).
 
 * ``learning_curves.png``: per env, the mean evaluation return of each algorithm against
-  env steps (from the shipped ``evaluations.npz``), with its 95 % bootstrap confidence
+  env steps, one curve per row (PPO, SAC, each residual row, each ``--model``
+  label; from the shipped ``evaluations.npz``), with its 95 % bootstrap confidence
   band over training seeds (shaded, in the legend), and the return of that env's best
   model-based baseline (highest return in the evaluation rows) as a dashed line;
 * ``traces_<env-short>.png``: the paper's reference and initial state on that env, one
@@ -24,6 +25,7 @@ import numpy as np
 from seff_gym.io import atomic_write_bytes
 from training.artifacts import ShippedAgent, env_short
 from training.policies import BASELINE_POLICIES
+from training.serialization import ALGOS
 from training.statistics import bootstrap_mean_ci_over_seeds
 
 __all__ = ["write_plots", "learning_curves", "paper_traces", "chattering_scatter"]
@@ -35,6 +37,8 @@ _COLORS = {
     "mppi": "tab:brown",
     "ppo": "tab:orange",
     "sac": "tab:green",
+    "residual": "tab:olive",
+    "residual-sac": "tab:pink",
     "zero": "tab:gray",
     "random": "tab:red",
 }
@@ -92,10 +96,11 @@ def learning_curves(
     for ax in axes.flat[len(envs) :]:
         ax.set_visible(False)
     for ax, env_id in zip(axes.flat, envs, strict=False):
-        for algo in ("ppo", "sac"):
+        # one curve per row (a residual PPO agent is not a PPO agent's seed)
+        for policy in dict.fromkeys(a.policy for a in with_curves if a.env_id == env_id):
             curves = []
             for a in with_curves:
-                if a.env_id != env_id or a.algo != algo:
+                if a.env_id != env_id or a.policy != policy:
                     continue
                 with np.load(a.evaluations_path) as d:
                     curves.append((d["timesteps"].astype(float), d["results"].mean(axis=1)))
@@ -105,11 +110,13 @@ def learning_curves(
             grid = np.unique(np.concatenate([c[0][c[0] <= x_max] for c in curves]))
             ys = np.array([np.interp(grid, x, y) for x, y in curves])
             mean, lo, hi = bootstrap_mean_ci_over_seeds(ys, seed=0)
-            color = _COLORS[algo]
+            color = _COLORS.get(policy)
             n = len(curves)
-            ax.plot(
-                grid, mean, color=color, label=f"{algo.upper()} ({n} seed{'s' if n > 1 else ''})"
+            name = policy.upper() if policy in ALGOS else policy
+            (line,) = ax.plot(
+                grid, mean, color=color, label=f"{name} ({n} seed{'s' if n > 1 else ''})"
             )
+            color = line.get_color()
             ax.fill_between(
                 grid, lo, hi, color=color, alpha=0.25, linewidth=0, label="95 % CI over seeds"
             )

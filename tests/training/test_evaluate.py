@@ -96,12 +96,14 @@ def test_rows_for_every_policy_with_expected_keys(agents_dir: Path, tmp_path: Pa
     # the shipped residual agents (training/residual_agents), one per attitude id at least
     from training.artifacts import discover_agents
     from training.options import RESIDUAL_AGENTS_DIR
+    from training.residual import RESIDUAL_LABELS
 
     shipped = {
-        (a.env_id, "residual", a.seed) for a in discover_agents(RESIDUAL_AGENTS_DIR, ENV_IDS)
+        (a.env_id, RESIDUAL_LABELS[a.algo], a.seed)
+        for a in discover_agents(RESIDUAL_AGENTS_DIR, ENV_IDS)
     }
-    assert {e for e, _, _ in shipped} == set(ENV_IDS)
-    assert {(e, p, s) for e, p, s in got if p == "residual"} == shipped
+    assert {e for e, p, _ in shipped if p == "residual"} == set(ENV_IDS)
+    assert {(e, p, s) for e, p, s in got if p in RESIDUAL_LABELS.values()} == shipped
     # per env: the model-based policies, zero and random; learned: 2 + 1 agents in the
     # fixture and the residual agents
     n_fixed = len(ENV_IDS) * (len(BASELINE_POLICIES) + 2) + 3

@@ -95,3 +95,29 @@ def test_formation_only_evaluation_draws_no_attitude_figures(tmp_path):
     assert write_plots(tmp_path, [], {FORMATION_ID: {}}, agents, (FORMATION_ID,)) == []
     assert learning_curves(tmp_path / "lc.png", [], agents, ()) is None
     assert not list(tmp_path.iterdir())
+
+
+def test_a_residual_agent_has_its_own_learning_curve(tmp_path, monkeypatch):
+    """A residual PPO agent is drawn as its own curve, not averaged into PPO's seeds (both
+    have algo ``ppo``): one legend entry per row label."""
+    import dataclasses
+
+    from training import plots
+    from training.artifacts import discover_agents
+    from training.evaluate import DEFAULT_AGENTS_DIR
+    from training.options import RESIDUAL_AGENTS_DIR
+
+    env_id = "seff_gym/SeffTracking-v0"
+    plain = [a for a in discover_agents(DEFAULT_AGENTS_DIR, (env_id,)) if a.algo == "ppo"]
+    residual = [
+        dataclasses.replace(a, label="residual")
+        for a in discover_agents(RESIDUAL_AGENTS_DIR, (env_id,))
+    ]
+    assert plain and residual and all(a.evaluations_path for a in plain + residual)
+    figures = []
+    monkeypatch.setattr(plots, "_save", lambda fig, path: figures.append(fig) or path)
+    plots.learning_curves(tmp_path / "lc.png", [], plain + residual, (env_id,))
+    (fig,) = figures
+    labels = [t.get_text() for t in fig.axes[0].get_legend().get_texts()]
+    assert f"PPO ({len(plain)} seeds)" in labels
+    assert f"residual ({len(residual)} seed{'s' if len(residual) > 1 else ''})" in labels

@@ -193,3 +193,38 @@ def test_the_default_evaluation_finds_the_residual_agents_and_names_a_wrong_one(
     write_manifest(tmp_path / "fake")  # no config.json: no law recorded
     with pytest.raises(ValueError, match="not a residual agent"):
         _evaluate(None, tmp_path, policies=("residual",), residual_dir=tmp_path / "fake")
+
+
+def test_each_algorithm_has_its_own_residual_row(tmp_path):
+    """A PPO and a SAC residual agent of the same id and seed get the rows ``residual`` and
+    ``residual-sac`` (they used to share ``residual``), ``--policies`` picks either, and
+    every algorithm has a row of its own, listed among the policy names."""
+    import shutil
+
+    from training import evaluate as ev
+    from training.artifacts import write_manifest
+    from training.options import RESIDUAL_AGENTS_DIR
+    from training.residual import RESIDUAL_LABELS
+    from training.serialization import ALGOS
+
+    assert set(RESIDUAL_LABELS) == set(ALGOS)
+    assert len(set(RESIDUAL_LABELS.values())) == len(ALGOS)
+    assert set(RESIDUAL_LABELS.values()) <= set(ev.POLICY_NAMES)
+    source = RESIDUAL_AGENTS_DIR / "SeffTracking-v0" / "ppo" / "seed0"
+    for algo in ALGOS:
+        shutil.copytree(source, tmp_path / "SeffTracking-v0" / algo / "seed0")
+    write_manifest(tmp_path)
+
+    def rows(*policies):
+        config = ev.EvalConfig(envs=(ENV,), policies=policies, residual_dir=tmp_path)
+        notes: list[str] = []
+        return sorted((a.algo, a.policy) for a in ev._residual_agents(config, notes)), notes
+
+    both = [("ppo", "residual"), ("sac", "residual-sac")]
+    assert rows("residual", "residual-sac")[0] == both
+    assert rows("residual-sac")[0] == [("sac", "residual-sac")]
+    assert rows("residual", "mppi")[0] == [("ppo", "residual")]
+    shutil.rmtree(tmp_path / "SeffTracking-v0" / "sac")
+    write_manifest(tmp_path)
+    none, notes = rows("residual-sac")
+    assert none == [] and any("no residual-sac agents" in n for n in notes)
