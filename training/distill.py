@@ -17,8 +17,8 @@ frozen statistics saved as ``vecnormalize.npz``), in two stages:
 
 The run folder then holds ``model.zip``, ``vecnormalize.npz`` and ``config.json`` in the
 layout of a training run, so ``seff-gym evaluate --model ENV:ppo:SEED:PATH --model-label
-dagger`` scores it, and ``seff-gym train --init-from`` is not needed: ``PPO.load`` of the
-zip continues training (the fine-tuning stage).
+dagger`` scores it, and ``seff-gym train --algo ppo --init-from PATH`` fine-tunes it with PPO
+(a fresh run that starts from the student's weights and observation statistics).
 
 The ``imitation`` package's BC and DAgger are not used: its releases pin gymnasium ~0.29
 and stable-baselines3 ~2.2, older than this project's gymnasium >= 1.0 and SB3 2.x.

@@ -240,6 +240,13 @@ class TrainConfig:
         None: a plain agent. Needs ``vec_env='dummy'`` (the law runs in each env).
     residual_law : str
         The law of a residual (a :data:`baselines.POLICY_REGISTRY` name).
+    init_from : Path or None
+        Start a fresh run from a trained agent of the same algorithm and network: a model
+        zip, or a folder holding ``model.zip`` (a run, a shipped agent, a distilled student
+        of :mod:`training.distill`). The policy's weights (actor, critic, log std) and the
+        observation statistics (its ``vecnormalize.npz``) are taken from it; the optimiser,
+        the step count and the learning curve start afresh. Fine-tunes a student with PPO.
+        Not with ``resume``.
     """
 
     algo: str = "ppo"
@@ -268,6 +275,7 @@ class TrainConfig:
     vec_env: str = "native"
     residual_scale: float | None = None
     residual_law: str = "backstepping-smooth"
+    init_from: Path | None = None
 
     def validate(self) -> None:
         """Raise ``ValueError`` for an unknown algo or env id, a bad seed or budget."""
@@ -300,6 +308,8 @@ class TrainConfig:
                     "residual_scale needs vec_env='dummy' (--vec-env dummy): the law runs "
                     "in each env"
                 )
+        if self.init_from is not None and self.resume is not None:
+            raise ValueError("init_from starts a fresh run; it cannot be combined with resume")
         _check_device(self.device)
         ensure_registered(self.env_id)
 
@@ -494,6 +504,14 @@ class ResumeSource:
 
 
 @dataclass
+class InitSource:
+    """The trained agent a fresh run starts from (``init_from``), checked to load."""
+
+    model: Path
+    vecnormalize: Path | None
+
+
+@dataclass
 class Run:
     """The pieces of one training run, as :func:`train` assembles them."""
 
@@ -501,6 +519,7 @@ class Run:
     section: ZooSection
     out: Path
     resume: ResumeSource | None = None
+    init: InitSource | None = None
     venv: Any = None
     eval_env: Any = None
     model: Any = None
@@ -586,6 +605,35 @@ def _check_checkpoint(
     )
 
 
+def init_source(config: TrainConfig, section: ZooSection) -> InitSource:
+    """The agent of ``config.init_from``: its model (a zip, or a folder's ``model.zip``)
+    loads as ``config.algo`` on this env's observations, and its statistics exist when the
+    run normalises (ValueError naming ``init_from`` otherwise)."""
+    path = Path(config.init_from)
+    model = path / "model.zip" if path.is_dir() else path
+    if not model.is_file():
+        raise ValueError(f"init_from: no model zip at {model}")
+    spaces = _probe_spaces(config, section)
+    shape = saved_observation_shape(model)
+    if shape is not None and shape != tuple(spaces[0].shape):
+        raise ValueError(
+            f"init_from: {model} was trained on observations of shape {shape}, the env "
+            f"with these env_kwargs gives {tuple(spaces[0].shape)}"
+        )
+    try:
+        trained = load_algo(config.algo, model, spaces=spaces, device=config.device)
+    except ValueError as exc:
+        raise ValueError(f"init_from: {model} does not load as {config.algo}: {exc}") from exc
+    _check_same_network(trained, config, section, model)
+    vn_path = companion_paths(model)[0]
+    if section.normalize is None:
+        return InitSource(model, None)
+    if not vn_path.is_file():
+        raise ValueError(f"init_from: normalisation statistics {vn_path} not found")
+    load_obs_normalizer(vn_path, tuple(spaces[0].shape))
+    return InitSource(model, vn_path)
+
+
 def resume_source(config: TrainConfig, section: ZooSection) -> ResumeSource:
     """The checkpoint to continue from: ``config.resume`` itself, or a run folder's newest
     checkpoint that loads (corrupt newer ones are reported on stderr and skipped).
@@ -640,7 +688,9 @@ def prepare_run(config: TrainConfig) -> Run:
             file=sys.stderr,
         )
         run.restart = True
-        config = dataclasses.replace(config, resume=None)
+        recorded = ((_run_record_of(out) or {}).get("train_config") or {}).get("init_from")
+        init = config.init_from if recorded is None else Path(recorded)
+        config = dataclasses.replace(config, resume=None, init_from=init)  # from the same start
         run.config = config
     if config.resume is not None:
         run.resume = resume_source(config, section)
@@ -651,6 +701,8 @@ def prepare_run(config: TrainConfig) -> Run:
             f"{out} already holds a run; resume it with --resume {out}, pick another "
             "--out-dir or --seed, or pass --overwrite to replace it"
         )
+    if config.init_from is not None:
+        run.init = init_source(config, section)
     if config.ship_to is not None and not config.force:
         dest = ship_destination(out, config.ship_to)
         if (dest / "model.zip").exists():
@@ -681,9 +733,12 @@ def build_envs(run: Run) -> None:
         residual=residual,
     )
     if section.normalize is not None:
-        if run.resume is not None:
+        start = run.resume.vecnormalize if run.resume is not None else None
+        if run.init is not None:
+            start = run.init.vecnormalize
+        if start is not None:  # the statistics continue from the checkpoint's or the agent's
             norm_reward = bool(section.normalize.get("norm_reward", True))
-            venv = restore_vecnormalize(run.resume.vecnormalize, venv, norm_reward=norm_reward)
+            venv = restore_vecnormalize(start, venv, norm_reward=norm_reward)
         else:
             venv = VecNormalize(venv, **section.normalize)
     eval_env = make_env(
@@ -711,6 +766,8 @@ def build_model(run: Run) -> None:
             tensorboard_log=str(run.out / "tb") if cfg.tensorboard else None,
             **section.algo_kwargs,
         )
+        if run.init is not None:
+            _take_weights(run.model, run.init.model, cfg)
         return
     spaces = (run.venv.observation_space, run.venv.action_space)
     model = load_algo(
@@ -727,6 +784,35 @@ def build_model(run: Run) -> None:
     model.tensorboard_log = str(run.out / "tb") if cfg.tensorboard else None
     model.verbose = cfg.verbose
     run.model = model
+
+
+def _check_same_network(trained: Any, cfg: TrainConfig, section: ZooSection, path: Path) -> None:
+    """ValueError naming ``init_from`` unless ``trained``'s policy has the parameters, by
+    name and shape, of the policy this run builds (checked on a throwaway one-env model)."""
+    import gymnasium as gym
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
+    from training.caps import algo_class
+
+    probe = DummyVecEnv([lambda: gym.make(cfg.env_id, **section.env_kwargs)])
+    fresh = algo_class(cfg.algo, section.algo_kwargs)(
+        section.policy, probe, device=cfg.device, **section.algo_kwargs
+    )
+    probe.close()
+    shapes = {k: tuple(v.shape) for k, v in fresh.policy.state_dict().items()}
+    if shapes != {k: tuple(v.shape) for k, v in trained.policy.state_dict().items()}:
+        raise ValueError(
+            f"init_from: {path}'s network differs from this run's (policy_kwargs of "
+            f"{cfg.conf_path().name} and --hyperparams); give the run the agent's net_arch"
+        )
+
+
+def _take_weights(model: Any, source: Path, cfg: TrainConfig) -> None:
+    """Copy the policy of the agent at ``source`` (checked by :func:`init_source`) into the
+    fresh ``model``."""
+    spaces = (model.observation_space, model.action_space)
+    trained = load_algo(cfg.algo, source, spaces=spaces, device=cfg.device)
+    model.policy.load_state_dict(trained.policy.state_dict())
 
 
 def _load_history(path: Path) -> dict[str, np.ndarray] | None:
@@ -855,7 +941,10 @@ def resume_command(config: TrainConfig, out: Path) -> str:
     argv = ["seff-gym", "train", "--algo", config.algo]
     for action in parser._actions:
         dest = action.dest
-        if dest in ("help", "algo", "resume", "overwrite") or not action.option_strings:
+        if (
+            dest in ("help", "algo", "resume", "overwrite", "init_from")
+            or not action.option_strings
+        ):
             continue
         value = getattr(config, dest)
         if value == getattr(default, dest):
@@ -1108,6 +1197,14 @@ def build_parser() -> argparse.ArgumentParser:
         "--residual-law",
         default=d.residual_law,
         help=f"the residual's law (default {d.residual_law})",
+    )
+    p.add_argument(
+        "--init-from",
+        type=Path,
+        default=None,
+        metavar="AGENT",
+        help="start from a trained agent's weights and statistics (a model zip or a folder "
+        "with model.zip, e.g. a training.distill student): fine-tuning",
     )
     return p
 

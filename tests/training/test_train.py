@@ -523,3 +523,48 @@ def test_an_unreadable_learning_curve_stops_the_resume(tmp_path: Path) -> None:
     np.savez(out / "evaluations.npz", timesteps=np.array([1, "a"], dtype=object))
     with pytest.raises(ValueError, match="cannot read the learning curve"):
         train(_config(tmp_path, "ppo", total_timesteps=256, resume=out))
+
+
+def test_init_from_starts_a_fresh_run_from_an_agents_weights_and_statistics(
+    tmp_path: Path,
+) -> None:
+    """``--init-from`` (fine-tuning a student): the new run's policy, before any update, is
+    the agent's, parameter for parameter, and its observation statistics are the agent's;
+    the step count starts at 0 and the record names the source. A network of another
+    shape, a missing agent and a combination with resume are refused by name."""
+    import torch
+
+    from training.serialization import load_obs_normalizer
+    from training.train import build_envs, build_model, prepare_run
+
+    source = train(_config(tmp_path / "a", "ppo", eval_freq=0, checkpoint_freq=0))
+    cfg = _config(tmp_path / "b", "ppo", seed=4, init_from=source)
+    run = prepare_run(cfg)
+    build_envs(run)
+    build_model(run)
+    trained = load_algo("ppo", source / "model.zip", spaces=_spaces())
+    for (k, mine), (_, theirs) in zip(
+        run.model.policy.state_dict().items(), trained.policy.state_dict().items(), strict=True
+    ):
+        assert torch.equal(mine, theirs), k
+    stats = load_obs_normalizer(source / "vecnormalize.npz", _spaces()[0].shape)
+    np.testing.assert_array_equal(run.venv.obs_rms.mean, stats.mean)
+    np.testing.assert_array_equal(run.venv.obs_rms.var, stats.var)
+    # a fresh run of a fresh seed would start elsewhere: the copy is what made them equal
+    plain = prepare_run(_config(tmp_path / "c", "ppo", seed=4))
+    build_envs(plain)
+    build_model(plain)
+    assert not torch.equal(plain.model.policy.action_net.weight, run.model.policy.action_net.weight)
+    run.venv.close()
+    out = train(_config(tmp_path / "d", "ppo", seed=4, init_from=source / "model.zip"))
+    rec = json.loads((out / "config.json").read_text())
+    assert rec["num_timesteps"] == 256 and rec["status"] == "finished"
+    assert rec["train_config"]["init_from"] == str(source / "model.zip")
+    wide = {**SMOKE_HP["ppo"], "policy_kwargs": "dict(net_arch=[16])"}
+    with pytest.raises(ValueError, match="init_from: .*network differs"):
+        train(_config(tmp_path / "e", "ppo", init_from=source, hyperparams=wide))
+    assert not (tmp_path / "e").exists()  # refused before anything is written
+    with pytest.raises(ValueError, match="init_from: no model zip"):
+        train(_config(tmp_path / "f", "ppo", init_from=tmp_path / "nowhere"))
+    with pytest.raises(ValueError, match="init_from .*resume"):
+        train(_config(tmp_path / "g", "ppo", init_from=source, resume=source))
