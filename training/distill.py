@@ -14,6 +14,12 @@ frozen statistics saved as ``vecnormalize.npz``), in two stages:
    are aggregated and the student is refitted by maximum likelihood of the expert's
    actions under its Gaussian policy (least squares on the mean, then the residuals'
    spread as its standard deviation), so that ``PPO`` can fine-tune it as it is.
+3. **The critic** (``value_epochs``), for that fine-tuning: PPO's advantages come from its
+   critic, and a random one turns the first updates into noise that undoes the student.
+   The critic (its own network: ``ppo.yml`` has separate ``pi`` and ``vf`` layers) is
+   fitted by least squares to the discounted return (``ppo.yml``'s ``gamma``) that followed
+   each visited state in its flown episode, states within the horizon ``1 / (1 - gamma)``
+   of a time limit left out (their returns are cut short; PPO bootstraps there).
 
 The run folder then holds ``model.zip``, ``vecnormalize.npz`` and ``config.json`` in the
 layout of a training run, so ``seff-gym evaluate --model ENV:ppo:SEED:PATH --model-label
@@ -30,7 +36,7 @@ import argparse
 import json
 import time
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 import gymnasium as gym
 import numpy as np
@@ -46,8 +52,11 @@ from training.zoo_config import load_section
 __all__ = [
     "DAGGER_SEED_BASE",
     "DistillConfig",
+    "Flown",
+    "discounted_returns",
     "distill",
     "fit",
+    "fit_critic",
     "fly_round",
     "main",
     "student_model",
@@ -72,6 +81,7 @@ class DistillConfig:
         learning_rate: float = 1e-3,
         seed: int = 0,
         net_arch: tuple[int, ...] | None = None,
+        value_epochs: int = 0,
     ) -> None:
         if env_id not in ENV_IDS:
             raise ValueError(f"env must be an attitude id {list(ENV_IDS)}, got {env_id!r}")
@@ -85,6 +95,7 @@ class DistillConfig:
             ("epochs", epochs, 1),
             ("batch_size", batch_size, 1),
             ("seed", seed, 0),
+            ("value_epochs", value_epochs, 0),
         ):
             if isinstance(value, bool) or not isinstance(value, int) or value < low:
                 raise ValueError(f"{name} must be an integer >= {low}, got {value!r}")
@@ -103,6 +114,7 @@ class DistillConfig:
             seed,
         )
         self.net_arch = None if net_arch is None else tuple(net_arch)
+        self.value_epochs = value_epochs
 
     def as_dict(self) -> dict[str, Any]:
         return dict(vars(self))
@@ -167,17 +179,81 @@ def fit(
     return loss_value
 
 
+def fit_critic(
+    model: Any,
+    obs: np.ndarray,
+    returns: np.ndarray,
+    epochs: int,
+    batch_size: int,
+    learning_rate: float,
+    seed: int,
+) -> float:
+    """Fit ``model``'s critic (its value layers only; the actor is untouched) to
+    ``returns`` by least squares on ``obs`` (already normalised), its output bias starting
+    at their mean (returns of order 100 would take Adam thousands of steps to reach from
+    0). Returns the last epoch's mean squared error."""
+    import torch
+
+    policy = model.policy
+    with torch.no_grad():
+        policy.value_net.bias.fill_(float(np.mean(returns)))
+    params = [*policy.mlp_extractor.value_net.parameters(), *policy.value_net.parameters()]
+    optimiser = torch.optim.Adam(params, lr=learning_rate)
+    rng = np.random.default_rng([seed, 1])
+    o = torch.as_tensor(obs, dtype=torch.float32)
+    g = torch.as_tensor(returns, dtype=torch.float32)
+    loss_value = float("nan")
+    for _ in range(epochs):
+        order = rng.permutation(len(o))
+        total = 0.0
+        for start in range(0, len(o), batch_size):
+            idx = torch.as_tensor(order[start : start + batch_size])
+            loss = torch.mean((policy.predict_values(o[idx]).squeeze(-1) - g[idx]) ** 2)
+            optimiser.zero_grad()
+            loss.backward()
+            optimiser.step()
+            total += loss.item() * len(idx)
+        loss_value = total / len(o)
+    return loss_value
+
+
 def _normaliser(obs: np.ndarray) -> ObsNormalizer:
     """Frozen statistics of ``obs`` with SB3's defaults (epsilon 1e-8, clip 10): the same
     normalisation the saved ``vecnormalize.npz`` gives the agent at evaluation."""
     return ObsNormalizer(obs.mean(axis=0), obs.var(axis=0), 1e-8, 10.0, True)
 
 
+class Flown(NamedTuple):
+    """What one DAgger round saw: every visited observation with the expert's action for
+    it, the discounted return that followed it, and whether that return may train the
+    critic (not cut short by a time limit)."""
+
+    observations: np.ndarray
+    actions: np.ndarray
+    returns: np.ndarray
+    value_mask: np.ndarray
+
+
+def discounted_returns(rewards: np.ndarray, gamma: float) -> np.ndarray:
+    """``G_t = r_t + gamma G_{t+1}`` to the end of one episode's ``rewards``."""
+    out = np.empty(len(rewards))
+    running = 0.0
+    for t in range(len(rewards) - 1, -1, -1):
+        running = float(rewards[t]) + gamma * running
+        out[t] = running
+    return out
+
+
 def fly_round(
-    cfg: DistillConfig, model: Any, stats: ObsNormalizer | None, beta: float, round_index: int
-) -> tuple[np.ndarray, np.ndarray]:
-    """One episode per env under the mixture; every visited observation with the expert's
-    action for it."""
+    cfg: DistillConfig,
+    model: Any,
+    stats: ObsNormalizer | None,
+    beta: float,
+    round_index: int,
+    gamma: float = 0.99,
+) -> Flown:
+    """One episode per env under the mixture: every visited observation with the expert's
+    action for it, and its discounted return under the mixture (:class:`Flown`)."""
     from baselines import POLICY_REGISTRY
 
     kwargs = episode_env_kwargs(cfg.env_id)
@@ -190,8 +266,9 @@ def fly_round(
     obs, _ = venv.reset(seed=first)
     steps = venv.unwrapped.model.config.max_episode_steps
     start = np.ones(cfg.envs, bool)
-    seen_obs, seen_act = [], []
+    seen_obs, seen_act, seen_rew, seen_alive = [], [], [], []
     alive = np.ones(cfg.envs, bool)
+    cut = np.zeros(cfg.envs, bool)  # the episode ended at its time limit
     for _ in range(steps):
         label, _ = expert.predict(obs, episode_start=start)
         if stats is None or beta >= 1.0:
@@ -199,15 +276,31 @@ def fly_round(
         else:
             mine, _ = model.predict(stats.normalize_obs(obs), deterministic=True)
             act = np.where(rng.random(cfg.envs)[:, None] < beta, label, mine)
-        seen_obs.append(obs[alive].copy())
-        seen_act.append(np.asarray(label)[alive].copy())
-        obs, _, terminated, truncated, _ = venv.step(act)
+        seen_obs.append(obs.copy())
+        seen_act.append(np.asarray(label, np.float32).copy())
+        seen_alive.append(alive.copy())
+        obs, reward, terminated, truncated, _ = venv.step(act)
+        seen_rew.append(np.asarray(reward, float))
         start = np.zeros(cfg.envs, bool)
+        cut |= alive & truncated & ~terminated
         alive &= ~(terminated | truncated)  # one episode per env: stop at its end
         if not alive.any():
             break
     venv.close()
-    return np.concatenate(seen_obs), np.concatenate(seen_act).astype(np.float32)
+    horizon = int(round(1.0 / (1.0 - gamma)))
+    parts: list[list[np.ndarray]] = [[], [], [], []]
+    for i in range(cfg.envs):  # env by env, each its episode in order
+        mask = np.array([a[i] for a in seen_alive])
+        n = int(mask.sum())
+        usable = np.ones(n, bool)
+        if cut[i]:
+            usable[max(n - horizon, 0) :] = False
+        parts[0].append(np.stack([o[i] for o in seen_obs])[mask])
+        parts[1].append(np.stack([a[i] for a in seen_act])[mask])
+        parts[2].append(discounted_returns(np.array([r[i] for r in seen_rew])[mask], gamma))
+        parts[3].append(usable)
+    obs_all, act_all, ret_all, use_all = (np.concatenate(p) for p in parts)
+    return Flown(obs_all, act_all.astype(np.float32), ret_all, use_all)
 
 
 def distill(cfg: DistillConfig, out: Path, dataset: Any = None, log: Any = print) -> dict:
@@ -219,21 +312,23 @@ def distill(cfg: DistillConfig, out: Path, dataset: Any = None, log: Any = print
 
     check_output_folder(out)
     model = student_model(cfg.env_id, cfg.seed, cfg.net_arch)
+    gamma = float(model.gamma)  # ppo.yml's, the horizon PPO fine-tunes with
     history: list[dict[str, Any]] = []
     if dataset is not None:
-        obs = np.concatenate([e.observations[:-1] for e in dataset.iterate_episodes()])
-        act = np.concatenate([e.actions for e in dataset.iterate_episodes()])
+        data = _dataset_flown(dataset, gamma)
         rounds = [(None, 0.0)] + [(k, 0.5**k) for k in range(1, cfg.rounds)]
     else:
-        obs = np.zeros((0, model.observation_space.shape[0]), np.float32)
-        act = np.zeros((0, 3), np.float32)
+        n_obs = model.observation_space.shape[0]
+        data = Flown(np.zeros((0, n_obs), np.float32), np.zeros((0, 3), np.float32),
+                     np.zeros(0), np.zeros(0, bool))  # fmt: skip
         rounds = [(k, 0.5**k) for k in range(cfg.rounds)]
     stats = None
     for k, beta in rounds:
         t0 = time.perf_counter()
         if k is not None:
-            new_obs, new_act = fly_round(cfg, model, stats, beta, k)
-            obs, act = np.concatenate([obs, new_obs]), np.concatenate([act, new_act])
+            new = fly_round(cfg, model, stats, beta, k, gamma)
+            data = Flown(*(np.concatenate([a, b]) for a, b in zip(data, new, strict=True)))
+        obs, act = data.observations, data.actions
         stats = _normaliser(obs)  # frozen for this round's fit
         loss = fit(
             model,
@@ -253,6 +348,19 @@ def distill(cfg: DistillConfig, out: Path, dataset: Any = None, log: Any = print
         }
         history.append(record)
         log(json.dumps(record))
+    value_mse = None
+    if cfg.value_epochs > 0:  # the critic, for PPO fine-tuning (module docstring, 3.)
+        keep = data.value_mask
+        value_mse = fit_critic(
+            model,
+            stats.normalize_obs(data.observations[keep]),
+            data.returns[keep],
+            cfg.value_epochs,
+            cfg.batch_size,
+            cfg.learning_rate,
+            cfg.seed,
+        )
+        log(json.dumps({"critic_samples": int(keep.sum()), "value_mse": value_mse}))
     vn = VecNormalize(DummyVecEnv([lambda: gym.make(cfg.env_id)]), norm_obs=True, norm_reward=False)
     vn.obs_rms.mean, vn.obs_rms.var, vn.obs_rms.count = stats.mean, stats.var, float(len(obs))
     vn.clip_obs, vn.epsilon = stats.clip_obs, stats.epsilon
@@ -267,9 +375,27 @@ def distill(cfg: DistillConfig, out: Path, dataset: Any = None, log: Any = print
         "normalize": {"norm_obs": True, "norm_reward": False},
         "distill": cfg.as_dict(),
         "history": history,
+        "value_mse": value_mse,
     }
     atomic_write_text(out / "config.json", json.dumps(run, indent=1) + "\n")
     return run
+
+
+def _dataset_flown(dataset: Any, gamma: float) -> Flown:
+    """A Minari dataset's episodes as :class:`Flown` (its returns under ``gamma``, the
+    horizon before a time limit masked as in :func:`fly_round`)."""
+    horizon = int(round(1.0 / (1.0 - gamma)))
+    parts: list[list[np.ndarray]] = [[], [], [], []]
+    for e in dataset.iterate_episodes():
+        n = len(e.actions)
+        usable = np.ones(n, bool)
+        if bool(e.truncations[-1]) and not bool(e.terminations[-1]):
+            usable[max(n - horizon, 0) :] = False
+        parts[0].append(np.asarray(e.observations[:-1], np.float32))
+        parts[1].append(np.asarray(e.actions, np.float32))
+        parts[2].append(discounted_returns(np.asarray(e.rewards, float), gamma))
+        parts[3].append(usable)
+    return Flown(*(np.concatenate(p) for p in parts))
 
 
 def decision_cost_figures(quick: bool = False) -> list[dict[str, Any]]:
@@ -334,6 +460,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--rounds", type=int, default=6, help="BC + DAgger rounds (1: BC)")
     parser.add_argument("--envs", type=int, default=8, help="episodes per round")
     parser.add_argument("--epochs", type=int, default=30, help="fitting epochs per round")
+    parser.add_argument(
+        "--value-epochs",
+        type=int,
+        default=0,
+        help="epochs fitting the critic to the flown returns, for PPO fine-tuning (0: none)",
+    )
     parser.add_argument("--seed", type=int, default=0, help="student and mixing seed")
     parser.add_argument("--dataset", default=None, help="a Minari dataset id to start from")
     parser.add_argument(
@@ -356,6 +488,7 @@ def main(argv: list[str] | None = None) -> int:
             args.epochs,
             seed=args.seed,
             net_arch=widths,
+            value_epochs=args.value_epochs,
         )
     except ValueError as exc:
         parser.error(str(exc))

@@ -53,7 +53,7 @@ def test_dagger_run_writes_an_agent_that_imitates_the_expert(tmp_path):
     # agent fits them far better than an untrained network of the same shape
     from training.distill import fly_round, student_model
 
-    obs, labels = fly_round(cfg, None, None, 1.0, 0)
+    obs, labels = fly_round(cfg, None, None, 1.0, 0)[:2]
     mine, _ = agent.predict(obs)
     raw, _ = student_model(ENV, seed=1).predict(obs, deterministic=True)
     gap, untrained = np.abs(mine - labels).mean(), np.abs(raw - labels).mean()
@@ -85,3 +85,57 @@ def test_numpy_actor_gives_the_agents_actions():
         obs, *_ = env.step(want)
     batch = np.stack([env.observation_space.sample() for _ in range(4)])
     np.testing.assert_allclose(export.predict(batch)[0], agent.predict(batch)[0], atol=2e-6)
+
+
+def test_discounted_returns_match_the_geometric_sum():
+    from training.distill import discounted_returns
+
+    gamma, n = 0.99, 250
+    got = discounted_returns(np.full(n, 0.5), gamma)
+    t = np.arange(n)
+    np.testing.assert_allclose(got, 0.5 * (1 - gamma ** (n - t)) / (1 - gamma), rtol=1e-12)
+    rewards = np.array([1.0, -2.0, 3.0])
+    np.testing.assert_allclose(
+        discounted_returns(rewards, 0.5), [1.0 - 1.0 + 0.75, -2.0 + 1.5, 3.0]
+    )
+
+
+def test_the_critic_is_fitted_to_the_flown_returns_and_leaves_the_actor(tmp_path):
+    """fly_round's returns obey G_t = r_t + gamma G_t+1 along each episode, the last
+    1 / (1 - gamma) states before a time limit are kept from the critic, and fit_critic
+    lowers the critic's error on them without moving a single actor weight."""
+    import torch
+
+    from training.distill import DistillConfig, fit_critic, fly_round, student_model
+
+    cfg = DistillConfig(ENV, "backstepping-smooth", envs=2, seed=0)
+    gamma = 0.99
+    flown = fly_round(cfg, None, None, 1.0, 0, gamma)
+    steps = gym.make(ENV).unwrapped.config.max_episode_steps
+    assert len(flown.returns) == 2 * steps  # both episodes ran to their time limit
+    for i in range(2):
+        g = flown.returns[i * steps : (i + 1) * steps]
+        mask = flown.value_mask[i * steps : (i + 1) * steps]
+        assert mask[: steps - 100].all() and not mask[steps - 100 :].any()
+        # rewards in [-0.01, 1]: G_t - gamma G_t+1 is the step's reward
+        step_rewards = g[:-1] - gamma * g[1:]
+        assert np.all(step_rewards >= -0.01 - 1e-9) and np.all(step_rewards <= 1 + 1e-9)
+    model = student_model(ENV, seed=0)
+    stats_mean, stats_std = flown.observations.mean(0), flown.observations.std(0) + 1e-8
+    obs = ((flown.observations - stats_mean) / stats_std)[flown.value_mask]
+    target = flown.returns[flown.value_mask]
+    actor = {k: v.clone() for k, v in model.policy.state_dict().items() if "value" not in k}
+
+    def error() -> float:
+        with torch.no_grad():
+            values = model.policy.predict_values(torch.as_tensor(obs, dtype=torch.float32))
+        return float(np.mean((values.numpy()[:, 0] - target) ** 2))
+
+    before = error()
+    fit_critic(model, obs, target, epochs=40, batch_size=64, learning_rate=1e-3, seed=0)
+    # better than the untrained critic, and than the best constant (the returns' mean,
+    # where the fit starts its output bias): the value layers learned the states
+    assert error() < 0.5 * np.var(target) < before, (error(), np.var(target), before)
+    for k, v in model.policy.state_dict().items():
+        if k in actor:
+            assert torch.equal(v, actor[k]), k
