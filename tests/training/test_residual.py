@@ -154,8 +154,9 @@ def test_evaluate_scores_a_residual_agent_on_its_law(tmp_path, monkeypatch):
     assert built and all(scale == 0.3 for _, scale in built)
 
 
+@pytest.mark.parametrize("policy", ["residual", "residual-sac"])
 @pytest.mark.parametrize("env_id", [ENV, "seff_gym/SeffSunTracking-v0"])
-def test_the_shipped_residual_agent_reproduces_its_committed_paper_case(tmp_path, env_id):
+def test_the_shipped_residual_agent_reproduces_its_committed_paper_case(tmp_path, env_id, policy):
     """results/residual (seff-gym evaluate --protocol full ... --policies ... residual: the
     agents in training/residual_agents, found by default) against a re-run of the paper's
     case: the residual agent's figures within 2e-3 relative, the learned agents' tolerance
@@ -167,10 +168,10 @@ def test_the_shipped_residual_agent_reproduces_its_committed_paper_case(tmp_path
     committed = json.loads((root / "results" / "residual" / "episodes.json").read_text())
     (want,) = [
         e for e in committed
-        if e["policy"] == "residual" and e["paper_case"] and e["env"] == env_id
+        if e["policy"] == policy and e["paper_case"] and e["env"] == env_id
     ]  # fmt: skip
-    res = _evaluate(None, tmp_path, policies=("residual",), episodes=0, envs=(env_id,))
-    (got,) = [e for e in res["episodes"] if e["policy"] == "residual"]
+    res = _evaluate(None, tmp_path, policies=(policy,), episodes=0, envs=(env_id,))
+    (got,) = [e for e in res["episodes"] if e["policy"] == policy]
     assert got["seed"] == 0
     for key in ("return", "rms_e_e_cm2", "torque_tv_per_s", "max_abs_e_e_cm2"):
         assert got[key] == pytest.approx(want[key], rel=2e-3), key
