@@ -25,6 +25,7 @@ from training.evaluate import (  # noqa: E402
 )
 from training.policies import BASELINE_POLICIES  # noqa: E402
 from training.recording import episode_specs  # noqa: E402
+from training.residual import RESIDUAL_LABELS  # noqa: E402
 from training.statistics import bootstrap_mean_ci_over_seeds, seed_bootstrap_ci  # noqa: E402
 from training.train import TrainConfig, train  # noqa: E402
 
@@ -96,7 +97,6 @@ def test_rows_for_every_policy_with_expected_keys(agents_dir: Path, tmp_path: Pa
     # the shipped residual agents (training/residual_agents), one per attitude id at least
     from training.artifacts import discover_agents
     from training.options import RESIDUAL_AGENTS_DIR
-    from training.residual import RESIDUAL_LABELS
 
     shipped = {
         (a.env_id, RESIDUAL_LABELS[a.algo], a.seed)
@@ -405,7 +405,9 @@ def _committed_paper_case(**overrides):
         episode_indices=(0,),
         # the residual agents' committed figures are results/residual (tests/training/
         # test_residual.py re-runs them)
-        policies=tuple(p for p in POLICY_NAMES if p not in ("random", "residual")),
+        policies=tuple(
+            p for p in POLICY_NAMES if p != "random" and p not in RESIDUAL_LABELS.values()
+        ),
         plots=False,
         quiet=True,
         n_boot=10,
