@@ -56,6 +56,7 @@ __all__ = [
     "discounted_returns",
     "distill",
     "fit",
+    "critic_mask",
     "fit_critic",
     "fly_round",
     "main",
@@ -244,6 +245,15 @@ def discounted_returns(rewards: np.ndarray, gamma: float) -> np.ndarray:
     return out
 
 
+def critic_mask(length: int, cut_short: bool, gamma: float) -> np.ndarray:
+    """Which of an episode's ``length`` states may train the critic: all, but the last
+    ``1 / (1 - gamma)`` (the horizon) when a time limit cut the episode short."""
+    usable = np.ones(length, bool)
+    if cut_short:
+        usable[max(length - int(round(1.0 / (1.0 - gamma))), 0) :] = False
+    return usable
+
+
 def fly_round(
     cfg: DistillConfig,
     model: Any,
@@ -287,18 +297,13 @@ def fly_round(
         if not alive.any():
             break
     venv.close()
-    horizon = int(round(1.0 / (1.0 - gamma)))
     parts: list[list[np.ndarray]] = [[], [], [], []]
     for i in range(cfg.envs):  # env by env, each its episode in order
         mask = np.array([a[i] for a in seen_alive])
-        n = int(mask.sum())
-        usable = np.ones(n, bool)
-        if cut[i]:
-            usable[max(n - horizon, 0) :] = False
         parts[0].append(np.stack([o[i] for o in seen_obs])[mask])
         parts[1].append(np.stack([a[i] for a in seen_act])[mask])
         parts[2].append(discounted_returns(np.array([r[i] for r in seen_rew])[mask], gamma))
-        parts[3].append(usable)
+        parts[3].append(critic_mask(int(mask.sum()), bool(cut[i]), gamma))
     obs_all, act_all, ret_all, use_all = (np.concatenate(p) for p in parts)
     return Flown(obs_all, act_all.astype(np.float32), ret_all, use_all)
 
@@ -384,17 +389,13 @@ def distill(cfg: DistillConfig, out: Path, dataset: Any = None, log: Any = print
 def _dataset_flown(dataset: Any, gamma: float) -> Flown:
     """A Minari dataset's episodes as :class:`Flown` (its returns under ``gamma``, the
     horizon before a time limit masked as in :func:`fly_round`)."""
-    horizon = int(round(1.0 / (1.0 - gamma)))
     parts: list[list[np.ndarray]] = [[], [], [], []]
     for e in dataset.iterate_episodes():
-        n = len(e.actions)
-        usable = np.ones(n, bool)
-        if bool(e.truncations[-1]) and not bool(e.terminations[-1]):
-            usable[max(n - horizon, 0) :] = False
+        cut = bool(e.truncations[-1]) and not bool(e.terminations[-1])
         parts[0].append(np.asarray(e.observations[:-1], np.float32))
         parts[1].append(np.asarray(e.actions, np.float32))
         parts[2].append(discounted_returns(np.asarray(e.rewards, float), gamma))
-        parts[3].append(usable)
+        parts[3].append(critic_mask(len(e.actions), cut, gamma))
     return Flown(*(np.concatenate(p) for p in parts))
 
 

@@ -139,3 +139,24 @@ def test_the_critic_is_fitted_to_the_flown_returns_and_leaves_the_actor(tmp_path
     for k, v in model.policy.state_dict().items():
         if k in actor:
             assert torch.equal(v, actor[k]), k
+
+
+def test_behaviour_cloning_from_the_shipped_dataset_fits_actor_and_critic(tmp_path, monkeypatch):
+    """``distill(..., dataset)`` with one round: behaviour cloning on the dataset's states
+    (all 800 of the shipped two episodes), and the critic fitted on the states whose
+    returns a time limit did not cut short (the last 100 of each episode left out)."""
+    from pathlib import Path
+
+    minari = pytest.importorskip("minari")
+    from training.distill import DistillConfig, distill
+
+    shipped = Path(__file__).resolve().parents[1] / "data" / "minari"
+    monkeypatch.setenv("MINARI_DATASETS_PATH", str(shipped))
+    dataset = minari.load_dataset("seff_gym/SeffTracking/backstepping-smooth-v0")
+    cfg = DistillConfig(ENV, "backstepping-smooth", rounds=1, epochs=5, value_epochs=5)
+    lines = []
+    run = distill(cfg, tmp_path / "run", dataset, log=lines.append)
+    assert [h["samples"] for h in run["history"]] == [800]
+    critic = json.loads(lines[-1])
+    assert critic["critic_samples"] == 800 - 2 * 100
+    assert np.isfinite(run["value_mse"]) and run["value_mse"] == critic["value_mse"]
