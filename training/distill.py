@@ -154,24 +154,19 @@ def fit(
     import torch
 
     policy = model.policy
-    optimiser = torch.optim.Adam(policy.parameters(), lr=learning_rate)
-    rng = np.random.default_rng(seed)
     o = torch.as_tensor(obs, dtype=torch.float32)
     a = torch.as_tensor(np.clip(actions, -1.0, 1.0), dtype=torch.float32)
-    loss_value = float("nan")
     policy.set_training_mode(True)
-    for _ in range(epochs):
-        order = rng.permutation(len(o))
-        total = 0.0
-        for start in range(0, len(o), batch_size):
-            idx = torch.as_tensor(order[start : start + batch_size])
-            mean = policy.get_distribution(o[idx]).distribution.mean
-            loss = torch.mean((mean - a[idx]) ** 2)
-            optimiser.zero_grad()
-            loss.backward()
-            optimiser.step()
-            total += loss.item() * len(idx)
-        loss_value = total / len(o)
+    loss_value = _least_squares(
+        policy.parameters(),
+        lambda x: policy.get_distribution(x).distribution.mean,
+        o,
+        a,
+        epochs,
+        batch_size,
+        learning_rate,
+        np.random.default_rng(seed),
+    )
     policy.set_training_mode(False)
     with torch.no_grad():
         residual = policy.get_distribution(o).distribution.mean - a
@@ -198,23 +193,45 @@ def fit_critic(
     policy = model.policy
     with torch.no_grad():
         policy.value_net.bias.fill_(float(np.mean(returns)))
-    params = [*policy.mlp_extractor.value_net.parameters(), *policy.value_net.parameters()]
-    optimiser = torch.optim.Adam(params, lr=learning_rate)
-    rng = np.random.default_rng([seed, 1])
-    o = torch.as_tensor(obs, dtype=torch.float32)
-    g = torch.as_tensor(returns, dtype=torch.float32)
+    return _least_squares(
+        [*policy.mlp_extractor.value_net.parameters(), *policy.value_net.parameters()],
+        lambda x: policy.predict_values(x).squeeze(-1),
+        torch.as_tensor(obs, dtype=torch.float32),
+        torch.as_tensor(returns, dtype=torch.float32),
+        epochs,
+        batch_size,
+        learning_rate,
+        np.random.default_rng([seed, 1]),
+    )
+
+
+def _least_squares(
+    parameters: Any,
+    predict: Any,
+    inputs: Any,
+    targets: Any,
+    epochs: int,
+    batch_size: int,
+    learning_rate: float,
+    rng: np.random.Generator,
+) -> float:
+    """Adam on ``parameters`` for the mean squared error of ``predict(inputs)`` against
+    ``targets`` (torch tensors), in shuffled minibatches; returns the last epoch's error."""
+    import torch
+
+    optimiser = torch.optim.Adam(parameters, lr=learning_rate)
     loss_value = float("nan")
     for _ in range(epochs):
-        order = rng.permutation(len(o))
+        order = rng.permutation(len(inputs))
         total = 0.0
-        for start in range(0, len(o), batch_size):
+        for start in range(0, len(inputs), batch_size):
             idx = torch.as_tensor(order[start : start + batch_size])
-            loss = torch.mean((policy.predict_values(o[idx]).squeeze(-1) - g[idx]) ** 2)
+            loss = torch.mean((predict(inputs[idx]) - targets[idx]) ** 2)
             optimiser.zero_grad()
             loss.backward()
             optimiser.step()
             total += loss.item() * len(idx)
-        loss_value = total / len(o)
+        loss_value = total / len(inputs)
     return loss_value
 
 
@@ -297,12 +314,14 @@ def fly_round(
         if not alive.any():
             break
     venv.close()
+    # (steps, envs, ...) arrays, read env by env, each its episode in order
+    o_t, a_t, r_t, alive_t = (np.stack(x) for x in (seen_obs, seen_act, seen_rew, seen_alive))
     parts: list[list[np.ndarray]] = [[], [], [], []]
-    for i in range(cfg.envs):  # env by env, each its episode in order
-        mask = np.array([a[i] for a in seen_alive])
-        parts[0].append(np.stack([o[i] for o in seen_obs])[mask])
-        parts[1].append(np.stack([a[i] for a in seen_act])[mask])
-        parts[2].append(discounted_returns(np.array([r[i] for r in seen_rew])[mask], gamma))
+    for i in range(cfg.envs):
+        mask = alive_t[:, i]
+        parts[0].append(o_t[mask, i])
+        parts[1].append(a_t[mask, i])
+        parts[2].append(discounted_returns(r_t[mask, i], gamma))
         parts[3].append(critic_mask(int(mask.sum()), bool(cut[i]), gamma))
     obs_all, act_all, ret_all, use_all = (np.concatenate(p) for p in parts)
     return Flown(obs_all, act_all.astype(np.float32), ret_all, use_all)

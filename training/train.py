@@ -509,6 +509,8 @@ class InitSource:
 
     model: Path
     vecnormalize: Path | None
+    weights: dict[str, Any]
+    """Its policy's ``state_dict``, read once when it was checked."""
 
 
 @dataclass
@@ -581,22 +583,34 @@ def _probe_spaces(config: TrainConfig, section: ZooSection) -> tuple[Any, Any]:
     return spaces
 
 
+def _check_observation_shape(what: str, model: Path, spaces: tuple[Any, Any]) -> None:
+    """ValueError (naming ``what``: ``resume``, ``init_from``) when ``model`` was trained on
+    observations of another shape than the env's."""
+    shape = saved_observation_shape(model)
+    if shape is not None and shape != tuple(spaces[0].shape):
+        raise ValueError(
+            f"{what}: {model} was trained on observations of shape {shape}, the env with "
+            f"these env_kwargs gives {tuple(spaces[0].shape)} (include_reference?)"
+        )
+
+
+def _check_statistics(what: str, section: ZooSection, vn_path: Path, spaces: tuple) -> None:
+    """When the run normalises, ``vn_path`` must exist and hold statistics of the env's
+    observation shape (ValueError naming ``what``)."""
+    if section.normalize is not None:
+        if not vn_path.is_file():
+            raise ValueError(f"{what}: normalisation statistics {vn_path} not found")
+        load_obs_normalizer(vn_path, tuple(spaces[0].shape))
+
+
 def _check_checkpoint(
     config: TrainConfig, section: ZooSection, ckpt: Path, spaces: tuple[Any, Any]
 ) -> ResumeSource:
     """Everything a resume from ``ckpt`` reads, read once without an env (ValueError)."""
-    shape = saved_observation_shape(ckpt)
-    if shape is not None and shape != tuple(spaces[0].shape):
-        raise ValueError(
-            f"resume: {ckpt} was trained on observations of shape {shape}, the env with "
-            f"these env_kwargs gives {tuple(spaces[0].shape)} (include_reference?)"
-        )
+    _check_observation_shape("resume", ckpt, spaces)
     load_algo(config.algo, ckpt, spaces=spaces, device=config.device)
     vn_path, rb_path = companion_paths(ckpt)
-    if section.normalize is not None:
-        if not vn_path.is_file():
-            raise ValueError(f"resume: normalisation statistics {vn_path} not found")
-        load_obs_normalizer(vn_path, tuple(spaces[0].shape))
+    _check_statistics("resume", section, vn_path, spaces)
     return ResumeSource(
         ckpt,
         vn_path,
@@ -614,24 +628,16 @@ def init_source(config: TrainConfig, section: ZooSection) -> InitSource:
     if not model.is_file():
         raise ValueError(f"init_from: no model zip at {model}")
     spaces = _probe_spaces(config, section)
-    shape = saved_observation_shape(model)
-    if shape is not None and shape != tuple(spaces[0].shape):
-        raise ValueError(
-            f"init_from: {model} was trained on observations of shape {shape}, the env "
-            f"with these env_kwargs gives {tuple(spaces[0].shape)}"
-        )
+    _check_observation_shape("init_from", model, spaces)
     try:
         trained = load_algo(config.algo, model, spaces=spaces, device=config.device)
     except ValueError as exc:
         raise ValueError(f"init_from: {model} does not load as {config.algo}: {exc}") from exc
     _check_same_network(trained, config, section, model)
     vn_path = companion_paths(model)[0]
-    if section.normalize is None:
-        return InitSource(model, None)
-    if not vn_path.is_file():
-        raise ValueError(f"init_from: normalisation statistics {vn_path} not found")
-    load_obs_normalizer(vn_path, tuple(spaces[0].shape))
-    return InitSource(model, vn_path)
+    _check_statistics("init_from", section, vn_path, spaces)
+    weights = trained.policy.state_dict()
+    return InitSource(model, None if section.normalize is None else vn_path, weights)
 
 
 def resume_source(config: TrainConfig, section: ZooSection) -> ResumeSource:
@@ -766,8 +772,8 @@ def build_model(run: Run) -> None:
             tensorboard_log=str(run.out / "tb") if cfg.tensorboard else None,
             **section.algo_kwargs,
         )
-        if run.init is not None:
-            _take_weights(run.model, run.init.model, cfg)
+        if run.init is not None:  # checked by init_source to have this network
+            run.model.policy.load_state_dict(run.init.weights)
         return
     spaces = (run.venv.observation_space, run.venv.action_space)
     model = load_algo(
@@ -805,14 +811,6 @@ def _check_same_network(trained: Any, cfg: TrainConfig, section: ZooSection, pat
             f"init_from: {path}'s network differs from this run's (policy_kwargs of "
             f"{cfg.conf_path().name} and --hyperparams); give the run the agent's net_arch"
         )
-
-
-def _take_weights(model: Any, source: Path, cfg: TrainConfig) -> None:
-    """Copy the policy of the agent at ``source`` (checked by :func:`init_source`) into the
-    fresh ``model``."""
-    spaces = (model.observation_space, model.action_space)
-    trained = load_algo(cfg.algo, source, spaces=spaces, device=cfg.device)
-    model.policy.load_state_dict(trained.policy.state_dict())
 
 
 def _load_history(path: Path) -> dict[str, np.ndarray] | None:
