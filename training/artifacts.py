@@ -33,10 +33,9 @@ from typing import Any
 import numpy as np
 
 from seff_gym.io import atomic_write_bytes, atomic_write_text, sha256_file
-from training.serialization import ALGOS
+from training.algorithms import ALGOS
 
 __all__ = [
-    "ALGOS",
     "MANIFEST_NAME",
     "RUN_FILES",
     "SHIPPED_FILES",

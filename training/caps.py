@@ -34,6 +34,8 @@ import numpy as np
 import torch as th
 from stable_baselines3 import PPO, SAC
 
+from training.algorithms import sb3_class
+
 __all__ = ["CAPS_KEYS", "CapsPPO", "CapsSAC", "algo_class"]
 
 CAPS_KEYS: tuple[str, ...] = ("caps_temporal", "caps_spatial", "caps_sigma")
@@ -184,9 +186,11 @@ class CapsSAC(_CapsMixin, SAC):
 
 
 def algo_class(algo: str, algo_kwargs: dict[str, Any]) -> type:
-    """``PPO``/``SAC``, or ``CapsPPO``/``CapsSAC`` when ``algo_kwargs`` has a CAPS key."""
-    caps = any(k in algo_kwargs for k in CAPS_KEYS)
-    table = {"ppo": (PPO, CapsPPO), "sac": (SAC, CapsSAC)}
-    if algo not in table:
-        raise ValueError(f"algo must be 'ppo' or 'sac', got {algo!r}")
-    return table[algo][int(caps)]
+    """The algorithm's class (:func:`training.algorithms.sb3_class`), or ``CapsPPO`` /
+    ``CapsSAC`` when ``algo_kwargs`` has a CAPS key (only PPO and SAC have one)."""
+    if not any(k in algo_kwargs for k in CAPS_KEYS):
+        return sb3_class(algo)
+    caps = {"ppo": CapsPPO, "sac": CapsSAC}
+    if algo not in caps:
+        raise ValueError(f"the CAPS hyperparameters apply to PPO and SAC only, not {algo!r}")
+    return caps[algo]

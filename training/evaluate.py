@@ -45,7 +45,8 @@ from seff_gym.envs import ENV_IDS as _REGISTERED
 from seff_gym.envs import EnvConfig
 from seff_gym.envs.registration import CONSTELLATION_ID, FORMATION_ID
 from seff_gym.io import output_unit
-from training.artifacts import ALGOS, ShippedAgent, companion_paths, discover_agents, env_short
+from training.algorithms import ALGOS
+from training.artifacts import ShippedAgent, companion_paths, discover_agents, env_short
 from training.artifacts import verify_manifest as _verify_manifest
 from training.options import AGENTS_DIR, RESIDUAL_AGENTS_DIR, agents_options
 from training.policies import (
@@ -91,16 +92,16 @@ attitude ids' episode set."""
 
 POLICY_NAMES: tuple[str, ...] = (
     *BASELINE_POLICIES,
-    "ppo",
-    "sac",
+    *ALGOS,
     *RESIDUAL_LABELS.values(),
     "zero",
     "random",
 )
-"""Policy names, in table order (user models' rows come after ``sac``). ``residual`` and
-``residual-sac``: the shipped residual agents (:data:`~training.options.RESIDUAL_AGENTS_DIR`)
-trained with PPO and SAC (:data:`~training.residual.RESIDUAL_LABELS`), each scored on its
-law (:class:`~training.residual.ResidualPolicy`)."""
+"""Policy names, in table order (user models' rows come after the last algorithm's).
+``residual``, ``residual-sac`` and ``residual-tqc``: the shipped residual agents
+(:data:`~training.options.RESIDUAL_AGENTS_DIR`) trained with PPO, SAC and TQC
+(:data:`~training.residual.RESIDUAL_LABELS`), each scored on its law
+(:class:`~training.residual.ResidualPolicy`)."""
 
 DISTRIBUTION_KEYS: frozenset[str] = frozenset(
     f.name for f in dataclasses.fields(EnvConfig) if f.metadata.get("distribution")
@@ -342,7 +343,7 @@ def _policies_for(
             policy = ResidualPolicy(policy, make_backstepping(law, env), scale)
         entries.append((agent.policy, agent.seed, policy))
     order = {n: float(i) for i, n in enumerate(POLICY_NAMES)}
-    user = order["sac"] + 0.5
+    user = order[ALGOS[-1]] + 0.5
     entries.sort(key=lambda e: (order.get(e[0], user), e[0], -1 if e[1] is None else e[1]))
     return entries
 

@@ -24,7 +24,7 @@ import re
 from pathlib import Path
 from typing import Any
 
-from training.serialization import ALGOS
+from training.algorithms import ALGOS
 
 __all__ = [
     "AGENTS_DIR",

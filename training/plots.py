@@ -23,9 +23,9 @@ from typing import Any
 import numpy as np
 
 from seff_gym.io import atomic_write_bytes
+from training.algorithms import ALGOS
 from training.artifacts import ShippedAgent, env_short
 from training.policies import BASELINE_POLICIES
-from training.serialization import ALGOS
 from training.statistics import bootstrap_mean_ci_over_seeds
 
 __all__ = ["write_plots", "learning_curves", "paper_traces", "chattering_scatter"]
@@ -37,8 +37,10 @@ _COLORS = {
     "mppi": "tab:brown",
     "ppo": "tab:orange",
     "sac": "tab:green",
+    "tqc": "darkgreen",
     "residual": "tab:olive",
     "residual-sac": "tab:pink",
+    "residual-tqc": "deeppink",
     "zero": "tab:gray",
     "random": "tab:red",
 }

@@ -41,11 +41,11 @@ DEFAULT_SCALE: float = 0.3
 DEFAULT_LAW: str = "backstepping-smooth"
 """The law the correction is added to."""
 
-RESIDUAL_LABELS: dict[str, str] = {"ppo": "residual", "sac": "residual-sac"}
+RESIDUAL_LABELS: dict[str, str] = {"ppo": "residual", "sac": "residual-sac", "tqc": "residual-tqc"}
 """``seff-gym evaluate``'s row of a shipped residual agent, by the algorithm that trained
 it: ``residual`` for PPO (the first residual agents shipped, so their committed rows keep
-their name) and ``residual-sac`` for SAC. One row per algorithm, so that a PPO and a SAC
-agent of the same id and seed do not collide."""
+their name), ``residual-sac`` for SAC and ``residual-tqc`` for TQC. One row per
+algorithm, so that a PPO and a SAC agent of the same id and seed do not collide."""
 
 
 def check_residual(law: Any, scale: Any) -> tuple[str, float]:

@@ -6,7 +6,7 @@ pickle it did not create in the same process:
 * ``VecNormalize`` statistics are a ``.npz`` of plain arrays (:func:`save_vecnormalize`,
   :func:`load_obs_normalizer`, :func:`restore_vecnormalize`), read with
   ``allow_pickle=False``;
-* SAC replay buffers are a ``.npz`` of the buffer arrays (:func:`save_replay_buffer`,
+* SAC and TQC replay buffers are a ``.npz`` of the buffer arrays (:func:`save_replay_buffer`,
   :func:`load_replay_buffer`);
 * an SB3 model zip holds its weights as ``.pth`` files (read by torch with
   ``weights_only=True``) and its settings as JSON, where every object JSON cannot hold
@@ -32,9 +32,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from seff_gym.io import atomic_write_bytes
+from training.algorithms import sb3_class
 
 __all__ = [
-    "ALGOS",
     "ObsNormalizer",
     "save_model",
     "save_vecnormalize",
@@ -45,9 +45,6 @@ __all__ = [
     "saved_observation_shape",
     "load_algo",
 ]
-
-ALGOS: tuple[str, ...] = ("ppo", "sac")
-"""Algorithms the trainer supports (Stable-Baselines3 names, lower case)."""
 
 _VN_FORMAT = "seff-gym-vecnormalize-1"
 _RB_FORMAT = "seff-gym-replay-buffer-1"
@@ -252,15 +249,6 @@ def load_replay_buffer(model: Any, path: str | Path) -> None:
 # --- SB3 model zips without cloudpickle ---------------------------------------------------
 
 
-def _algo_class(algo: str) -> Any:
-    from stable_baselines3 import PPO, SAC
-
-    classes = {"ppo": PPO, "sac": SAC}
-    if algo not in classes:
-        raise ValueError(f"unknown algo {algo!r}; choose from {', '.join(ALGOS)}")
-    return classes[algo]
-
-
 def _read_zip_data(p: Path) -> dict[str, Any]:
     try:
         with zipfile.ZipFile(p) as z:
@@ -327,9 +315,17 @@ _SCHEDULES: dict[str, Any] = {
 """Pickled settings and their value when the caller gives none (evaluation ignores them)."""
 
 
+def _target_entropy(settings: dict[str, Any], action_space: Any) -> float:
+    """TQC's ``target_entropy``, which it keeps as a numpy scalar (so SB3 pickles it): the
+    run's setting, or for ``'auto'`` (the default) ``-dim(action)``, the value TQC's and
+    SAC's ``'auto'`` gives."""
+    value = settings.get("target_entropy", "auto")
+    return -float(np.prod(action_space.shape)) if value == "auto" else float(value)
+
+
 def _policy_class(algo: str, item: dict[str, Any], p: Path) -> Any:
     """SB3's ``MlpPolicy`` of ``algo``, if the readable fields name that class."""
-    policy_cls = _algo_class(algo).policy_aliases["MlpPolicy"]
+    policy_cls = sb3_class(algo).policy_aliases["MlpPolicy"]
     init = re.match(r"<function (\w+)\.__init__", str(item.get("__init__", "")))
     named = init.group(1) if init else None
     if item.get("__module__") != policy_cls.__module__ or named != policy_cls.__name__:
@@ -367,6 +363,8 @@ def _rebuilt_objects(
             out[key] = _policy_kwargs(item, p)
         elif key in _SCHEDULES:
             out[key] = settings.get(key, _SCHEDULES[key])
+        elif key == "target_entropy":
+            out[key] = _target_entropy(settings, spaces[1])
         elif key in _RECOMPUTED:
             out[key] = None
         else:
@@ -393,7 +391,7 @@ def load_algo(
     Parameters
     ----------
     algo : str
-        ``'ppo'`` or ``'sac'``.
+        One of :data:`training.algorithms.ALGOS`.
     path : path
         The model zip.
     spaces : (observation_space, action_space)
@@ -412,7 +410,7 @@ def load_algo(
         Unknown algo, missing file, not an SB3 zip of ``algo``, spaces that differ from the
         env's, or a pickled object that cannot be rebuilt safely.
     """
-    cls = _algo_class(algo)
+    cls = sb3_class(algo)
     p = Path(path)
     if not p.is_file():
         raise ValueError(f"model file not found: {p}")

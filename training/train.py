@@ -56,8 +56,8 @@ from typing import Any
 import numpy as np
 
 from seff_gym.io import atomic_write_text, check_output_folder
+from training.algorithms import ALGOS, sb3_class
 from training.artifacts import (
-    ALGOS,
     checkpoints_newest_first,
     clear_run,
     companion_paths,
@@ -372,11 +372,9 @@ def resolve_section(config: TrainConfig) -> ZooSection:
 
 def _check_hyperparams(algo: str, kwargs: dict[str, Any]) -> None:
     """Names and value types against the algorithm's constructor (``ValueError``)."""
-    from stable_baselines3 import PPO, SAC
-
     from training.caps import CAPS_KEYS  # checked by the CAPS classes themselves
 
-    params = inspect.signature({"ppo": PPO, "sac": SAC}[algo].__init__).parameters
+    params = inspect.signature(sb3_class(algo).__init__).parameters
     for key, value in kwargs.items():
         if key in CAPS_KEYS:
             continue

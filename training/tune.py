@@ -185,11 +185,13 @@ class TuneConfig:
     repeats: int = 2
 
     def __post_init__(self) -> None:
-        from training.artifacts import ALGOS
         from training.train import VEC_ENVS, ensure_registered
 
-        if self.algo not in ALGOS:
-            raise ValueError(f"algo must be one of {ALGOS}, got {self.algo!r}")
+        if self.algo not in SEARCH_SPACES:
+            raise ValueError(
+                f"algo must be one of {', '.join(SEARCH_SPACES)} (the algorithms with a "
+                f"search space), got {self.algo!r}"
+            )
         for name, low in (
             ("n_trials", 0),
             ("timesteps", 1),

@@ -86,6 +86,11 @@ def test_algo_class_and_validation(tmp_path):
     assert algo_class("sac", {}) is SAC
     with pytest.raises(ValueError, match="algo"):
         algo_class("td3", {})
+    from sb3_contrib import TQC
+
+    assert algo_class("tqc", {}) is TQC
+    with pytest.raises(ValueError, match="PPO and SAC only"):
+        algo_class("tqc", {"caps_temporal": 0.1})
     venv = make_sb3_vec_env("seff_gym/SeffTracking-v0", 1, env_kwargs=KW)
     with pytest.raises(ValueError, match="caps_temporal"):
         CapsPPO("MlpPolicy", venv, caps_temporal=-1.0)

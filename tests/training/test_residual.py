@@ -203,10 +203,10 @@ def test_each_algorithm_has_its_own_residual_row(tmp_path):
     import shutil
 
     from training import evaluate as ev
+    from training.algorithms import ALGOS
     from training.artifacts import write_manifest
     from training.options import RESIDUAL_AGENTS_DIR
     from training.residual import RESIDUAL_LABELS
-    from training.serialization import ALGOS
 
     assert set(RESIDUAL_LABELS) == set(ALGOS)
     assert len(set(RESIDUAL_LABELS.values())) == len(ALGOS)

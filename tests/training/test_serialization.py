@@ -148,6 +148,44 @@ def test_safe_load_predicts_like_sb3_load(ppo_zip: Path) -> None:
         load_algo("sac", ppo_zip, spaces=_spaces())
 
 
+@pytest.mark.parametrize("target_entropy", ["auto", -1.5])
+def test_tqc_loads_safely_and_predicts_like_its_own_loader(
+    tmp_path: Path, target_entropy: str | float
+) -> None:
+    """TQC keeps an ``'auto'`` ``target_entropy`` as a numpy scalar, which SB3 pickles: the
+    safe loader rebuilds it (``-dim(action)``); a set one is a plain float. Either way the
+    model acts as ``TQC.load`` (which unpickles) makes it act."""
+    from sb3_contrib import TQC
+
+    model = TQC(
+        "MlpPolicy",
+        _venv(),
+        learning_starts=10,
+        batch_size=8,
+        buffer_size=64,
+        target_entropy=target_entropy,
+        policy_kwargs={"net_arch": [16, 16], "n_quantiles": 5},
+        seed=0,
+    )
+    model.learn(20)
+    model.save(tmp_path / "tqc.zip")
+    with zipfile.ZipFile(tmp_path / "tqc.zip") as z:
+        data = json.loads(z.read("data"))
+    if target_entropy == "auto":  # a numpy scalar: why the loader must rebuild it
+        assert ":serialized:" in data["target_entropy"]
+    ours = load_algo(
+        "tqc", tmp_path / "tqc.zip", spaces=_spaces(), settings={"target_entropy": target_entropy}
+    )
+    theirs = TQC.load(tmp_path / "tqc.zip", device="cpu")
+    assert ours.target_entropy == float(theirs.target_entropy) == float(model.target_entropy)
+    assert ours.target_entropy == (-3.0 if target_entropy == "auto" else -1.5)
+    obs = np.random.default_rng(2).normal(size=(8, 12)).astype(np.float32)
+    for o in obs:
+        np.testing.assert_array_equal(
+            ours.predict(o, deterministic=True)[0], theirs.predict(o, deterministic=True)[0]
+        )
+
+
 def test_replay_buffer_round_trip(tmp_path: Path) -> None:
     from stable_baselines3 import SAC
 

@@ -42,6 +42,7 @@ SHORT = {"episode_seconds": 3.0, "reference_rise_time": 0.5}
 SMOKE_HP = {
     "ppo": {"n_steps": 64, "batch_size": 64, "n_epochs": 2},
     "sac": {"learning_starts": 50, "buffer_size": 2000, "batch_size": 32},
+    "tqc": {"learning_starts": 50, "buffer_size": 2000, "batch_size": 32},
 }
 
 
@@ -148,11 +149,12 @@ def test_resume_continues_the_step_count(tmp_path: Path) -> None:
     assert json.loads((again / "config.json").read_text())["num_timesteps"] == 512
 
 
-def test_sac_resume_with_replay_buffer(tmp_path: Path) -> None:
+@pytest.mark.parametrize("algo", ["sac", "tqc"])
+def test_off_policy_resume_with_replay_buffer(tmp_path: Path, algo: str) -> None:
     out = train(
         _config(
             tmp_path,
-            "sac",
+            algo,
             total_timesteps=120,
             checkpoint_freq=60,
             save_replay_buffer=True,
@@ -163,9 +165,11 @@ def test_sac_resume_with_replay_buffer(tmp_path: Path) -> None:
     _, rb = companion_paths(ckpt)
     assert rb.is_file()
     assert len(list((out / "checkpoints").glob("*_replay_buffer.npz"))) == 1
-    out2 = train(_config(tmp_path, "sac", total_timesteps=180, resume=ckpt, eval_freq=0))
-    model = load_algo("sac", out2 / "model.zip", spaces=_spaces())
+    out2 = train(_config(tmp_path, algo, total_timesteps=180, resume=ckpt, eval_freq=0))
+    model = load_algo(algo, out2 / "model.zip", spaces=_spaces())
     assert model.num_timesteps == 180
+    assert type(model).__name__ == algo.upper()
+    assert json.loads((out2 / "config.json").read_text())["status"] == "finished"
 
 
 @pytest.mark.parametrize(
@@ -201,8 +205,10 @@ def test_corrupt_checkpoint_is_a_clear_error(tmp_path: Path) -> None:
         load_algo("ppo", bad, spaces=_spaces())
 
 
-def test_zoo_files_parse_for_both_algos_and_ids() -> None:
-    for algo in ("ppo", "sac"):
+def test_zoo_files_parse_for_every_algo_and_id() -> None:
+    from training.algorithms import ALGOS
+
+    for algo in ALGOS:
         for env_id in ENV_IDS:
             s = load_section(ROOT / "training" / "hyperparams" / f"{algo}.yml", env_id)
             assert s.normalize is not None and s.normalize["norm_reward"] is False
