@@ -2,7 +2,7 @@
 
     seff-gym evaluate     score baselines and shipped agents (the project's main job)
     seff-gym reproduce    re-run the paper's Section 5 and write its figures
-    seff-gym train        train PPO or SAC with Stable-Baselines3
+    seff-gym train        train PPO, SAC or TQC with Stable-Baselines3
     seff-gym bench        print the speed figures against their references
     seff-gym bench-training  PPO throughput: the SB3 adapter against DummyVecEnv
     seff-gym tune         Optuna hyperparameter study (SQLite or a shared database URL)
@@ -88,7 +88,7 @@ def _lazy(module: str) -> Callable[[list[str]], int]:
 COMMANDS: dict[str, tuple[Callable[[list[str]], int], str]] = {
     "evaluate": (_lazy("training.evaluate"), "score baselines and shipped agents (main job)"),
     "reproduce": (_lazy("baselines.reproduce"), "re-run the paper's Section 5"),
-    "train": (_lazy("training.train"), "train PPO or SAC (Stable-Baselines3)"),
+    "train": (_lazy("training.train"), "train PPO, SAC or TQC (Stable-Baselines3)"),
     "bench": (_lazy("seff_gym.bench"), "print speed figures against their references"),
     "demo": (_demo, "S_eff facts of the paper's CubeSat"),
     "bench-training": (_lazy("training.bench_training"), "PPO throughput, adapter vs Dummy"),

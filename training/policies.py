@@ -104,7 +104,7 @@ class AgentPolicy:
     Parameters
     ----------
     algo : str
-        ``'ppo'`` or ``'sac'``.
+        One of :data:`training.algorithms.ALGOS`.
     model_path : path
         The model zip.
     vecnormalize_path : path, optional

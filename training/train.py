@@ -1,4 +1,4 @@
-"""``seff-gym train``: PPO or SAC on a seff-gym environment with Stable-Baselines3.
+"""``seff-gym train``: PPO, SAC or TQC on a seff-gym environment with Stable-Baselines3.
 
 Hyperparameters come from a zoo-format YAML file (:mod:`training.zoo_config`;
 ``training/hyperparams/<algo>.yml`` by default), the run from a :class:`TrainConfig`.
@@ -181,7 +181,7 @@ class TrainConfig:
     Attributes
     ----------
     algo : str
-        ``'ppo'`` or ``'sac'``.
+        One of :data:`training.algorithms.ALGOS` (``'ppo'``, ``'sac'``, ``'tqc'``).
     env_id : str
         Registered id, e.g. ``'seff_gym/SeffTracking-v0'``.
     seed : int
@@ -1092,7 +1092,7 @@ def build_parser() -> argparse.ArgumentParser:
     d = TrainConfig()
     p = argparse.ArgumentParser(
         prog="seff-gym train",
-        description="Train PPO or SAC (Stable-Baselines3) on a seff-gym environment.",
+        description="Train PPO, SAC or TQC (Stable-Baselines3) on a seff-gym environment.",
         parents=[
             algo_options(d.torch_threads),
             env_options(d.eval_episodes),
@@ -1146,7 +1146,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--save-replay-buffer",
         action="store_true",
-        help="write the SAC replay buffer with every checkpoint (always on interrupt)",
+        help="write the SAC/TQC replay buffer with every checkpoint (always on interrupt)",
     )
     p.add_argument("--device", default=d.device, help="torch device (default cpu)")
     p.add_argument(

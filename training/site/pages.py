@@ -69,6 +69,7 @@ API: dict[str, tuple[str, ...]] = {
     "training": (
         "training.cli",
         "training.train",
+        "training.algorithms",
         "training.evaluate",
         "training.tune",
         "training.protocol",
