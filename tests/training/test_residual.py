@@ -154,23 +154,43 @@ def test_evaluate_scores_a_residual_agent_on_its_law(tmp_path, monkeypatch):
     assert built and all(scale == 0.3 for _, scale in built)
 
 
-@pytest.mark.parametrize("policy", ["residual", "residual-sac"])
-@pytest.mark.parametrize("env_id", [ENV, "seff_gym/SeffSunTracking-v0"])
-def test_the_shipped_residual_agent_reproduces_its_committed_paper_case(tmp_path, env_id, policy):
-    """results/residual (seff-gym evaluate --protocol full ... --policies ... residual: the
-    agents in training/residual_agents, found by default) against a re-run of the paper's
-    case: the residual agent's figures within 2e-3 relative, the learned agents' tolerance
-    (torch's CPU kernels round differently across machines, and the episode compounds it)."""
+_COMMITTED_RESIDUAL_CASES = [
+    *[
+        ("residual", env_id, policy)
+        for env_id in (ENV, "seff_gym/SeffSunTracking-v0")
+        for policy in ("residual", "residual-sac")
+    ],
+    ("residual_flight/SeffTrackingFlight-v0", "seff_gym/SeffTrackingFlight-v0", "residual-tqc"),
+    (
+        "residual_flight/SeffSunTrackingFlight-v0",
+        "seff_gym/SeffSunTrackingFlight-v0",
+        "residual-tqc",
+    ),
+]
+"""(folder under results/, env id, row) of the committed residual agents' paper cases."""
+
+
+@pytest.mark.parametrize(("folder", "env_id", "policy"), _COMMITTED_RESIDUAL_CASES)
+def test_the_shipped_residual_agent_reproduces_its_committed_paper_case(
+    tmp_path, folder, env_id, policy
+):
+    """results/residual and results/residual_flight (seff-gym evaluate --protocol full ...
+    --policies ... residual: the agents in training/residual_agents, found by default)
+    against a re-run of the paper's case: the residual agent's figures within 2e-3
+    relative, the learned agents' tolerance (torch's CPU kernels round differently across
+    machines, and the episode compounds it)."""
     import json
     from pathlib import Path
 
     root = Path(__file__).resolve().parents[2]
-    committed = json.loads((root / "results" / "residual" / "episodes.json").read_text())
+    committed = json.loads((root / "results" / folder / "episodes.json").read_text())
     (want,) = [
         e for e in committed
         if e["policy"] == policy and e["paper_case"] and e["env"] == env_id
     ]  # fmt: skip
-    res = _evaluate(None, tmp_path, policies=(policy,), episodes=0, envs=(env_id,))
+    res = _evaluate(
+        None, tmp_path, policies=(policy,), envs=(env_id,), protocol="full", episode_indices=(0,)
+    )  # the committed protocol's paper case (on the flight tier it also draws the plant)
     (got,) = [e for e in res["episodes"] if e["policy"] == policy]
     assert got["seed"] == 0
     for key in ("return", "rms_e_e_cm2", "torque_tv_per_s", "max_abs_e_e_cm2"):
