@@ -486,6 +486,12 @@ def main(argv: list[str] | None = None) -> int:
         default=0,
         help="epochs fitting the critic to the flown returns, for PPO fine-tuning (0: none)",
     )
+    parser.add_argument(
+        "--batch-size",
+        type=int,
+        default=64,
+        help="minibatch of the fits (a larger one for a dataset of 1 M steps)",
+    )
     parser.add_argument("--seed", type=int, default=0, help="student and mixing seed")
     parser.add_argument("--dataset", default=None, help="a Minari dataset id to start from")
     parser.add_argument(
@@ -506,6 +512,7 @@ def main(argv: list[str] | None = None) -> int:
             args.rounds,
             args.envs,
             args.epochs,
+            batch_size=args.batch_size,
             seed=args.seed,
             net_arch=widths,
             value_epochs=args.value_epochs,

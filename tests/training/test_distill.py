@@ -160,3 +160,24 @@ def test_behaviour_cloning_from_the_shipped_dataset_fits_actor_and_critic(tmp_pa
     critic = json.loads(lines[-1])
     assert critic["critic_samples"] == 800 - 2 * 100
     assert np.isfinite(run["value_mse"]) and run["value_mse"] == critic["value_mse"]
+
+
+def test_the_command_line_passes_the_batch_size_and_names_a_bad_one(tmp_path, monkeypatch, capsys):
+    """``--batch-size`` reaches the fits (recorded in the run's config.json); 0 is refused
+    by name with the usage error code."""
+    from pathlib import Path
+
+    pytest.importorskip("minari")
+    from training.distill import main
+
+    shipped = Path(__file__).resolve().parents[1] / "data" / "minari"
+    monkeypatch.setenv("MINARI_DATASETS_PATH", str(shipped))
+    common = ["--env", ENV, "--expert", "backstepping-smooth", "--rounds", "1", "--epochs", "1"]
+    with pytest.raises(SystemExit) as exc:
+        main([*common, "--batch-size", "0", "--out", str(tmp_path / "bad")])
+    assert exc.value.code == 2 and "batch_size" in capsys.readouterr().err
+    dataset = ["--dataset", "seff_gym/SeffTracking/backstepping-smooth-v0"]
+    assert main([*common, *dataset, "--batch-size", "400", "--out", str(tmp_path / "run")]) == 0
+    record = json.loads((tmp_path / "run" / "config.json").read_text())
+    assert record["distill"]["batch_size"] == 400
+    assert [h["samples"] for h in record["history"]] == [800]
