@@ -422,9 +422,10 @@ def decision_cost_figures(quick: bool = False) -> list[dict[str, Any]]:
     """The bench part ``distilled``: seconds per decision of a student (the PPO agents'
     network with its normalisation, one observation), as the numpy actor
     (:class:`~training.policies.NumpyMlpPolicy`) and through SB3's ``predict`` (torch, one
-    thread), against MPPI's on the same observation, same run; target: at least 100x
-    cheaper. The weights do not change the cost, so an untrained
-    student of the same shape stands in for a distilled one."""
+    thread), and of a residual agent (:class:`~training.residual.ResidualPolicy`: the
+    smooth law plus the numpy actor's bounded correction), against MPPI's on the same
+    observation, same run; target: at least 100x cheaper. The weights do not change the
+    cost, so an untrained student of the same shape stands in for a trained one."""
     import tempfile
 
     import torch
@@ -432,7 +433,8 @@ def decision_cost_figures(quick: bool = False) -> list[dict[str, Any]]:
 
     from baselines.mppi import MPPI
     from seff_gym.bench.core import best_time, figure_row
-    from training.policies import AgentPolicy, NumpyMlpPolicy
+    from training.policies import AgentPolicy, NumpyMlpPolicy, make_backstepping
+    from training.residual import DEFAULT_LAW, ResidualPolicy
     from training.serialization import save_model, save_vecnormalize
 
     torch.set_num_threads(1)
@@ -454,12 +456,18 @@ def decision_cost_figures(quick: bool = False) -> list[dict[str, Any]]:
         mppi = MPPI.from_env(env)
         n = 50 if quick else 500
         t_mppi = best_time(lambda m=mppi, o=obs: m.predict(o), max(5, n // 50))
-        for label, policy in (("numpy actor", NumpyMlpPolicy(student)), ("SB3 predict", student)):
+        actor = NumpyMlpPolicy(student)
+        residual = ResidualPolicy(actor, make_backstepping(DEFAULT_LAW, env), 0.3)
+        for label, policy in (
+            ("distilled policy, numpy actor", actor),
+            ("distilled policy, SB3 predict", student),
+            (f"residual agent ({DEFAULT_LAW} + numpy actor)", residual),
+        ):
             t = best_time(lambda p=policy, o=obs: p.predict(o), n)
             ratio = t_mppi / t
             rows.append(
                 figure_row(
-                    f"distilled policy, {label}, {env_id.split('/')[1]} (PPO network, 1 obs)",
+                    f"{label}, {env_id.split('/')[1]} (PPO network, 1 obs)",
                     t * 1e6,
                     "us/decision",
                     "MPPI predict",
