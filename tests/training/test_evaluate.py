@@ -394,6 +394,8 @@ def _committed_paper_case(**overrides):
     if not (results / "episodes.json").is_file():
         pytest.skip("no committed results/ yet")
     meta = json.loads((results / "summary.json").read_text())["meta"]
+    episodes = json.loads((results / "episodes.json").read_text())
+    scored = {e["policy"] for e in episodes}
     cfg = dict(
         out=None,
         envs=ENV_IDS,
@@ -403,20 +405,20 @@ def _committed_paper_case(**overrides):
         seed=meta["seed"],
         reference=meta["random_reference"],
         episode_indices=(0,),
-        # the residual agents' committed figures are results/residual (tests/training/
-        # test_residual.py re-runs them)
+        # the committed rows' policies (an algorithm without shipped agents has none; the
+        # residual agents' committed figures are results/residual, which tests/training/
+        # test_residual.py re-runs)
         policies=tuple(
-            p for p in POLICY_NAMES if p != "random" and p not in RESIDUAL_LABELS.values()
+            p
+            for p in POLICY_NAMES
+            if p in scored and p != "random" and p not in RESIDUAL_LABELS.values()
         ),
         plots=False,
         quiet=True,
         n_boot=10,
     )
     cfg.update(overrides)
-    committed = {
-        (e["env"], e["policy"], e["seed"], e["episode"]): e
-        for e in json.loads((results / "episodes.json").read_text())
-    }
+    committed = {(e["env"], e["policy"], e["seed"], e["episode"]): e for e in episodes}
     return evaluate(EvalConfig(**cfg)), committed
 
 
