@@ -377,14 +377,13 @@ def open_study(config: TuneConfig, attempts: int = 10, confirm: bool = False) ->
     (``confirm``: the companion study of :func:`confirm_best`, which never prunes).
 
     Workers that start together on a fresh database race to create its tables (and the
-    study); the loser's ``IntegrityError`` is retried after a short random wait, by when
-    the tables exist.
+    study); the loser's error (:func:`_lost_creation_race`) is retried after a short random
+    wait, by when the tables exist.
     """
     import random
     import time
 
     import optuna
-    from sqlalchemy.exc import IntegrityError, OperationalError
 
     sampler = optuna.samplers.TPESampler(
         seed=int(config.seed) + int(config.worker), n_startup_trials=config.n_startup_trials
@@ -407,11 +406,30 @@ def open_study(config: TuneConfig, attempts: int = 10, confirm: bool = False) ->
                 direction="maximize",
                 load_if_exists=True,
             )
-        except (IntegrityError, OperationalError):
-            if attempt == attempts - 1:
+        except Exception as exc:
+            if attempt == attempts - 1 or not _lost_creation_race(exc):
                 raise
             time.sleep(0.2 + random.random())  # noqa: S311 - jitter, not security
     raise AssertionError("unreachable")  # pragma: no cover
+
+
+_DUPLICATE_OBJECT_CODES: frozenset[str] = frozenset({"42P07", "42710"})
+"""PostgreSQL's SQLSTATEs ``duplicate_table`` and ``duplicate_object``."""
+
+
+def _lost_creation_race(exc: BaseException) -> bool:
+    """Whether ``exc`` is what a worker gets when another one created the study's tables
+    or the study first: an ``IntegrityError`` (a unique index: the study's name, or
+    PostgreSQL's ``pg_type`` entry of a table), an ``OperationalError`` (SQLite's
+    ``database is locked``, or its ``table already exists``), or PostgreSQL's
+    ``duplicate_table`` (a ``ProgrammingError``: both workers passed the check for the
+    table before either created it)."""
+    from sqlalchemy.exc import IntegrityError, OperationalError, ProgrammingError
+
+    if isinstance(exc, (IntegrityError, OperationalError)):
+        return True
+    code = getattr(getattr(exc, "orig", None), "pgcode", None)
+    return isinstance(exc, ProgrammingError) and code in _DUPLICATE_OBJECT_CODES
 
 
 def prunable(step: int, every: int, timesteps: int) -> bool:

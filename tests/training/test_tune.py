@@ -114,6 +114,41 @@ def test_the_pruner_waits_for_prune_after_of_the_steps(tmp_path):
     assert low.should_prune()
 
 
+def test_a_worker_that_loses_the_table_creation_race_retries(tmp_path, monkeypatch):
+    """Two workers on a fresh PostgreSQL database can both pass SQLAlchemy's check for the
+    ``studies`` table before either creates it; the loser gets ``duplicate_table`` (a
+    ``ProgrammingError``, SQLSTATE 42P07) and retries, by when the table exists. Any other
+    ``ProgrammingError`` is a real fault and is raised at once."""
+    import optuna
+    from sqlalchemy.exc import ProgrammingError
+
+    class PgError(Exception):
+        def __init__(self, pgcode):
+            super().__init__(pgcode)
+            self.pgcode = pgcode
+
+    calls = []
+
+    def create_study(code):
+        def fake(**kwargs):
+            calls.append(kwargs["study_name"])
+            if len(calls) == 1:
+                raise ProgrammingError("CREATE TABLE studies", {}, PgError(code))
+            return "study"
+
+        return fake
+
+    config = TuneConfig(timesteps=100, storage=f"sqlite:///{tmp_path / 's.db'}")
+    monkeypatch.setattr("time.sleep", lambda s: None)
+    monkeypatch.setattr(optuna, "create_study", create_study("42P07"))
+    assert open_study(config) == "study" and len(calls) == 2
+    calls.clear()
+    monkeypatch.setattr(optuna, "create_study", create_study("42501"))  # permission denied
+    with pytest.raises(ProgrammingError):
+        open_study(config)
+    assert len(calls) == 1
+
+
 def _workers(storage: str, study: str, out: Path, n_trials: int = 2) -> None:
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
     cmd = [
