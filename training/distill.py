@@ -434,7 +434,7 @@ def decision_cost_figures(quick: bool = False) -> list[dict[str, Any]]:
     from baselines.mppi import MPPI
     from seff_gym.bench.core import best_time, figure_row
     from training.policies import AgentPolicy, NumpyMlpPolicy, make_backstepping
-    from training.residual import DEFAULT_LAW, ResidualPolicy
+    from training.residual import DEFAULT_LAW, DEFAULT_SCALE, ResidualPolicy
     from training.serialization import save_model, save_vecnormalize
 
     torch.set_num_threads(1)
@@ -457,7 +457,7 @@ def decision_cost_figures(quick: bool = False) -> list[dict[str, Any]]:
         n = 50 if quick else 500
         t_mppi = best_time(lambda m=mppi, o=obs: m.predict(o), max(5, n // 50))
         actor = NumpyMlpPolicy(student)
-        residual = ResidualPolicy(actor, make_backstepping(DEFAULT_LAW, env), 0.3)
+        residual = ResidualPolicy(actor, make_backstepping(DEFAULT_LAW, env), DEFAULT_SCALE)
         for label, policy in (
             ("distilled policy, numpy actor", actor),
             ("distilled policy, SB3 predict", student),
