@@ -51,7 +51,12 @@ from seff_gym.engine.geometry import Satellite, paper_cubesat
 from seff_gym.envs.attitude.config import DEFAULT_TORQUE_LIMIT, OBS_INDEX, OBS_SCALES
 from seff_gym.paper import SUN_INERTIAL, VELOCITY_INERTIAL
 
-__all__ = ["BacksteppingTracking", "BacksteppingSunTracking", "DEFAULT_TORQUE_LIMIT"]
+__all__ = [
+    "BacksteppingTracking",
+    "BacksteppingSunTracking",
+    "DEFAULT_TORQUE_LIMIT",
+    "check_reference_features",
+]
 
 _OBS_Q = OBS_INDEX["q"]
 _OBS_W = OBS_INDEX["w"]
@@ -61,6 +66,16 @@ _REF_SCALE = np.array([OBS_SCALES["S_d"], OBS_SCALES["S_d_dot"], OBS_SCALES["S_d
 _OBS_MIN_LENGTH = max(_OBS_REF) + 1
 
 _B = TypeVar("_B", bound="_Backstepping")
+
+
+def check_reference_features(obs: NDArray[np.float64]) -> None:
+    """``ValueError`` unless the observations (..., n) hold the reference features
+    ``S_d, S_d', S_d''`` (``include_reference=True``), which the model-based laws decode."""
+    if obs.ndim == 0 or obs.shape[-1] < _OBS_MIN_LENGTH:
+        raise ValueError(
+            "the backstepping baselines need the reference features S_d, S_d', S_d'' "
+            f"(include_reference=True); got observations of shape {obs.shape}"
+        )
 
 
 def env_config_of(env: Any) -> Any:
@@ -117,11 +132,7 @@ class _Backstepping:
     def decode(self, obs: ArrayLike) -> tuple[NDArray[np.float64], ...]:
         """``(q, w, s_d, s_d', s_d'')`` in SI from observations (..., 12)."""
         o = np.asarray(obs, dtype=np.float64)
-        if o.shape[-1] < _OBS_MIN_LENGTH:
-            raise ValueError(
-                "the backstepping baselines need the reference features S_d, S_d', S_d'' "
-                f"(include_reference=True); got observations of length {o.shape[-1]}"
-            )
+        check_reference_features(o)
         ref = o[..., list(_OBS_REF)] * _REF_SCALE
         return o[..., _OBS_Q], o[..., _OBS_W] * _W_SCALE, ref[..., 0], ref[..., 1], ref[..., 2]
 

@@ -21,31 +21,46 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numba import njit
 from numpy.typing import NDArray
 
 from seff_gym.engine.geometry import Satellite
 
-__all__ = ["BasinMap", "basin_map", "cell_indices"]
+__all__ = ["BasinMap", "basin_map", "cell_index", "cell_indices"]
 
 _OTHER = ((1, 2), (0, 2), (0, 1))
 
 
-def cell_indices(v: NDArray[np.float64], n: int) -> NDArray[np.int64]:
-    """Cube-map cells of directions ``v`` (N, 3) (not necessarily unit)."""
-    v = np.atleast_2d(np.asarray(v, dtype=np.float64))
-    a = np.abs(v)
-    axis = np.where(
-        (a[:, 0] >= a[:, 1]) & (a[:, 0] >= a[:, 2]), 0, np.where(a[:, 1] >= a[:, 2], 1, 2)
-    )
-    rows = np.arange(v.shape[0])
-    major = v[rows, axis]
-    o1 = np.array([1, 0, 0])[axis]
-    o2 = np.array([2, 2, 1])[axis]
-    face = 2 * axis + (major < 0.0)
-    am = np.abs(major)
-    i = np.clip(((v[rows, o1] / am + 1.0) * 0.5 * n).astype(np.int64), 0, n - 1)
-    j = np.clip(((v[rows, o2] / am + 1.0) * 0.5 * n).astype(np.int64), 0, n - 1)
+@njit(cache=True, inline="always")
+def cell_index(x: float, y: float, z: float, n: int) -> int:
+    """Cube-map cell of the direction ``(x, y, z)`` (not necessarily unit; module
+    docstring): face ``2 axis + (major < 0)`` of the major axis (ties to the lower axis),
+    then the cell of the two other coordinates over the major one's magnitude."""
+    ax, ay, az = abs(x), abs(y), abs(z)
+    if ax >= ay and ax >= az:
+        axis, major, c1, c2 = 0, x, y, z
+    elif ay >= az:
+        axis, major, c1, c2 = 1, y, x, z
+    else:
+        axis, major, c1, c2 = 2, z, x, y
+    am = abs(major)
+    i = min(max(int((c1 / am + 1.0) * 0.5 * n), 0), n - 1)
+    j = min(max(int((c2 / am + 1.0) * 0.5 * n), 0), n - 1)
+    face = 2 * axis + (1 if major < 0.0 else 0)
     return (face * n + i) * n + j
+
+
+@njit(cache=True)
+def _cells(v: NDArray[np.float64], n: int) -> NDArray[np.int64]:
+    out = np.empty(v.shape[0], np.int64)
+    for r in range(v.shape[0]):
+        out[r] = cell_index(v[r, 0], v[r, 1], v[r, 2], n)
+    return out
+
+
+def cell_indices(v: NDArray[np.float64], n: int) -> NDArray[np.int64]:
+    """Cube-map cells (:func:`cell_index`) of directions ``v`` (N, 3) or (3,)."""
+    return _cells(np.ascontiguousarray(np.atleast_2d(v), dtype=np.float64), int(n))
 
 
 def _centres(n: int) -> NDArray[np.float64]:

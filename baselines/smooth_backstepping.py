@@ -102,27 +102,32 @@ area part of the argument above is proven.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 from typing import Any, ClassVar
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from baselines.backstepping import BacksteppingTracking
+from baselines.backstepping import BacksteppingTracking, check_reference_features
 from baselines.basins import basin_map
 from baselines.laws import (
-    AreaPart,
     LawTerms,
     TrackingGains,
     check_positive_gain,
-    check_state,
-    damped_pinv,
-    law_terms,
     unit_vector,
 )
-from seff_gym.dynamics.attitude import body_vector
-from seff_gym.engine.sun import sun_error_and_jacobian, sun_jacobian_rate
+from baselines.smooth_kernel import (
+    BAD_DIRECTION,
+    BAD_STATE,
+    EMPTY_BAND,
+    LAW,
+    OK,
+    TERMS,
+    crease_rotation_kernel,
+    governed_reference_kernel,
+    kernels_for,
+)
+from seff_gym.envs.attitude.layout import widths
 
 BASIN_CELLS: int = 25
 """Cube-map resolution of the governor's basin table (:mod:`baselines.basins`)."""
@@ -199,42 +204,15 @@ class SmoothTerms(LawTerms):
     rho: float
 
 
-def _softplus(y: float) -> float:
-    return max(y, 0.0) + math.log1p(math.exp(-abs(y)))
-
-
-def _sigmoid(y: float) -> float:
-    if y >= 0:
-        return 1.0 / (1.0 + math.exp(-y))
-    e = math.exp(y)
-    return e / (1.0 + e)
-
-
 def governed_reference(
     s_d: float, s_d_dot: float, s_d_ddot: float, low: float, high: float, blend: float
 ) -> tuple[float, float, float]:
     """``(S_r, S_r', S_r'')`` of the smooth clamp of ``S_d`` into ``(low, high)``."""
     if not high > low:
         raise ValueError(f"governor band is empty: low={low!r} >= high={high!r}")
-    y_u = (high - s_d) / blend
-    u = high - blend * _softplus(y_u)
-    du = _sigmoid(y_u)
-    ddu = -du * (1.0 - du) / blend
-    y_l = (u - low) / blend
-    s_r = low + blend * _softplus(y_l)
-    dl = _sigmoid(y_l)
-    ddl = dl * (1.0 - dl) / blend
-    u_dot = du * s_d_dot
-    u_ddot = ddu * s_d_dot * s_d_dot + du * s_d_ddot
-    return s_r, dl * u_dot, ddl * u_dot * u_dot + dl * u_ddot
-
-
-def _rot(axis: int, angle: float) -> NDArray[np.float64]:
-    c, s = math.cos(angle), math.sin(angle)
-    i, j = (axis + 1) % 3, (axis + 2) % 3
-    r = np.eye(3)
-    r[i, i], r[i, j], r[j, i], r[j, j] = c, -s, s, c
-    return r
+    return governed_reference_kernel(
+        float(s_d), float(s_d_dot), float(s_d_ddot), float(low), float(high), float(blend)
+    )
 
 
 def mollified_gradient(
@@ -245,19 +223,14 @@ def mollified_gradient(
     ``G_delta,j = [S(R_j(-delta) v) - S(R_j(delta) v)] / (2 delta)``; see the module
     docstring for the rate.
     """
-    g = np.empty(3)
-    gd = np.empty(3)
-    for j in range(3):
-        vals = []
-        rates = []
-        for sgn in (-1.0, 1.0):
-            r = _rot(j, sgn * delta)
-            s, gu, _ = satellite.area_derivatives(r @ v_b, r @ w)
-            vals.append(float(s))
-            rates.append(float(np.asarray(gu) @ (r @ w)))
-        g[j] = (vals[0] - vals[1]) / (2.0 * delta)
-        gd[j] = (rates[0] - rates[1]) / (2.0 * delta)
-    return g, gd
+    entry = satellite.engine_entry
+    out = np.empty(6)
+    kernel = kernels_for(entry.kind)["mollified_gradient_kernel"]
+    v = np.ascontiguousarray(v_b, dtype=np.float64)
+    ww = np.ascontiguousarray(w, dtype=np.float64)
+    if not kernel(v, ww, float(delta), entry.fgeo, entry.igeo, entry.tol, *entry.scratch(), out):
+        raise ValueError(f"v_b must be finite and non-zero, got {v_b}")
+    return out[:3], out[3:]
 
 
 def face_normals(satellite: Any) -> NDArray[np.float64]:
@@ -277,28 +250,12 @@ def crease_rotation(
     v_b: NDArray[np.float64], normals: NDArray[np.float64], pull: float, band: float
 ) -> NDArray[np.float64]:
     """Rotation ``R`` taking ``v_b`` to the hysteresis stencil centre ``v_c`` (docstring)."""
-    if pull == 0.0:
-        return np.eye(3)
-    d = np.zeros(3)
-    for n in normals:
-        x = float(v_b @ n)
-        ax = abs(x)
-        if ax >= 2.0 * band:
-            continue
-        phi = 1.0 if ax <= band else 0.5 * (1.0 + math.cos(math.pi * (ax - band) / band))
-        d -= pull * phi * (1.0 if x >= 0.0 else -1.0) * n
-    if not d.any():
-        return np.eye(3)
-    v_c = v_b + d
-    v_c = v_c / np.linalg.norm(v_c)
-    axis = np.cross(v_b, v_c)
-    s = float(np.linalg.norm(axis))
-    c = float(v_b @ v_c)
-    if s < 1e-15:
-        return np.eye(3)
-    k = axis / s
-    kx = np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
-    return np.eye(3) + s * kx + (1.0 - c) * (kx @ kx)
+    return crease_rotation_kernel(
+        np.ascontiguousarray(v_b, dtype=np.float64),
+        np.ascontiguousarray(normals, dtype=np.float64).reshape(-1, 3),
+        float(pull),
+        float(band),
+    )
 
 
 @dataclass
@@ -329,82 +286,81 @@ class BacksteppingSmooth(BacksteppingTracking):
         super().__post_init__()
         if not isinstance(self.gains, SmoothGains):
             raise ValueError(f"gains must be SmoothGains, got {type(self.gains).__name__}")
+        gn = self.gains
         pn = self.satellite.panel_normal if self.panel_normal is None else self.panel_normal
-        self._n_body = unit_vector(pn)
-        self._k_inertial = unit_vector(self.sun_inertial)
-        self._v_inertial = unit_vector(self.velocity_inertial)
-        self._basins = basin_map(self.satellite, BASIN_CELLS)
-        self._normals = face_normals(self.satellite)
+        law = np.zeros(LAW.size)
+        for name in ("k_e", "k_s", "margin_low", "margin_high", "blend", "layer"):
+            law[getattr(LAW, name)] = getattr(gn, name)
+        for name in ("hysteresis", "pinv_eps", "w_max"):
+            law[getattr(LAW, name)] = getattr(gn, name)
+        law[LAW.torque_limit] = self.torque_limit
+        law[LAW.inertia : LAW.inertia + 9] = self.satellite.require_inertia().reshape(9)
+        law[LAW.k_z : LAW.k_z + 9] = gn.k_z_matrix.reshape(9)
+        law[LAW.velocity : LAW.velocity + 3] = unit_vector(self.velocity_inertial)
+        law[LAW.sun : LAW.sun + 3] = unit_vector(self.sun_inertial)
+        law[LAW.panel_normal : LAW.panel_normal + 3] = unit_vector(pn)
+        law[LAW.basin_cells] = BASIN_CELLS
+        basins = basin_map(self.satellite, BASIN_CELLS)
+        entry = self.satellite.engine_entry
+        self._law = law
+        self._model = (
+            face_normals(self.satellite),
+            np.ascontiguousarray(basins.floor, dtype=np.float64),
+            np.ascontiguousarray(basins.ceiling, dtype=np.float64),
+            entry.fgeo,
+            entry.igeo,
+            entry.tol,
+            *entry.scratch(),
+        )
+        self._kernels = kernels_for(entry.kind)
+
+    def _check(self, status: int) -> None:
+        """The ``ValueError`` of a kernel status that is not ``OK``."""
+        if status == BAD_STATE:
+            raise ValueError("q and w must be finite and q non-zero")
+        if status == EMPTY_BAND:
+            raise ValueError("governor band is empty at this flow direction (margins too wide)")
+        if status == BAD_DIRECTION:
+            raise ValueError("the area engine refused a flow direction (not finite)")
+        if status != OK:
+            raise ValueError(f"smooth law kernel: unknown status {status}")
 
     def terms(
         self, q: ArrayLike, w: ArrayLike, s_d: float, s_d_dot: float, s_d_ddot: float
     ) -> SmoothTerms:
-        """All terms of the smooth law at state ``(q, w)`` (SI)."""
-        gn = self.gains
-        qq, ww = check_state(q, w)
-        inertia = self.satellite.require_inertia()
-        v_b = body_vector(qq, self._v_inertial)
-        floor, ceiling = self._basins.lookup(v_b)
-        band = (floor + gn.margin_low, ceiling - gn.margin_high)
-        s_r, s_r_dot, s_r_ddot = governed_reference(
-            float(s_d), float(s_d_dot), float(s_d_ddot), *band, gn.blend
+        """All terms of the smooth law at state ``(q, w)`` (SI): one call of the compiled
+        law (:func:`baselines.smooth_kernel.smooth_terms`)."""
+        qq = np.array(q, dtype=np.float64).reshape(4)
+        ww = np.array(w, dtype=np.float64).reshape(3)
+        out = np.empty(TERMS.size)
+        self._check(
+            self._kernels["smooth_terms"](
+                qq, ww, float(s_d), float(s_d_dot), float(s_d_ddot), self._law, *self._model, out
+            )
         )
-        s, g, g_dot = self.satellite.area_derivatives(v_b, ww)
-        s, g, g_dot = float(s), np.asarray(g, float), np.asarray(g_dot, float)
-        rot = crease_rotation(v_b, self._normals, gn.hysteresis, gn.hysteresis + gn.layer)
-        gs, gs_dot = mollified_gradient(self.satellite, rot @ v_b, rot @ ww, gn.layer)
-        gs, gs_dot = rot.T @ gs, rot.T @ gs_dot
-        e_r = s_r - s
-        e_r_dot = s_r_dot - float(g @ ww)
-        a = s_r_dot + gn.k_e * e_r
-        a_dot = s_r_ddot + gn.k_e * e_r_dot
-        gp, gp_dot, rho = damped_pinv(gs, gs_dot, gn.pinv_eps)
-        xi0 = gp * a
-        xi0_dot = gp * a_dot + gp_dot * a
-        e_s, e_s_dot, sj = 0.0, 0.0, np.zeros(3)
-        feedback = g * e_r
-        v1 = 0.5 * e_r * e_r
-        if gn.k_s > 0.0:
-            k_b = body_vector(qq, self._k_inertial)
-            e_s, sj = sun_error_and_jacobian(v_b, k_b, self._n_body)
-            sj_dot = sun_jacobian_rate(v_b, k_b, self._n_body, ww)
-            from seff_gym.engine.sun import sun_error_full_jacobian
+        values = {}
+        for name, width in widths(TERMS).items():
+            at = getattr(TERMS, name)
+            values[name] = out[at : at + 3].copy() if width == 3 else float(out[at])
+        return SmoothTerms(**values)
 
-            e_s_dot = float(sun_error_full_jacobian(v_b, k_b, self._n_body)[1] @ ww)
-            xi0 = xi0 - gn.k_s * e_s * sj
-            xi0_dot = xi0_dot - gn.k_s * (e_s_dot * sj + e_s * sj_dot)
-            feedback = feedback - (gn.k_s * e_s) * sj
-            v1 += 0.5 * gn.k_s * e_s * e_s
-        wm4 = gn.w_max**4
-        r2 = float(xi0 @ xi0)
-        base = 1.0 + r2 * r2 / wm4
-        c = base**-0.25
-        c_dot = -(base**-1.25) * r2 * float(xi0 @ xi0_dot) / wm4
-        xi = c * xi0
-        xi_dot = c * xi0_dot + c_dot * xi0
-        area = AreaPart(s, g, g_dot, e_r, e_r_dot, a, a_dot, gp, gp_dot)
-        base_terms = law_terms(
-            inertia,
-            ww,
-            xi,
-            xi_dot,
-            gn.k_z_matrix,
-            feedback,
-            area,
-            e_s=float(e_s),
-            e_s_dot=e_s_dot,
-            sun_jac=np.asarray(sj, float),
-            v1=v1,
-        )
-        return SmoothTerms(
-            **{f: getattr(base_terms, f) for f in LawTerms.__dataclass_fields__},
-            s_r=s_r,
-            s_r_dot=s_r_dot,
-            s_r_ddot=s_r_ddot,
-            g_smooth=gs,
-            c=float(c),
-            rho=float(rho),
-        )
+    def predict(
+        self,
+        observation: ArrayLike,
+        state: Any = None,
+        episode_start: Any = None,
+        deterministic: bool = True,
+    ) -> tuple[NDArray[np.float32], Any]:
+        """SB3 policy interface (:meth:`BacksteppingTracking.predict`): the normalised
+        action ``clip(tau / torque_limit, -1, 1)`` of one observation or a batch, in one
+        call of the compiled law (:func:`baselines.smooth_kernel.smooth_actions`)."""
+        o = np.asarray(observation, dtype=np.float64)
+        check_reference_features(o)
+        batch = np.ascontiguousarray(o.reshape(-1, o.shape[-1]))
+        act = np.empty((batch.shape[0], 3))
+        self._check(self._kernels["smooth_actions"](batch, self._law, *self._model, act))
+        act32 = act.astype(np.float32)
+        return (act32[0] if o.ndim == 1 else act32.reshape(*o.shape[:-1], 3)), state
 
     @classmethod
     def _config_kwargs(cls, config: Any) -> dict[str, Any]:

@@ -29,7 +29,7 @@ from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -40,8 +40,10 @@ from seff_gym.engine.polygons import polygon_moments, polygon_normal_area
 from seff_gym.io import load_data_file
 
 __all__ = [
+    "ENTRY_KINDS",
     "MAX_COORDINATE",
     "Box",
+    "EngineEntry",
     "Plate",
     "Satellite",
     "paper_cubesat",
@@ -58,6 +60,12 @@ SIMPLICITY_TOL = 1e-9
 #: the engine's products of coordinates (areas, moments) far inside the float range: at
 #: 1e100 m they overflow and S_eff came out as 0.
 MAX_COORDINATE = 1e3
+#: The compiled single-direction entries of the engines (:class:`EngineEntry`): the polygon
+#: engine's :func:`~seff_gym.engine.area.eval_one` (with its region grid), its
+#: :func:`~seff_gym.engine.area.eval_one_scan` (without: the same results for a satellite
+#: that never shows more than ``grid_min`` regions) and the mesh engine's
+#: :func:`~seff_gym.engine.mesh_area.mesh_eval_one`.
+ENTRY_KINDS = ("grid", "scan", "mesh")
 #: Largest satellite file read [bytes].
 MAX_FILE_BYTES = 16 * 2**20
 #: Most numbers a satellite description may hold once YAML aliases are expanded.
@@ -344,6 +352,17 @@ class Satellite:
         (1.000e-2, 6.0833e-2) m^2.
         """
         return search_area_range(self, DEFAULT_N_DIRECTIONS)
+
+    @cached_property
+    def engine_entry(self) -> EngineEntry:
+        """Which compiled entry of its engine evaluates this satellite, and the packed
+        geometry and scratch sizes that entry takes (:class:`EngineEntry`)."""
+        if self.engine == "mesh":
+            k = self.mesh.kernel_arrays
+            return EngineEntry("mesh", k.fbuf, k.ibuf, 0.0, _area.RESULT_SIZE, k.scratch.size)
+        fgeo, igeo, tol, fwork, iwork = _area.packed(self)
+        kind = "grid" if _area.may_use_grid(igeo) else "scan"
+        return EngineEntry(kind, fgeo, igeo, tol, fwork.shape[0], iwork.shape[0])
 
     @cached_property
     def kernel_buffers(self) -> _area.KernelBuffers:
@@ -640,6 +659,24 @@ class Satellite:
                 "satellite.inertia is None: give inertia= or build from parts with masses"
             )
         return self.inertia
+
+
+class EngineEntry(NamedTuple):
+    """A satellite's compiled single-direction engine entry (:data:`ENTRY_KINDS`) and its
+    arguments: every entry is called as ``entry(v, w, need, fgeo, igeo, tol, fwork,
+    iwork)`` with scratch ``fwork = zeros(n_fwork)``, ``iwork = zeros(n_iwork, int64)``
+    and writes the same results (:func:`seff_gym.engine.area.eval_one`)."""
+
+    kind: str
+    fgeo: np.ndarray
+    igeo: np.ndarray
+    tol: float
+    n_fwork: int
+    n_iwork: int
+
+    def scratch(self) -> tuple[np.ndarray, np.ndarray]:
+        """Fresh ``(fwork, iwork)`` for one caller."""
+        return np.zeros(self.n_fwork), np.zeros(self.n_iwork, np.int64)
 
 
 def _count_values(data: Any) -> int:

@@ -303,3 +303,37 @@ def test_coordinates_beyond_the_stated_range_are_refused(s):
     near = 0.9 * MAX_COORDINATE  # inside the range: exact, no overflow
     sat = Satellite.from_polygons([[[0, 0, near], [near, 0, near], [near, near, near]]])
     assert sat.effective_area([0, 0, 1]) == pytest.approx(0.5 * near**2, rel=1e-12)
+
+
+def test_the_engine_entry_names_the_compiled_entry_and_its_buffers():
+    """A polygon satellite that never shows more than grid_min regions takes the scan
+    entry, one that may the grid entry, a mesh-engine satellite the mesh entry; each
+    evaluates through its entry with the scratch the entry sizes, as from Python."""
+    from seff_gym.engine.area import (
+        NEED_GDOT,
+        RESULT_G,
+        RESULT_SEFF,
+        eval_one,
+        eval_one_scan,
+    )
+
+    rng = np.random.default_rng(0)
+    sq = np.array([[-0.05, -0.05, 0.0], [0.05, -0.05, 0.0], [0.05, 0.05, 0.0], [-0.05, 0.05, 0.0]])
+    plates = [
+        sq @ np.linalg.qr(rng.normal(size=(3, 3)))[0] + rng.normal(size=3) * 0.2 for _ in range(40)
+    ]
+    many = Satellite.from_polygons(plates, np.diag([0.04, 0.05, 0.06]))
+    v, w = np.array([0.3, -0.5, 0.8]), np.array([0.01, 0.02, -0.03])
+    for sat, kind, entry_fn in ((paper_cubesat(), "scan", eval_one_scan), (many, "grid", eval_one)):
+        entry = sat.engine_entry
+        assert entry.kind == kind and entry is sat.engine_entry  # cached
+        fwork, iwork = entry.scratch()
+        assert fwork.shape == (entry.n_fwork,) and iwork.dtype == np.int64
+        assert entry_fn(v, w, NEED_GDOT, entry.fgeo, entry.igeo, entry.tol, fwork, iwork)
+        s, g, _ = sat.area_derivatives(v, w)
+        assert fwork[-RESULT_SEFF] == s
+        np.testing.assert_array_equal(fwork[fwork.size - RESULT_G : fwork.size - RESULT_G + 3], g)
+    pytest.importorskip("trimesh")
+    from seff_gym.gallery import gallery_satellite
+
+    assert gallery_satellite("12u-dish").engine_entry.kind == "mesh"

@@ -21,7 +21,6 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from seff_gym.dynamics.flight import draw_plant
-from seff_gym.engine.area import RESULT_SIZE, packed
 from seff_gym.engine.geometry import Satellite
 from seff_gym.envs.attitude import kernel
 from seff_gym.envs.attitude.config import EnvConfig, achievable_area_range
@@ -99,12 +98,8 @@ class Model:
         self.config = config
         self.satellite: Satellite = config.satellite_model
         self.area_range: tuple[float, float] = achievable_area_range(self.satellite)
-        if self.satellite.engine == "mesh":  # the packed mesh and its scratch
-            k = self.satellite.mesh.kernel_arrays
-            fgeo, igeo, tol, n_fwork, n_iwork = k.fbuf, k.ibuf, 0.0, RESULT_SIZE, k.scratch.size
-        else:
-            fgeo, igeo, tol, fwork, iwork = packed(self.satellite)
-            n_fwork, n_iwork = fwork.shape[0], iwork.shape[0]
+        entry = self.satellite.engine_entry  # the packed geometry and its scratch sizes
+        fgeo, igeo, tol, n_fwork, n_iwork = entry[1:]
         self.fgeo, self.igeo, self.area_tol = fgeo, igeo, tol
         self.n_fwork, self.n_iwork = n_fwork, n_iwork
         self.params = kernel.pack_parameters(
@@ -114,7 +109,7 @@ class Model:
         self.obs_dim = config.obs_dim
         # the tier's own compiled entry points: an ideal model never compiles a flight one,
         # a polygon satellite's model never a mesh one
-        self.kernels: Tier = tier_for(self.satellite, igeo, config.flight is not None)
+        self.kernels: Tier = tier_for(entry.kind, config.flight is not None)
         self._flight_vectors: dict[str, tuple[int, int]] = {}
         self._flight_scalars: dict[str, tuple[int, type]] = {}
         if config.flight is not None:

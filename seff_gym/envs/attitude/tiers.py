@@ -27,10 +27,7 @@ from __future__ import annotations
 
 from typing import Any
 
-import numpy as np
-
-from seff_gym.engine.area import eval_one_scan, may_use_grid
-from seff_gym.engine.geometry import Satellite
+from seff_gym.engine.area import eval_one_scan
 from seff_gym.engine.mesh_area import mesh_eval_one
 from seff_gym.envs.attitude import flight_kernel, kernel
 from seff_gym.envs.attitude.kernel import Tier, make_tier, retarget
@@ -64,14 +61,14 @@ MESH_IDEAL, MESH_FLIGHT = _over(mesh_eval_one, "mesh")
 """The ideal and the flight tier on the mesh engine."""
 
 
-def tier_for(satellite: Satellite, igeo: np.ndarray, flight: bool) -> Tier:
-    """The tier a model of ``satellite`` (packed as ``igeo``) steps with: the mesh tiers
-    for a mesh-engine satellite, the scan tiers for a polygon satellite that never takes
-    the region grid (:func:`~seff_gym.engine.area.may_use_grid`), else the polygon tiers."""
-    if satellite.engine == "mesh":
-        pair = (MESH_IDEAL, MESH_FLIGHT)
-    elif not may_use_grid(igeo):
-        pair = (SCAN_IDEAL, SCAN_FLIGHT)
-    else:
-        pair = (kernel.IDEAL, flight_kernel.FLIGHT)
+def tier_for(entry_kind: str, flight: bool) -> Tier:
+    """The tier a model steps with, for its satellite's engine entry
+    (:attr:`seff_gym.engine.geometry.Satellite.engine_entry`): the mesh tiers on the mesh
+    engine, the scan tiers for a polygon satellite that never takes the region grid
+    (:func:`~seff_gym.engine.area.may_use_grid`), else the polygon tiers."""
+    pair = {
+        "mesh": (MESH_IDEAL, MESH_FLIGHT),
+        "scan": (SCAN_IDEAL, SCAN_FLIGHT),
+        "grid": (kernel.IDEAL, flight_kernel.FLIGHT),
+    }[entry_kind]
     return pair[1] if flight else pair[0]
