@@ -357,10 +357,9 @@ class BacksteppingSmooth(BacksteppingTracking):
         o = np.asarray(observation, dtype=np.float64)
         check_reference_features(o)
         batch = np.ascontiguousarray(o.reshape(-1, o.shape[-1]))
-        act = np.empty((batch.shape[0], 3))
+        act = np.empty((batch.shape[0], 3), np.float32)
         self._check(self._kernels["smooth_actions"](batch, self._law, *self._model, act))
-        act32 = act.astype(np.float32)
-        return (act32[0] if o.ndim == 1 else act32.reshape(*o.shape[:-1], 3)), state
+        return (act[0] if o.ndim == 1 else act.reshape(*o.shape[:-1], 3)), state
 
     @classmethod
     def _config_kwargs(cls, config: Any) -> dict[str, Any]:

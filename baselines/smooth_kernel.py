@@ -373,7 +373,8 @@ def _dot4(q):
 def smooth_actions(obs, law, normals, floor, ceiling, fgeo, igeo, tol, fwork, iwork, actions):
     """The normalised actions ``clip(tau / torque_limit, -1, 1)`` (a non-finite torque
     component commands 0) of the observations ``obs`` (n, obs_dim), decoded as
-    :meth:`baselines.backstepping._Backstepping.decode` does, into ``actions`` (n, 3);
+    :meth:`baselines.backstepping.BacksteppingTracking.decode` does, into ``actions`` (n, 3,
+    float32: rounded once, from the float64 action);
     the first row's status that is not :data:`OK`, else :data:`OK`."""
     terms = np.empty(TERMS.size)
     limit = law[LAW.torque_limit]

@@ -420,10 +420,10 @@ def _dataset_flown(dataset: Any, gamma: float) -> Flown:
 
 def decision_cost_figures(quick: bool = False) -> list[dict[str, Any]]:
     """The bench part ``distilled``: seconds per decision of a student (the PPO agents'
-    network with its normalisation, one observation), as the numpy actor
-    (:class:`~training.policies.NumpyMlpPolicy`) and through SB3's ``predict`` (torch, one
+    network with its normalisation, one observation), as the compiled actor
+    (:class:`~training.policies.CompiledMlpPolicy`) and through SB3's ``predict`` (torch, one
     thread), and of a residual agent (:class:`~training.residual.ResidualPolicy`: the
-    smooth law plus the numpy actor's bounded correction), against MPPI's on the same
+    compiled smooth law plus the compiled actor's bounded correction), against MPPI's on the same
     observation, same run; target: at least 100x cheaper. The weights do not change the
     cost, so an untrained student of the same shape stands in for a trained one."""
     import tempfile
@@ -433,7 +433,7 @@ def decision_cost_figures(quick: bool = False) -> list[dict[str, Any]]:
 
     from baselines.mppi import MPPI
     from seff_gym.bench.core import best_time, figure_row
-    from training.policies import AgentPolicy, NumpyMlpPolicy, make_backstepping
+    from training.policies import AgentPolicy, CompiledMlpPolicy, make_backstepping
     from training.residual import DEFAULT_LAW, DEFAULT_SCALE, ResidualPolicy
     from training.serialization import save_model, save_vecnormalize
 
@@ -456,12 +456,12 @@ def decision_cost_figures(quick: bool = False) -> list[dict[str, Any]]:
         mppi = MPPI.from_env(env)
         n = 50 if quick else 500
         t_mppi = best_time(lambda m=mppi, o=obs: m.predict(o), max(5, n // 50))
-        actor = NumpyMlpPolicy(student)
+        actor = CompiledMlpPolicy(student)
         residual = ResidualPolicy(actor, make_backstepping(DEFAULT_LAW, env), DEFAULT_SCALE)
         for label, policy in (
-            ("distilled policy, numpy actor", actor),
+            ("distilled policy, compiled actor", actor),
             ("distilled policy, SB3 predict", student),
-            (f"residual agent ({DEFAULT_LAW} + numpy actor)", residual),
+            (f"residual agent ({DEFAULT_LAW} + compiled actor)", residual),
         ):
             t = best_time(lambda p=policy, o=obs: p.predict(o), n)
             ratio = t_mppi / t

@@ -9,9 +9,10 @@ with ``obs`` the env's raw observation, shape ``(obs_dim,)`` or ``(n, obs_dim)``
 * :class:`AgentPolicy`: a trained SB3 model with its saved ``VecNormalize`` statistics,
   applied to the raw observation before the network, deterministic actions (nothing
   unpickled: :mod:`training.serialization`);
-* :class:`NumpyMlpPolicy`: a PPO agent's deterministic actor exported to numpy (the same
-  actions to float rounding, without SB3's per-call overhead: what a flight computer or a
-  cost-per-decision figure would run);
+* :class:`CompiledMlpPolicy`: a PPO agent's deterministic actor exported to one compiled
+  (numba) kernel, normalisation included (the same actions to float rounding, without
+  SB3's and numpy's per-call overhead: what a flight computer or a cost-per-decision
+  figure would run);
 * :func:`make_backstepping`: the paper's controllers from :mod:`baselines.backstepping`
   (model-based: they decode the true state from the raw observation).
 """
@@ -22,6 +23,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from numba import njit
 from numpy.typing import NDArray
 
 from training.serialization import ObsNormalizer, load_algo, load_obs_normalizer
@@ -31,7 +33,7 @@ __all__ = [
     "ZeroPolicy",
     "RandomPolicy",
     "AgentPolicy",
-    "NumpyMlpPolicy",
+    "CompiledMlpPolicy",
     "make_backstepping",
 ]
 
@@ -164,10 +166,66 @@ class AgentPolicy:
         return np.asarray(rows, dtype=np.float32).reshape(len(o), -1), state
 
 
-class NumpyMlpPolicy:
-    """The deterministic actor of a PPO :class:`AgentPolicy` in numpy: normalisation, the
-    ``mlp_extractor.policy_net`` layers, ``action_net``, then the clip into [-1, 1] that
-    SB3 applies to a Box action.
+#: Activations of :func:`mlp_actions` (one code per layer: applied after its linear map).
+ACT_NONE, ACT_TANH, ACT_RELU = 0, 1, 2
+
+
+@njit(cache=True, inline="always")
+def _dense(x, w, bias, activation, out):
+    """``out = act(x @ w + bias)`` for ``w`` (n_in, n_out), row by row of ``w``."""
+    n_in, n_out = w.shape
+    for j in range(n_out):
+        out[j] = bias[j]
+    for i in range(n_in):
+        xi = x[i]
+        for j in range(n_out):
+            out[j] += xi * w[i, j]
+    if activation == ACT_TANH:
+        for j in range(n_out):
+            out[j] = np.tanh(out[j])
+    elif activation == ACT_RELU:
+        for j in range(n_out):
+            out[j] = max(out[j], np.float32(0.0))
+
+
+@njit(cache=True)
+def mlp_actions(obs, mean, std, clip_obs, sizes, activation, params, out):
+    """The actions ``clip(mlp(z), -1, 1)`` of observations ``obs`` (n, d) into ``out``
+    (n, k), ``z = clip((o - mean) / std, -clip_obs, clip_obs)`` in float64 then float32
+    (SB3's ``VecNormalize`` formula, ``std = sqrt(var + epsilon)``; ``mean = 0``, ``std =
+    1`` and ``clip_obs = inf`` for raw observations). Layer ``l`` maps ``sizes[l]`` to
+    ``sizes[l + 1]`` features: its weights (``sizes[l] x sizes[l + 1]``, row-major) then
+    its bias, one after the other in ``params`` (float32), then ``activation[l]``
+    (:data:`ACT_TANH`, ...)."""
+    width = 0
+    for s in sizes:
+        width = max(width, s)
+    even = np.empty(width, np.float32)  # the input of layers 0, 2, ...
+    odd = np.empty(width, np.float32)
+    n_layers = sizes.shape[0] - 1
+    for r in range(obs.shape[0]):
+        for i in range(sizes[0]):
+            z = (np.float64(obs[r, i]) - mean[i]) / std[i]
+            even[i] = np.float32(min(max(z, -clip_obs), clip_obs))
+        at = 0
+        for layer in range(n_layers):
+            n_in, n_out = sizes[layer], sizes[layer + 1]
+            w = params[at : at + n_in * n_out].reshape(n_in, n_out)
+            bias = params[at + n_in * n_out : at + n_in * n_out + n_out]
+            if layer % 2 == 0:
+                _dense(even, w, bias, activation[layer], odd)
+            else:
+                _dense(odd, w, bias, activation[layer], even)
+            at += n_in * n_out + n_out
+        last = odd if n_layers % 2 == 1 else even
+        for j in range(sizes[-1]):
+            out[r, j] = min(max(last[j], np.float32(-1.0)), np.float32(1.0))
+
+
+class CompiledMlpPolicy:
+    """The deterministic actor of a PPO :class:`AgentPolicy` as one compiled kernel
+    (:func:`mlp_actions`): the normalisation, the ``mlp_extractor.policy_net`` layers,
+    ``action_net``, then the clip into [-1, 1] that SB3 applies to a Box action.
 
     Raises
     ------
@@ -175,24 +233,44 @@ class NumpyMlpPolicy:
         For an agent that is not PPO or whose actor is not Linear/Tanh/ReLU layers.
     """
 
-    _ACTIVATIONS = {"Tanh": np.tanh, "ReLU": lambda x: np.maximum(x, 0.0)}
+    _ACTIVATIONS = {"Tanh": ACT_TANH, "ReLU": ACT_RELU}
 
     def __init__(self, agent: AgentPolicy) -> None:
         if agent.algo != "ppo":
             raise ValueError(f"only PPO actors export, got {agent.algo!r}")
         policy = agent.model.policy
-        layers: list[tuple[str, Any]] = []
+        sizes: list[int] = []
+        activation: list[int] = []
+        params: list[NDArray[np.float32]] = []
         for module in [*policy.mlp_extractor.policy_net, policy.action_net]:
             kind = type(module).__name__
             if kind == "Linear":
                 w = module.weight.detach().cpu().numpy().astype(np.float32)
-                b = module.bias.detach().cpu().numpy().astype(np.float32)
-                layers.append(("linear", (w.T.copy(), b)))
-            elif kind in self._ACTIVATIONS:
-                layers.append(("activation", self._ACTIVATIONS[kind]))
+                if not sizes:
+                    sizes.append(w.shape[1])
+                sizes.append(w.shape[0])
+                activation.append(ACT_NONE)
+                params += [w.T.reshape(-1), module.bias.detach().cpu().numpy().astype(np.float32)]
+            elif kind in self._ACTIVATIONS and activation and activation[-1] == ACT_NONE:
+                activation[-1] = self._ACTIVATIONS[kind]
             else:
-                raise ValueError(f"cannot export a {kind} layer")
-        self.layers = layers
+                raise ValueError(f"cannot export a {kind} layer here")
+        d = sizes[0]
+        norm = agent.vec_normalize
+        if norm is None or not norm.norm_obs:
+            mean, std, clip_obs = np.zeros(d), np.ones(d), np.inf
+        else:
+            mean = np.asarray(norm.mean, np.float64)
+            std = np.sqrt(np.asarray(norm.var, np.float64) + norm.epsilon)
+            clip_obs = float(norm.clip_obs)
+        self._kernel_args = (
+            mean,
+            std,
+            clip_obs,
+            np.array(sizes, np.int64),
+            np.array(activation, np.int64),
+            np.concatenate(params).astype(np.float32),
+        )
         self.agent = agent
 
     def predict(
@@ -202,10 +280,10 @@ class NumpyMlpPolicy:
         episode_start: Any = None,
         deterministic: bool = True,
     ) -> tuple[NDArray[np.float32], Any]:
-        x = self.agent.normalize(obs)
-        for kind, layer in self.layers:
-            x = x @ layer[0] + layer[1] if kind == "linear" else layer(x)
-        return np.clip(x, -1.0, 1.0).astype(np.float32), state
+        o, single = _batch(obs)
+        out = np.empty((o.shape[0], int(self._kernel_args[3][-1])), np.float32)
+        mlp_actions(np.ascontiguousarray(o), *self._kernel_args, out)
+        return (out[0] if single else out), state
 
 
 def make_backstepping(name: str, env: Any) -> Any:

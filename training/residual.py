@@ -21,6 +21,7 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
+from numba import njit
 from numpy.typing import NDArray
 
 __all__ = [
@@ -60,11 +61,34 @@ def check_residual(law: Any, scale: Any) -> tuple[str, float]:
     return str(law), float(scale)
 
 
+@njit(cache=True, inline="always")
+def _unit_clip(x):
+    """``clip(x, -1, 1)``, NaN staying NaN (as ``np.clip``)."""
+    if x > 1.0:
+        return np.float32(1.0)
+    if x < -1.0:
+        return np.float32(-1.0)
+    return x
+
+
+@njit(cache=True)
+def _residual_into(base, a, scale, out):
+    for k in range(out.shape[0]):
+        out[k] = _unit_clip(base[k] + scale * _unit_clip(a[k]))
+
+
 def residual_action(base: NDArray[np.float32], a: Any, scale: float) -> NDArray[np.float32]:
     """The env action of a residual agent: ``clip(base + scale * clip(a, -1, 1), -1, 1)``
-    (float32), ``base`` the law's action; what training applies and evaluation scores."""
-    correction = scale * np.clip(np.asarray(a, np.float32), -1.0, 1.0)
-    return np.clip(base + correction, -1.0, 1.0).astype(np.float32)
+    in float32 (``scale`` rounded to float32, as numpy rounds a Python float against a
+    float32 array), ``base`` the law's action; what training applies and evaluation
+    scores, in one compiled call."""
+    b = np.asarray(base, np.float32)
+    x = np.asarray(a, np.float32)
+    if b.shape != x.shape:
+        raise ValueError(f"the correction's shape {x.shape} is not the law's {b.shape}")
+    out = np.empty(b.shape, np.float32)
+    _residual_into(b.reshape(-1), x.reshape(-1), np.float32(scale), out.reshape(-1))
+    return out
 
 
 def residual_of(record: dict[str, Any]) -> tuple[str, float] | None:

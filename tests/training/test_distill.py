@@ -60,13 +60,13 @@ def test_dagger_run_writes_an_agent_that_imitates_the_expert(tmp_path):
     assert gap < 0.7 * untrained, (gap, untrained)
 
 
-def test_numpy_actor_gives_the_agents_actions():
-    """The cost-per-decision figure times the numpy export of the actor: it must act as
+def test_the_compiled_actor_gives_the_agents_actions():
+    """The cost-per-decision figure times the compiled export of the actor: it must act as
     the SB3 policy does (to float32 rounding), here on a shipped PPO agent."""
     from pathlib import Path
 
     import seff_gym  # noqa: F401
-    from training.policies import AgentPolicy, NumpyMlpPolicy
+    from training.policies import AgentPolicy, CompiledMlpPolicy
 
     run = Path(__file__).resolve().parents[2] / "training" / "agents" / "SeffTracking-v0" / "ppo"
     env = gym.make(ENV)
@@ -76,7 +76,7 @@ def test_numpy_actor_gives_the_agents_actions():
         run / "seed0" / "vecnormalize.npz",
         spaces=(env.observation_space, env.action_space),
     )
-    export = NumpyMlpPolicy(agent)
+    export = CompiledMlpPolicy(agent)
     obs, _ = env.reset(seed=3)
     for _ in range(50):
         want, _ = agent.predict(obs)
@@ -181,3 +181,26 @@ def test_the_command_line_passes_the_batch_size_and_names_a_bad_one(tmp_path, mo
     record = json.loads((tmp_path / "run" / "config.json").read_text())
     assert record["distill"]["batch_size"] == 400
     assert [h["samples"] for h in record["history"]] == [800]
+
+
+def test_the_compiled_actor_exports_relu_layers_and_raw_observations(tmp_path):
+    """A ReLU network of other widths, trained on raw observations (no VecNormalize):
+    the compiled actor acts as SB3's policy does."""
+    import torch
+    from stable_baselines3 import PPO
+
+    import seff_gym  # noqa: F401
+    from training.policies import AgentPolicy, CompiledMlpPolicy
+    from training.serialization import save_model
+
+    env = gym.make(ENV)
+    kwargs = {"net_arch": [16, 8, 24], "activation_fn": torch.nn.ReLU}
+    model = PPO("MlpPolicy", env, policy_kwargs=kwargs, seed=1, device="cpu")
+    save_model(model, tmp_path / "model.zip")
+    agent = AgentPolicy(
+        "ppo", tmp_path / "model.zip", spaces=(env.observation_space, env.action_space)
+    )
+    export = CompiledMlpPolicy(agent)
+    batch = np.stack([env.observation_space.sample() * 0.1 for _ in range(16)])
+    np.testing.assert_allclose(export.predict(batch)[0], agent.predict(batch)[0], atol=2e-6)
+    assert export.predict(batch[0])[0].shape == (3,)

@@ -249,3 +249,22 @@ def test_each_algorithm_has_its_own_residual_row(tmp_path):
     write_manifest(tmp_path)
     none, notes = rows("residual-sac")
     assert none == [] and any("no residual-sac agents" in n for n in notes)
+
+
+def test_the_residual_action_is_the_clipped_sum_in_float32():
+    """residual_action (compiled) against numpy's clip(base + scale * clip(a, -1, 1), -1,
+    1) in float32, bit for bit, on actions inside and outside [-1, 1] and NaN."""
+    from training.residual import residual_action
+
+    rng = np.random.default_rng(4)
+    for scale in (0.3, 0.1, 1.7):
+        base = rng.uniform(-1.0, 1.0, (200, 3)).astype(np.float32)
+        a = rng.uniform(-3.0, 3.0, (200, 3)).astype(np.float32)
+        a[0, 1] = np.nan
+        want = np.clip(base + scale * np.clip(a, -1.0, 1.0), -1.0, 1.0)
+        assert want.dtype == np.float32
+        got = np.array([residual_action(b, x, scale) for b, x in zip(base, a, strict=True)])
+        np.testing.assert_array_equal(got, want)
+        assert got.dtype == np.float32 and np.isnan(got[0, 1])
+    with pytest.raises(ValueError, match="shape"):
+        residual_action(np.zeros(3, np.float32), np.zeros(2, np.float32), 0.3)
