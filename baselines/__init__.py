@@ -7,7 +7,14 @@ an anti-chattering backstepping law and sampling MPC (MPPI).
 """
 
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any
+
+from seff_gym.compile_cache import key_by_source
+
+# Before any kernel here is defined: the smooth law's kernel calls baselines.basins', and a
+# cached caller keeps its callees' code, so the whole folder's source keys their cache.
+key_by_source(Path(__file__).resolve().parent)
 
 from baselines.backstepping import BacksteppingSunTracking, BacksteppingTracking
 from baselines.laws import SunTrackingGains, TrackingGains

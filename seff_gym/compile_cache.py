@@ -16,6 +16,12 @@ locator, tried before numba's own) files the package's functions under their pat
 relative to the package, ``<folder>/envs/attitude/kernel.*.nbi``, with the source hash as
 their stamp: every copy of the same source shares one cache.
 
+A project built on the package (the baselines, the training code, a user's own) keys its
+kernels the same way with :func:`key_by_source`: its files are filed under
+``<folder>/<its folder's name>-<hash of its own sources>`` and stamped with that hash, so an
+edit of any of its files (a kernel that calls another file's kernel keeps a copy of that
+code) starts a fresh cache for them.
+
 While a kernel of the package actually compiles (not when it loads from the cache), one
 line on stderr says so, once per process (:data:`PROGRESS_LINE`). Both hooks use numba
 internals (``numba.core.caching``, ``numba.core.event``); where those differ, the hook is
@@ -30,7 +36,13 @@ import sys
 from pathlib import Path
 from typing import Any
 
-__all__ = ["PROGRESS_LINE", "SourceKeyedLocator", "cache_folder", "use_source_keyed_cache"]
+__all__ = [
+    "PROGRESS_LINE",
+    "SourceKeyedLocator",
+    "cache_folder",
+    "key_by_source",
+    "use_source_keyed_cache",
+]
 
 _PACKAGE = Path(__file__).resolve().parent
 
@@ -47,15 +59,25 @@ _COLD_START_SECONDS = {"ideal": 45, "flight": 100}
 SourceKeyedLocator: Any = None
 """The cache locator class of the package's files (None where numba has no locator API)."""
 
-_state: dict[str, Any] = {"folder": None, "printed": False, "listener": None}
+_state: dict[str, Any] = {"folder": None, "printed": False, "listener": None, "trees": {}}
 
 
-def _source_hash() -> str:
+def _source_hash(root: Path | None = None) -> str:
+    """A hash of every ``*.py`` under ``root`` (the package by default), path and bytes."""
+    root = _PACKAGE if root is None else root
     h = hashlib.sha1()
-    for path in sorted(_PACKAGE.rglob("*.py")):
-        h.update(path.relative_to(_PACKAGE).as_posix().encode())
+    for path in sorted(root.rglob("*.py")):
+        h.update(path.relative_to(root).as_posix().encode())
         h.update(path.read_bytes())
     return h.hexdigest()[:16]
+
+
+def key_by_source(root: str | Path) -> None:
+    """Key the cache of the kernels in the files under ``root`` (another package, built on
+    this one) by a hash of its sources, as the package's own are (module docstring)."""
+    path = Path(root).resolve()
+    if path not in _state["trees"] and path != _PACKAGE:
+        _state["trees"][path] = _source_hash(path)
 
 
 def _base() -> Path:
@@ -74,6 +96,26 @@ def _in_package(py_file: str) -> Path | None:
         return None
 
 
+def _locate(py_file: str) -> tuple[Path, Path, str] | None:
+    """``(folder, path relative to it, stamp)`` that ``py_file``'s kernels are filed
+    under: the package's source-keyed folder, or a registered tree's (:func:`key_by_source`)
+    sub-folder; None for any other file."""
+    folder = _state["folder"]
+    if folder is None:
+        return None
+    relative = _in_package(py_file)
+    if relative is not None:
+        return folder, relative, folder.name
+    try:
+        resolved = Path(py_file).resolve()
+    except (OSError, RuntimeError):
+        return None
+    for root, stamp in _state["trees"].items():
+        if resolved.is_relative_to(root):
+            return folder / f"{root.name}-{stamp}", resolved.relative_to(root), stamp
+    return None
+
+
 def cache_folder() -> Path | None:
     """The folder numba caches the package's kernels in (None before
     :func:`use_source_keyed_cache`, or where it kept numba's default)."""
@@ -89,11 +131,13 @@ def _make_locator_class() -> Any:
         package>`` and stamps it with the package's source hash, so that numba's cache
         index does not depend on where the source lies or when it was written."""
 
-        def __init__(self, py_func: Any, py_file: str, folder: Path, relative: Path) -> None:
+        def __init__(
+            self, py_func: Any, py_file: str, folder: Path, relative: Path, stamp: str
+        ) -> None:
             self._py_file = py_file  # numba's warnings name it
             self._lineno = py_func.__code__.co_firstlineno
             self._cache_path = str(folder.joinpath(*relative.parent.parts))
-            self._stamp = folder.name
+            self._stamp = stamp
 
         def get_cache_path(self) -> str:
             return self._cache_path
@@ -108,12 +152,11 @@ def _make_locator_class() -> Any:
         def from_function(cls, py_func: Any, py_file: str) -> Any:
             import numba
 
-            folder = _state["folder"]
-            relative = _in_package(py_file)
+            located = _locate(py_file)
             # only while numba's cache is ours (a user may point it elsewhere later)
-            if folder is None or relative is None or numba.config.CACHE_DIR != str(folder):
+            if located is None or numba.config.CACHE_DIR != str(_state["folder"]):
                 return None
-            self = cls(py_func, py_file, folder, relative)
+            self = cls(py_func, py_file, *located)
             try:
                 self.ensure_cache_path()
             except OSError:

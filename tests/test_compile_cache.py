@@ -118,3 +118,53 @@ def test_the_progress_line_is_printed_once_and_only_for_the_packages_kernels(mon
     err = capsys.readouterr().err
     assert err.count("seff-gym: compiling the numba kernels") == 1
     assert str(_numba_cache.cache_folder()) in err
+
+
+_TREE_MAIN = """
+import sys
+from seff_gym.compile_cache import key_by_source
+key_by_source(sys.argv[1])
+sys.path.insert(0, sys.argv[1])
+import caller
+print(caller.twice(), sum(caller.twice.stats.cache_hits.values()))
+"""
+
+
+def _run_tree(tree, cache):
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(cache)}
+    env.pop("NUMBA_CACHE_LOCATOR_CLASSES", None)
+    done = subprocess.run(
+        [sys.executable, "-c", _TREE_MAIN, str(tree)],
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert done.returncode == 0, done.stderr[-3000:]
+    value, hits = done.stdout.split()
+    return float(value), int(hits)
+
+
+def test_a_registered_tree_recompiles_a_caller_when_its_callees_file_changes(tmp_path):
+    """A kernel that calls another file's kernel keeps a copy of its code in its cache;
+    numba's own stamp (the caller's file) would serve the stale copy after an edit of the
+    callee's file. key_by_source stamps the tree's kernels with the tree's source hash."""
+    tree, cache = tmp_path / "proj", tmp_path / "cache"
+    tree.mkdir()
+    (tree / "callee.py").write_text(
+        "from numba import njit\n\n@njit(cache=True)\ndef value():\n    return 1.0\n"
+    )
+    (tree / "caller.py").write_text(
+        "from numba import njit\nfrom callee import value\n\n"
+        "@njit(cache=True)\ndef twice():\n    return 2.0 * value()\n"
+    )
+    assert _run_tree(tree, cache) == (2.0, 0)  # compiled
+    assert _run_tree(tree, cache) == (2.0, 1)  # loaded
+    stat = (tree / "caller.py").stat()
+    (tree / "callee.py").write_text(
+        "from numba import njit\n\n@njit(cache=True)\ndef value():\n    return 5.0\n"
+    )
+    os.utime(tree / "caller.py", ns=(stat.st_atime_ns, stat.st_mtime_ns))
+    assert _run_tree(tree, cache) == (10.0, 0)  # the edit is seen, not the stale copy
+    folders = [p.name for p in next(cache.glob("seff-gym/numba/*")).iterdir()]
+    assert sum(name.startswith("proj-") for name in folders) == 2  # one per source state
