@@ -183,11 +183,12 @@ def _install_locator() -> None:
 
 
 def _on_compile(dispatcher: Any) -> None:
-    """Print :data:`PROGRESS_LINE` at the first compile of one of the package's kernels."""
+    """Print :data:`PROGRESS_LINE` at the first compile of a kernel of the package or of a
+    tree keyed by its source (:func:`key_by_source`)."""
     if _state["printed"]:
         return
     code = getattr(getattr(dispatcher, "py_func", None), "__code__", None)
-    if code is None or _in_package(code.co_filename) is None:
+    if code is None or _locate(code.co_filename) is None:  # the package's or a tree's
         return
     _state["printed"] = True
     folder = _state["folder"]
