@@ -28,6 +28,7 @@ from training.algorithms import ALGOS
 
 __all__ = [
     "AGENTS_DIR",
+    "LONG_AGENTS_DIR",
     "DEFAULT_ENV_ID",
     "RESIDUAL_AGENTS_DIR",
     "VEC_ENVS",
@@ -40,6 +41,10 @@ __all__ = [
 
 AGENTS_DIR: Path = Path(__file__).resolve().parent / "agents"
 """The shipped agents' folder (``training/agents``), the default ``--agents``."""
+
+LONG_AGENTS_DIR: Path = Path(__file__).resolve().parent / "long_agents"
+"""Shipped agents continued to a longer budget (``training/long_agents``: the same layout;
+``seff-gym train --resume`` of an agent of :data:`AGENTS_DIR`, :mod:`training.curves`)."""
 
 RESIDUAL_AGENTS_DIR: Path = Path(__file__).resolve().parent / "residual_agents"
 """The shipped residual agents' folder (``training/residual_agents``: the same layout, each
