@@ -98,6 +98,10 @@ before the saturation and ``-k_s e_s H^T`` to the cross term (paper Theorem), wi
 ``V = 1/2 e_r^2 + 1/2 k_s e_s^2 + 1/2 z1^T I z1``; as in the paper, ``e_s' = H w`` holds
 only for rotations about the flow (:mod:`baselines.laws`, "the gap"), so for it only the
 area part of the argument above is proven.
+
+Implementation: :mod:`baselines.smooth_kernel` computes the law (compiled, one call per
+decision); this module holds its derivation, its gains, the helpers that expose its parts
+and the SB3 policy, :class:`BacksteppingSmooth`.
 """
 
 from __future__ import annotations
