@@ -39,6 +39,7 @@ from seff_gym.engine.area import (
     eval_one,
     eval_one_scan,
 )
+from seff_gym.engine.geometry import ENTRY_KINDS
 from seff_gym.engine.mesh_area import mesh_eval_one
 from seff_gym.engine.sun import (
     sun_error_and_jacobian,
@@ -410,7 +411,7 @@ def kernels_for(entry_kind: str) -> dict[str, Any]:
     each compiles at its first call)."""
     if entry_kind not in _COMPILED:
         if entry_kind not in _ENTRIES:
-            raise ValueError(f"entry_kind must be one of grid, scan, mesh, got {entry_kind!r}")
+            raise ValueError(f"entry_kind must be one of {ENTRY_KINDS}, got {entry_kind!r}")
         _COMPILED[entry_kind] = retarget(
             f"smooth-{entry_kind}", _DRIVERS, {"eval_one": _ENTRIES[entry_kind]}
         )
