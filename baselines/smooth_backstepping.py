@@ -293,10 +293,9 @@ class BacksteppingSmooth(BacksteppingTracking):
         gn = self.gains
         pn = self.satellite.panel_normal if self.panel_normal is None else self.panel_normal
         law = np.zeros(LAW.size)
-        for name in ("k_e", "k_s", "margin_low", "margin_high", "blend", "layer"):
+        for name in ("k_e", "k_s", "margin_low", "margin_high", "blend", "layer", "hysteresis"):
             law[getattr(LAW, name)] = getattr(gn, name)
-        for name in ("hysteresis", "pinv_eps", "w_max"):
-            law[getattr(LAW, name)] = getattr(gn, name)
+        law[LAW.pinv_eps], law[LAW.w_max] = gn.pinv_eps, gn.w_max
         law[LAW.torque_limit] = self.torque_limit
         law[LAW.inertia : LAW.inertia + 9] = self.satellite.require_inertia().reshape(9)
         law[LAW.k_z : LAW.k_z + 9] = gn.k_z_matrix.reshape(9)

@@ -55,21 +55,28 @@ def _clone(src, dst, mtime):
         os.utime(path, (mtime, mtime))
 
 
-def _run_kernel(root, cache):
-    env = {**os.environ, "NUMBA_CACHE_DIR": str(cache), "PYTHONPATH": str(root)}
+def _python(code, arg, cache, **env_extra):
+    """``python -c code arg`` with numba's cache at ``cache`` (and no locator override),
+    which must succeed; its stdout and stderr."""
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(cache), **env_extra}
     env.pop("NUMBA_CACHE_LOCATOR_CLASSES", None)
     done = subprocess.run(
-        [sys.executable, "-c", _KERNEL, str(root)],
-        cwd=root,
+        [sys.executable, "-c", code, str(arg)],
+        cwd=env_extra.get("PYTHONPATH"),
         env=env,
         capture_output=True,
         text=True,
         timeout=600,
     )
     assert done.returncode == 0, done.stderr[-3000:]
-    counts, folder = done.stdout.strip().splitlines()
+    return done.stdout, done.stderr
+
+
+def _run_kernel(root, cache):
+    out, err = _python(_KERNEL, root, cache, PYTHONPATH=str(root))
+    counts, folder = out.strip().splitlines()
     hits, misses = map(int, counts.split())
-    return hits, misses, folder, done.stderr
+    return hits, misses, folder, err
 
 
 def test_a_second_clone_of_the_same_source_loads_the_firsts_kernels(tmp_path):
@@ -131,17 +138,7 @@ print(caller.twice(), sum(caller.twice.stats.cache_hits.values()))
 
 
 def _run_tree(tree, cache):
-    env = {**os.environ, "NUMBA_CACHE_DIR": str(cache)}
-    env.pop("NUMBA_CACHE_LOCATOR_CLASSES", None)
-    done = subprocess.run(
-        [sys.executable, "-c", _TREE_MAIN, str(tree)],
-        env=env,
-        capture_output=True,
-        text=True,
-        timeout=300,
-    )
-    assert done.returncode == 0, done.stderr[-3000:]
-    value, hits = done.stdout.split()
+    value, hits = _python(_TREE_MAIN, tree, cache)[0].split()
     return float(value), int(hits)
 
 

@@ -271,6 +271,7 @@ class CompiledMlpPolicy:
             np.array(activation, np.int64),
             np.concatenate(params).astype(np.float32),
         )
+        self._n_actions = sizes[-1]
         self.agent = agent
 
     def predict(
@@ -281,7 +282,7 @@ class CompiledMlpPolicy:
         deterministic: bool = True,
     ) -> tuple[NDArray[np.float32], Any]:
         o, single = _batch(obs)
-        out = np.empty((o.shape[0], int(self._kernel_args[3][-1])), np.float32)
+        out = np.empty((o.shape[0], self._n_actions), np.float32)
         mlp_actions(np.ascontiguousarray(o), *self._kernel_args, out)
         return (out[0] if single else out), state
 

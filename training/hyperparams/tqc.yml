@@ -5,8 +5,9 @@
 # SAC's settings (sac.yml: one environment, one gradient step per env step, a [64, 64] net,
 # 150 k steps) with TQC's distributional critic at sb3-contrib's defaults: 2 critics of 25
 # quantiles each, the top 2 quantiles of each dropped from the target (the TQC paper used 5
-# critics on MuJoCo). So a TQC run differs from a SAC run only in its critic. On a 2-core machine a run costs about
-# 2.5 times a SAC run (45-50 against 110-120 env-steps/s on one core).
+# critics on MuJoCo). So a TQC run differs from a SAC run only in its critic. On a 2-core
+# machine a run costs about 2.5 times a SAC run (45-50 against 110-120 env-steps/s on one
+# core).
 
 seff_gym/SeffTracking-v0: &tqc_defaults
   n_timesteps: !!float 1.5e5

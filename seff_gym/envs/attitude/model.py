@@ -99,11 +99,10 @@ class Model:
         self.satellite: Satellite = config.satellite_model
         self.area_range: tuple[float, float] = achievable_area_range(self.satellite)
         entry = self.satellite.engine_entry  # the packed geometry and its scratch sizes
-        fgeo, igeo, tol, n_fwork, n_iwork = entry[1:]
-        self.fgeo, self.igeo, self.area_tol = fgeo, igeo, tol
-        self.n_fwork, self.n_iwork = n_fwork, n_iwork
+        self.fgeo, self.igeo, self.area_tol = entry.fgeo, entry.igeo, entry.tol
+        self.n_fwork, self.n_iwork = entry.n_fwork, entry.n_iwork
         self.params = kernel.pack_parameters(
-            config, self.satellite.require_inertia(), tol, *self.area_range
+            config, self.satellite.require_inertia(), entry.tol, *self.area_range
         )
         self.obs_low, self.obs_high = kernel.observation_bounds(config, *self.area_range)
         self.obs_dim = config.obs_dim
