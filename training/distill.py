@@ -26,6 +26,14 @@ layout of a training run, so ``seff-gym evaluate --model ENV:ppo:SEED:PATH --mod
 dagger`` scores it, and ``seff-gym train --algo ppo --init-from PATH`` fine-tunes it with PPO
 (a fresh run that starts from the student's weights and observation statistics).
 
+**Residual distillation** (``--residual-scale S``): the student is a residual agent on the
+smooth law (:mod:`training.residual`), flying ``clip(law(obs) + S a, -1, 1)``, and is fitted
+to the correction that makes it fly the expert's action,
+``clip((expert - law) / S, -1, 1)`` (:func:`training.residual.residual_target`). The
+run's ``config.json`` records the law and the scale as a residual training run does, so
+``seff-gym evaluate`` puts the student back on its law and ``seff-gym train --init-from
+PATH --residual-scale S`` fine-tunes it in the same wrapper.
+
 The ``imitation`` package's BC and DAgger are not used: its releases pin gymnasium ~0.29
 and stable-baselines3 ~2.2, older than this project's gymnasium >= 1.0 and SB3 2.x.
 """
@@ -45,6 +53,7 @@ import seff_gym  # noqa: F401  (registers the ids)
 from seff_gym.envs.registration import ENV_IDS
 from seff_gym.io import atomic_write_text, check_output_folder
 from training.datasets import SEED_BASE, episode_env_kwargs
+from training.residual import DEFAULT_LAW, check_residual, residual_action, residual_target
 from training.serialization import ObsNormalizer
 from training.train import DEFAULT_CONF_DIR
 from training.zoo_config import load_section
@@ -83,6 +92,8 @@ class DistillConfig:
         seed: int = 0,
         net_arch: tuple[int, ...] | None = None,
         value_epochs: int = 0,
+        residual_scale: float | None = None,
+        residual_law: str = DEFAULT_LAW,
     ) -> None:
         if env_id not in ENV_IDS:
             raise ValueError(f"env must be an attitude id {list(ENV_IDS)}, got {env_id!r}")
@@ -116,6 +127,13 @@ class DistillConfig:
         )
         self.net_arch = None if net_arch is None else tuple(net_arch)
         self.value_epochs = value_epochs
+        if residual_scale is not None:
+            residual_law, residual_scale = check_residual(residual_law, residual_scale)
+        self.residual_scale, self.residual_law = residual_scale, residual_law
+
+    def residual(self) -> tuple[str, float] | None:
+        """``(law, scale)`` of a residual student, None for a plain one."""
+        return None if self.residual_scale is None else (self.residual_law, self.residual_scale)
 
     def as_dict(self) -> dict[str, Any]:
         return dict(vars(self))
@@ -288,6 +306,8 @@ def fly_round(
         cfg.env_id, num_envs=cfg.envs, vectorization_mode="vector_entry_point", **kwargs
     )
     expert = POLICY_REGISTRY[cfg.expert](venv)
+    residual = cfg.residual()
+    law = None if residual is None else POLICY_REGISTRY[residual[0]](venv)
     rng = np.random.default_rng([cfg.seed, round_index])
     first = DAGGER_SEED_BASE + (cfg.seed * 1000 + round_index) * cfg.envs
     obs, _ = venv.reset(seed=first)
@@ -297,14 +317,17 @@ def fly_round(
     alive = np.ones(cfg.envs, bool)
     cut = np.zeros(cfg.envs, bool)  # the episode ended at its time limit
     for _ in range(steps):
-        label, _ = expert.predict(obs, episode_start=start)
+        label = np.asarray(expert.predict(obs, episode_start=start)[0], np.float32)
+        base = None if law is None else law.predict(obs)[0]
         if stats is None or beta >= 1.0:
             act = label
         else:
             mine, _ = model.predict(stats.normalize_obs(obs), deterministic=True)
+            if base is not None:  # the student's correction on its law
+                mine = residual_action(base, mine, residual[1])
             act = np.where(rng.random(cfg.envs)[:, None] < beta, label, mine)
         seen_obs.append(obs.copy())
-        seen_act.append(np.asarray(label, np.float32).copy())
+        seen_act.append(label.copy() if base is None else residual_target(base, label, residual[1]))
         seen_alive.append(alive.copy())
         obs, reward, terminated, truncated, _ = venv.step(act)
         seen_rew.append(np.asarray(reward, float))
@@ -339,7 +362,7 @@ def distill(cfg: DistillConfig, out: Path, dataset: Any = None, log: Any = print
     gamma = float(model.gamma)  # ppo.yml's, the horizon PPO fine-tunes with
     history: list[dict[str, Any]] = []
     if dataset is not None:
-        data = _dataset_flown(dataset, gamma)
+        data = _dataset_flown(dataset, gamma, cfg)
         rounds = [(None, 0.0)] + [(k, 0.5**k) for k in range(1, cfg.rounds)]
     else:
         n_obs = model.observation_space.shape[0]
@@ -368,6 +391,7 @@ def distill(cfg: DistillConfig, out: Path, dataset: Any = None, log: Any = print
             "beta": beta,
             "samples": int(len(obs)),
             "mse": loss,
+            "saturated": float(np.mean(np.abs(act) >= 1.0)),
             "wall_s": time.perf_counter() - t0,
         }
         history.append(record)
@@ -401,18 +425,34 @@ def distill(cfg: DistillConfig, out: Path, dataset: Any = None, log: Any = print
         "history": history,
         "value_mse": value_mse,
     }
+    if cfg.residual() is not None:  # what evaluation and --init-from read (residual_of)
+        run["train_config"] = {
+            "residual_scale": cfg.residual_scale,
+            "residual_law": cfg.residual_law,
+        }
     atomic_write_text(out / "config.json", json.dumps(run, indent=1) + "\n")
     return run
 
 
-def _dataset_flown(dataset: Any, gamma: float) -> Flown:
+def _dataset_flown(dataset: Any, gamma: float, cfg: DistillConfig) -> Flown:
     """A Minari dataset's episodes as :class:`Flown` (its returns under ``gamma``, the
-    horizon before a time limit masked as in :func:`fly_round`)."""
+    horizon before a time limit masked as in :func:`fly_round`; for a residual student,
+    the corrections on ``cfg``'s law that fly the recorded actions)."""
+    residual = cfg.residual()
+    law = None
+    if residual is not None:
+        from baselines import POLICY_REGISTRY
+
+        law = POLICY_REGISTRY[residual[0]](gym.make(cfg.env_id))
     parts: list[list[np.ndarray]] = [[], [], [], []]
     for e in dataset.iterate_episodes():
         cut = bool(e.truncations[-1]) and not bool(e.terminations[-1])
-        parts[0].append(np.asarray(e.observations[:-1], np.float32))
-        parts[1].append(np.asarray(e.actions, np.float32))
+        obs = np.asarray(e.observations[:-1], np.float32)
+        act = np.asarray(e.actions, np.float32)
+        if law is not None:
+            act = residual_target(law.predict(obs)[0], act, residual[1])
+        parts[0].append(obs)
+        parts[1].append(act)
         parts[2].append(discounted_returns(np.asarray(e.rewards, float), gamma))
         parts[3].append(critic_mask(len(e.actions), cut, gamma))
     return Flown(*(np.concatenate(p) for p in parts))
@@ -505,6 +545,15 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--net-arch", default=None, help="hidden widths, e.g. 256,256 (default: the PPO agents')"
     )
+    parser.add_argument(
+        "--residual-scale",
+        type=float,
+        default=None,
+        help="distil into a residual agent on --residual-law with this bound (training.residual)",
+    )
+    parser.add_argument(
+        "--residual-law", default=DEFAULT_LAW, help=f"the residual's law (default {DEFAULT_LAW})"
+    )
     parser.add_argument("--out", required=True, help="run folder")
     args = parser.parse_args(argv)
     try:
@@ -524,6 +573,8 @@ def main(argv: list[str] | None = None) -> int:
             seed=args.seed,
             net_arch=widths,
             value_epochs=args.value_epochs,
+            residual_scale=args.residual_scale,
+            residual_law=args.residual_law,
         )
     except ValueError as exc:
         parser.error(str(exc))

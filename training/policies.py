@@ -26,7 +26,12 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
-from training.serialization import ObsNormalizer, load_algo, load_obs_normalizer
+from training.serialization import (
+    ObsNormalizer,
+    load_algo,
+    load_obs_normalizer,
+    normalize_into,
+)
 
 __all__ = [
     "BASELINE_POLICIES",
@@ -191,9 +196,9 @@ def _dense(x, w, bias, activation, out):
 @njit(cache=True)
 def mlp_actions(obs, mean, std, clip_obs, sizes, activation, params, out):
     """The actions ``clip(mlp(z), -1, 1)`` of observations ``obs`` (n, d) into ``out``
-    (n, k), ``z = clip((o - mean) / std, -clip_obs, clip_obs)`` in float64 then float32
-    (SB3's ``VecNormalize`` formula, ``std = sqrt(var + epsilon)``; ``mean = 0``, ``std =
-    1`` and ``clip_obs = inf`` for raw observations). Layer ``l`` maps ``sizes[l]`` to
+    (n, k), ``z`` the normalised observation (SB3's ``VecNormalize`` formula,
+    :func:`training.serialization.normalize_into`; ``mean = 0``, ``std = 1`` and ``clip_obs
+    = inf`` for raw observations). Layer ``l`` maps ``sizes[l]`` to
     ``sizes[l + 1]`` features: its weights (``sizes[l] x sizes[l + 1]``, row-major) then
     its bias, one after the other in ``params`` (float32), then ``activation[l]``
     (:data:`ACT_TANH`, ...)."""
@@ -204,9 +209,7 @@ def mlp_actions(obs, mean, std, clip_obs, sizes, activation, params, out):
     odd = np.empty(width, np.float32)
     n_layers = sizes.shape[0] - 1
     for r in range(obs.shape[0]):
-        for i in range(sizes[0]):
-            z = (np.float64(obs[r, i]) - mean[i]) / std[i]
-            even[i] = np.float32(min(max(z, -clip_obs), clip_obs))
+        normalize_into(obs[r], mean, std, clip_obs, even)
         at = 0
         for layer in range(n_layers):
             n_in, n_out = sizes[layer], sizes[layer + 1]
@@ -260,8 +263,7 @@ class CompiledMlpPolicy:
         if norm is None or not norm.norm_obs:
             mean, std, clip_obs = np.zeros(d), np.ones(d), np.inf
         else:
-            mean = np.asarray(norm.mean, np.float64)
-            std = np.sqrt(np.asarray(norm.var, np.float64) + norm.epsilon)
+            mean, std = np.asarray(norm.mean, np.float64), norm.std
             clip_obs = float(norm.clip_obs)
         self._kernel_args = (
             mean,

@@ -34,6 +34,7 @@ __all__ = [
     "make_residual_env",
     "residual_action",
     "residual_of",
+    "residual_target",
 ]
 
 DEFAULT_SCALE: float = 0.3
@@ -89,6 +90,18 @@ def residual_action(base: NDArray[np.float32], a: Any, scale: float) -> NDArray[
     out = np.empty(b.shape, np.float32)
     _residual_into(b.reshape(-1), x.reshape(-1), np.float32(scale), out.reshape(-1))
     return out
+
+
+def residual_target(base: Any, action: Any, scale: float) -> NDArray[np.float32]:
+    """The correction that makes a residual agent fly ``action`` (an expert's) on top of
+    the law's ``base``: ``clip((action - base) / scale, -1, 1)`` in float32, the inverse of
+    :func:`residual_action` wherever the expert is within ``scale`` of the law (and the
+    nearest correction where it is not). What a residual student is fitted to."""
+    b = np.asarray(base, np.float32)
+    x = np.asarray(action, np.float32)
+    if b.shape != x.shape:
+        raise ValueError(f"the expert's action shape {x.shape} is not the law's {b.shape}")
+    return np.clip((x - b) / np.float32(scale), -1.0, 1.0).astype(np.float32)
 
 
 def residual_of(record: dict[str, Any]) -> tuple[str, float] | None:

@@ -29,6 +29,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from numba import njit
 from numpy.typing import NDArray
 
 from seff_gym.io import atomic_write_bytes
@@ -36,6 +37,7 @@ from training.algorithms import sb3_class
 
 __all__ = [
     "ObsNormalizer",
+    "normalize_into",
     "save_model",
     "save_vecnormalize",
     "load_obs_normalizer",
@@ -80,12 +82,28 @@ def save_model(model: Any, path: str | Path) -> Path:
 # --- VecNormalize statistics ----------------------------------------------------------------
 
 
+@njit(cache=True, inline="always")
+def normalize_into(o, mean, std, clip_obs, out):
+    """SB3's ``VecNormalize`` formula on one observation ``o`` into ``out`` (float32):
+    ``clip((o - mean) / std, -clip_obs, clip_obs)`` in float64 as SB3 computes it, ``std =
+    sqrt(var + epsilon)``; NaN stays NaN. The one home of the formula: the compiled actor
+    (:func:`training.policies.mlp_actions`) inlines it too."""
+    for i in range(o.shape[0]):
+        z = (np.float64(o[i]) - mean[i]) / std[i]
+        out[i] = np.float32(min(max(z, -clip_obs), clip_obs))
+
+
+@njit(cache=True)
+def _normalize_rows(obs, mean, std, clip_obs, out):
+    for r in range(obs.shape[0]):
+        normalize_into(obs[r], mean, std, clip_obs, out[r])
+
+
 @dataclass(frozen=True)
 class ObsNormalizer:
     """Frozen observation normalisation of a ``VecNormalize``, as plain arrays.
 
-    :meth:`normalize_obs` is SB3's formula, ``clip((o - mean) / sqrt(var + epsilon),
-    -clip_obs, clip_obs)``, in float64 as SB3 computes it.
+    :meth:`normalize_obs` is SB3's formula (:func:`normalize_into`).
     """
 
     mean: NDArray[np.float64]
@@ -94,14 +112,20 @@ class ObsNormalizer:
     clip_obs: float
     norm_obs: bool
 
+    @property
+    def std(self) -> NDArray[np.float64]:
+        """``sqrt(var + epsilon)`` in float64."""
+        return np.sqrt(np.asarray(self.var, np.float64) + self.epsilon)
+
     def normalize_obs(self, obs: Any) -> NDArray[np.float32]:
         o = np.asarray(obs, dtype=np.float32)
         if not self.norm_obs:
             return o
-        z = np.clip(
-            (o - self.mean) / np.sqrt(self.var + self.epsilon), -self.clip_obs, self.clip_obs
-        )
-        return z.astype(np.float32)
+        rows = np.ascontiguousarray(o.reshape(-1, o.shape[-1]))
+        out = np.empty(rows.shape, np.float32)
+        mean = np.ascontiguousarray(self.mean, np.float64)
+        _normalize_rows(rows, mean, self.std, float(self.clip_obs), out)
+        return out.reshape(o.shape)
 
 
 def save_vecnormalize(vec_normalize: Any, path: str | Path) -> Path:

@@ -632,10 +632,34 @@ def init_source(config: TrainConfig, section: ZooSection) -> InitSource:
     except ValueError as exc:
         raise ValueError(f"init_from: {model} does not load as {config.algo}: {exc}") from exc
     _check_same_network(trained, config, section, model)
+    _check_same_residual(config, model)
     vn_path = companion_paths(model)[0]
     _check_statistics("init_from", section, vn_path, spaces)
     weights = trained.policy.state_dict()
     return InitSource(model, None if section.normalize is None else vn_path, weights)
+
+
+def _check_same_residual(config: TrainConfig, model: Path) -> None:
+    """ValueError naming ``init_from`` unless the agent at ``model`` was trained (or
+    distilled) as this run is: a plain agent for a plain run, a residual on the same law
+    with the same bound for a residual run (its ``config.json``; :mod:`training.residual`).
+    Its actions mean something else otherwise."""
+    from training.residual import residual_of
+
+    record = _run_record_of(_run_folder_of(model)) or {}
+    theirs = residual_of(record)
+    ours = None
+    if config.residual_scale is not None:
+        ours = (config.residual_law, float(config.residual_scale))
+    if theirs != ours:
+
+        def described(r: tuple[str, float] | None) -> str:
+            return "a plain agent" if r is None else f"a residual on {r[0]} with scale {r[1]:g}"
+
+        raise ValueError(
+            f"init_from: {model} is {described(theirs)}, this run trains {described(ours)} "
+            "(--residual-scale, --residual-law)"
+        )
 
 
 def resume_source(config: TrainConfig, section: ZooSection) -> ResumeSource:

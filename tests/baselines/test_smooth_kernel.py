@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from baselines.smooth_backstepping import BacksteppingSmooth, SmoothGains, face_normals
-from baselines.smooth_kernel import TERMS, kernels_for
+from baselines.smooth_kernel import kernels_for
 from seff_gym import paper_cubesat
 from seff_gym.dynamics.attitude import (
     body_vector,
@@ -110,22 +110,16 @@ def test_the_batch_entry_flies_the_terms_torque() -> None:
     assert ctl.predict(obs.reshape(3, 4, -1))[0].shape == (3, 4, 3)
 
 
-def test_the_law_gives_the_same_terms_on_every_engine_entry() -> None:
-    """The paper CubeSat never takes the region grid: the scan entry (its own) and the
-    grid entry give the same law bit for bit; a mesh-engine satellite and the same
-    geometry on the polygon engine agree to rounding."""
+def test_the_law_agrees_on_the_polygon_and_mesh_engines() -> None:
+    """The paper CubeSat takes the scan entry, the 12U dish on the polygon engine the
+    region grid and on its own the mesh engine (the scan and grid entries agree bit for bit:
+    tests/engine/test_area.py): the law compiled against the grid and against the mesh
+    entry agree to rounding."""
     pytest.importorskip("trimesh")
     from seff_gym.gallery import gallery_satellite
 
     assert SAT.engine_entry.kind == "scan"
     states = list(zip(*_random_states(8, seed=3), strict=True))
-    scan = _law(True)
-    grid = _law(True)
-    grid._kernels = kernels_for("grid")
-    for q, w, ref in states:
-        a, b = scan.terms(q, w, *ref), grid.terms(q, w, *ref)
-        for name in TERMS._fields[:-1]:
-            np.testing.assert_array_equal(getattr(a, name), getattr(b, name), err_msg=name)
     mesh_sat = gallery_satellite("12u-dish")
     poly_sat = replace(mesh_sat, engine="polygon")
     assert mesh_sat.engine_entry.kind == "mesh" and poly_sat.engine_entry.kind == "grid"

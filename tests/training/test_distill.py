@@ -204,3 +204,42 @@ def test_the_compiled_actor_exports_relu_layers_and_raw_observations(tmp_path):
     batch = np.stack([env.observation_space.sample() * 0.1 for _ in range(16)])
     np.testing.assert_allclose(export.predict(batch)[0], agent.predict(batch)[0], atol=2e-6)
     assert export.predict(batch[0])[0].shape == (3,)
+
+
+def test_a_residual_student_is_fitted_to_the_corrections_and_scored_on_its_law(tmp_path):
+    """``residual_scale``: the labels are the corrections on the smooth law that fly the
+    expert (here the paper's tracking law), the record says what the student is a residual
+    of, and the saved student, put back on its law as evaluation does, flies the expert's
+    actions far more closely than the law alone does."""
+    from baselines import POLICY_REGISTRY
+    from training.distill import DistillConfig, distill, fly_round
+    from training.policies import AgentPolicy
+    from training.residual import ResidualPolicy, residual_of, residual_target
+
+    with pytest.raises(ValueError, match="residual_scale"):
+        DistillConfig(ENV, "backstepping-tracking", residual_scale=0.0)
+    cfg = DistillConfig(
+        ENV, "backstepping-tracking", rounds=1, envs=2, epochs=60, residual_scale=1.0
+    )
+    assert cfg.residual() == ("backstepping-smooth", 1.0)
+    env = gym.make(ENV)
+    obs, labels = fly_round(cfg, None, None, 1.0, 0)[:2]
+    law, expert = (
+        POLICY_REGISTRY[n](env) for n in ("backstepping-smooth", "backstepping-tracking")
+    )
+    want = residual_target(law.predict(obs)[0], expert.predict(obs)[0], 1.0)
+    np.testing.assert_array_equal(labels, want)
+    assert np.abs(labels).max() > 0.1  # the two laws differ: there is something to learn
+    distill(cfg, tmp_path / "run", log=lambda line: None)
+    record = json.loads((tmp_path / "run" / "config.json").read_text())
+    assert residual_of(record) == ("backstepping-smooth", 1.0)  # what evaluate reads
+    student = AgentPolicy(
+        "ppo",
+        tmp_path / "run" / "model.zip",
+        tmp_path / "run" / "vecnormalize.npz",
+        spaces=(env.observation_space, env.action_space),
+    )
+    flown, _ = ResidualPolicy(student, law, 1.0).predict(obs)
+    target, _ = expert.predict(obs)
+    gap, alone = np.abs(flown - target).mean(), np.abs(law.predict(obs)[0] - target).mean()
+    assert gap < 0.5 * alone, (gap, alone)

@@ -268,3 +268,26 @@ def test_the_residual_action_is_the_clipped_sum_in_float32():
         assert got.dtype == np.float32 and np.isnan(got[0, 1])
     with pytest.raises(ValueError, match="shape"):
         residual_action(np.zeros(3, np.float32), np.zeros(2, np.float32), 0.3)
+
+
+def test_the_residual_target_is_the_correction_that_flies_the_expert():
+    """residual_target inverts residual_action where the expert is within the bound of the
+    law (to float32 rounding), and where it is not, gives the saturated correction, whose
+    action is the reachable one nearest the expert's."""
+    from training.residual import residual_action, residual_target
+
+    rng = np.random.default_rng(5)
+    for scale in (0.3, 1.0):
+        base = rng.uniform(-1.0, 1.0, (300, 3)).astype(np.float32)
+        expert = rng.uniform(-1.0, 1.0, (300, 3)).astype(np.float32)
+        target = residual_target(base, expert, scale)
+        assert target.dtype == np.float32 and np.all(np.abs(target) <= 1.0)
+        flown = np.array([residual_action(b, t, scale) for b, t in zip(base, target, strict=True)])
+        reach = np.abs(expert - base) <= scale
+        assert reach.any() and (~reach).any()
+        np.testing.assert_allclose(flown[reach], expert[reach], atol=1e-6)
+        nearest = np.clip(expert, base - np.float32(scale), base + np.float32(scale))
+        np.testing.assert_allclose(flown[~reach], np.clip(nearest[~reach], -1, 1), atol=1e-6)
+        assert np.all(np.abs(target[~reach]) == 1.0)
+    with pytest.raises(ValueError, match="shape"):
+        residual_target(np.zeros(3, np.float32), np.zeros(2, np.float32), 0.3)

@@ -574,3 +574,12 @@ def test_init_from_starts_a_fresh_run_from_an_agents_weights_and_statistics(
         train(_config(tmp_path / "f", "ppo", init_from=tmp_path / "nowhere"))
     with pytest.raises(ValueError, match="init_from .*resume"):
         train(_config(tmp_path / "g", "ppo", init_from=source, resume=source))
+    # a plain agent does not start a residual run, nor a residual agent a plain one
+    with pytest.raises(ValueError, match="init_from: .*a plain agent, this run trains a residual"):
+        train(_config(tmp_path / "h", "ppo", init_from=source, residual_scale=0.3, n_envs=1,
+                      vec_env="dummy"))  # fmt: skip
+    residual = train(_config(tmp_path / "i", "ppo", eval_freq=0, checkpoint_freq=0,
+                             residual_scale=0.3, n_envs=1, vec_env="dummy"))  # fmt: skip
+    with pytest.raises(ValueError, match="init_from: .*scale 0.3, this run trains a plain"):
+        train(_config(tmp_path / "j", "ppo", init_from=residual))
+    assert not (tmp_path / "h").exists() and not (tmp_path / "j").exists()
