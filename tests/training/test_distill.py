@@ -243,3 +243,30 @@ def test_a_residual_student_is_fitted_to_the_corrections_and_scored_on_its_law(t
     target, _ = expert.predict(obs)
     gap, alone = np.abs(flown - target).mean(), np.abs(law.predict(obs)[0] - target).mean()
     assert gap < 0.5 * alone, (gap, alone)
+
+
+def test_a_residual_student_of_the_laws_own_dataset_has_nothing_to_correct(tmp_path, monkeypatch):
+    """The shipped dataset was flown by the smooth law itself, so the corrections that fly
+    its actions on top of that law are exactly zero: a residual student fits them almost
+    perfectly, where a plain student fitting the same actions does not."""
+    from pathlib import Path
+
+    minari = pytest.importorskip("minari")
+    from baselines import POLICY_REGISTRY
+    from training.distill import DistillConfig, distill
+    from training.residual import residual_target
+
+    shipped = Path(__file__).resolve().parents[1] / "data" / "minari"
+    monkeypatch.setenv("MINARI_DATASETS_PATH", str(shipped))
+    dataset = minari.load_dataset("seff_gym/SeffTracking/backstepping-smooth-v0")
+    law = POLICY_REGISTRY["backstepping-smooth"](gym.make(ENV))
+    for e in dataset.iterate_episodes():
+        obs = np.asarray(e.observations[:-1], np.float32)
+        assert not residual_target(law.predict(obs)[0], e.actions, 0.3).any()
+    fits = {}
+    for scale in (None, 0.3):
+        cfg = DistillConfig(ENV, "backstepping-smooth", rounds=1, epochs=5, residual_scale=scale)
+        run = distill(cfg, tmp_path / f"run{scale}", dataset, log=lambda line: None)
+        fits[scale] = run["history"][0]
+    assert fits[0.3]["saturated"] == 0.0 and fits[None]["saturated"] > 0.01
+    assert fits[0.3]["mse"] < 0.1 * fits[None]["mse"], fits
