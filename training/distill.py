@@ -34,6 +34,10 @@ run's ``config.json`` records the law and the scale as a residual training run d
 ``seff-gym evaluate`` puts the student back on its law and ``seff-gym train --init-from
 PATH --residual-scale S`` fine-tunes it in the same wrapper.
 
+Each round's record (printed, and in ``config.json``'s ``history``) gives the data size, the
+fit's mean squared error and ``saturated``, the share of target components at +-1: for a
+residual student, the corrections out of its reach.
+
 The ``imitation`` package's BC and DAgger are not used: its releases pin gymnasium ~0.29
 and stable-baselines3 ~2.2, older than this project's gymnasium >= 1.0 and SB3 2.x.
 """
