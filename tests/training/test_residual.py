@@ -160,12 +160,11 @@ _COMMITTED_RESIDUAL_CASES = [
         for env_id in (ENV, "seff_gym/SeffSunTracking-v0")
         for policy in ("residual", "residual-sac")
     ],
-    ("residual_flight/SeffTrackingFlight-v0", "seff_gym/SeffTrackingFlight-v0", "residual-tqc"),
-    (
-        "residual_flight/SeffSunTrackingFlight-v0",
-        "seff_gym/SeffSunTrackingFlight-v0",
-        "residual-tqc",
-    ),
+    *[
+        (f"residual_flight/{name}", f"seff_gym/{name}", policy)
+        for name in ("SeffTrackingFlight-v0", "SeffSunTrackingFlight-v0")
+        for policy in ("residual", "residual-sac", "residual-tqc")
+    ],
 ]
 """(folder under results/, env id, row) of the committed residual agents' paper cases."""
 
@@ -176,25 +175,26 @@ def test_the_shipped_residual_agent_reproduces_its_committed_paper_case(
 ):
     """results/residual and results/residual_flight (seff-gym evaluate --protocol full ...
     --policies ... residual: the agents in training/residual_agents, found by default)
-    against a re-run of the paper's case: the residual agent's figures within 2e-3
-    relative, the learned agents' tolerance (torch's CPU kernels round differently across
-    machines, and the episode compounds it)."""
+    against a re-run of the paper's case, for each shipped seed: the residual agent's
+    figures within 2e-3 relative, the learned agents' tolerance (torch's CPU kernels round
+    differently across machines, and the episode compounds it)."""
     import json
     from pathlib import Path
 
     root = Path(__file__).resolve().parents[2]
     committed = json.loads((root / "results" / folder / "episodes.json").read_text())
-    (want,) = [
-        e for e in committed
+    want = {
+        e["seed"]: e for e in committed
         if e["policy"] == policy and e["paper_case"] and e["env"] == env_id
-    ]  # fmt: skip
+    }  # fmt: skip
     res = _evaluate(
         None, tmp_path, policies=(policy,), envs=(env_id,), protocol="full", episode_indices=(0,)
     )  # the committed protocol's paper case (on the flight tier it also draws the plant)
-    (got,) = [e for e in res["episodes"] if e["policy"] == policy]
-    assert got["seed"] == 0
-    for key in ("return", "rms_e_e_cm2", "torque_tv_per_s", "max_abs_e_e_cm2"):
-        assert got[key] == pytest.approx(want[key], rel=2e-3), key
+    got = {e["seed"]: e for e in res["episodes"] if e["policy"] == policy}
+    assert set(got) == set(want) and 0 in got  # every shipped seed, each committed
+    for seed, episode in got.items():
+        for key in ("return", "rms_e_e_cm2", "torque_tv_per_s", "max_abs_e_e_cm2"):
+            assert episode[key] == pytest.approx(want[seed][key], rel=2e-3), (seed, key)
 
 
 def test_the_default_evaluation_finds_the_residual_agents_and_names_a_wrong_one(tmp_path):
