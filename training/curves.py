@@ -10,7 +10,9 @@ how ``docs/learning.md`` reports where the curves flatten::
     python -m training.curves --env SeffTracking-v0 --continued training/long_agents \\
         --edges 0.5 1 1.5 2.5 3.5 4.5 5
 
-prints one row per seed (a markdown table). Nothing is unpickled (``allow_pickle=False``).
+prints one row per seed (a markdown table); ``--from-scratch`` reads runs trained from the
+start to the longer budget (``--continued runs/sac_long --algo sac``) on their own. Nothing
+is unpickled (``allow_pickle=False``).
 """
 
 from __future__ import annotations
@@ -76,6 +78,11 @@ def main(argv: list[str] | None = None) -> int:
         "--continued", type=Path, default=LONG_AGENTS_DIR, help="their continuations"
     )
     parser.add_argument(
+        "--from-scratch",
+        action="store_true",
+        help="the runs in --continued are whole runs, not continuations of --shipped ones",
+    )
+    parser.add_argument(
         "--edges", type=float, nargs="+", default=[0.5, 1, 1.5, 2.5, 3.5, 4.5, 5], help="M steps"
     )
     args = parser.parse_args(argv)
@@ -89,7 +96,8 @@ def main(argv: list[str] | None = None) -> int:
     for continued in seeds:
         seed = continued.parent.name
         first = args.shipped / args.env / args.algo / seed / "evaluations.npz"
-        row = window_means(*continued_curve(first, continued), edges)
+        parts = (continued,) if args.from_scratch else (first, continued)
+        row = window_means(*continued_curve(*parts), edges)
         print(f"| {seed.removeprefix('seed')} | " + " | ".join(f"{x:.1f}" for x in row) + " |")
     return 0
 

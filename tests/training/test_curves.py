@@ -47,3 +47,16 @@ def test_the_shipped_continuations_print_one_row_per_seed(capsys):
         t, r = d["timesteps"], d["results"].mean(axis=1)
     first = float(r[(t > 0.5e6) & (t <= 1e6)].mean())
     assert lines[2].split("|")[2].strip() == f"{first:.1f}"
+
+
+def test_runs_from_scratch_are_read_on_their_own(tmp_path, capsys):
+    """``--from-scratch``: a run trained from the start to the longer budget is its own
+    curve; without the flag the missing first part is an error, not a silent default."""
+    run = tmp_path / "runs" / "SeffTracking-v0" / "sac" / "seed3"
+    run.mkdir(parents=True)
+    _write(run / "evaluations.npz", [1e5, 2e5, 3e5], [[10.0], [20.0], [40.0]])
+    args = ["--env", "SeffTracking-v0", "--algo", "sac", "--continued", str(tmp_path / "runs")]
+    assert main([*args, "--from-scratch", "--edges", "0", "0.15", "0.3"]) == 0
+    assert capsys.readouterr().out.strip().splitlines()[2] == "| 3 | 10.0 | 30.0 |"
+    with pytest.raises((FileNotFoundError, OSError)):
+        main([*args, "--shipped", str(tmp_path / "nowhere"), "--edges", "0", "0.3"])
