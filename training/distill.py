@@ -462,14 +462,26 @@ def _dataset_flown(dataset: Any, gamma: float, cfg: DistillConfig) -> Flown:
     return Flown(*(np.concatenate(p) for p in parts))
 
 
+def _sac(env_id: str) -> Any:
+    """An untrained SB3 ``SAC`` with the shipped SAC agents' network (``sac.yml``; a
+    one-transition replay buffer: only the actor is timed)."""
+    from stable_baselines3 import SAC
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
+    section = load_section(DEFAULT_CONF_DIR / "sac.yml", env_id)
+    kwargs = {**section.algo_kwargs, "buffer_size": 1}
+    venv = DummyVecEnv([lambda: gym.make(env_id, **section.env_kwargs)])
+    return SAC(section.policy, venv, seed=0, device="cpu", **kwargs)
+
+
 def decision_cost_figures(quick: bool = False) -> list[dict[str, Any]]:
     """The bench part ``distilled``: seconds per decision of a student (the PPO agents'
     network with its normalisation, one observation), as the compiled actor
     (:class:`~training.policies.CompiledMlpPolicy`) and through SB3's ``predict`` (torch, one
-    thread), and of a residual agent (:class:`~training.residual.ResidualPolicy`: the
-    compiled smooth law plus the compiled actor's bounded correction), against MPPI's on the same
-    observation, same run; target: at least 100x cheaper. The weights do not change the
-    cost, so an untrained student of the same shape stands in for a trained one."""
+    thread), and of residual agents (:class:`~training.residual.ResidualPolicy`: the
+    compiled smooth law plus the compiled PPO or SAC actor's bounded correction), against
+    MPPI's on the same observation, same run; target: at least 100x cheaper. The weights do
+    not change the cost, so untrained networks of the same shapes stand in for trained ones."""
     import tempfile
 
     import torch
@@ -486,32 +498,36 @@ def decision_cost_figures(quick: bool = False) -> list[dict[str, Any]]:
     for env_id in ("seff_gym/SeffTracking-v0", "seff_gym/SeffSunTracking-v0"):
         env = gym.make(env_id)
         obs, _ = env.reset(seed=0)
+        vn = VecNormalize(DummyVecEnv([lambda e=env_id: gym.make(e)]), norm_reward=False)
+        agents = {}
         with tempfile.TemporaryDirectory() as tmp:
-            model = student_model(env_id, seed=0)
-            vn = VecNormalize(DummyVecEnv([lambda e=env_id: gym.make(e)]), norm_reward=False)
-            save_model(model, Path(tmp) / "model.zip")
-            save_vecnormalize(vn, Path(tmp) / "vecnormalize.npz")
-            student = AgentPolicy(
-                "ppo",
-                Path(tmp) / "model.zip",
-                Path(tmp) / "vecnormalize.npz",
-                spaces=(env.observation_space, env.action_space),
-            )
+            for algo, model in (("ppo", student_model(env_id, seed=0)), ("sac", _sac(env_id))):
+                save_model(model, Path(tmp) / f"{algo}.zip")
+                save_vecnormalize(vn, Path(tmp) / f"{algo}_vecnormalize.npz")
+                agents[algo] = AgentPolicy(
+                    algo,
+                    Path(tmp) / f"{algo}.zip",
+                    Path(tmp) / f"{algo}_vecnormalize.npz",
+                    spaces=(env.observation_space, env.action_space),
+                )
         mppi = MPPI.from_env(env)
         n = 50 if quick else 500
         t_mppi = best_time(lambda m=mppi, o=obs: m.predict(o), max(5, n // 50))
-        actor = CompiledMlpPolicy(student)
-        residual = ResidualPolicy(actor, make_backstepping(DEFAULT_LAW, env), DEFAULT_SCALE)
-        for label, policy in (
-            ("distilled policy, compiled actor", actor),
-            ("distilled policy, SB3 predict", student),
-            (f"residual agent ({DEFAULT_LAW} + compiled actor)", residual),
+        law = make_backstepping(DEFAULT_LAW, env)
+        actor = CompiledMlpPolicy(agents["ppo"])
+        residual = ResidualPolicy(actor, law, DEFAULT_SCALE)
+        residual_sac = ResidualPolicy(CompiledMlpPolicy(agents["sac"]), law, DEFAULT_SCALE)
+        for label, net, policy in (
+            ("distilled policy, compiled actor", "PPO", actor),
+            ("distilled policy, SB3 predict", "PPO", agents["ppo"]),
+            (f"residual agent ({DEFAULT_LAW} + compiled actor)", "PPO", residual),
+            (f"residual agent ({DEFAULT_LAW} + compiled actor)", "SAC", residual_sac),
         ):
             t = best_time(lambda p=policy, o=obs: p.predict(o), n)
             ratio = t_mppi / t
             rows.append(
                 figure_row(
-                    f"{label}, {env_id.split('/')[1]} (PPO network, 1 obs)",
+                    f"{label}, {env_id.split('/')[1]} ({net} network, 1 obs)",
                     t * 1e6,
                     "us/decision",
                     "MPPI predict",

@@ -226,26 +226,36 @@ def mlp_actions(obs, mean, std, clip_obs, sizes, activation, params, out):
 
 
 class CompiledMlpPolicy:
-    """The deterministic actor of a PPO :class:`AgentPolicy` as one compiled kernel
-    (:func:`mlp_actions`): the normalisation, the ``mlp_extractor.policy_net`` layers,
-    ``action_net``, then the clip into [-1, 1] that SB3 applies to a Box action.
+    """The deterministic actor of a PPO, SAC or TQC :class:`AgentPolicy` as one compiled
+    kernel (:func:`mlp_actions`): the normalisation, then for PPO the
+    ``mlp_extractor.policy_net`` layers and ``action_net`` followed by the clip into [-1, 1]
+    that SB3 applies to a Box action, for SAC and TQC the actor's ``latent_pi`` layers and
+    ``mu`` followed by the tanh of the squashed Gaussian's mode (SB3's deterministic action
+    on a [-1, 1] Box).
 
     Raises
     ------
     ValueError
-        For an agent that is not PPO or whose actor is not Linear/Tanh/ReLU layers.
+        For another algorithm, a SAC/TQC actor with state-dependent exploration, or an
+        actor that is not Linear/Tanh/ReLU layers.
     """
 
     _ACTIVATIONS = {"Tanh": ACT_TANH, "ReLU": ACT_RELU}
 
     def __init__(self, agent: AgentPolicy) -> None:
-        if agent.algo != "ppo":
-            raise ValueError(f"only PPO actors export, got {agent.algo!r}")
         policy = agent.model.policy
+        if agent.algo == "ppo":
+            modules, squash = [*policy.mlp_extractor.policy_net, policy.action_net], False
+        elif agent.algo in ("sac", "tqc"):
+            if policy.actor.use_sde:
+                raise ValueError("a SAC/TQC actor with gSDE (use_sde) does not export")
+            modules, squash = [*policy.actor.latent_pi, policy.actor.mu], True
+        else:
+            raise ValueError(f"only PPO, SAC and TQC actors export, got {agent.algo!r}")
         sizes: list[int] = []
         activation: list[int] = []
         params: list[NDArray[np.float32]] = []
-        for module in [*policy.mlp_extractor.policy_net, policy.action_net]:
+        for module in modules:
             kind = type(module).__name__
             if kind == "Linear":
                 w = module.weight.detach().cpu().numpy().astype(np.float32)
@@ -258,6 +268,8 @@ class CompiledMlpPolicy:
                 activation[-1] = self._ACTIVATIONS[kind]
             else:
                 raise ValueError(f"cannot export a {kind} layer here")
+        if squash:  # the mode of SB3's squashed Gaussian: tanh(mu)
+            activation[-1] = ACT_TANH
         d = sizes[0]
         norm = agent.vec_normalize
         if norm is None or not norm.norm_obs:

@@ -60,18 +60,30 @@ def test_dagger_run_writes_an_agent_that_imitates_the_expert(tmp_path):
     assert gap < 0.7 * untrained, (gap, untrained)
 
 
-def test_the_compiled_actor_gives_the_agents_actions():
+@pytest.mark.parametrize(
+    ("folder", "env_id", "algo"),
+    [
+        ("agents", ENV, "ppo"),
+        ("agents", ENV, "sac"),
+        ("residual_agents", "seff_gym/SeffTrackingFlight-v0", "tqc"),
+    ],
+)
+def test_the_compiled_actor_gives_the_agents_actions(folder, env_id, algo):
     """The cost-per-decision figure times the compiled export of the actor: it must act as
-    the SB3 policy does (to float32 rounding), here on a shipped PPO agent."""
+    the SB3 policy does (to float32 rounding), here on shipped PPO, SAC and TQC agents (the
+    last two: tanh of the squashed Gaussian's mode)."""
     from pathlib import Path
 
     import seff_gym  # noqa: F401
     from training.policies import AgentPolicy, CompiledMlpPolicy
 
-    run = Path(__file__).resolve().parents[2] / "training" / "agents" / "SeffTracking-v0" / "ppo"
-    env = gym.make(ENV)
+    if algo == "tqc":
+        pytest.importorskip("sb3_contrib")
+    root = Path(__file__).resolve().parents[2] / "training" / folder
+    run = root / env_id.split("/")[1] / algo
+    env = gym.make(env_id)
     agent = AgentPolicy(
-        "ppo",
+        algo,
         run / "seed0" / "model.zip",
         run / "seed0" / "vecnormalize.npz",
         spaces=(env.observation_space, env.action_space),
@@ -81,10 +93,10 @@ def test_the_compiled_actor_gives_the_agents_actions():
     for _ in range(50):
         want, _ = agent.predict(obs)
         got, _ = export.predict(obs)
-        np.testing.assert_allclose(got, want, atol=2e-6)
+        np.testing.assert_allclose(got, want, atol=5e-6)  # float32: summation order, tanh
         obs, *_ = env.step(want)
     batch = np.stack([env.observation_space.sample() for _ in range(4)])
-    np.testing.assert_allclose(export.predict(batch)[0], agent.predict(batch)[0], atol=2e-6)
+    np.testing.assert_allclose(export.predict(batch)[0], agent.predict(batch)[0], atol=5e-6)
 
 
 def test_discounted_returns_match_the_geometric_sum():
