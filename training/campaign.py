@@ -11,11 +11,12 @@ them.
 
 Runs ``seff-gym train ... --ship-to training/agents`` for each (algo, env, seed) in
 ``--jobs`` parallel worker processes (one torch thread each), longest first, with one
-log per run in ``runs/logs/``. A run that already has a shipped model is skipped, and
-an interrupted run resumes from its newest checkpoint, so the campaign can simply be
-started again after a crash. It first prints its plan: how many agents are already shipped
-(in a fresh clone: all of them, so it trains nothing and says so) and which runs it starts
-(``--dry-run``: only the plan).
+log per run in ``runs/logs/``. A run that already has a shipped model is skipped, and an
+interrupted run resumes from its newest checkpoint (a SAC run with its replay buffer),
+so the campaign can simply be started again after a crash or in a later session. It
+first prints its plan: how many agents are already shipped (in a fresh clone: all of
+them, so it trains nothing and says so) and which runs it starts (``--dry-run``: only
+the plan).
 """
 
 from __future__ import annotations
@@ -32,7 +33,7 @@ from seff_gym.envs.registration import FORMATION_ID
 from training.artifacts import env_short, holds_run, latest_checkpoint, run_dir
 from training.options import agents_options, runs_options
 
-__all__ = ["ENVS", "PLAN", "plan", "main"]
+__all__ = ["ENVS", "OFF_POLICY", "PLAN", "plan", "main"]
 
 ENVS: tuple[str, ...] = (*ENV_IDS, FORMATION_ID)
 """Every benchmark id: both tiers of the attitude task, then the formation env."""
@@ -47,6 +48,11 @@ PLAN: dict[str, dict[str, tuple[int, ...]]] = {
 }
 """The shipped agents: env id -> algo -> training seeds. SAC runs 110-150 env-steps/s on
 one core (17-22 min per 150 k-step run); the formation env has 3 seeds of each."""
+
+
+OFF_POLICY: frozenset[str] = frozenset({"sac", "tqc"})
+"""The algorithms with a replay buffer: their runs checkpoint it too (``--save-replay-buffer``),
+so that a campaign killed between sessions resumes with the transitions it had seen."""
 
 
 def _run(cmd: list[str], log: Path) -> int:
@@ -89,6 +95,8 @@ def plan(args: argparse.Namespace) -> tuple[list[tuple[list[str], Path]], list[s
                 ]
                 if steps is not None:
                     cmd += ["--timesteps", str(steps)]
+                if algo in OFF_POLICY:  # a resumed run keeps what it has seen
+                    cmd += ["--save-replay-buffer"]
                 if latest_checkpoint(folder) is not None:
                     cmd += ["--resume", str(folder)]
                 elif holds_run(folder):  # a start that wrote no checkpoint: begin again

@@ -42,6 +42,24 @@ def test_plan_lists_runs_to_start_and_resume(tmp_path, capsys) -> None:
     assert "SeffSunTracking-v0-sac-seed1: log" in out
 
 
+def test_off_policy_runs_checkpoint_their_replay_buffer(tmp_path) -> None:
+    """A SAC run of the campaign saves its replay buffer with each checkpoint (it resumes
+    across sessions with it); a PPO run has none to save."""
+    from argparse import Namespace
+
+    from training.campaign import plan
+
+    args = Namespace(
+        algos=["sac", "ppo"], envs=["seff_gym/SeffTracking-v0"], seeds=[0],
+        agents_dir=tmp_path / "none", out_dir=tmp_path / "runs", sac_steps=1000, ppo_steps=None,
+    )  # fmt: skip
+    jobs, shipped = plan(args)
+    assert shipped == [] and len(jobs) == 2
+    (sac, _), (ppo, _) = jobs
+    assert "--save-replay-buffer" in sac and sac[sac.index("--timesteps") + 1] == "1000"
+    assert ppo[ppo.index("--algo") + 1] == "ppo" and "--save-replay-buffer" not in ppo
+
+
 def test_the_plan_is_data_and_narrows(tmp_path, capsys) -> None:
     args = ["--dry-run", "--agents", str(tmp_path / "none"), "--out-dir", str(tmp_path)]
     assert main([*args, "--envs", "seff_gym/DragFormation-v0"]) == 0
