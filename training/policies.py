@@ -296,6 +296,9 @@ class CompiledMlpPolicy:
         deterministic: bool = True,
     ) -> tuple[NDArray[np.float32], Any]:
         o, single = _batch(obs)
+        width = self._kernel_args[0].shape[0]
+        if o.shape[1] != width:  # the kernel reads exactly this many features
+            raise ValueError(f"obs must have {width} features, got {o.shape[1]}")
         out = np.empty((o.shape[0], self._n_actions), np.float32)
         mlp_actions(np.ascontiguousarray(o), *self._kernel_args, out)
         return (out[0] if single else out), state

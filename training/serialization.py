@@ -121,9 +121,13 @@ class ObsNormalizer:
         o = np.asarray(obs, dtype=np.float32)
         if not self.norm_obs:
             return o
+        mean = np.ascontiguousarray(self.mean, np.float64).reshape(-1)
+        if o.ndim == 0 or o.shape[-1] != mean.shape[0]:
+            raise ValueError(
+                f"observation width {o.shape[-1:]} does not match the statistics' {mean.shape}"
+            )
         rows = np.ascontiguousarray(o.reshape(-1, o.shape[-1]))
         out = np.empty(rows.shape, np.float32)
-        mean = np.ascontiguousarray(self.mean, np.float64)
         _normalize_rows(rows, mean, self.std, float(self.clip_obs), out)
         return out.reshape(o.shape)
 

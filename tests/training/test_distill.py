@@ -97,6 +97,8 @@ def test_the_compiled_actor_gives_the_agents_actions(folder, env_id, algo):
         obs, *_ = env.step(want)
     batch = np.stack([env.observation_space.sample() for _ in range(4)])
     np.testing.assert_allclose(export.predict(batch)[0], agent.predict(batch)[0], atol=5e-6)
+    with pytest.raises(ValueError, match="features"):
+        export.predict(batch[:, :-1])
 
 
 def test_discounted_returns_match_the_geometric_sum():

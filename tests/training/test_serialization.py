@@ -86,6 +86,11 @@ def test_obs_normalizer_matches_sb3_vecnormalize(tmp_path: Path) -> None:
     ours = load_obs_normalizer(tmp_path / "vn.npz", (12,))
     obs = (rng.normal(size=(64, 12)) * 5).astype(np.float32)
     np.testing.assert_array_equal(ours.normalize_obs(obs), vn.normalize_obs(obs))
+    np.testing.assert_array_equal(ours.normalize_obs(obs[3]), vn.normalize_obs(obs[3]))
+    obs[5, 2] = np.nan  # NaN stays NaN, as in SB3
+    np.testing.assert_array_equal(ours.normalize_obs(obs), vn.normalize_obs(obs))
+    with pytest.raises(ValueError, match="width"):
+        ours.normalize_obs(obs[:, :9])  # the compiled formula is never read past the end
     back = restore_vecnormalize(tmp_path / "vn.npz", _venv(), norm_reward=False)
     assert back.obs_rms.count == 1234.5 and back.clip_obs == 3.0
     np.testing.assert_array_equal(back.obs_rms.var, vn.obs_rms.var)
