@@ -102,6 +102,7 @@ from dataclasses import dataclass
 from typing import ClassVar, Literal, NamedTuple
 
 import numpy as np
+from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
 from seff_gym.dynamics.attitude import body_vector
@@ -125,6 +126,7 @@ __all__ = [
     "LawTerms",
     "area_terms",
     "damped_pinv",
+    "damped_pinv_kernel",
     "tracking_terms",
     "sun_tracking_terms",
     "unit_directions",
@@ -314,10 +316,24 @@ def damped_pinv(
     tuple
         ``G^+`` (3,), ``(G^+)'`` (3,) and ``rho = G G^+ = |G|^2 / g`` in [0, 1).
     """
-    gg = float(g @ g)
+    gp, gpd, rho = damped_pinv_kernel(
+        np.asarray(g, dtype=np.float64), np.asarray(g_dot, dtype=np.float64), float(eps)
+    )
+    return gp, gpd, float(rho)
+
+
+@njit(cache=True, error_model="numpy")
+def damped_pinv_kernel(g, g_dot, eps):
+    """:func:`damped_pinv` compiled, its one implementation: the paper's laws call it
+    through :func:`damped_pinv`, the compiled smooth law
+    (:func:`baselines.smooth_kernel.smooth_terms`) directly."""
+    gg = g[0] * g[0] + g[1] * g[1] + g[2] * g[2]
     den = gg + eps * eps
     gp = g / den
-    gpd = g_dot / den - (2.0 * float(g @ g_dot) / (den * den)) * g
+    gpd = (
+        g_dot / den
+        - (2.0 * (g[0] * g_dot[0] + g[1] * g_dot[1] + g[2] * g_dot[2]) / (den * den)) * g
+    )
     return gp, gpd, gg / den
 
 

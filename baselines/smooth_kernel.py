@@ -30,6 +30,7 @@ import numpy as np
 from numba import njit
 
 from baselines.basins import cell_index
+from baselines.laws import damped_pinv_kernel
 from seff_gym.dynamics.attitude import body_vector
 from seff_gym.engine.area import (
     NEED_GDOT,
@@ -308,12 +309,7 @@ def smooth_terms(q_raw, w, s_d, s_d_dot, s_d_ddot, law, normals, floor, ceiling,
     e_r_dot = s_r_dot - _dot(g, w)
     a = s_r_dot + k_e * e_r
     a_dot = s_r_ddot + k_e * e_r_dot
-    eps = law[LAW.pinv_eps]
-    gg = _dot(gs, gs)
-    den = gg + eps * eps
-    gp = gs / den
-    gp_dot = gs_dot / den - (2.0 * _dot(gs, gs_dot) / (den * den)) * gs
-    rho = gg / den
+    gp, gp_dot, rho = damped_pinv_kernel(gs, gs_dot, law[LAW.pinv_eps])  # G_delta^+, rate
     xi0 = gp * a
     xi0_dot = gp * a_dot + gp_dot * a
     e_s, e_s_dot, sj = 0.0, 0.0, np.zeros(3)
