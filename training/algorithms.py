@@ -16,10 +16,14 @@ from __future__ import annotations
 
 from typing import Any
 
-__all__ = ["ALGOS", "sb3_class"]
+__all__ = ["ALGOS", "OFF_POLICY", "sb3_class"]
 
 ALGOS: tuple[str, ...] = ("ppo", "sac", "tqc")
 """Algorithms the trainer supports (Stable-Baselines3 names, lower case), in table order."""
+
+OFF_POLICY: frozenset[str] = frozenset({"sac", "tqc"})
+"""The off-policy algorithms: a replay buffer, and SAC's squashed-Gaussian actor
+(``policy.actor``: ``latent_pi`` layers, ``mu``, tanh)."""
 
 
 def sb3_class(algo: str) -> Any:

@@ -30,10 +30,11 @@ from pathlib import Path
 
 from seff_gym.envs import ENV_IDS
 from seff_gym.envs.registration import FORMATION_ID
+from training.algorithms import OFF_POLICY
 from training.artifacts import env_short, holds_run, latest_checkpoint, run_dir
 from training.options import agents_options, runs_options
 
-__all__ = ["ENVS", "OFF_POLICY", "PLAN", "plan", "main"]
+__all__ = ["ENVS", "PLAN", "plan", "main"]
 
 ENVS: tuple[str, ...] = (*ENV_IDS, FORMATION_ID)
 """Every benchmark id: both tiers of the attitude task, then the formation env."""
@@ -48,11 +49,6 @@ PLAN: dict[str, dict[str, tuple[int, ...]]] = {
 }
 """The shipped agents: env id -> algo -> training seeds. SAC runs 110-150 env-steps/s on
 one core (17-22 min per 150 k-step run); the formation env has 3 seeds of each."""
-
-
-OFF_POLICY: frozenset[str] = frozenset({"sac", "tqc"})
-"""The algorithms with a replay buffer: their runs checkpoint it too (``--save-replay-buffer``),
-so that a campaign killed between sessions resumes with the transitions it had seen."""
 
 
 def _run(cmd: list[str], log: Path) -> int:
@@ -95,7 +91,7 @@ def plan(args: argparse.Namespace) -> tuple[list[tuple[list[str], Path]], list[s
                 ]
                 if steps is not None:
                     cmd += ["--timesteps", str(steps)]
-                if algo in OFF_POLICY:  # a resumed run keeps what it has seen
+                if algo in OFF_POLICY:  # checkpoint the replay buffer: a resumed run keeps it
                     cmd += ["--save-replay-buffer"]
                 if latest_checkpoint(folder) is not None:
                     cmd += ["--resume", str(folder)]

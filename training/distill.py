@@ -146,17 +146,26 @@ class DistillConfig:
 def student_model(env_id: str, seed: int, net_arch: tuple[int, ...] | None = None) -> Any:
     """An untrained SB3 ``PPO`` with the shipped PPO agents' policy network (``net_arch``:
     other hidden layers for the actor and critic, a control experiment of capacity)."""
-    from stable_baselines3 import PPO
+    overrides: dict[str, Any] = {}
+    if net_arch is not None:
+        section = load_section(DEFAULT_CONF_DIR / "ppo.yml", env_id)
+        policy_kwargs = dict(section.algo_kwargs.get("policy_kwargs", {}))
+        policy_kwargs["net_arch"] = {"pi": list(net_arch), "vf": list(net_arch)}
+        overrides["policy_kwargs"] = policy_kwargs
+    return _untrained("ppo", env_id, seed, **overrides)
+
+
+def _untrained(algo: str, env_id: str, seed: int, **overrides: Any) -> Any:
+    """An untrained ``algo`` model with its hyperparameter file's settings for ``env_id``
+    (``training/hyperparams/<algo>.yml``), ``overrides`` replacing some, on CPU."""
     from stable_baselines3.common.vec_env import DummyVecEnv
 
-    section = load_section(DEFAULT_CONF_DIR / "ppo.yml", env_id)
-    kwargs = dict(section.algo_kwargs)
-    if net_arch is not None:
-        policy_kwargs = dict(kwargs.get("policy_kwargs", {}))
-        policy_kwargs["net_arch"] = {"pi": list(net_arch), "vf": list(net_arch)}
-        kwargs["policy_kwargs"] = policy_kwargs
+    from training.algorithms import sb3_class
+
+    section = load_section(DEFAULT_CONF_DIR / f"{algo}.yml", env_id)
+    kwargs = {**section.algo_kwargs, **overrides}
     venv = DummyVecEnv([lambda: gym.make(env_id, **section.env_kwargs)])
-    return PPO(section.policy, venv, seed=seed, device="cpu", **kwargs)
+    return sb3_class(algo)(section.policy, venv, seed=seed, device="cpu", **kwargs)
 
 
 def fit(
@@ -462,18 +471,6 @@ def _dataset_flown(dataset: Any, gamma: float, cfg: DistillConfig) -> Flown:
     return Flown(*(np.concatenate(p) for p in parts))
 
 
-def _sac(env_id: str) -> Any:
-    """An untrained SB3 ``SAC`` with the shipped SAC agents' network (``sac.yml``; a
-    one-transition replay buffer: only the actor is timed)."""
-    from stable_baselines3 import SAC
-    from stable_baselines3.common.vec_env import DummyVecEnv
-
-    section = load_section(DEFAULT_CONF_DIR / "sac.yml", env_id)
-    kwargs = {**section.algo_kwargs, "buffer_size": 1}
-    venv = DummyVecEnv([lambda: gym.make(env_id, **section.env_kwargs)])
-    return SAC(section.policy, venv, seed=0, device="cpu", **kwargs)
-
-
 def decision_cost_figures(quick: bool = False) -> list[dict[str, Any]]:
     """The bench part ``distilled``: seconds per decision of a student (the PPO agents'
     network with its normalisation, one observation), as the compiled actor
@@ -501,7 +498,9 @@ def decision_cost_figures(quick: bool = False) -> list[dict[str, Any]]:
         vn = VecNormalize(DummyVecEnv([lambda e=env_id: gym.make(e)]), norm_reward=False)
         agents = {}
         with tempfile.TemporaryDirectory() as tmp:
-            for algo, model in (("ppo", student_model(env_id, seed=0)), ("sac", _sac(env_id))):
+            # SAC's with a one-transition replay buffer: only its actor is timed
+            sac = _untrained("sac", env_id, 0, buffer_size=1)
+            for algo, model in (("ppo", student_model(env_id, seed=0)), ("sac", sac)):
                 save_model(model, Path(tmp) / f"{algo}.zip")
                 save_vecnormalize(vn, Path(tmp) / f"{algo}_vecnormalize.npz")
                 agents[algo] = AgentPolicy(

@@ -26,6 +26,7 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
+from training.algorithms import OFF_POLICY
 from training.serialization import (
     ObsNormalizer,
     load_algo,
@@ -246,7 +247,7 @@ class CompiledMlpPolicy:
         policy = agent.model.policy
         if agent.algo == "ppo":
             modules, squash = [*policy.mlp_extractor.policy_net, policy.action_net], False
-        elif agent.algo in ("sac", "tqc"):
+        elif agent.algo in OFF_POLICY:
             if policy.actor.use_sde:
                 raise ValueError("a SAC/TQC actor with gSDE (use_sde) does not export")
             modules, squash = [*policy.actor.latent_pi, policy.actor.mu], True

@@ -313,6 +313,12 @@ class TrainConfig:
         _check_device(self.device)
         ensure_registered(self.env_id)
 
+    def residual(self) -> tuple[str, float] | None:
+        """``(law, scale)`` of a residual run, None for a plain one."""
+        if self.residual_scale is None:
+            return None
+        return self.residual_law, float(self.residual_scale)
+
     def conf_path(self) -> Path:
         """The hyperparameter file to read."""
         return Path(self.conf_file) if self.conf_file else DEFAULT_CONF_DIR / f"{self.algo}.yml"
@@ -646,20 +652,20 @@ def _check_same_residual(config: TrainConfig, model: Path) -> None:
     Its actions mean something else otherwise."""
     from training.residual import residual_of
 
-    record = _run_record_of(_run_folder_of(model)) or {}
-    theirs = residual_of(record)
-    ours = None
-    if config.residual_scale is not None:
-        ours = (config.residual_law, float(config.residual_scale))
+    theirs = residual_of(_run_record_of(_run_folder_of(model)) or {})
+    ours = config.residual()
     if theirs != ours:
-
-        def described(r: tuple[str, float] | None) -> str:
-            return "a plain agent" if r is None else f"a residual on {r[0]} with scale {r[1]:g}"
-
         raise ValueError(
-            f"init_from: {model} is {described(theirs)}, this run trains {described(ours)} "
+            f"init_from: {model} is {_described(theirs)}, this run trains {_described(ours)} "
             "(--residual-scale, --residual-law)"
         )
+
+
+def _described(residual: tuple[str, float] | None) -> str:
+    """A plain agent, or a residual's law and scale, in words."""
+    if residual is None:
+        return "a plain agent"
+    return f"a residual on {residual[0]} with scale {residual[1]:g}"
 
 
 def resume_source(config: TrainConfig, section: ZooSection) -> ResumeSource:
@@ -749,7 +755,7 @@ def build_envs(run: Run) -> None:
 
     cfg, section = run.config, run.section
     seed = int(cfg.seed)
-    residual = None if cfg.residual_scale is None else (cfg.residual_law, cfg.residual_scale)
+    residual = cfg.residual()
     venv = make_env(
         cfg.env_id,
         section.n_envs,
