@@ -57,7 +57,13 @@ import seff_gym  # noqa: F401  (registers the ids)
 from seff_gym.envs.registration import ENV_IDS
 from seff_gym.io import atomic_write_text, check_output_folder
 from training.datasets import SEED_BASE, episode_env_kwargs
-from training.residual import DEFAULT_LAW, check_residual, residual_action, residual_target
+from training.residual import (
+    DEFAULT_LAW,
+    check_residual,
+    residual_action,
+    residual_in,
+    residual_target,
+)
 from training.serialization import ObsNormalizer
 from training.train import DEFAULT_CONF_DIR
 from training.zoo_config import load_section
@@ -137,7 +143,7 @@ class DistillConfig:
 
     def residual(self) -> tuple[str, float] | None:
         """``(law, scale)`` of a residual student, None for a plain one."""
-        return None if self.residual_scale is None else (self.residual_law, self.residual_scale)
+        return residual_in(vars(self))
 
     def as_dict(self) -> dict[str, Any]:
         return dict(vars(self))

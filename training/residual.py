@@ -17,6 +17,7 @@ the law) and writes both into the run's ``config.json``; at evaluation
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from typing import Any
 
 import gymnasium as gym
@@ -33,6 +34,7 @@ __all__ = [
     "check_residual",
     "make_residual_env",
     "residual_action",
+    "residual_in",
     "residual_of",
     "residual_target",
 ]
@@ -104,14 +106,20 @@ def residual_target(base: Any, action: Any, scale: float) -> NDArray[np.float32]
     return np.clip((x - b) / np.float32(scale), -1.0, 1.0).astype(np.float32)
 
 
-def residual_of(record: dict[str, Any]) -> tuple[str, float] | None:
-    """``(law, scale)`` of a run trained as a residual (its ``config.json`` as a dict), or
-    None for a plain agent."""
-    train = record.get("train_config") or {}
-    scale = train.get("residual_scale")
+def residual_in(fields: Mapping[str, Any]) -> tuple[str, float] | None:
+    """``(law, scale)`` from a configuration's ``residual_scale`` and ``residual_law``
+    fields (a training or distillation config, as a mapping), checked; None for a plain
+    agent (no ``residual_scale``)."""
+    scale = fields.get("residual_scale")
     if scale is None:
         return None
-    return check_residual(train.get("residual_law", DEFAULT_LAW), scale)
+    return check_residual(fields.get("residual_law", DEFAULT_LAW), scale)
+
+
+def residual_of(record: Mapping[str, Any]) -> tuple[str, float] | None:
+    """``(law, scale)`` of a run trained as a residual (its ``config.json`` as a dict), or
+    None for a plain agent."""
+    return residual_in(record.get("train_config") or {})
 
 
 class ResidualAction(gym.ActionWrapper):

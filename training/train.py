@@ -315,9 +315,9 @@ class TrainConfig:
 
     def residual(self) -> tuple[str, float] | None:
         """``(law, scale)`` of a residual run, None for a plain one."""
-        if self.residual_scale is None:
-            return None
-        return self.residual_law, float(self.residual_scale)
+        from training.residual import residual_in
+
+        return residual_in(vars(self))
 
     def conf_path(self) -> Path:
         """The hyperparameter file to read."""
