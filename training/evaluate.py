@@ -67,7 +67,7 @@ __all__ = [
     "PROTOCOLS",
     "POLICY_NAMES",
     "ROW_METRICS",
-    "DISTRIBUTION_KEYS",
+    "TRAINING_ONLY_KEYS",
     "DEFAULT_AGENTS_DIR",
     "DEFAULT_OUT",
     "COMMITTED_RESULTS",
@@ -103,11 +103,14 @@ POLICY_NAMES: tuple[str, ...] = (
 (:data:`~training.residual.RESIDUAL_LABELS`), each scored on its law
 (:class:`~training.residual.ResidualPolicy`)."""
 
-DISTRIBUTION_KEYS: frozenset[str] = frozenset(
-    f.name for f in dataclasses.fields(EnvConfig) if f.metadata.get("distribution")
+TRAINING_ONLY_KEYS: frozenset[str] = frozenset(
+    f.name
+    for f in dataclasses.fields(EnvConfig)
+    if f.metadata.get("distribution") or f.metadata.get("training_signal")
 )
-"""EnvConfig fields that only change which episodes are drawn (or how long they last); an
-agent trained with other values is still scored on the common episode set."""
+"""EnvConfig fields that only change which episodes are drawn (or how long they last) or
+the reward it was trained on; an agent trained with other values is still scored on the
+common episode set, with the benchmark's reward."""
 
 PROTOCOLS: tuple[str, ...] = ("quick", "full")
 """``quick``: the paper's case + ``episodes`` seeded episodes per attitude id, 5 episodes
@@ -330,7 +333,7 @@ def _policies_for(
             entries.append((name, None, RandomPolicy(config.seed)))
     spaces = (env.observation_space, env.action_space)
     for agent in (a for a in agents if a.env_id == env_id):
-        problem = agent.config_mismatch(env.config, DISTRIBUTION_KEYS) or _sb3_missing()
+        problem = agent.config_mismatch(env.config, TRAINING_ONLY_KEYS) or _sb3_missing()
         if problem is not None:
             if agent in config.extra_agents:  # the user named it: an error, not a note
                 raise ValueError(f"--model {agent.model_path}: {problem}")

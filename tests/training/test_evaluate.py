@@ -19,6 +19,7 @@ from training.evaluate import (  # noqa: E402
     ENV_IDS,
     POLICY_NAMES,
     ROW_METRICS,
+    TRAINING_ONLY_KEYS,
     EvalConfig,
     evaluate,
     main,
@@ -700,3 +701,13 @@ def test_evaluate_scores_the_model_based_policies_on_a_gallery_satellite():
         evaluate(dataclasses.replace(cfg, satellite="no-such-sat"))
     with pytest.raises(ValueError, match="drop --satellite"):
         main(["--update-committed", "--satellite", "6u-wings"])
+
+
+def test_agents_trained_on_other_episodes_or_rewards_are_scored_not_other_plants():
+    """The keys an agent may have trained with other values of: the episode distribution
+    and the reward (both only shape training), never the plant or the observation."""
+    assert {"reference", "initial_state", "episode_seconds", "reward"} <= TRAINING_ONLY_KEYS
+    assert (
+        not {"satellite", "flight", "torque_limit", "sun_pointing", "include_reference"}
+        & TRAINING_ONLY_KEYS
+    )

@@ -259,6 +259,11 @@ _EPISODE = {"distribution": True}
 """Field metadata: the field shapes the distribution of episodes (references, initial
 states, length), not the plant or the task; policies may be compared across it."""
 
+_TRAINING_SIGNAL = {"training_signal": True}
+"""Field metadata: the field shapes only the reward, the training signal; the plant, the
+observation, the episode's end and every scored figure are the same whatever its value, so
+policies may be compared across it."""
+
 
 def _check_flight(name: str, value: Any, velocity_inertial: tuple[float, ...]) -> Any:
     """None or a FlightConfig (from a dict) that the environments support."""
@@ -411,7 +416,7 @@ class EnvConfig:
     max_rate: float = field(
         default=DEFAULT_MAX_RATE, metadata=valid(0, 100, low_open=True, unit="rad/s")
     )
-    reward: RewardConfig | None = None
+    reward: RewardConfig | None = field(default=None, metadata=_TRAINING_SIGNAL)
     flight: FlightConfig | None = None
 
     def __post_init__(self) -> None:

@@ -201,3 +201,34 @@ def test_an_env_flies_a_mesh_named_by_its_geometry_file(tmp_path):
         runs.append(np.array(trace))
     # the same shape (hull triangles a convex body, the wings plates): the same flight
     np.testing.assert_allclose(runs[1], runs[0], rtol=1e-5, atol=1e-6)
+
+
+@pytest.mark.parametrize(
+    "env_id", ["seff_gym/SeffSunTracking-v0", "seff_gym/SeffSunTrackingFlight-v0"]
+)
+def test_the_reward_field_changes_only_the_reward(env_id):
+    """``reward`` is marked a training signal (evaluation scores an agent trained on other
+    weights on the benchmark's env): with other weights the observations, the episode's end
+    and the scored errors are the same to the bit along the same actions; the reward is not."""
+    import gymnasium as gym
+
+    import seff_gym  # noqa: F401  (registers the ids)
+
+    marked = {f.name for f in dataclasses.fields(EnvConfig) if f.metadata.get("training_signal")}
+    assert marked == {"reward"}
+    other = RewardConfig(track_weight=0.5, sun_weight=0.5, sigma_e=0.01)
+    envs = [gym.make(env_id), gym.make(env_id, reward=other)]
+    firsts = [env.reset(seed=3)[0] for env in envs]
+    np.testing.assert_array_equal(firsts[0], firsts[1])
+    rng = np.random.default_rng(0)
+    rewards = []
+    for _ in range(60):
+        action = rng.uniform(-1, 1, 3).astype(np.float32)
+        (o0, r0, t0, u0, i0), (o1, r1, t1, u1, i1) = (env.step(action) for env in envs)
+        np.testing.assert_array_equal(o0, o1)
+        assert (t0, u0) == (t1, u1)
+        assert (i0["e_e"], i0["e_s"]) == (i1["e_e"], i1["e_s"])
+        rewards.append((r0, r1))
+        if t0 or u0:
+            break
+    assert any(r0 != r1 for r0, r1 in rewards)
