@@ -711,3 +711,40 @@ def test_agents_trained_on_other_episodes_or_rewards_are_scored_not_other_plants
         not {"satellite", "flight", "torque_limit", "sun_pointing", "include_reference"}
         & TRAINING_ONLY_KEYS
     )
+
+
+_LONG_BUDGET_ROWS = {"ppo": ("ppo_5m", "ppo-5m"), "sac": ("sac_long", "sac-1m")}
+"""algo -> (folder under results/, row label) of the longer-budget agents' committed figures
+(``seff-gym evaluate --protocol full ... --model ENV:ALGO:SEED:training/long_agents/...``)."""
+
+
+def test_the_longer_budget_agents_reproduce_their_committed_paper_cases(tmp_path):
+    """Every agent in training/long_agents (PPO to 5 M steps, SAC to 1 M) re-runs the
+    committed protocol's paper case within 2e-3 relative, the learned agents' tolerance
+    across CPUs (see test_the_shipped_residual_agent_reproduces_its_committed_paper_case)."""
+    root = Path(__file__).resolve().parents[2]
+    envs = ("seff_gym/SeffTracking-v0", "seff_gym/SeffSunTracking-v0")
+    res = evaluate(
+        EvalConfig(
+            out=None,
+            agents_dir=root / "training" / "long_agents",
+            policies=tuple(_LONG_BUDGET_ROWS),
+            envs=envs,
+            protocol="full",
+            episode_indices=(0,),
+            plots=False,
+            n_boot=200,
+            quiet=True,
+        )
+    )
+    got = {(e["policy"], e["env"], e["seed"]): e for e in res["episodes"]}
+    want = {}
+    for algo, (folder, label) in _LONG_BUDGET_ROWS.items():
+        committed = json.loads((root / "results" / folder / "episodes.json").read_text())
+        for e in committed:
+            if e["policy"] == label and e["paper_case"]:
+                want[(algo, e["env"], e["seed"])] = e
+    assert set(got) == set(want) and len(want) >= 11  # 10 PPO agents and SAC's seed 0 at least
+    for key, episode in got.items():
+        for name in ("return", "rms_e_e_cm2", "torque_tv_per_s", "max_abs_e_e_cm2"):
+            assert episode[name] == pytest.approx(want[key][name], rel=2e-3), (key, name)
