@@ -291,3 +291,33 @@ def test_the_residual_target_is_the_correction_that_flies_the_expert():
         assert np.all(np.abs(target[~reach]) == 1.0)
     with pytest.raises(ValueError, match="shape"):
         residual_target(np.zeros(3, np.float32), np.zeros(2, np.float32), 0.3)
+
+
+def test_the_wide_kernel_residual_agents_reproduce_their_committed_paper_cases(tmp_path):
+    """training/residual_wide_agents (the flight Sun-tracking residual trained on a 4x wider
+    tracking kernel, scored as ``residual-wide`` in results/residual_wide) against a re-run
+    of the paper's case, every seed within the learned agents' 2e-3 relative."""
+    import json
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[2]
+    env_id = "seff_gym/SeffSunTrackingFlight-v0"
+    committed = json.loads((root / "results" / "residual_wide" / "episodes.json").read_text())
+    want = {
+        e["seed"]: e for e in committed
+        if e["policy"] == "residual-wide" and e["paper_case"] and e["env"] == env_id
+    }  # fmt: skip
+    res = _evaluate(
+        None,
+        tmp_path,
+        policies=("residual",),
+        envs=(env_id,),
+        protocol="full",
+        episode_indices=(0,),
+        residual_dir=root / "training" / "residual_wide_agents",
+    )
+    got = {e["seed"]: e for e in res["episodes"] if e["policy"] == "residual"}
+    assert set(got) == set(want) == set(range(5))
+    for seed, episode in got.items():
+        for key in ("return", "rms_e_e_cm2", "torque_tv_per_s", "max_abs_e_e_cm2"):
+            assert episode[key] == pytest.approx(want[seed][key], rel=2e-3), (seed, key)
