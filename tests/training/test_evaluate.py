@@ -720,8 +720,8 @@ _LONG_BUDGET_ROWS = {"ppo": ("ppo_5m", "ppo-5m"), "sac": ("sac_long", "sac-1m")}
 
 def test_the_longer_budget_agents_reproduce_their_committed_paper_cases(tmp_path):
     """Every agent in training/long_agents (PPO to 5 M steps, SAC to 1 M) re-runs the
-    committed protocol's paper case within 2e-3 relative, the learned agents' tolerance
-    across CPUs (see test_the_shipped_residual_agent_reproduces_its_committed_paper_case)."""
+    committed protocol's paper case within LEARNED_REL, the learned agents' tolerance
+    across CPUs."""
     root = Path(__file__).resolve().parents[2]
     envs = ("seff_gym/SeffTracking-v0", "seff_gym/SeffSunTracking-v0")
     res = evaluate(
@@ -747,4 +747,4 @@ def test_the_longer_budget_agents_reproduce_their_committed_paper_cases(tmp_path
     assert set(got) == set(want) and len(want) >= 11  # 10 PPO agents and SAC's seed 0 at least
     for key, episode in got.items():
         for name in ("return", "rms_e_e_cm2", "torque_tv_per_s", "max_abs_e_e_cm2"):
-            assert episode[name] == pytest.approx(want[key][name], rel=2e-3), (key, name)
+            assert episode[name] == pytest.approx(want[key][name], rel=LEARNED_REL), (key, name)

@@ -154,6 +154,15 @@ def test_evaluate_scores_a_residual_agent_on_its_law(tmp_path, monkeypatch):
     assert built and all(scale == 0.3 for _, scale in built)
 
 
+def _assert_paper_cases_match(got: dict, want: dict) -> None:
+    """Each seed's re-run paper-case figures against the committed ones, within 2e-3
+    relative, the learned agents' tolerance (torch's CPU kernels round differently across
+    machines, and the episode compounds it)."""
+    for seed, episode in got.items():
+        for key in ("return", "rms_e_e_cm2", "torque_tv_per_s", "max_abs_e_e_cm2"):
+            assert episode[key] == pytest.approx(want[seed][key], rel=2e-3), (seed, key)
+
+
 _COMMITTED_RESIDUAL_CASES = [
     *[
         ("residual", env_id, policy)
@@ -192,9 +201,7 @@ def test_the_shipped_residual_agent_reproduces_its_committed_paper_case(
     )  # the committed protocol's paper case (on the flight tier it also draws the plant)
     got = {e["seed"]: e for e in res["episodes"] if e["policy"] == policy}
     assert set(got) == set(want) and 0 in got  # every shipped seed, each committed
-    for seed, episode in got.items():
-        for key in ("return", "rms_e_e_cm2", "torque_tv_per_s", "max_abs_e_e_cm2"):
-            assert episode[key] == pytest.approx(want[seed][key], rel=2e-3), (seed, key)
+    _assert_paper_cases_match(got, want)
 
 
 def test_the_default_evaluation_finds_the_residual_agents_and_names_a_wrong_one(tmp_path):
@@ -318,6 +325,4 @@ def test_the_wide_kernel_residual_agents_reproduce_their_committed_paper_cases(t
     )
     got = {e["seed"]: e for e in res["episodes"] if e["policy"] == "residual"}
     assert set(got) == set(want) == set(range(5))
-    for seed, episode in got.items():
-        for key in ("return", "rms_e_e_cm2", "torque_tv_per_s", "max_abs_e_e_cm2"):
-            assert episode[key] == pytest.approx(want[seed][key], rel=2e-3), (seed, key)
+    _assert_paper_cases_match(got, want)
