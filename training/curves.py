@@ -10,8 +10,9 @@ how ``docs/learning.md`` reports where the curves flatten::
     python -m training.curves --env SeffTracking-v0 --continued training/long_agents \\
         --edges 0.5 1 1.5 2.5 3.5 4.5 5
 
-prints one row per seed (a markdown table); ``--from-scratch`` reads runs trained from the
-start to the longer budget (``--continued runs/sac_long --algo sac``) on their own. Nothing
+prints one row per seed (a markdown table, ``-`` for a window that a shorter run does not
+reach); ``--from-scratch`` reads runs trained from the start to the longer budget
+(``--continued runs/sac_long --algo sac``) on their own. Nothing
 is unpickled (``allow_pickle=False``).
 """
 
@@ -98,7 +99,8 @@ def main(argv: list[str] | None = None) -> int:
         first = args.shipped / args.env / args.algo / seed / "evaluations.npz"
         parts = (continued,) if args.from_scratch else (first, continued)
         row = window_means(*continued_curve(*parts), edges)
-        print(f"| {seed.removeprefix('seed')} | " + " | ".join(f"{x:.1f}" for x in row) + " |")
+        cells = ("-" if np.isnan(x) else f"{x:.1f}" for x in row)  # "-": past the run's end
+        print(f"| {seed.removeprefix('seed')} | " + " | ".join(cells) + " |")
     return 0
 
 

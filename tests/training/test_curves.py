@@ -58,5 +58,7 @@ def test_runs_from_scratch_are_read_on_their_own(tmp_path, capsys):
     args = ["--env", "SeffTracking-v0", "--algo", "sac", "--continued", str(tmp_path / "runs")]
     assert main([*args, "--from-scratch", "--edges", "0", "0.15", "0.3"]) == 0
     assert capsys.readouterr().out.strip().splitlines()[2] == "| 3 | 10.0 | 30.0 |"
+    assert main([*args, "--from-scratch", "--edges", "0", "0.3", "0.6", "1"]) == 0
+    assert capsys.readouterr().out.strip().splitlines()[2] == "| 3 | 23.3 | - | - |"
     with pytest.raises((FileNotFoundError, OSError)):
         main([*args, "--shipped", str(tmp_path / "nowhere"), "--edges", "0", "0.3"])
