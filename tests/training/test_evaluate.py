@@ -713,13 +713,13 @@ def test_agents_trained_on_other_episodes_or_rewards_are_scored_not_other_plants
     )
 
 
-_LONG_BUDGET_ROWS = {"ppo": ("ppo_5m", "ppo-5m"), "sac": ("sac_long", "sac-1m")}
+_LONG_BUDGET_ROWS = {"ppo": ("ppo_5m", "ppo-5m"), "sac": ("sac_long", "sac-long")}
 """algo -> (folder under results/, row label) of the longer-budget agents' committed figures
 (``seff-gym evaluate --protocol full ... --model ENV:ALGO:SEED:training/long_agents/...``)."""
 
 
 def test_the_longer_budget_agents_reproduce_their_committed_paper_cases(tmp_path):
-    """Every agent in training/long_agents (PPO to 5 M steps, SAC to 1 M) re-runs the
+    """Every agent in training/long_agents (PPO to 5 M steps, SAC to 0.6-1 M) re-runs the
     committed protocol's paper case within LEARNED_REL, the learned agents' tolerance
     across CPUs."""
     root = Path(__file__).resolve().parents[2]
@@ -744,7 +744,9 @@ def test_the_longer_budget_agents_reproduce_their_committed_paper_cases(tmp_path
         for e in committed:
             if e["policy"] == label and e["paper_case"]:
                 want[(algo, e["env"], e["seed"])] = e
-    assert set(got) == set(want) and len(want) >= 11  # 10 PPO agents and SAC's seed 0 at least
+    assert (
+        set(got) == set(want) and len(want) >= 12
+    )  # 10 PPO agents and SAC's seeds 0 and 1 at least
     for key, episode in got.items():
         for name in ("return", "rms_e_e_cm2", "torque_tv_per_s", "max_abs_e_e_cm2"):
             assert episode[name] == pytest.approx(want[key][name], rel=LEARNED_REL), (key, name)
