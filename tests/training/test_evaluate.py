@@ -334,14 +334,6 @@ def test_stratified_bootstrap_known_answers() -> None:
     assert np.all(lo <= mean) and np.all(mean <= hi)
 
 
-# Learned agents run torch CPU kernels, whose rounding differs between CPUs (vector width,
-# FMA, threading): re-running the committed paper case elsewhere moved figures by up to
-# 8.6e-5 relative in results.json and 4e-4 in episodes.json (per episode; torque TV, a sum
-# of differences, is the most sensitive). 2e-3 is five times the largest spread seen; a real
-# change of agent or evaluation moves these figures by far more (seed to seed: ~10 %).
-# Bit-determinism on one machine is checked separately, exactly.
-LEARNED_REL = 2e-3
-
 # The model-based policies (numpy and numba, which compiles for the host CPU: FMA
 # contraction, vector width) are not bit-identical across CPUs either: on the paper case
 # the committed figures and this machine's differ by up to 1.4e-15 relative
@@ -423,10 +415,10 @@ def _committed_paper_case(**overrides):
     return evaluate(EvalConfig(**cfg)), committed
 
 
-def test_committed_results_reproduce_on_the_paper_case() -> None:
+def test_committed_results_reproduce_on_the_paper_case(learned_rel) -> None:
     """Re-running the paper's case gives the committed per-episode figures: every figure of
     a model-based policy within its tolerance (see above; chaotic ones not compared), the
-    learned agents' within LEARNED_REL."""
+    learned agents' within ``learned_rel`` (tests/training/conftest.py)."""
     from baselines.reproduce import CHAOTIC_REL, REL_FLOOR, SPREAD_FACTOR
 
     res, committed = _committed_paper_case()
@@ -447,7 +439,7 @@ def test_committed_results_reproduce_on_the_paper_case() -> None:
             compared += 1
         else:
             for key in ("return", "rms_e_e_cm2", "torque_tv_per_s", "tumble_rate"):
-                assert e[key] == pytest.approx(ref[key], rel=LEARNED_REL, abs=1e-12), (
+                assert e[key] == pytest.approx(ref[key], rel=learned_rel, abs=1e-12), (
                     e["policy"],
                     e["seed"],
                     key,
@@ -474,7 +466,7 @@ def test_model_based_figures_are_bit_identical_on_one_machine() -> None:
 
 
 def test_shipped_agents_are_bit_deterministic_on_one_machine() -> None:
-    """Same machine, same figures to the last bit (what LEARNED_REL must not hide)."""
+    """Same machine, same figures to the last bit (what ``learned_rel`` must not hide)."""
     short = dict(episode_seconds=5.0, policies=("ppo", "sac"))
     a, _ = _committed_paper_case(**short)
     b, _ = _committed_paper_case(**short)
@@ -718,10 +710,11 @@ _LONG_BUDGET_ROWS = {"ppo": ("ppo_5m", "ppo-5m"), "sac": ("sac_long", "sac-long"
 (``seff-gym evaluate --protocol full ... --model ENV:ALGO:SEED:training/long_agents/...``)."""
 
 
-def test_the_longer_budget_agents_reproduce_their_committed_paper_cases(tmp_path):
+def test_the_longer_budget_agents_reproduce_their_committed_paper_cases(
+    assert_paper_cases_match,
+):
     """Every agent in training/long_agents (PPO to 5 M steps, SAC to 0.6-1 M) re-runs the
-    committed protocol's paper case within LEARNED_REL, the learned agents' tolerance
-    across CPUs."""
+    committed protocol's paper case within the learned agents' tolerance across CPUs."""
     root = Path(__file__).resolve().parents[2]
     envs = ("seff_gym/SeffTracking-v0", "seff_gym/SeffSunTracking-v0")
     res = evaluate(
@@ -744,9 +737,6 @@ def test_the_longer_budget_agents_reproduce_their_committed_paper_cases(tmp_path
         for e in committed:
             if e["policy"] == label and e["paper_case"]:
                 want[(algo, e["env"], e["seed"])] = e
-    assert (
-        set(got) == set(want) and len(want) >= 12
-    )  # 10 PPO agents and SAC's seeds 0 and 1 at least
-    for key, episode in got.items():
-        for name in ("return", "rms_e_e_cm2", "torque_tv_per_s", "max_abs_e_e_cm2"):
-            assert episode[name] == pytest.approx(want[key][name], rel=LEARNED_REL), (key, name)
+    # 10 PPO agents and SAC's seeds 0 and 1 at least
+    assert set(got) == set(want) and len(want) >= 12
+    assert_paper_cases_match(got, want)

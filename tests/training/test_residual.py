@@ -154,15 +154,6 @@ def test_evaluate_scores_a_residual_agent_on_its_law(tmp_path, monkeypatch):
     assert built and all(scale == 0.3 for _, scale in built)
 
 
-def _assert_paper_cases_match(got: dict, want: dict) -> None:
-    """Each seed's re-run paper-case figures against the committed ones, within 2e-3
-    relative, the learned agents' tolerance (torch's CPU kernels round differently across
-    machines, and the episode compounds it)."""
-    for seed, episode in got.items():
-        for key in ("return", "rms_e_e_cm2", "torque_tv_per_s", "max_abs_e_e_cm2"):
-            assert episode[key] == pytest.approx(want[seed][key], rel=2e-3), (seed, key)
-
-
 _COMMITTED_RESIDUAL_CASES = [
     *[
         ("residual", env_id, policy)
@@ -180,7 +171,7 @@ _COMMITTED_RESIDUAL_CASES = [
 
 @pytest.mark.parametrize(("folder", "env_id", "policy"), _COMMITTED_RESIDUAL_CASES)
 def test_the_shipped_residual_agent_reproduces_its_committed_paper_case(
-    tmp_path, folder, env_id, policy
+    tmp_path, folder, env_id, policy, assert_paper_cases_match
 ):
     """results/residual and results/residual_flight (seff-gym evaluate --protocol full ...
     --policies ... residual: the agents in training/residual_agents, found by default)
@@ -201,7 +192,7 @@ def test_the_shipped_residual_agent_reproduces_its_committed_paper_case(
     )  # the committed protocol's paper case (on the flight tier it also draws the plant)
     got = {e["seed"]: e for e in res["episodes"] if e["policy"] == policy}
     assert set(got) == set(want) and 0 in got  # every shipped seed, each committed
-    _assert_paper_cases_match(got, want)
+    assert_paper_cases_match(got, want)
 
 
 def test_the_default_evaluation_finds_the_residual_agents_and_names_a_wrong_one(tmp_path):
@@ -300,10 +291,12 @@ def test_the_residual_target_is_the_correction_that_flies_the_expert():
         residual_target(np.zeros(3, np.float32), np.zeros(2, np.float32), 0.3)
 
 
-def test_the_wide_kernel_residual_agents_reproduce_their_committed_paper_cases(tmp_path):
+def test_the_wide_kernel_residual_agents_reproduce_their_committed_paper_cases(
+    tmp_path, assert_paper_cases_match
+):
     """training/residual_wide_agents (the flight Sun-tracking residual trained on a 4x wider
     tracking kernel, scored as ``residual-wide`` in results/residual_wide) against a re-run
-    of the paper's case, every seed within the learned agents' 2e-3 relative."""
+    of the paper's case, every seed within the learned agents' tolerance across CPUs."""
     import json
     from pathlib import Path
 
@@ -325,4 +318,4 @@ def test_the_wide_kernel_residual_agents_reproduce_their_committed_paper_cases(t
     )
     got = {e["seed"]: e for e in res["episodes"] if e["policy"] == "residual"}
     assert set(got) == set(want) == set(range(5))
-    _assert_paper_cases_match(got, want)
+    assert_paper_cases_match(got, want)
