@@ -127,6 +127,7 @@ __all__ = [
     "area_terms",
     "damped_pinv",
     "damped_pinv_kernel",
+    "torque_kernel",
     "tracking_terms",
     "sun_tracking_terms",
     "unit_directions",
@@ -337,6 +338,36 @@ def damped_pinv_kernel(g, g_dot, eps):
     return gp, gpd, gg / den
 
 
+@njit(cache=True, error_model="numpy")
+def torque_kernel(inertia, w, xi, xi_dot, k_z, feedback):
+    """The backstepping torque, compiled, its one implementation: :func:`law_terms` (the
+    paper's laws) and the compiled smooth law (:func:`baselines.smooth_kernel.smooth_terms`)
+    call it.
+
+    ``z1 = w - xi``, ``tau = I xi' - S(I w) w - K_z z1 + feedback`` (paper Proposition
+    and Theorem, with the trailing ``w`` of docs/physics.md) and ``1/2 z1^T I z1``, the
+    term that ``V2`` adds to ``V1``. Returns ``(tau, z1, 1/2 z1^T I z1)``.
+    """
+    z1 = w - xi
+    i_w = np.empty(3)
+    i_xi_dot = np.empty(3)
+    k_z1 = np.empty(3)
+    i_z1 = np.empty(3)
+    for r in range(3):
+        i_w[r] = inertia[r, 0] * w[0] + inertia[r, 1] * w[1] + inertia[r, 2] * w[2]
+        i_xi_dot[r] = (
+            inertia[r, 0] * xi_dot[0] + inertia[r, 1] * xi_dot[1] + inertia[r, 2] * xi_dot[2]
+        )
+        k_z1[r] = k_z[r, 0] * z1[0] + k_z[r, 1] * z1[1] + k_z[r, 2] * z1[2]
+        i_z1[r] = inertia[r, 0] * z1[0] + inertia[r, 1] * z1[1] + inertia[r, 2] * z1[2]
+    tau = np.empty(3)
+    for r in range(3):
+        a, b = (r + 1) % 3, (r + 2) % 3
+        gyro = i_w[a] * w[b] - i_w[b] * w[a]  # component r of S(I w) w = (I w) x w
+        tau[r] = i_xi_dot[r] - gyro - k_z1[r] + feedback[r]
+    return tau, z1, 0.5 * (z1[0] * i_z1[0] + z1[1] * i_z1[1] + z1[2] * i_z1[2])
+
+
 def check_state(q: ArrayLike, w: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     qq = np.asarray(q, dtype=np.float64).reshape(4)
     ww = np.asarray(w, dtype=np.float64).reshape(3)
@@ -420,13 +451,19 @@ def law_terms(
     sun_jac: NDArray[np.float64],
     v1: float,
 ) -> LawTerms:
-    """``z1 = w - xi``, ``tau = I xi' - S(I w) w - K_z z1 + feedback``, ``V2 = V1 + 1/2 z1^T I z1``.
+    """``z1 = w - xi``, ``tau = I xi' - S(I w) w - K_z z1 + feedback``, ``V2 = V1 + 1/2 z1^T I z1``
+    (:func:`torque_kernel`).
 
     ``feedback`` is the law's Lyapunov cross-term (``G^T e_e`` for tracking).
     """
-    z1 = w - xi
-    iw = inertia @ w
-    tau = inertia @ xi_dot - np.cross(iw, w) - k_z @ z1 + feedback
+    tau, z1, kinetic = torque_kernel(
+        np.ascontiguousarray(inertia, dtype=np.float64),
+        np.ascontiguousarray(w, dtype=np.float64),
+        np.ascontiguousarray(xi, dtype=np.float64),
+        np.ascontiguousarray(xi_dot, dtype=np.float64),
+        np.ascontiguousarray(k_z, dtype=np.float64),
+        np.ascontiguousarray(feedback, dtype=np.float64),
+    )
     return LawTerms(
         tau=tau,
         xi=xi,
@@ -441,7 +478,7 @@ def law_terms(
         e_s_dot=e_s_dot,
         sun_jac=sun_jac,
         v1=v1,
-        v2=v1 + 0.5 * float(z1 @ inertia @ z1),
+        v2=v1 + float(kinetic),
     )
 
 

@@ -30,7 +30,7 @@ import numpy as np
 from numba import njit
 
 from baselines.basins import cell_index
-from baselines.laws import damped_pinv_kernel
+from baselines.laws import damped_pinv_kernel, torque_kernel
 from seff_gym.dynamics.attitude import body_vector
 from seff_gym.engine.area import (
     NEED_GDOT,
@@ -336,8 +336,7 @@ def smooth_terms(q_raw, w, s_d, s_d_dot, s_d_ddot, law, normals, floor, ceiling,
     # the torque: tau = I xi' - S(I w) w - K_z z1 + feedback
     inertia = law[LAW.inertia : LAW.inertia + 9].reshape(3, 3)
     k_z = law[LAW.k_z : LAW.k_z + 9].reshape(3, 3)
-    z1 = w - xi
-    tau = _matvec(inertia, xi_dot) - _cross(_matvec(inertia, w), w) - _matvec(k_z, z1) + feedback
+    tau, z1, kinetic = torque_kernel(inertia, w, xi, xi_dot, k_z, feedback)
     _put(out, TERMS.tau, tau)
     _put(out, TERMS.xi, xi)
     _put(out, TERMS.xi_dot, xi_dot)
@@ -351,7 +350,7 @@ def smooth_terms(q_raw, w, s_d, s_d_dot, s_d_ddot, law, normals, floor, ceiling,
     out[TERMS.e_s_dot] = e_s_dot
     _put(out, TERMS.sun_jac, sj)
     out[TERMS.v1] = v1
-    out[TERMS.v2] = v1 + 0.5 * _dot(z1, _matvec(inertia, z1))
+    out[TERMS.v2] = v1 + kinetic
     out[TERMS.s_r] = s_r
     out[TERMS.s_r_dot] = s_r_dot
     out[TERMS.s_r_ddot] = s_r_ddot
