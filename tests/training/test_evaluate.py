@@ -737,6 +737,6 @@ def test_the_longer_budget_agents_reproduce_their_committed_paper_cases(
         for e in committed:
             if e["policy"] == label and e["paper_case"]:
                 want[(algo, e["env"], e["seed"])] = e
-    # 10 PPO agents and SAC's six at least (seeds 0-1 on tracking, 0-3 on Sun tracking)
-    assert set(got) == set(want) and len(want) >= 16
+    # 10 PPO agents and SAC's 10 (seeds 0-4 on both ideal ids)
+    assert set(got) == set(want) and len(want) >= 20
     assert_paper_cases_match(got, want)
